@@ -1,0 +1,786 @@
+//! Stage 5 and the run loop: integrates the pipeline with RK4 or DOPRI5, samples it on a uniform grid by dense output, and watches the grasp's health, stopping at the located time of the first event; never panics, always ends with a status.
+
+use std::sync::Arc;
+
+use crate::control::Controller;
+use crate::dynamics::DynamicsError;
+use crate::initial::{InitialAdjustment, InitialStateError, make_consistent};
+use crate::integrate::{
+    Dopri5, Dopri5Options, IntegrateError, Integrator, OdeSystem, OptionsError, Rk4, Stepper,
+    locate_root,
+};
+use crate::math::PI;
+use crate::model::Model;
+use crate::pipeline::{Data, State, forward};
+
+/// Which integrator advances the state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum IntegratorSpec {
+    /// Classic fixed-step Runge–Kutta 4.
+    Rk4 {
+        /// Step (s).
+        dt_secs: f64,
+    },
+    /// Adaptive Dormand–Prince 5(4) with dense output.
+    Dopri5(Dopri5Options),
+}
+
+/// How a run is carried out.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunOptions {
+    /// Simulated time (s). Default 5.
+    pub duration_secs: f64,
+    /// Spacing of the output samples (s). Default 1e-3.
+    pub sample_interval_secs: f64,
+    /// The integrator. Default DOPRI5 with `rtol = 1e-8`, `atol = 1e-10`.
+    pub integrator: IntegratorSpec,
+    /// Friction coefficient μ of the slip monitor; `None` (default) never stops for slip.
+    pub friction_coefficient: Option<f64>,
+    /// Largest initial gap `|d_i − r|` accepted and projected away (m). Default 2.5e-3.
+    pub max_initial_gap_m: f64,
+    /// Events are located to within this time (s). Default 1e-9.
+    pub event_tolerance_secs: f64,
+    /// The state counts as diverged when a speed exceeds this (m/s, or rad/s for joints and the
+    /// object's rotation). Default 1e3.
+    pub max_speed: f64,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            duration_secs: 5.0,
+            sample_interval_secs: 1e-3,
+            integrator: IntegratorSpec::Dopri5(Dopri5Options {
+                rtol: 1e-8,
+                atol: 1e-10,
+                ..Dopri5Options::default()
+            }),
+            friction_coefficient: None,
+            max_initial_gap_m: 2.5e-3,
+            event_tolerance_secs: 1e-9,
+            max_speed: 1e3,
+        }
+    }
+}
+
+/// Why a simulation could not start.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// A run option is out of range.
+    #[error("{field}: {reason}, got {value}")]
+    Option {
+        /// The option's name.
+        field: &'static str,
+        /// What it must satisfy.
+        reason: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// An integrator option is out of range.
+    #[error("integrator.{0}")]
+    Integrator(#[from] OptionsError),
+    /// The initial state could not be made consistent.
+    #[error(transparent)]
+    InitialState(#[from] InitialStateError),
+}
+
+/// Why a run ended before its duration. Fingers are numbered as in the paper (1, 2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StopReason {
+    /// A normal force reached zero: the contact would separate.
+    ContactLost {
+        /// The finger.
+        finger: usize,
+    },
+    /// The friction needed, `|λ_i| / f_i`, exceeded μ.
+    Slipping {
+        /// The finger.
+        finger: usize,
+    },
+    /// The contact reached a sharp corner: the end of the shape's smooth region.
+    LeftSmoothRegion {
+        /// The finger.
+        finger: usize,
+        /// The corner's index on the shape.
+        corner: usize,
+    },
+    /// `|φ_ti|` reached 90°: the contact would leave the hemisphere for the side of the link.
+    ContactOffFingertip {
+        /// The finger.
+        finger: usize,
+    },
+    /// The two fingertips touch each other.
+    FingertipsCollide,
+    /// A finger's Jacobian, or the constraint matrix, became singular.
+    Singular {
+        /// The finger, when one finger's Jacobian is the cause.
+        finger: Option<usize>,
+    },
+    /// The state became non-finite, a speed exceeded its bound, or the integrator could not
+    /// keep its tolerance.
+    Diverged,
+}
+
+impl StopReason {
+    /// The stable machine-readable key (`contact_lost`, `slipping`, …).
+    pub fn key(&self) -> &'static str {
+        match self {
+            Self::ContactLost { .. } => "contact_lost",
+            Self::Slipping { .. } => "slipping",
+            Self::LeftSmoothRegion { .. } => "left_smooth_region",
+            Self::ContactOffFingertip { .. } => "contact_off_fingertip",
+            Self::FingertipsCollide => "fingertips_collide",
+            Self::Singular { .. } => "singular",
+            Self::Diverged => "diverged",
+        }
+    }
+}
+
+/// Where a run stands.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Status {
+    /// Still going: `advance` can continue.
+    Running,
+    /// Reached its duration.
+    Finished,
+    /// Stopped early.
+    Stopped {
+        /// Why.
+        reason: StopReason,
+        /// When, located to within the event tolerance (s).
+        time_secs: f64,
+    },
+}
+
+impl Status {
+    /// The stable machine-readable key: `running`, `finished`, or the [`StopReason::key`].
+    pub fn key(&self) -> &'static str {
+        match self {
+            Self::Running => "running",
+            Self::Finished => "finished",
+            Self::Stopped { reason, .. } => reason.key(),
+        }
+    }
+}
+
+/// Manipulability `√det(J Jᵀ)` below this fraction of the finger's squared reach counts as a
+/// singular finger Jacobian.
+pub const SINGULAR_MANIPULABILITY_FRACTION: f64 = 1e-4;
+
+/// Samples of a run of `duration` at spacing `interval`: `0, Δ, 2Δ, …` and the duration itself
+/// (a grid point within 1e-9 Δ of the duration counts as the duration).
+fn sample_count(duration: f64, interval: f64) -> u64 {
+    let ratio = duration / interval;
+    let whole = libm::floor(ratio + 1e-9);
+    #[expect(
+        clippy::cast_possible_truncation,
+        clippy::cast_sign_loss,
+        reason = "validated: finite, > 0"
+    )]
+    let whole_u = whole as u64;
+    if ratio - whole <= 1e-9 {
+        whole_u + 1
+    } else {
+        whole_u + 2
+    }
+}
+
+/// Number of health functions watched per step.
+const N_HEALTH: usize = 12;
+
+/// A sample of the run: the state and the data derived from it at one time.
+#[derive(Clone, Copy, Debug)]
+pub struct SampleView<'a> {
+    /// The model.
+    pub model: &'a Model,
+    /// The state at the sample time.
+    pub state: &'a State,
+    /// Everything stages 1–4 derived from it.
+    pub data: &'a Data,
+}
+
+/// The ODE of stage 5: `y = [x, ẋ, ∫uᵀq̇ dt, ∫W dt]`.
+struct Rhs<'a> {
+    model: &'a Model,
+    controller: &'a dyn Controller,
+    state: &'a State,
+    data: &'a mut Data,
+}
+
+impl OdeSystem for Rhs<'_> {
+    type Error = DynamicsError;
+
+    fn dim(&self) -> usize {
+        2 * self.model.n_dof() + 2
+    }
+
+    fn rhs(&mut self, t_secs: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), DynamicsError> {
+        let n = self.model.n_dof();
+        let (x, rest) = y.split_at(n);
+        let xdot = &rest[..n];
+        forward(
+            self.model,
+            self.controller,
+            t_secs,
+            x,
+            xdot,
+            &self.state.anchors,
+            self.data,
+        )?;
+        dydt[..n].copy_from_slice(xdot);
+        dydt[n..2 * n].copy_from_slice(&self.data.dynamics.xddot[..n]);
+        dydt[2 * n] = self.data.actuator_power_w(self.model, xdot);
+        dydt[2 * n + 1] = self.data.energy.dissipation_w;
+        Ok(())
+    }
+}
+
+fn pack(model: &Model, state: &State, y: &mut [f64]) {
+    let n = model.n_dof();
+    y[..n].copy_from_slice(&state.x[..n]);
+    y[n..2 * n].copy_from_slice(&state.xdot[..n]);
+    y[2 * n] = state.actuator_work_j;
+    y[2 * n + 1] = state.dissipated_j;
+}
+
+fn unpack(model: &Model, t_secs: f64, y: &[f64], state: &mut State) {
+    let n = model.n_dof();
+    state.t_secs = t_secs;
+    state.x[..n].copy_from_slice(&y[..n]);
+    state.xdot[..n].copy_from_slice(&y[n..2 * n]);
+    state.actuator_work_j = y[2 * n];
+    state.dissipated_j = y[2 * n + 1];
+}
+
+/// A running simulation: model, controller, integrator and the latest state.
+pub struct Simulation {
+    model: Arc<Model>,
+    controller: Box<dyn Controller + Send>,
+    options: RunOptions,
+    integrator: Integrator,
+    /// The state at the integrator's current time.
+    state: State,
+    /// Stage data at `state`.
+    data: Data,
+    /// Scratch for the right-hand side.
+    rhs_data: Data,
+    /// Health at `state` (positive = healthy).
+    health: [f64; N_HEALTH],
+    /// Interpolation buffer.
+    y_buf: Vec<f64>,
+    /// Index of the next output sample.
+    next_sample: u64,
+    /// Number of output samples of a full run (the last one at the duration).
+    n_samples: u64,
+    status: Status,
+    adjustment: InitialAdjustment,
+}
+
+impl core::fmt::Debug for Simulation {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Simulation")
+            .field("t_secs", &self.state.t_secs)
+            .field("status", &self.status)
+            .finish_non_exhaustive()
+    }
+}
+
+fn check_option(
+    field: &'static str,
+    value: f64,
+    ok: bool,
+    reason: &'static str,
+) -> Result<(), SimError> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(SimError::Option {
+            field,
+            reason,
+            value,
+        })
+    }
+}
+
+impl RunOptions {
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// [`SimError::Option`] or [`SimError::Integrator`] naming the field.
+    pub fn validate(&self) -> Result<(), SimError> {
+        check_option(
+            "duration_secs",
+            self.duration_secs,
+            self.duration_secs > 0.0,
+            "must be > 0",
+        )?;
+        check_option(
+            "sample_interval_secs",
+            self.sample_interval_secs,
+            self.sample_interval_secs > 0.0,
+            "must be > 0",
+        )?;
+        if let Some(mu) = self.friction_coefficient {
+            check_option("friction_coefficient", mu, mu > 0.0, "must be > 0")?;
+        }
+        check_option(
+            "max_initial_gap_m",
+            self.max_initial_gap_m,
+            self.max_initial_gap_m >= 0.0,
+            "must be >= 0",
+        )?;
+        check_option(
+            "event_tolerance_secs",
+            self.event_tolerance_secs,
+            self.event_tolerance_secs > 0.0,
+            "must be > 0",
+        )?;
+        check_option(
+            "max_speed",
+            self.max_speed,
+            self.max_speed > 0.0,
+            "must be > 0",
+        )?;
+        match self.integrator {
+            IntegratorSpec::Rk4 { dt_secs } => {
+                check_option("integrator.dt_secs", dt_secs, dt_secs > 0.0, "must be > 0")
+            }
+            IntegratorSpec::Dopri5(o) => o.validate().map_err(SimError::from),
+        }
+    }
+}
+
+impl Simulation {
+    /// Makes `initial` consistent (see [`make_consistent`]) and prepares the integrator.
+    ///
+    /// # Errors
+    /// [`SimError`] for invalid options or an initial state that cannot be made consistent.
+    pub fn new(
+        model: Arc<Model>,
+        controller: Box<dyn Controller + Send>,
+        mut initial: State,
+        options: RunOptions,
+    ) -> Result<Self, SimError> {
+        options.validate()?;
+        let adjustment = make_consistent(&model, &mut initial, options.max_initial_gap_m)?;
+        let dim = 2 * model.n_dof() + 2;
+        let mut y = vec![0.0; dim];
+        pack(&model, &initial, &mut y);
+        let integrator = match options.integrator {
+            IntegratorSpec::Rk4 { dt_secs } => {
+                Integrator::from(Rk4::new(dt_secs, initial.t_secs, &y)?)
+            }
+            IntegratorSpec::Dopri5(o) => Integrator::from(Dopri5::new(o, initial.t_secs, &y)?),
+        };
+        let mut sim = Self {
+            model,
+            controller,
+            options,
+            integrator,
+            state: initial,
+            data: Data::default(),
+            rhs_data: Data::default(),
+            health: [1.0; N_HEALTH],
+            y_buf: y,
+            next_sample: 0,
+            n_samples: sample_count(options.duration_secs, options.sample_interval_secs),
+            status: Status::Running,
+            adjustment,
+        };
+        sim.refresh_current();
+        Ok(sim)
+    }
+
+    /// What the initial projection changed.
+    pub fn initial_adjustment(&self) -> &InitialAdjustment {
+        &self.adjustment
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Arc<Model> {
+        &self.model
+    }
+
+    /// The options.
+    pub fn options(&self) -> &RunOptions {
+        &self.options
+    }
+
+    /// The current state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Stage data at the current state.
+    pub fn data(&self) -> &Data {
+        &self.data
+    }
+
+    /// Where the run stands.
+    pub fn status(&self) -> Status {
+        self.status
+    }
+
+    /// Integrator work counters: accepted steps, rejected steps, right-hand-side evaluations.
+    pub fn integrator_stats(&self) -> crate::integrate::StepStats {
+        self.integrator.stats()
+    }
+
+    /// Replaces the controller (e.g. a new γs) from the current state on.
+    pub fn set_controller(&mut self, controller: Box<dyn Controller + Send>) {
+        self.controller = controller;
+        pack(&self.model, &self.state, &mut self.y_buf);
+        self.integrator.reset(self.state.t_secs, &self.y_buf);
+        self.refresh_current();
+    }
+
+    /// Evaluates stages 1–4 and the health at `self.state`; stops the run on a failure.
+    fn refresh_current(&mut self) {
+        let s = self.state;
+        match forward(
+            &self.model,
+            self.controller.as_ref(),
+            s.t_secs,
+            &s.x,
+            &s.xdot,
+            &s.anchors,
+            &mut self.data,
+        ) {
+            Ok(()) => self.health = health(&self.model, &self.options, &self.state, &self.data),
+            Err(_) => self.stop(StopReason::Singular { finger: None }, s.t_secs),
+        }
+    }
+
+    fn stop(&mut self, reason: StopReason, time_secs: f64) {
+        self.status = Status::Stopped { reason, time_secs };
+    }
+
+    /// Time of output sample `k`: `k · sample_interval_secs`, the last one at the duration.
+    fn sample_time(&self, k: u64) -> f64 {
+        if k + 1 >= self.n_samples {
+            self.options.duration_secs
+        } else {
+            k as f64 * self.options.sample_interval_secs
+        }
+    }
+
+    /// Emits, by dense output, every sample whose time is at most `up_to_secs`.
+    fn emit_samples(&mut self, up_to_secs: f64, observer: &mut dyn FnMut(&SampleView<'_>)) {
+        while self.next_sample < self.n_samples {
+            let t = self.sample_time(self.next_sample);
+            if t > up_to_secs {
+                break;
+            }
+            self.integrator.interpolate(t, &mut self.y_buf);
+            let mut s = self.state;
+            unpack(&self.model, t, &self.y_buf, &mut s);
+            let mut data = self.data;
+            let evaluated = forward(
+                &self.model,
+                self.controller.as_ref(),
+                t,
+                &s.x,
+                &s.xdot,
+                &s.anchors,
+                &mut data,
+            );
+            if evaluated.is_ok() {
+                observer(&SampleView {
+                    model: &self.model,
+                    state: &s,
+                    data: &data,
+                });
+            }
+            self.next_sample += 1;
+        }
+    }
+
+    /// Advances until `t_until_secs` (clamped to the duration) or an event, calling `observer`
+    /// for every sample on the grid `k · sample_interval_secs` and once more at a stop.
+    pub fn advance(
+        &mut self,
+        t_until_secs: f64,
+        observer: &mut dyn FnMut(&SampleView<'_>),
+    ) -> Status {
+        let t_until = t_until_secs.min(self.options.duration_secs);
+        if self.status != Status::Running {
+            return self.status;
+        }
+        if self.next_sample == 0 {
+            if let Some(reason) = first_unhealthy(&self.health, &self.data) {
+                observer(&SampleView {
+                    model: &self.model,
+                    state: &self.state,
+                    data: &self.data,
+                });
+                self.stop(reason, self.state.t_secs);
+                return self.status;
+            }
+            self.emit_samples(self.state.t_secs, observer);
+        }
+        while self.state.t_secs < t_until {
+            let mut rhs = Rhs {
+                model: &self.model,
+                controller: self.controller.as_ref(),
+                state: &self.state,
+                data: &mut self.rhs_data,
+            };
+            if let Err(e) = self.integrator.step(&mut rhs, t_until) {
+                let reason = match e {
+                    IntegrateError::Rhs(DynamicsError::SingularConstraints { .. }) => {
+                        StopReason::Singular { finger: None }
+                    }
+                    _ => StopReason::Diverged,
+                };
+                self.stop(reason, self.state.t_secs);
+                return self.status;
+            }
+            let health_prev = self.health;
+            let t_prev = self.integrator.t_prev_secs();
+            let t_new = self.integrator.t_secs();
+            let mut new_state = self.state;
+            unpack(&self.model, t_new, self.integrator.y(), &mut new_state);
+            self.state = new_state;
+            self.refresh_current();
+            if let Status::Stopped { .. } = self.status {
+                return self.status;
+            }
+            if let Some((reason, t_event)) = self.locate_event(&health_prev, t_prev, t_new) {
+                self.emit_samples(t_event, observer);
+                self.integrator.interpolate(t_event, &mut self.y_buf);
+                let mut s = self.state;
+                unpack(&self.model, t_event, &self.y_buf, &mut s);
+                self.state = s;
+                self.refresh_current();
+                observer(&SampleView {
+                    model: &self.model,
+                    state: &self.state,
+                    data: &self.data,
+                });
+                self.stop(reason, t_event);
+                return self.status;
+            }
+            self.emit_samples(t_new, observer);
+        }
+        if self.state.t_secs >= self.options.duration_secs {
+            self.status = Status::Finished;
+        }
+        self.status
+    }
+
+    /// The earliest health function that changed sign over the last step, and when.
+    fn locate_event(
+        &mut self,
+        health_prev: &[f64; N_HEALTH],
+        t_prev: f64,
+        t_new: f64,
+    ) -> Option<(StopReason, f64)> {
+        let mut earliest: Option<(StopReason, f64)> = None;
+        for k in 0..N_HEALTH {
+            if !(health_prev[k] > 0.0 && self.health[k] <= 0.0 || self.health[k].is_nan()) {
+                continue;
+            }
+            let model = &self.model;
+            let options = &self.options;
+            let integrator = &self.integrator;
+            let controller = self.controller.as_ref();
+            let mut s = self.state;
+            let mut data = self.data;
+            let mut y = self.y_buf.clone();
+            let g = |t: f64| -> Result<f64, ()> {
+                integrator.interpolate(t, &mut y);
+                unpack(model, t, &y, &mut s);
+                forward(model, controller, t, &s.x, &s.xdot, &s.anchors, &mut data)
+                    .map_err(|_| ())?;
+                Ok(health(model, options, &s, &data)[k])
+            };
+            let t_event = locate_root(
+                t_prev,
+                t_new,
+                health_prev[k],
+                self.health[k],
+                g,
+                self.options.event_tolerance_secs,
+            )
+            .ok()
+            .flatten()
+            .unwrap_or(t_new);
+            if earliest.is_none_or(|(_, t)| t_event < t) {
+                earliest = Some((reason_of(k, &self.data), t_event));
+            }
+        }
+        earliest
+    }
+
+    /// Runs to the end, collecting every sample with `record`.
+    pub fn run_to_end<T>(
+        &mut self,
+        mut record: impl FnMut(&SampleView<'_>) -> T,
+    ) -> (Status, Vec<T>) {
+        let mut out = Vec::new();
+        let status = self.advance(self.options.duration_secs, &mut |v| out.push(record(v)));
+        (status, out)
+    }
+}
+
+/// The health functions (positive = healthy) at a state:
+/// 0–1 normal forces, 2–3 friction margin, 4–5 smooth region, 6–7 contact on the hemisphere,
+/// 8 tip clearance, 9–10 finger manipulability, 11 speed bound.
+fn health(model: &Model, options: &RunOptions, state: &State, data: &Data) -> [f64; N_HEALTH] {
+    let mut h = [1.0; N_HEALTH];
+    let forces = &data.dynamics.multipliers_n;
+    for i in 0..2 {
+        h[i] = forces[i];
+        if let Some(mu) = options.friction_coefficient {
+            h[2 + i] = mu * forces[i] - forces[2 + i].abs();
+        }
+        h[4 + i] = if data.contact.frames[i].corner.is_some() {
+            -1.0
+        } else {
+            1.0
+        };
+        h[6 + i] = 0.5 * PI - data.contact.frames[i].phi_t_rad.abs();
+        let finger = &model.fingers()[i];
+        if finger.n_joints() >= 3 {
+            let reach = finger.reach_m();
+            h[9 + i] =
+                data.fingers[i].manipulability() - SINGULAR_MANIPULABILITY_FRACTION * reach * reach;
+        }
+    }
+    h[8] = (data.fingers[1].tip_m() - data.fingers[0].tip_m()).norm() - 2.0 * model.tip_radius_m();
+    let n = model.n_dof();
+    let speed = state.xdot[..n].iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    h[11] = if speed.is_finite() {
+        options.max_speed - speed
+    } else {
+        -1.0
+    };
+    h
+}
+
+fn reason_of(k: usize, data: &Data) -> StopReason {
+    let finger = (k % 2) + 1;
+    match k {
+        0 | 1 => StopReason::ContactLost { finger },
+        2 | 3 => StopReason::Slipping { finger },
+        4 | 5 => StopReason::LeftSmoothRegion {
+            finger,
+            corner: data.contact.frames[k - 4].corner.unwrap_or(0),
+        },
+        6 | 7 => StopReason::ContactOffFingertip { finger },
+        8 => StopReason::FingertipsCollide,
+        9 | 10 => StopReason::Singular {
+            finger: Some(finger),
+        },
+        _ => StopReason::Diverged,
+    }
+}
+
+fn first_unhealthy(h: &[f64; N_HEALTH], data: &Data) -> Option<StopReason> {
+    h.iter()
+        .position(|v| v.is_nan() || *v <= 0.0)
+        .map(|k| reason_of(k, data))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::ShapingController;
+    use crate::math::deg_to_rad;
+    use crate::testing::{circle_between_tips, paper_model};
+
+    struct Audit {
+        t: f64,
+        v_j: f64,
+        dissipated_j: f64,
+        kinetic_j: f64,
+        work_j: f64,
+        max_residual_m: f64,
+        forces: [f64; 4],
+    }
+
+    fn audit(v: &SampleView<'_>) -> Audit {
+        let kinetic_j = v.data.kinetic_energy_j(v.model, &v.state.xdot);
+        Audit {
+            t: v.state.t_secs,
+            v_j: kinetic_j + v.data.energy.potential_j,
+            dissipated_j: v.state.dissipated_j,
+            kinetic_j,
+            work_j: v.state.actuator_work_j,
+            max_residual_m: v
+                .data
+                .contact
+                .position_residual_m
+                .iter()
+                .fold(0.0, |m, r| m.max(r.abs())),
+            forces: v.data.dynamics.multipliers_n,
+        }
+    }
+
+    fn shaping(gamma_s_deg: f64) -> Box<dyn Controller + Send> {
+        Box::new(ShapingController {
+            kv: [0.006; 2],
+            f_d_n: 4.0,
+            gamma_s_rad: deg_to_rad(gamma_s_deg),
+        })
+    }
+
+    fn tight(duration_secs: f64) -> RunOptions {
+        RunOptions {
+            duration_secs,
+            sample_interval_secs: 1e-2,
+            integrator: IntegratorSpec::Dopri5(Dopri5Options {
+                rtol: 1e-10,
+                atol: 1e-12,
+                ..Dopri5Options::default()
+            }),
+            ..RunOptions::default()
+        }
+    }
+
+    #[test]
+    fn shaping_grasp_of_a_circle_keeps_constraints_and_the_lyapunov_balance() {
+        let (shape, pose) = circle_between_tips();
+        let model = Arc::new(paper_model(shape));
+        let mut x = [0.0; 9];
+        for (k, q) in crate::testing::TABLE_II_Q_DEG.iter().enumerate() {
+            x[k] = deg_to_rad(*q);
+        }
+        x[6..9].copy_from_slice(&pose);
+        let mut sim =
+            Simulation::new(model, shaping(90.0), State::at_rest(&x), tight(5.0)).expect("start");
+        let (status, samples) = sim.run_to_end(audit);
+        assert_eq!(status, Status::Finished, "{status:?}");
+        assert_eq!(samples.len(), 501);
+        let v0 = samples[0].v_j;
+        let mut v_prev = v0;
+        for s in &samples {
+            assert!(
+                s.max_residual_m < 1e-9,
+                "t = {}: residual {}",
+                s.t,
+                s.max_residual_m
+            );
+            let balance = (s.v_j + s.dissipated_j - v0) / v0;
+            assert!(
+                balance.abs() < 1e-8,
+                "t = {}: V + ∫W − V(0) = {balance:e} V(0)",
+                s.t
+            );
+            assert!(s.v_j <= v_prev + 1e-8 * v0, "V increased at t = {}", s.t);
+            let work = (s.kinetic_j - samples[0].kinetic_j - s.work_j) / v0;
+            assert!(
+                work.abs() < 1e-8,
+                "t = {}: T − T(0) − ∫uᵀq̇ = {work:e} V(0)",
+                s.t
+            );
+            v_prev = s.v_j;
+        }
+        let last = samples.last().expect("samples");
+        // At equilibrium the contact force magnitudes equal f_d (section III-A).
+        for i in 0..2 {
+            let f_c = libm::hypot(last.forces[i], last.forces[2 + i]);
+            assert!((f_c - 4.0).abs() < 1e-6, "finger {}: f_c = {f_c}", i + 1);
+        }
+    }
+}

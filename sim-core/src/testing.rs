@@ -1,0 +1,50 @@
+//! Test fixtures shared by the stage tests: the paper's fingers (Table I) and Table II joint angles around a given object.
+
+use crate::geometry::Shape;
+use crate::initial::make_consistent;
+use crate::kinematics::tests::paper_finger_spec;
+use crate::math::{Vec2, deg_to_rad};
+use crate::model::{Model, ModelSpec, ObjectSpec, Stabilization};
+use crate::pipeline::State;
+
+/// Table II joint angles (deg): finger 1 then finger 2.
+pub const TABLE_II_Q_DEG: [f64; 6] = [146.5335, -60.5216, -70.0, 41.67, 54.0, 70.0];
+
+/// The paper's hand (Table I, bases (0,0) and (0.02,0), r = 0.01) holding `shape`.
+pub fn paper_model(shape: Shape) -> Model {
+    Model::new(ModelSpec {
+        fingers: [
+            paper_finger_spec(Vec2::ZERO),
+            paper_finger_spec(Vec2::new(0.02, 0.0)),
+        ],
+        tip_radius_m: 0.01,
+        object: ObjectSpec {
+            mass_kg: 0.08,
+            inertia_kg_m2: 6e-8,
+            shape,
+        },
+        stabilization: Stabilization::default(),
+    })
+    .expect("valid paper model")
+}
+
+/// Table II joint angles with the object at `object_pose` (x, y, θ), projected onto contact.
+pub fn consistent_state(model: &Model, object_pose: [f64; 3]) -> State {
+    let mut x = [0.0; 9];
+    for (k, q) in TABLE_II_Q_DEG.iter().enumerate() {
+        x[k] = deg_to_rad(*q);
+    }
+    x[6..9].copy_from_slice(&object_pose);
+    let mut state = State::at_rest(&x);
+    make_consistent(model, &mut state, 0.005).expect("consistent initial state");
+    state
+}
+
+/// A circle through both Table II fingertips' contact points, centred between the tips.
+pub fn circle_between_tips() -> (Shape, [f64; 3]) {
+    let t1 = Vec2::new(-0.012_057_768_499_820_36, 0.057_502_068_678_010_22);
+    let t2 = Vec2::new(0.027_537_768_556_568_68, 0.061_396_923_189_416_82);
+    let centre = (t1 + t2) * 0.5;
+    let radius_m = (t2 - t1).norm() * 0.5 - 0.01;
+    (Shape::Circle { radius_m }, [centre.x, centre.y, 0.3])
+}
