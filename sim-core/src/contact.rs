@@ -164,22 +164,21 @@ pub fn contact_stage(
         let p_oc = frame.object_to_contact_m;
 
         // Rows D_i = [n_ciᵀ J_vi, −n_ciᵀ, n_ciᵀ p̂_oci] and A_i = [t_ciᵀ J_vi + r J_ωi, −t_ciᵀ, t_ciᵀ p̂_oci].
-        let (d_row, a_row) = {
-            let mut d_row = [0.0; MAX_DOF];
-            let mut a_row = [0.0; MAX_DOF];
-            let off = model.joint_offset(i);
-            for k in 0..kin.n {
-                d_row[off + k] = n.dot(kin.jv[k]);
-                a_row[off + k] = t.dot(kin.jv[k]) + r;
-            }
-            d_row[o] = -n.x;
-            d_row[o + 1] = -n.y;
-            d_row[o + 2] = n.dot(p_oc.hat());
-            a_row[o] = -t.x;
-            a_row[o + 1] = -t.y;
-            a_row[o + 2] = t.dot(p_oc.hat());
-            (d_row, a_row)
-        };
+        let off = model.joint_offset(i);
+        let (d_rows, a_rows) = out.rows.split_at_mut(2);
+        let (d_row, a_row) = (&mut d_rows[i], &mut a_rows[i]);
+        d_row[..n_dof].fill(0.0);
+        a_row[..n_dof].fill(0.0);
+        for k in 0..kin.n {
+            d_row[off + k] = n.dot(kin.jv[k]);
+            a_row[off + k] = t.dot(kin.jv[k]) + r;
+        }
+        d_row[o] = -n.x;
+        d_row[o + 1] = -n.y;
+        d_row[o + 2] = n.dot(p_oc.hat());
+        a_row[o] = -t.x;
+        a_row[o + 1] = -t.y;
+        a_row[o + 2] = t.dot(p_oc.hat());
 
         // Velocity of the fingertip centre relative to the object-fixed frame; its component
         // along the boundary's counter-clockwise tangent (−t_ci) moves the closest point.
@@ -199,18 +198,12 @@ pub fn contact_stage(
         let bias_t =
             -omega_c * n.dot(v) + t.dot(kin.tip_bias_acceleration) + theta_dot_sq * t.dot(p_oc);
 
-        let mut w_n = 0.0;
-        let mut w_t = 0.0;
-        for k in 0..n_dof {
-            w_n += d_row[k] * xdot[k];
-            w_t += a_row[k] * xdot[k];
-        }
-        out.rows[i] = d_row;
-        out.rows[2 + i] = a_row;
         out.bias[i] = bias_n;
         out.bias[2 + i] = bias_t;
-        out.velocity_residual_m_per_s[i] = w_n;
-        out.velocity_residual_m_per_s[2 + i] = w_t;
+        // Aᵀẋ: the normal and tangential components of the relative velocity of the material
+        // points, v_rel = w + r ω_t t_ci.
+        out.velocity_residual_m_per_s[i] = n.dot(v);
+        out.velocity_residual_m_per_s[2 + i] = t.dot(v) + r * kin.omega_rad_per_s;
         out.position_residual_m[i] = r - frame.center_distance_m;
         out.position_residual_m[2 + i] =
             -(arc_difference(frame.arc_length_m, anchors.arc_length_m[i], perimeter_m)

@@ -2,7 +2,7 @@
 
 use crate::contact::ContactData;
 use crate::kinematics::FingerKinematics;
-use crate::linalg::{cholesky_in_place, cholesky_solve};
+use crate::linalg::{cholesky_in_place, cholesky_solve, with_joint_count};
 use crate::model::{MAX_DOF, MAX_LINKS, Model, N_CONSTRAINTS};
 
 /// The constraint matrix `Aᵀ M_s⁻¹ A` is numerically singular below this relative pivot.
@@ -47,22 +47,150 @@ pub enum DynamicsError {
     },
 }
 
-/// Applies `M_s⁻¹` to `v` in place (block by block).
-fn apply_inverse_mass(
-    model: &Model,
-    chol: &[[[f64; MAX_LINKS]; MAX_LINKS]; 2],
-    v: &mut [f64; MAX_DOF],
-) {
-    for (i, l) in chol.iter().enumerate() {
-        let off = model.joint_offset(i);
-        let n = model.fingers()[i].n_joints();
-        cholesky_solve(l, n, &mut v[off..off + n]);
+/// The constraint Jacobian premultiplied by `M_s⁻¹`, exploiting the block structure: row `c`
+/// of `Aᵀ` touches only its own finger's joints (`c % 2`) and the object.
+struct InverseMassColumns {
+    /// `M_i⁻¹ (u_i − C_i q̇_i)` per finger.
+    free: [[f64; MAX_LINKS]; 2],
+    /// `M_i⁻¹` times the finger part of constraint column `c` (finger `c % 2`).
+    finger: [[f64; MAX_LINKS]; N_CONSTRAINTS],
+    /// `M_o⁻¹` times the object part of constraint column `c`.
+    object: [[f64; 3]; N_CONSTRAINTS],
+}
+
+impl InverseMassColumns {
+    fn new(
+        model: &Model,
+        fingers: &[FingerKinematics; 2],
+        contact: &ContactData,
+        torques: &[[f64; MAX_LINKS]; 2],
+    ) -> Result<Self, DynamicsError> {
+        let mut out = Self {
+            free: [[0.0; MAX_LINKS]; 2],
+            finger: [[0.0; MAX_LINKS]; N_CONSTRAINTS],
+            object: [[0.0; 3]; N_CONSTRAINTS],
+        };
+        for (i, kin) in fingers.iter().enumerate() {
+            let rows = [
+                &contact.rows[i][model.joint_offset(i)..],
+                &contact.rows[2 + i][model.joint_offset(i)..],
+            ];
+            let mut cols = [out.finger[i], out.finger[2 + i]];
+            let solved = with_joint_count!(
+                kin.n,
+                finger_block(kin, &torques[i], rows, &mut out.free[i], &mut cols)
+            );
+            if !solved {
+                return Err(DynamicsError::MassMatrix { finger: i });
+            }
+            out.finger[i] = cols[0];
+            out.finger[2 + i] = cols[1];
+        }
+        let o = model.object_offset();
+        let object = model.object();
+        let inverse_mass = [
+            1.0 / object.mass_kg,
+            1.0 / object.mass_kg,
+            1.0 / object.inertia_kg_m2,
+        ];
+        for c in 0..N_CONSTRAINTS {
+            for k in 0..3 {
+                out.object[c][k] = contact.rows[c][o + k] * inverse_mass[k];
+            }
+        }
+        Ok(out)
     }
-    let o = model.object_offset();
-    let object = model.object();
-    v[o] /= object.mass_kg;
-    v[o + 1] /= object.mass_kg;
-    v[o + 2] /= object.inertia_kg_m2;
+
+    /// `Aᵀ M_s⁻¹ A` and the constraint-space image of the free accelerations `Aᵀ M_s⁻¹ (U − h)`.
+    fn schur(
+        &self,
+        model: &Model,
+        contact: &ContactData,
+    ) -> ([[f64; N_CONSTRAINTS]; N_CONSTRAINTS], [f64; N_CONSTRAINTS]) {
+        let o = model.object_offset();
+        let mut k = [[0.0; N_CONSTRAINTS]; N_CONSTRAINTS];
+        let mut image = [0.0; N_CONSTRAINTS];
+        for a in 0..N_CONSTRAINTS {
+            let finger = a % 2;
+            let off = model.joint_offset(finger);
+            let n = model.fingers()[finger].n_joints();
+            let row = &contact.rows[a];
+            image[a] = (0..n).map(|j| row[off + j] * self.free[finger][j]).sum();
+            for b in 0..=a {
+                let mut s = (0..3).map(|j| row[o + j] * self.object[b][j]).sum::<f64>();
+                if b % 2 == finger {
+                    s += (0..n)
+                        .map(|j| row[off + j] * self.finger[b][j])
+                        .sum::<f64>();
+                }
+                k[a][b] = s;
+                k[b][a] = s;
+            }
+        }
+        (k, image)
+    }
+
+    /// `ẋ`-space image of constraint forces: `M_s⁻¹ (U − h) − M_s⁻¹ A λ` into `xddot`.
+    fn accelerations(&self, model: &Model, lambda: &[f64; N_CONSTRAINTS], xddot: &mut [f64]) {
+        for i in 0..2 {
+            let off = model.joint_offset(i);
+            for j in 0..model.fingers()[i].n_joints() {
+                xddot[off + j] = self.free[i][j]
+                    - self.finger[i][j] * lambda[i]
+                    - self.finger[2 + i][j] * lambda[2 + i];
+            }
+        }
+        let o = model.object_offset();
+        for k in 0..3 {
+            xddot[o + k] = -(0..N_CONSTRAINTS)
+                .map(|c| self.object[c][k] * lambda[c])
+                .sum::<f64>();
+        }
+    }
+}
+
+/// One finger's block of `M_s⁻¹`: `M_i⁻¹ (u_i − C_i q̇_i)` into `free` and `M_i⁻¹` times the
+/// finger part of its two constraint columns (`rows`, starting at the finger's first joint)
+/// into `cols`. `false` when `M_i` is not positive definite.
+#[inline]
+fn finger_block<const N: usize>(
+    kin: &FingerKinematics,
+    torques: &[f64; MAX_LINKS],
+    rows: [&[f64]; 2],
+    free: &mut [f64; MAX_LINKS],
+    cols: &mut [[f64; MAX_LINKS]; 2],
+) -> bool {
+    let mut chol = kin.mass;
+    if cholesky_in_place(&mut chol, N).is_none() {
+        return false;
+    }
+    for k in 0..N {
+        free[k] = torques[k] - kin.coriolis[k];
+    }
+    cholesky_solve(&chol, N, &mut free[..N]);
+    for (col, row) in cols.iter_mut().zip(rows) {
+        col[..N].copy_from_slice(&row[..N]);
+        cholesky_solve(&chol, N, &mut col[..N]);
+    }
+    true
+}
+
+/// Factors `Aᵀ M_s⁻¹ A` and solves it for `rhs` in place; returns the relative pivot.
+fn solve_schur(
+    mut k: [[f64; N_CONSTRAINTS]; N_CONSTRAINTS],
+    rhs: &mut [f64; N_CONSTRAINTS],
+) -> Result<f64, DynamicsError> {
+    let pivot =
+        cholesky_in_place(&mut k, N_CONSTRAINTS).ok_or(DynamicsError::SingularConstraints {
+            relative_pivot: 0.0,
+        })?;
+    if pivot < SINGULAR_RELATIVE_PIVOT {
+        return Err(DynamicsError::SingularConstraints {
+            relative_pivot: pivot,
+        });
+    }
+    cholesky_solve(&k, N_CONSTRAINTS, rhs);
+    Ok(pivot)
 }
 
 /// Stage 4: accelerations and contact forces from the joint torques `u` (N·m).
@@ -76,68 +204,19 @@ pub fn dynamics_stage(
     torques: &[[f64; MAX_LINKS]; 2],
     out: &mut DynamicsData,
 ) -> Result<(), DynamicsError> {
-    let n_dof = model.n_dof();
-    let mut chol = [[[0.0; MAX_LINKS]; MAX_LINKS]; 2];
-    // M_s⁻¹ (U − C ẋ): the unconstrained accelerations.
-    let mut free = [0.0; MAX_DOF];
-    for (i, kin) in fingers.iter().enumerate() {
-        chol[i] = kin.mass;
-        if cholesky_in_place(&mut chol[i], kin.n).is_none() {
-            return Err(DynamicsError::MassMatrix { finger: i });
-        }
-        let off = model.joint_offset(i);
-        for k in 0..kin.n {
-            free[off + k] = torques[i][k] - kin.coriolis[k];
-        }
-    }
-    apply_inverse_mass(model, &chol, &mut free);
-
-    // M_s⁻¹ A, one column per constraint.
-    let mut inv_mass_a = contact.rows;
-    for col in &mut inv_mass_a {
-        apply_inverse_mass(model, &chol, col);
-    }
+    let columns = InverseMassColumns::new(model, fingers, contact, torques)?;
+    let (k, image) = columns.schur(model, contact);
     let omega = model.stabilization().omega_rad_per_s;
-    let mut k = [[0.0; N_CONSTRAINTS]; N_CONSTRAINTS];
     let mut rhs = [0.0; N_CONSTRAINTS];
     for a in 0..N_CONSTRAINTS {
-        let row = &contact.rows[a];
-        for b in 0..=a {
-            let mut s = 0.0;
-            for j in 0..n_dof {
-                s += row[j] * inv_mass_a[b][j];
-            }
-            k[a][b] = s;
-            k[b][a] = s;
-        }
-        let mut s = 0.0;
-        for j in 0..n_dof {
-            s += row[j] * free[j];
-        }
-        rhs[a] = s
+        rhs[a] = image[a]
             + contact.bias[a]
             + 2.0 * omega * contact.velocity_residual_m_per_s[a]
             + omega * omega * contact.position_residual_m[a];
     }
-    let pivot =
-        cholesky_in_place(&mut k, N_CONSTRAINTS).ok_or(DynamicsError::SingularConstraints {
-            relative_pivot: 0.0,
-        })?;
-    if pivot < SINGULAR_RELATIVE_PIVOT {
-        return Err(DynamicsError::SingularConstraints {
-            relative_pivot: pivot,
-        });
-    }
-    cholesky_solve(&k, N_CONSTRAINTS, &mut rhs);
+    out.constraint_pivot = solve_schur(k, &mut rhs)?;
     out.multipliers_n = rhs;
-    out.constraint_pivot = pivot;
-    for j in 0..n_dof {
-        let mut acc = free[j];
-        for (c, col) in inv_mass_a.iter().enumerate() {
-            acc -= col[j] * rhs[c];
-        }
-        out.xddot[j] = acc;
-    }
+    columns.accelerations(model, &rhs, &mut out.xddot);
     Ok(())
 }
 
@@ -152,42 +231,17 @@ pub fn project_velocity(
     contact: &ContactData,
     xdot: &mut [f64],
 ) -> Result<(), DynamicsError> {
-    let n_dof = model.n_dof();
-    let mut chol = [[[0.0; MAX_LINKS]; MAX_LINKS]; 2];
-    for (i, kin) in fingers.iter().enumerate() {
-        chol[i] = kin.mass;
-        if cholesky_in_place(&mut chol[i], kin.n).is_none() {
-            return Err(DynamicsError::MassMatrix { finger: i });
-        }
-    }
-    let mut inv_mass_a = contact.rows;
-    for col in &mut inv_mass_a {
-        apply_inverse_mass(model, &chol, col);
-    }
-    let mut k = [[0.0; N_CONSTRAINTS]; N_CONSTRAINTS];
-    let mut w = [0.0; N_CONSTRAINTS];
-    for a in 0..N_CONSTRAINTS {
-        for b in 0..N_CONSTRAINTS {
-            k[a][b] = (0..n_dof)
-                .map(|j| contact.rows[a][j] * inv_mass_a[b][j])
-                .sum();
-        }
-        w[a] = (0..n_dof).map(|j| contact.rows[a][j] * xdot[j]).sum();
-    }
-    let pivot =
-        cholesky_in_place(&mut k, N_CONSTRAINTS).ok_or(DynamicsError::SingularConstraints {
-            relative_pivot: 0.0,
-        })?;
-    if pivot < SINGULAR_RELATIVE_PIVOT {
-        return Err(DynamicsError::SingularConstraints {
-            relative_pivot: pivot,
-        });
-    }
-    cholesky_solve(&k, N_CONSTRAINTS, &mut w);
-    for (j, v) in xdot.iter_mut().enumerate().take(n_dof) {
-        for (c, col) in inv_mass_a.iter().enumerate() {
-            *v -= col[j] * w[c];
-        }
+    let no_torque = [[0.0; MAX_LINKS]; 2];
+    let mut columns = InverseMassColumns::new(model, fingers, contact, &no_torque)?;
+    let (k, _) = columns.schur(model, contact);
+    let mut w = contact.velocity_residual_m_per_s;
+    solve_schur(k, &mut w)?;
+    // With no free acceleration, `accelerations` gives −M_s⁻¹ A w: the correction.
+    columns.free = [[0.0; MAX_LINKS]; 2];
+    let mut correction = [0.0; MAX_DOF];
+    columns.accelerations(model, &w, &mut correction);
+    for (v, c) in xdot.iter_mut().zip(correction.iter()).take(model.n_dof()) {
+        *v += c;
     }
     Ok(())
 }

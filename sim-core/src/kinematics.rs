@@ -74,8 +74,20 @@ impl FingerKinematics {
 /// `∂P_n/∂q_k = (P_n − P_{k−1})^⊥` gives `J_v`; `M_kl = Σ_{j ≥ max(k,l)} m_j (G_j − P_{k−1})·(G_j −
 /// P_{l−1}) + I_j`; `C q̇` is recursive Newton–Euler with `q̈ = 0`.
 pub fn finger_kinematics(finger: &Finger, q: &[f64], qdot: &[f64], out: &mut FingerKinematics) {
-    let links = finger.links();
-    let n = links.len();
+    crate::linalg::with_joint_count!(finger.n_joints(), chain_kinematics(finger, q, qdot, out));
+}
+
+/// [`finger_kinematics`] for a chain of exactly `N` joints.
+#[inline]
+fn chain_kinematics<const N: usize>(
+    finger: &Finger,
+    q: &[f64],
+    qdot: &[f64],
+    out: &mut FingerKinematics,
+) {
+    let links = &finger.links()[..N];
+    let (q, qdot) = (&q[..N], &qdot[..N]);
+    let n = N;
     out.n = n;
     let mut angle = 0.0;
     let mut omega = 0.0;
@@ -299,5 +311,72 @@ pub(crate) mod tests {
         let bent = kin(&f, &Q, &[0.0; 3]).manipulability();
         assert!(straight < 1e-9, "{straight}");
         assert!(bent > 1e-4, "{bent}");
+    }
+}
+
+#[cfg(test)]
+mod energy_tests {
+    //! A free finger (no object, no torque) is a conservative system: its kinetic energy is
+    //! constant, which only holds when `M` and `C q̇` agree.
+    use super::tests::paper_finger_spec;
+    use super::*;
+    use crate::integrate::{Dopri5, Dopri5Options, OdeSystem, Stepper};
+    use crate::linalg::{cholesky_in_place, cholesky_solve};
+
+    struct FreeFinger {
+        finger: Finger,
+        kin: FingerKinematics,
+    }
+
+    impl OdeSystem for FreeFinger {
+        type Error = ();
+        fn dim(&self) -> usize {
+            6
+        }
+        fn rhs(&mut self, _t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), ()> {
+            finger_kinematics(&self.finger, &y[..3], &y[3..], &mut self.kin);
+            let mut l = self.kin.mass;
+            cholesky_in_place(&mut l, 3).ok_or(())?;
+            let mut acc = [
+                -self.kin.coriolis[0],
+                -self.kin.coriolis[1],
+                -self.kin.coriolis[2],
+            ];
+            cholesky_solve(&l, 3, &mut acc);
+            dydt[..3].copy_from_slice(&y[3..]);
+            dydt[3..].copy_from_slice(&acc);
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_free_finger_conserves_kinetic_energy() {
+        let finger = crate::model::tests::finger_from_spec(&paper_finger_spec(Vec2::ZERO));
+        let mut sys = FreeFinger {
+            finger,
+            kin: FingerKinematics::default(),
+        };
+        let y0 = [0.4, 0.9, -0.6, 3.0, -5.0, 8.0];
+        let opts = Dopri5Options {
+            rtol: 1e-10,
+            atol: 1e-12,
+            ..Dopri5Options::default()
+        };
+        let mut integ = Dopri5::new(opts, 0.0, &y0).expect("options");
+        let energy = |sys: &mut FreeFinger, y: &[f64]| {
+            finger_kinematics(&sys.finger, &y[..3], &y[3..], &mut sys.kin);
+            sys.kin.kinetic_energy_j(&y[3..])
+        };
+        let e0 = energy(&mut sys, &y0);
+        let mut worst = 0.0_f64;
+        while integ.t_secs() < 1.0 {
+            integ.step(&mut sys, 1.0).expect("step");
+            let y = integ.y().to_vec();
+            worst = worst.max((energy(&mut sys, &y) - e0).abs() / e0);
+        }
+        assert!(worst < 1e-9, "relative kinetic energy drift {worst:e}");
+        // The motion is not trivial: the joints turned by more than a radian in all.
+        let turned: f64 = (0..3).map(|j| (integ.y()[j] - y0[j]).abs()).sum();
+        assert!(turned > 1.0, "joints turned by {turned} rad");
     }
 }

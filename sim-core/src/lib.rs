@@ -15,12 +15,14 @@ pub mod contact;
 pub mod control;
 pub mod dynamics;
 pub mod geometry;
+pub mod hash;
 pub mod initial;
 pub mod integrate;
 pub mod kinematics;
 pub mod linalg;
 pub mod math;
 pub mod model;
+pub mod paper;
 pub mod pipeline;
 pub mod simulation;
 #[cfg(test)]

@@ -3,6 +3,7 @@
 /// Cholesky factorisation `A = L Lᵀ` in place of the lower triangle of `a` (the first `n`
 /// rows and columns). Returns the smallest pivot `L_kk²` relative to the largest diagonal entry
 /// of `A`, or `None` when a pivot is not positive (the matrix is not positive definite).
+#[inline]
 pub fn cholesky_in_place<const N: usize>(a: &mut [[f64; N]; N], n: usize) -> Option<f64> {
     let mut max_diag = 0.0_f64;
     for (k, row) in a.iter().enumerate().take(n) {
@@ -36,6 +37,7 @@ pub fn cholesky_in_place<const N: usize>(a: &mut [[f64; N]; N], n: usize) -> Opt
 }
 
 /// Solves `L Lᵀ x = b` in place of `b`, with `l` from [`cholesky_in_place`].
+#[inline]
 pub fn cholesky_solve<const N: usize>(l: &[[f64; N]; N], n: usize, b: &mut [f64]) {
     for i in 0..n {
         let mut s = b[i];
@@ -80,3 +82,20 @@ mod tests {
         assert!(cholesky_in_place(&mut a, 2).is_none());
     }
 }
+
+/// Calls `$f::<N>(args…)` with the const generic `N` equal to the runtime joint count `$n`
+/// (1 ..= [`crate::model::MAX_LINKS`]), so that loops over a finger's joints have constant
+/// bounds and unroll.
+macro_rules! with_joint_count {
+    ($n:expr, $f:ident ( $($arg:expr),* $(,)? )) => {
+        match $n {
+            1 => $f::<1>($($arg),*),
+            2 => $f::<2>($($arg),*),
+            3 => $f::<3>($($arg),*),
+            4 => $f::<4>($($arg),*),
+            5 => $f::<5>($($arg),*),
+            _ => $f::<{ crate::model::MAX_LINKS }>($($arg),*),
+        }
+    };
+}
+pub(crate) use with_joint_count;

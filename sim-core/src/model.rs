@@ -97,6 +97,9 @@ pub enum ModelError {
         /// The count given.
         got: usize,
     },
+    /// The object's shape was refused.
+    #[error("object.shape.{0}")]
+    Shape(#[from] crate::geometry::ShapeError),
 }
 
 /// A validated link with its centre-of-mass position resolved.

@@ -1,6 +1,6 @@
 //! Test fixtures shared by the stage tests: the paper's fingers (Table I) and Table II joint angles around a given object.
 
-use crate::geometry::Shape;
+use crate::geometry::{Circle, Shape};
 use crate::initial::make_consistent;
 use crate::kinematics::tests::paper_finger_spec;
 use crate::math::{Vec2, deg_to_rad};
@@ -46,5 +46,8 @@ pub fn circle_between_tips() -> (Shape, [f64; 3]) {
     let t2 = Vec2::new(0.027_537_768_556_568_68, 0.061_396_923_189_416_82);
     let centre = (t1 + t2) * 0.5;
     let radius_m = (t2 - t1).norm() * 0.5 - 0.01;
-    (Shape::Circle { radius_m }, [centre.x, centre.y, 0.3])
+    (
+        Circle::new(radius_m).expect("radius > 0").into(),
+        [centre.x, centre.y, 0.3],
+    )
 }

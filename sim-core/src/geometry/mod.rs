@@ -66,5 +66,145 @@ pub trait ConvexShape: core::fmt::Debug + Send + Sync {
     fn bounding_radius_m(&self) -> f64;
 }
 
-mod tmp_circle;
-pub use tmp_circle::Shape;
+mod circle;
+mod ellipse;
+mod error;
+mod half_disk;
+mod piecewise;
+mod polygon;
+mod spline;
+mod superellipse;
+mod support;
+#[cfg(test)]
+mod tests_common;
+
+pub use circle::Circle;
+pub use ellipse::Ellipse;
+pub use error::ShapeError;
+pub use half_disk::HalfDisk;
+pub use polygon::RoundedPolygon;
+pub use spline::SmoothCurve;
+pub use superellipse::{MAX_EXPONENT, Superellipse};
+
+/// Any of the shapes, dispatching [`ConvexShape`] by `match` (no allocation, no vtable).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    /// A circle.
+    Circle(Circle),
+    /// An ellipse.
+    Ellipse(Ellipse),
+    /// A half disk with optional corner fillets.
+    HalfDisk(HalfDisk),
+    /// A convex polygon with optional fillets.
+    RoundedPolygon(RoundedPolygon),
+    /// A superellipse.
+    Superellipse(Superellipse),
+    /// A periodic cubic spline through points.
+    SmoothCurve(SmoothCurve),
+}
+
+/// Expands `$body` once per variant with `$s` bound to the inner shape.
+macro_rules! dispatch {
+    ($self:expr, $s:ident => $body:expr) => {
+        match $self {
+            Shape::Circle($s) => $body,
+            Shape::Ellipse($s) => $body,
+            Shape::HalfDisk($s) => $body,
+            Shape::RoundedPolygon($s) => $body,
+            Shape::Superellipse($s) => $body,
+            Shape::SmoothCurve($s) => $body,
+        }
+    };
+}
+
+impl ConvexShape for Shape {
+    fn period(&self) -> f64 {
+        dispatch!(self, s => s.period())
+    }
+
+    fn eval(&self, param: f64) -> BoundaryPoint {
+        dispatch!(self, s => s.eval(param))
+    }
+
+    fn arc_length(&self, param: f64) -> f64 {
+        dispatch!(self, s => s.arc_length(param))
+    }
+
+    fn perimeter_m(&self) -> f64 {
+        dispatch!(self, s => s.perimeter_m())
+    }
+
+    fn closest_point(&self, query: Vec2, hint: Option<f64>) -> ClosestPoint {
+        dispatch!(self, s => s.closest_point(query, hint))
+    }
+
+    fn bounding_radius_m(&self) -> f64 {
+        dispatch!(self, s => s.bounding_radius_m())
+    }
+}
+
+macro_rules! impl_from {
+    ($($t:ident),*) => {
+        $(impl From<$t> for Shape {
+            fn from(s: $t) -> Self {
+                Shape::$t(s)
+            }
+        })*
+    };
+}
+
+impl_from!(
+    Circle,
+    Ellipse,
+    HalfDisk,
+    RoundedPolygon,
+    Superellipse,
+    SmoothCurve
+);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shape_dispatches_to_the_inner_shape() {
+        let inner = HalfDisk::new(0.05, 0.004).unwrap();
+        let shape = Shape::from(inner.clone());
+        let q = Vec2::new(-0.03, 0.07);
+        assert_eq!(shape.closest_point(q, None), inner.closest_point(q, None));
+        assert_eq!(shape.eval(0.123), inner.eval(0.123));
+        assert_eq!(shape.period(), inner.period());
+        assert_eq!(shape.perimeter_m(), inner.perimeter_m());
+        assert_eq!(shape.arc_length(0.1), inner.arc_length(0.1));
+        assert_eq!(shape.bounding_radius_m(), inner.bounding_radius_m());
+        let all: [Shape; 6] = [
+            Circle::new(0.05).unwrap().into(),
+            Ellipse::new(0.05, 0.03).unwrap().into(),
+            inner.into(),
+            RoundedPolygon::new(
+                &[
+                    Vec2::new(0.0, 0.0),
+                    Vec2::new(0.1, 0.0),
+                    Vec2::new(0.0, 0.1),
+                ],
+                &[0.0; 3],
+            )
+            .unwrap()
+            .into(),
+            Superellipse::new(0.05, 0.03, 4.0).unwrap().into(),
+            SmoothCurve::new(&[
+                Vec2::new(0.05, 0.0),
+                Vec2::new(0.0, 0.05),
+                Vec2::new(-0.05, 0.0),
+                Vec2::new(-0.01, -0.04),
+                Vec2::new(0.03, -0.03),
+            ])
+            .unwrap()
+            .into(),
+        ];
+        for s in &all {
+            assert!(s.perimeter_m() > 0.0);
+            assert!((s.arc_length(s.period()) - s.perimeter_m()).abs() <= 1e-12 * s.perimeter_m());
+        }
+    }
+}

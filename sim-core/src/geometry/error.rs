@@ -1,0 +1,140 @@
+//! Construction errors of the shapes; every variant names the offending field (or point) and says why it was rejected.
+
+/// Why a shape constructor rejected its input. Each message names the field and the reason.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum ShapeError {
+    /// A length that must be strictly positive is zero or negative.
+    #[error("{field}: must be > 0, got {value}")]
+    NotPositive {
+        /// The offending field.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A value that must be zero or positive is negative.
+    #[error("{field}: must be >= 0, got {value}")]
+    Negative {
+        /// The offending field.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A scalar input is NaN or infinite.
+    #[error("{field}: must be finite, got {value}")]
+    NotFinite {
+        /// The offending field.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A scalar input exceeds the largest value the geometry allows.
+    #[error("{field}: must be < {max}, got {value}")]
+    TooLarge {
+        /// The offending field.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The (exclusive) upper bound, in the field's unit.
+        max: f64,
+    },
+    /// A point of a point list has a NaN or infinite coordinate.
+    #[error("{field}[{index}]: coordinates must be finite")]
+    NotFinitePoint {
+        /// The offending list.
+        field: &'static str,
+        /// Index of the offending point.
+        index: usize,
+    },
+    /// A point list is too short.
+    #[error("{field}: needs at least {needed} points, got {got}")]
+    TooFewPoints {
+        /// The offending list.
+        field: &'static str,
+        /// The minimum number of points.
+        needed: usize,
+        /// The number given.
+        got: usize,
+    },
+    /// Two lists that must have one entry per vertex differ in length.
+    #[error("{field}: needs one entry per vertex ({expected}), got {got}")]
+    LengthMismatch {
+        /// The offending list.
+        field: &'static str,
+        /// The expected length.
+        expected: usize,
+        /// The length given.
+        got: usize,
+    },
+    /// A point coincides with the next one (the last point's next one is the first).
+    #[error("{field}[{index}]: repeats the next point (consecutive points must differ)")]
+    RepeatedPoint {
+        /// The offending list.
+        field: &'static str,
+        /// Index of the first of the two coinciding points.
+        index: usize,
+    },
+    /// The points are given clockwise (negative signed area).
+    #[error(
+        "{field}: points are in clockwise order (signed area < 0); give them counter-clockwise"
+    )]
+    Clockwise {
+        /// The offending list.
+        field: &'static str,
+    },
+    /// A polygon vertex is not a strict left turn (reflex or collinear).
+    #[error("{field}[{vertex}]: the polygon is not strictly convex at this vertex (no left turn)")]
+    NonConvex {
+        /// The offending list.
+        field: &'static str,
+        /// Index of the offending vertex.
+        vertex: usize,
+    },
+    /// The interpolating spline's curvature becomes negative (or its tangent vanishes) in a span.
+    #[error(
+        "{field}: the spline's curvature becomes negative in span {span} (from point {span} to the next); the curve is not convex"
+    )]
+    NegativeCurvature {
+        /// The offending list.
+        field: &'static str,
+        /// Index of the span (it starts at the point with this index).
+        span: usize,
+    },
+    /// The boundary turns by more than one full turn: it winds around more than once.
+    #[error(
+        "{field}: the boundary turns by {turning_rad} rad instead of 2π; it is self-intersecting"
+    )]
+    SelfIntersecting {
+        /// The offending list.
+        field: &'static str,
+        /// The total turning of the tangent (rad).
+        turning_rad: f64,
+    },
+    /// A fillet radius is negative or not finite.
+    #[error("{field}[{vertex}]: must be finite and >= 0, got {value}")]
+    InvalidFillet {
+        /// The offending list.
+        field: &'static str,
+        /// Index of the vertex.
+        vertex: usize,
+        /// The value given.
+        value: f64,
+    },
+    /// A fillet does not fit on the edges adjacent to its vertex.
+    #[error(
+        "fillet_radii_m[{vertex}]: {fillet_radius_m} m does not fit on the adjacent edges, must be < {max_m} m"
+    )]
+    FilletTooLarge {
+        /// Index of the vertex.
+        vertex: usize,
+        /// The fillet radius given (m).
+        fillet_radius_m: f64,
+        /// The largest fillet radius that fits, given the neighbouring fillets (m, exclusive).
+        max_m: f64,
+    },
+    /// The superellipse exponent is below 2 (the curve would not be smooth and convex).
+    #[error("exponent: must be >= 2, got {got}")]
+    ExponentTooSmall {
+        /// The exponent given.
+        got: f64,
+    },
+}

@@ -1,0 +1,73 @@
+//! A 64-bit FNV-1a hash over the bit patterns of `f64` values, to compare trajectories across targets (native, wasm) bit for bit.
+
+/// Incremental FNV-1a (64-bit) over `f64` bit patterns.
+///
+/// ```
+/// use sim_core::hash::TrajectoryHash;
+/// let mut a = TrajectoryHash::new();
+/// a.add_all(&[1.0, 2.0]);
+/// let mut b = TrajectoryHash::new();
+/// b.add(1.0);
+/// b.add(2.0);
+/// assert_eq!(a.finish(), b.finish());
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TrajectoryHash(u64);
+
+const OFFSET_BASIS: u64 = 0xcbf2_9ce4_8422_2325;
+const PRIME: u64 = 0x0000_0100_0000_01b3;
+
+impl Default for TrajectoryHash {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl TrajectoryHash {
+    /// The empty hash.
+    pub fn new() -> Self {
+        Self(OFFSET_BASIS)
+    }
+
+    /// Adds one value (its IEEE-754 bits, little-endian bytes).
+    pub fn add(&mut self, value: f64) {
+        for byte in value.to_bits().to_le_bytes() {
+            self.0 ^= u64::from(byte);
+            self.0 = self.0.wrapping_mul(PRIME);
+        }
+    }
+
+    /// Adds every value of a slice in order.
+    pub fn add_all(&mut self, values: &[f64]) {
+        for v in values {
+            self.add(*v);
+        }
+    }
+
+    /// The hash so far.
+    pub fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matches_the_reference_fnv1a_and_sees_single_bits() {
+        // FNV-1a 64 of the 8 zero bytes of 0.0_f64.
+        let mut h = TrajectoryHash::new();
+        h.add(0.0);
+        let mut reference = OFFSET_BASIS;
+        for _ in 0..8 {
+            reference = reference.wrapping_mul(PRIME);
+        }
+        assert_eq!(h.finish(), reference);
+        let mut a = TrajectoryHash::new();
+        a.add(1.0);
+        let mut b = TrajectoryHash::new();
+        b.add(f64::from_bits(1.0_f64.to_bits() + 1));
+        assert_ne!(a.finish(), b.finish());
+    }
+}
