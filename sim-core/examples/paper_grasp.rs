@@ -1,4 +1,9 @@
 //! Runs the paper's grasp (Table I–II, half-disk object) with the shaping controller for each γs of Figs. 3, 6 and 7 and prints the final state.
+#![expect(
+    clippy::disallowed_methods,
+    clippy::disallowed_macros,
+    reason = "an example times and prints at the edge of the library"
+)]
 
 use std::sync::Arc;
 
@@ -45,8 +50,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "γs = {gamma_s_deg:>5}°: {} at t = {:.3} s; f_c = [{:.6}, {:.6}] N; φ0 = {:.4}°; φ2 − φ1 = {:.4}°; object ({:.6}, {:.6}, {:.4}°); start shift ({:.2e}, {:.2e}) m, {:.2e} rad",
             status.key(),
             s.t_secs,
-            f[0].hypot(f[2]),
-            f[1].hypot(f[3]),
+            libm::hypot(f[0], f[2]),
+            libm::hypot(f[1], f[3]),
             rad_to_deg(phi0),
             rad_to_deg(wrap_angle(phi_diff)),
             s.x[6],

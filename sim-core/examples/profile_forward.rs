@@ -1,4 +1,9 @@
 //! Calls the forward pipeline in a loop (for profilers) and prints evaluations per second.
+#![expect(
+    clippy::disallowed_methods,
+    clippy::disallowed_macros,
+    reason = "an example times and prints at the edge of the library"
+)]
 
 use sim_core::control::ShapingController;
 use sim_core::initial::make_consistent;

@@ -55,6 +55,23 @@ pub fn cholesky_solve<const N: usize>(l: &[[f64; N]; N], n: usize, b: &mut [f64]
     }
 }
 
+/// Calls `$f::<N>(args…)` with the const generic `N` equal to the runtime joint count `$n`
+/// (1 ..= [`crate::model::MAX_LINKS`]), so that loops over a finger's joints have constant
+/// bounds and unroll.
+macro_rules! with_joint_count {
+    ($n:expr, $f:ident ( $($arg:expr),* $(,)? )) => {
+        match $n {
+            1 => $f::<1>($($arg),*),
+            2 => $f::<2>($($arg),*),
+            3 => $f::<3>($($arg),*),
+            4 => $f::<4>($($arg),*),
+            5 => $f::<5>($($arg),*),
+            _ => $f::<{ crate::model::MAX_LINKS }>($($arg),*),
+        }
+    };
+}
+pub(crate) use with_joint_count;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -82,20 +99,3 @@ mod tests {
         assert!(cholesky_in_place(&mut a, 2).is_none());
     }
 }
-
-/// Calls `$f::<N>(args…)` with the const generic `N` equal to the runtime joint count `$n`
-/// (1 ..= [`crate::model::MAX_LINKS`]), so that loops over a finger's joints have constant
-/// bounds and unroll.
-macro_rules! with_joint_count {
-    ($n:expr, $f:ident ( $($arg:expr),* $(,)? )) => {
-        match $n {
-            1 => $f::<1>($($arg),*),
-            2 => $f::<2>($($arg),*),
-            3 => $f::<3>($($arg),*),
-            4 => $f::<4>($($arg),*),
-            5 => $f::<5>($($arg),*),
-            _ => $f::<{ crate::model::MAX_LINKS }>($($arg),*),
-        }
-    };
-}
-pub(crate) use with_joint_count;

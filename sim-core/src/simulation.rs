@@ -786,11 +786,11 @@ mod tests {
 
     fn paper_run(
         controller: Box<dyn Controller + Send>,
-        initial: State,
+        initial: &State,
         options: RunOptions,
     ) -> (Simulation, Status, Vec<Audit>) {
         let model = Arc::new(crate::paper::model().expect("paper model"));
-        let mut sim = Simulation::new(model, controller, initial, options).expect("start");
+        let mut sim = Simulation::new(model, controller, *initial, options).expect("start");
         let (status, samples) = sim.run_to_end(audit);
         (sim, status, samples)
     }
@@ -798,7 +798,7 @@ mod tests {
     #[test]
     fn paper_grasp_keeps_constraints_below_a_nanometre_and_the_lyapunov_balance() {
         let (_, status, samples) =
-            paper_run(shaping(90.0), crate::paper::table_ii_state(), tight(5.0));
+            paper_run(shaping(90.0), &crate::paper::table_ii_state(), tight(5.0));
         assert_eq!(status, Status::Finished);
         let v0 = samples[0].v_j;
         let mut v_prev = v0;
@@ -899,7 +899,7 @@ mod tests {
         });
         let (sim, status, _) = paper_run(
             Box::new(controller),
-            crate::paper::table_ii_state(),
+            &crate::paper::table_ii_state(),
             tight(1.0),
         );
         let Status::Stopped {
@@ -923,7 +923,7 @@ mod tests {
             max_initial_gap_m: 0.02,
             ..tight(1.0)
         };
-        let (sim, status, _) = paper_run(shaping(-60.0), initial, options);
+        let (sim, status, _) = paper_run(shaping(-60.0), &initial, options);
         let Status::Stopped {
             reason: StopReason::LeftSmoothRegion { finger: 2, .. },
             time_secs,
@@ -952,7 +952,7 @@ mod tests {
             max_initial_gap_m: 0.02,
             ..tight(1.0)
         };
-        let (sim, status, _) = paper_run(shaping(-30.0), initial, options);
+        let (sim, status, _) = paper_run(shaping(-30.0), &initial, options);
         let Status::Stopped {
             reason: StopReason::ContactOffFingertip { finger: 2 },
             ..
@@ -1032,7 +1032,7 @@ mod tests {
         let run = |integrator| {
             let (sim, status, _) = paper_run(
                 shaping(90.0),
-                crate::paper::table_ii_state(),
+                &crate::paper::table_ii_state(),
                 RunOptions {
                     integrator,
                     ..tight(0.5)
@@ -1055,7 +1055,7 @@ mod tests {
     /// The trajectory hash of 1 s of the paper's grasp (γs = 90°, DOPRI5 rtol 1e-8, samples
     /// every 10 ms). Native and wasm32 builds must give these bits; after an intended change of
     /// the numerics, update it from the failure message.
-    const PAPER_TRAJECTORY_HASH: u64 = 0x616b_76de_8950_f923;
+    const PAPER_TRAJECTORY_HASH: u64 = 0xbeb6_6346_4a00_130c;
 
     pub(crate) fn paper_trajectory_hash() -> u64 {
         let options = RunOptions {
@@ -1063,7 +1063,7 @@ mod tests {
             sample_interval_secs: 1e-2,
             ..RunOptions::default()
         };
-        let (_, status, _) = paper_run(shaping(90.0), crate::paper::table_ii_state(), options);
+        let (_, status, _) = paper_run(shaping(90.0), &crate::paper::table_ii_state(), options);
         assert_eq!(status, Status::Finished);
         let model = Arc::new(crate::paper::model().expect("paper model"));
         let mut sim = Simulation::new(

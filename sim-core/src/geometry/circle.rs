@@ -27,7 +27,7 @@ impl Circle {
         self.radius_m
     }
 
-    fn at_radial(&self, radial: Vec2) -> BoundaryPoint {
+    fn at_radial(self, radial: Vec2) -> BoundaryPoint {
         BoundaryPoint {
             point: radial * self.radius_m,
             tangent: radial.perp(),

@@ -2,7 +2,7 @@
 
 use super::circle::positive;
 use super::support::{
-    ArcTable, SmoothParam, boundary_from, closest_smooth, reduce, unwrap_arc_length,
+    ArcTable, Samples, SmoothParam, boundary_from, closest_smooth, reduce, unwrap_arc_length,
 };
 use super::{BoundaryPoint, ClosestPoint, ConvexShape, ShapeError};
 use crate::math::{PI, Vec2, sin_cos};
@@ -45,7 +45,7 @@ impl SmoothParam for EllipseCurve {
 pub struct Ellipse {
     curve: EllipseCurve,
     arc: ArcTable,
-    samples: Vec<(f64, Vec2)>,
+    samples: Samples,
 }
 
 impl Ellipse {
@@ -63,7 +63,7 @@ impl Ellipse {
             .map(|i| 2.0 * PI * (i as f64) / (ARC_INTERVALS as f64))
             .collect();
         let arc = ArcTable::new(&breaks, &|t| curve.speed(t));
-        let samples = super::support::uniform_samples(&curve, SAMPLES);
+        let samples = Samples::uniform(&curve, SAMPLES);
         Ok(Self {
             curve,
             arc,
@@ -119,7 +119,8 @@ mod tests {
 
     /// Perimeter by the Gauss–Kummer series `π(a+b) Σ binom(1/2, n)² hⁿ`.
     fn gauss_kummer(a: f64, b: f64) -> f64 {
-        let h = ((a - b) / (a + b)).powi(2);
+        let ratio = (a - b) / (a + b);
+        let h = ratio * ratio;
         let mut coeff = 1.0_f64; // binom(1/2, n)
         let mut hn = 1.0;
         let mut sum = 1.0;

@@ -250,24 +250,39 @@ impl Piecewise {
                 corner: None,
             };
         };
-        let (local_s, boundary) = match (p.piece, hit) {
+        let endpoint = |b: BoundaryPoint| {
+            let offset = q - b.point;
+            let distance = offset.norm();
+            (
+                b,
+                if offset.dot(b.inward_normal) > 0.0 {
+                    -distance
+                } else {
+                    distance
+                },
+            )
+        };
+        let (local_s, (boundary, signed_distance_m)) = match (p.piece, hit) {
             (Piece::Line { start, dir, .. }, Hit::Interior(t)) => (
                 t,
-                BoundaryPoint {
-                    point: start + dir * t,
-                    tangent: dir,
-                    inward_normal: dir.perp(),
-                    curvature_per_m: 0.0,
-                },
+                (
+                    BoundaryPoint {
+                        point: start + dir * t,
+                        tangent: dir,
+                        inward_normal: dir.perp(),
+                        curvature_per_m: 0.0,
+                    },
+                    // Positive when q is on the outer side (−dir.perp()).
+                    (q - start).cross(dir),
+                ),
             ),
             (
                 Piece::Arc {
                     centre, radius_m, ..
                 },
-                Hit::Interior(_),
+                Hit::Interior(centre_dist_m),
             ) => {
-                let d = q - centre;
-                let radial = d / d.norm();
+                let radial = (q - centre) / centre_dist_m;
                 let mut angle =
                     libm::atan2(p.start_radial.cross(radial), p.start_radial.dot(radial));
                 // Negative angles just before the start (rounding of the range test) clamp to
@@ -277,18 +292,29 @@ impl Piecewise {
                     angle += 2.0 * crate::math::PI;
                 }
                 let s = (angle * radius_m).clamp(0.0, p.piece.len_m());
-                (s, arc_point(centre, radius_m, radial))
+                (
+                    s,
+                    (
+                        arc_point(centre, radius_m, radial),
+                        centre_dist_m - radius_m,
+                    ),
+                )
             }
-            (_, Hit::Start) => (0.0, self.endpoint_geometry(i, true, q)),
-            (_, Hit::End) => (p.piece.len_m(), self.endpoint_geometry(i, false, q)),
+            (_, Hit::Start) => (0.0, endpoint(self.endpoint_geometry(i, true, q))),
+            (_, Hit::End) => (
+                p.piece.len_m(),
+                endpoint(self.endpoint_geometry(i, false, q)),
+            ),
         };
-        let offset = q - boundary.point;
-        let distance = offset.norm();
-        let inside = offset.dot(boundary.inward_normal) > 0.0;
+        let s = p.start_param + local_s;
         ClosestPoint {
-            param: reduce(p.start_param + local_s, self.perimeter_m),
+            param: if s >= self.perimeter_m || s < 0.0 {
+                0.0
+            } else {
+                s
+            },
             boundary,
-            signed_distance_m: if inside { -distance } else { distance },
+            signed_distance_m,
             corner: None,
         }
     }
@@ -330,7 +356,8 @@ enum Hit {
     Start,
     /// The end point.
     End,
-    /// An interior point (for lines: the arc length from the start).
+    /// An interior point: for lines the arc length from the start, for arcs the distance of
+    /// the query from the centre (m).
     Interior(f64),
 }
 
@@ -361,10 +388,10 @@ fn nearest_on_piece(p: &PieceData, q: Vec2) -> (f64, Hit) {
             } else {
                 !(p.end_radial.cross(d) > 0.0 && d.cross(p.start_radial) > 0.0)
             };
-            let dn = d.norm();
-            if in_range && dn > 0.0 {
+            let dn = if in_range { d.norm() } else { 0.0 };
+            if dn > 0.0 {
                 let gap = dn - radius_m;
-                (gap * gap, Hit::Interior(0.0))
+                (gap * gap, Hit::Interior(dn))
             } else {
                 let ds = (q - p.start_point).norm_squared();
                 let de = (q - p.end_point).norm_squared();

@@ -71,7 +71,7 @@ impl RoundedPolygon {
             let (e_out, _) = edge(i);
             let cross = e_in.cross(e_out);
             let dot = e_in.dot(e_out);
-            if !(cross > 0.0) {
+            if cross.partial_cmp(&0.0) != Some(core::cmp::Ordering::Greater) {
                 return Err(ShapeError::NonConvex {
                     field: FIELD,
                     vertex: i,

@@ -1,8 +1,8 @@
 //! A closed periodic C² cubic spline through user points (counter-clockwise, chord-length parameter), validated convex (curvature ≥ 0 checked exactly per span) and simple (total turning 2π).
 
 use super::support::{
-    ArcTable, SmoothParam, boundary_from, closest_smooth, interval_index, max_radius, reduce,
-    unwrap_arc_length,
+    ArcTable, Samples, SmoothParam, boundary_from, closest_smooth, interval_index, max_radius,
+    reduce, unwrap_arc_length,
 };
 use super::{BoundaryPoint, ClosestPoint, ConvexShape, ShapeError};
 use crate::math::{PI, Vec2};
@@ -53,12 +53,11 @@ impl SmoothParam for SplineCurve {
 
     fn derivs(&self, u: f64) -> (Vec2, Vec2, Vec2) {
         let j = interval_index(&self.knots, u);
-        match (self.spans.get(j), self.knots.get(j)) {
-            (Some(span), Some(&k)) => span.derivs(u - k),
-            _ => {
-                let nan = Vec2::new(f64::NAN, f64::NAN);
-                (nan, nan, nan)
-            }
+        if let (Some(span), Some(&k)) = (self.spans.get(j), self.knots.get(j)) {
+            span.derivs(u - k)
+        } else {
+            let nan = Vec2::new(f64::NAN, f64::NAN);
+            (nan, nan, nan)
         }
     }
 }
@@ -75,7 +74,7 @@ pub struct SmoothCurve {
     points: Vec<Vec2>,
     curve: SplineCurve,
     arc: ArcTable,
-    samples: Vec<(f64, Vec2)>,
+    samples: Samples,
     bounding_radius_m: f64,
 }
 
@@ -106,7 +105,10 @@ impl SmoothCurve {
         let pt = |i: usize| points.get(i % m).copied().unwrap_or(Vec2::ZERO);
         let chords: Vec<f64> = (0..m).map(|i| (pt(i + 1) - pt(i)).norm()).collect();
         let total: f64 = chords.iter().sum();
-        if let Some(index) = chords.iter().position(|&h| !(h > 1e-12 * total)) {
+        if let Some(index) = chords
+            .iter()
+            .position(|&h| h.is_nan() || h <= 1e-12 * total)
+        {
             return Err(ShapeError::RepeatedPoint {
                 field: FIELD,
                 index,
@@ -167,7 +169,10 @@ impl SmoothCurve {
             let min_speed = (0..=32)
                 .map(|k| s.derivs(hi * f64::from(k) / 32.0).1.norm())
                 .fold(f64::INFINITY, f64::min);
-            if !(min_speed > 1e-6) || min_cross < -kappa_tol * min_speed * min_speed * min_speed {
+            if min_speed.is_nan()
+                || min_speed <= 1e-6
+                || min_cross < -kappa_tol * min_speed * min_speed * min_speed
+            {
                 return Err(ShapeError::NegativeCurvature {
                     field: FIELD,
                     span: i,
@@ -200,6 +205,7 @@ impl SmoothCurve {
                 samples.push((u, curve.derivs(u).0));
             }
         }
+        let samples = Samples::new(samples);
         let arc = ArcTable::new(&curve.knots, &|u| curve.speed(u));
         let bounding_radius_m = max_radius(&curve, &samples);
         Ok(Self {
@@ -367,8 +373,8 @@ mod tests {
 
     #[test]
     fn many_points_on_circle_approximate_it() {
-        // Interpolation error of a cubic spline is O(h⁴): measured at 64 points, 16× smaller
-        // at 128.
+        // Interpolation error of a cubic spline is O(h⁴) (its curvature O(h²)): bounds measured
+        // at 64 points, 16× (4×) smaller at 128.
         let r = 0.04;
         for (n, shrink) in [(64, 1.0), (128, 1.0 / 16.0)] {
             let s = SmoothCurve::new(&ring(n, r, r)).unwrap();
@@ -380,7 +386,10 @@ mod tests {
             }
             let perim = (s.perimeter_m() - 2.0 * PI * r).abs() / (2.0 * PI * r);
             assert!(perim <= 2e-7 * shrink, "{n}: perimeter {perim:e}");
-            assert!(worst_k <= 1.2e-3 * shrink, "{n}: curvature {worst_k:e}");
+            assert!(
+                worst_k <= 1.2e-3 * libm::sqrt(shrink),
+                "{n}: curvature {worst_k:e}"
+            );
             assert!(worst_r <= 3.5e-7 * shrink, "{n}: radius {worst_r:e}");
         }
     }

@@ -2,7 +2,7 @@
 
 use super::circle::positive;
 use super::support::{
-    ArcTable, SmoothParam, boundary_from, closest_smooth, max_radius, reduce, uniform_samples,
+    ArcTable, Samples, SmoothParam, boundary_from, closest_smooth, max_radius, reduce,
     unwrap_arc_length,
 };
 use super::{BoundaryPoint, ClosestPoint, ConvexShape, ShapeError};
@@ -80,7 +80,7 @@ impl SmoothParam for SuperCurve {
 pub struct Superellipse {
     curve: SuperCurve,
     arc: ArcTable,
-    samples: Vec<(f64, Vec2)>,
+    samples: Samples,
     bounding_radius_m: f64,
 }
 
@@ -116,7 +116,7 @@ impl Superellipse {
             .map(|i| 2.0 * PI * (i as f64) / (ARC_INTERVALS as f64))
             .collect();
         let arc = ArcTable::new(&breaks, &|t| curve.speed(t));
-        let samples = uniform_samples(&curve, SAMPLES);
+        let samples = Samples::uniform(&curve, SAMPLES);
         let bounding_radius_m = max_radius(&curve, &samples);
         Ok(Self {
             curve,
@@ -184,6 +184,11 @@ mod tests {
             let s = Superellipse::new(0.05, 0.03, n).unwrap();
             common::check_all(&s, &[]);
         }
+    }
+
+    #[test]
+    fn generic_properties_high_exponent() {
+        common::check_all(&Superellipse::new(0.05, 0.03, 30.0).unwrap(), &[]);
     }
 
     #[test]

@@ -19,6 +19,9 @@ const GL16: [(f64, f64); 8] = [
 /// Reduces `param` into `[0, period)`. Non-finite input gives NaN (never a panic downstream).
 #[inline]
 pub(crate) fn reduce(param: f64, period: f64) -> f64 {
+    if (0.0..period).contains(&param) {
+        return param;
+    }
     let mut r = libm::fmod(param, period);
     if r < 0.0 {
         r += period;
@@ -189,7 +192,7 @@ fn newton_from(curve: &impl SmoothParam, u0: f64, query: Vec2) -> Option<f64> {
     let mut u = u0;
     for _ in 0..40 {
         let (f, fp) = foot_residual(curve, u, query);
-        if !(fp > 0.0) || !f.is_finite() {
+        if fp.is_nan() || fp <= 0.0 || !f.is_finite() {
             return None;
         }
         let step = f / fp;
@@ -231,15 +234,20 @@ fn bracketed_newton(
             hi = u;
         }
         let newton = u - f / fp;
-        let next = if fp > 0.0 && newton > lo && newton < hi {
-            newton
-        } else {
-            0.5 * (lo + hi)
-        };
+        let is_newton = fp > 0.0 && newton > lo && newton < hi;
+        let next = if is_newton { newton } else { 0.5 * (lo + hi) };
         let step = (next - u).abs();
         u = next;
         (f, fp) = foot_residual(curve, u, q);
-        if step <= 1e-16 * period || hi - lo <= 1e-16 * period {
+        if is_newton && step <= 1e-9 * period {
+            // Quadratic convergence: one more step reaches rounding level.
+            let polish = u - f / fp;
+            if fp > 0.0 && polish >= lo && polish <= hi {
+                u = polish;
+            }
+            break;
+        }
+        if hi - lo <= 1e-16 * period {
             break;
         }
     }
@@ -276,7 +284,11 @@ const GLOBAL_CANDIDATES: usize = 3;
 
 /// Global search: scan the coarse samples (sorted by parameter in `[0, period)`), refine the
 /// best few local minima of the sampled distance and return the nearest.
-fn global_search(curve: &impl SmoothParam, samples: &[(f64, Vec2)], q: Vec2) -> f64 {
+///
+/// `gap_m` bounds the distance from any boundary point to its nearest sample; a candidate whose
+/// sampled distance exceeds the best sampled distance by more than that cannot win and is
+/// skipped.
+fn global_search(curve: &impl SmoothParam, samples: &[(f64, Vec2)], gap_m: f64, q: Vec2) -> f64 {
     let n = samples.len();
     let period = curve.period();
     if n < 3 {
@@ -307,8 +319,9 @@ fn global_search(curve: &impl SmoothParam, samples: &[(f64, Vec2)], q: Vec2) -> 
         }
     }
     let mut answer = (f64::INFINITY, samples.first().map_or(0.0, |s| s.0));
+    let reach = libm::sqrt(best[0].0) + gap_m;
     for &(d, i) in &best {
-        if !d.is_finite() {
+        if !d.is_finite() || d > reach * reach {
             continue;
         }
         let u_mid = samples.get(i).map_or(0.0, |s| s.0);
@@ -337,7 +350,7 @@ fn global_search(curve: &impl SmoothParam, samples: &[(f64, Vec2)], q: Vec2) -> 
 /// global coarse search over `samples` followed by safeguarded Newton.
 pub(crate) fn closest_smooth(
     curve: &impl SmoothParam,
-    samples: &[(f64, Vec2)],
+    samples: &Samples,
     query: Vec2,
     hint: Option<f64>,
 ) -> ClosestPoint {
@@ -349,7 +362,10 @@ pub(crate) fn closest_smooth(
         ((query - c).dot(b.inward_normal) <= 0.0).then_some((u, b))
     });
     let (param, boundary) = from_hint.unwrap_or_else(|| {
-        let u = reduce(global_search(curve, samples, query), period);
+        let u = reduce(
+            global_search(curve, &samples.points, samples.gap_m, query),
+            period,
+        );
         let (c, d1, d2) = curve.derivs(u);
         (u, boundary_from(c, d1, d2))
     });
@@ -364,20 +380,49 @@ pub(crate) fn closest_smooth(
     }
 }
 
-/// Uniform coarse samples `(u, c(u))` for the global search.
-pub(crate) fn uniform_samples(curve: &impl SmoothParam, count: usize) -> Vec<(f64, Vec2)> {
-    let period = curve.period();
-    (0..count)
-        .map(|i| {
-            let u = period * (i as f64) / (count as f64);
-            (u, curve.derivs(u).0)
-        })
-        .collect()
+/// Coarse samples `(u, c(u))` of the global search, sorted by parameter in `[0, period)`, with
+/// a bound on the distance from any boundary point to the nearest sample.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Samples {
+    pub(crate) points: Vec<(f64, Vec2)>,
+    pub(crate) gap_m: f64,
+}
+
+impl Samples {
+    /// Wraps sorted samples; the gap bound is twice the longest chord between neighbours (the
+    /// arc between two close samples of a smooth convex curve is barely longer than its chord).
+    pub(crate) fn new(points: Vec<(f64, Vec2)>) -> Self {
+        let n = points.len();
+        let gap_m = (0..n)
+            .map(|i| match (points.get(i), points.get((i + 1) % n)) {
+                (Some(a), Some(b)) => (b.1 - a.1).norm(),
+                _ => 0.0,
+            })
+            .fold(0.0, f64::max);
+        Self {
+            points,
+            gap_m: 2.0 * gap_m,
+        }
+    }
+
+    /// `count` samples uniform in the parameter.
+    pub(crate) fn uniform(curve: &impl SmoothParam, count: usize) -> Self {
+        let period = curve.period();
+        Self::new(
+            (0..count)
+                .map(|i| {
+                    let u = period * (i as f64) / (count as f64);
+                    (u, curve.derivs(u).0)
+                })
+                .collect(),
+        )
+    }
 }
 
 /// The largest `|c(u)|`: the best of the samples refined by golden-section search on its
 /// neighbourhood.
-pub(crate) fn max_radius(curve: &impl SmoothParam, samples: &[(f64, Vec2)]) -> f64 {
+pub(crate) fn max_radius(curve: &impl SmoothParam, samples: &Samples) -> f64 {
+    let samples = samples.points.as_slice();
     let period = curve.period();
     let n = samples.len();
     let Some((i, _)) = samples
@@ -420,4 +465,32 @@ pub(crate) fn max_radius(curve: &impl SmoothParam, samples: &[(f64, Vec2)]) -> f
         }
     }
     f1.max(f2).max(r(u_mid))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gauss_legendre_is_exact_for_degree_31() {
+        let weights: f64 = GL16.iter().map(|&(_, w)| 2.0 * w).sum();
+        assert!((weights - 2.0).abs() <= 1e-15);
+        for k in 0..32_i32 {
+            let got = gauss_legendre_16(0.0, 1.0, &|x: f64| libm::pow(x, f64::from(k)));
+            let exact = 1.0 / f64::from(k + 1);
+            assert!((got - exact).abs() <= 1e-15, "x^{k}: {got} vs {exact}");
+        }
+    }
+
+    #[test]
+    fn reduce_stays_in_the_period() {
+        for &u in &[-1e-300, -7.5, -3.0, 0.0, 2.999_999_999_999_999_6, 3.0, 1e17] {
+            let r = reduce(u, 3.0);
+            assert!((0.0..3.0).contains(&r), "{u} -> {r}");
+        }
+        assert!(reduce(f64::NAN, 3.0).is_nan());
+        assert_eq!(interval_index(&[0.0, 1.0, 2.0], f64::NAN), 0);
+        assert_eq!(interval_index(&[0.0, 1.0, 2.0], 5.0), 1);
+        assert_eq!(interval_index(&[0.0, 1.0, 2.0], 1.0), 1);
+    }
 }
