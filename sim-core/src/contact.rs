@@ -86,6 +86,8 @@ pub struct ObjectMotion {
     pub velocity_m_per_s: Vec2,
     /// `θ̇_o` (rad/s).
     pub angular_velocity_rad_per_s: f64,
+    /// `(sin θ_o, cos θ_o)`.
+    pub sin_cos: (f64, f64),
 }
 
 impl ObjectMotion {
@@ -95,6 +97,7 @@ impl ObjectMotion {
         Self {
             position_m: Vec2::new(x[o], x[o + 1]),
             angle_rad: x[o + 2],
+            sin_cos: sin_cos(x[o + 2]),
             velocity_m_per_s: Vec2::new(xdot[o], xdot[o + 1]),
             angular_velocity_rad_per_s: xdot[o + 2],
         }
@@ -110,7 +113,7 @@ pub fn locate_contact(
     hint: Option<f64>,
 ) -> ContactFrame {
     let shape = model.shape();
-    let (s, c) = sin_cos(object.angle_rad);
+    let (s, c) = object.sin_cos;
     let query = (tip_m - object.position_m).rotated_sc(-s, c);
     let closest = shape.closest_point(query, hint);
     let b = closest.boundary;

@@ -17,23 +17,33 @@ pub struct JointSensors<'a> {
     pub tip_radius_m: f64,
 }
 
-/// The energy bookkeeping a controller offers for the Lyapunov audit (eqs. 30–31).
+/// What stage 3 produces.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ControlEnergy {
-    /// The controller's artificial potential (J): for the shaping controller
-    /// `f_d ‖p_t1 − p_t2‖ + f_d r (1 − cos φ)`.
-    pub potential_j: f64,
-    /// The power it dissipates, `W = Σ k_vi ‖q̇_i‖²` (W).
+pub struct ControlOutput {
+    /// Joint torques `u_i` of both fingers (N·m).
+    pub torques: [[f64; MAX_LINKS]; 2],
+    /// The power the law's joint damping dissipates, `W = Σ k_vi ‖q̇_i‖²` (W, eq. 31).
     pub dissipation_w: f64,
 }
 
 /// A control law: joint torques from its sensors.
 pub trait Controller {
-    /// Writes the joint torques `u_i` (N·m) of both fingers into `out`.
-    fn torques(&self, sensors: &JointSensors<'_>, out: &mut [[f64; MAX_LINKS]; 2]);
+    /// Writes the joint torques and the damping power into `out`.
+    fn control(&self, sensors: &JointSensors<'_>, out: &mut ControlOutput);
 
-    /// The potential and dissipation of eqs. 30–31, for laws that have them.
-    fn energy(&self, sensors: &JointSensors<'_>) -> ControlEnergy;
+    /// The law's artificial potential (J), for laws that have one: for the shaping controller
+    /// `f_d ‖p_t1 − p_t2‖ + f_d r (1 − cos φ)`, so that eq. 30's `V` is the kinetic energy plus
+    /// this.
+    fn potential_j(&self, sensors: &JointSensors<'_>) -> Option<f64>;
+}
+
+/// `W = Σ k_vi ‖q̇_i‖²` (W).
+fn damping_power_w(kv: [f64; 2], qdot: [&[f64]; 2]) -> f64 {
+    let mut w = 0.0;
+    for (i, q) in qdot.iter().enumerate() {
+        w += kv[i] * q.iter().map(|v| v * v).sum::<f64>();
+    }
+    w
 }
 
 /// The paper's controller, eq. 9: `u_i = −k_vi q̇_i − (−1)^i f_d J_viᵀ (p_t2 − p_t1)/‖p_t2 − p_t1‖
@@ -63,31 +73,24 @@ fn tip_line(fingers: &[FingerKinematics; 2]) -> (Vec2, f64) {
 }
 
 impl Controller for ShapingController {
-    fn torques(&self, sensors: &JointSensors<'_>, out: &mut [[f64; MAX_LINKS]; 2]) {
+    fn control(&self, sensors: &JointSensors<'_>, out: &mut ControlOutput) {
         let (e, _) = tip_line(sensors.fingers);
         let (sin_phi, _) = sin_cos(self.phi_rad(sensors.fingers));
         for (i, kin) in sensors.fingers.iter().enumerate() {
             // (−1)^i with the paper's 1-based i: finger 1 → −1, finger 2 → +1.
             let sign = if i == 0 { -1.0 } else { 1.0 };
             for k in 0..kin.n {
-                out[i][k] = -self.kv[i] * sensors.qdot[i][k]
+                out.torques[i][k] = -self.kv[i] * sensors.qdot[i][k]
                     - sign * self.f_d_n * kin.jv[k].dot(e)
                     - sign * sensors.tip_radius_m * self.f_d_n * sin_phi;
             }
         }
+        out.dissipation_w = damping_power_w(self.kv, sensors.qdot);
     }
 
-    fn energy(&self, sensors: &JointSensors<'_>) -> ControlEnergy {
+    fn potential_j(&self, sensors: &JointSensors<'_>) -> Option<f64> {
         let (_, distance) = tip_line(sensors.fingers);
         let (_, cos_phi) = sin_cos(self.phi_rad(sensors.fingers));
-        let mut dissipation_w = 0.0;
-        for (i, qdot) in sensors.qdot.iter().enumerate() {
-            dissipation_w += self.kv[i] * qdot.iter().map(|v| v * v).sum::<f64>();
-        }
-        ControlEnergy {
-            potential_j: self.f_d_n * distance
-                + self.f_d_n * sensors.tip_radius_m * (1.0 - cos_phi),
-            dissipation_w,
-        }
+        Some(self.f_d_n * distance + self.f_d_n * sensors.tip_radius_m * (1.0 - cos_phi))
     }
 }

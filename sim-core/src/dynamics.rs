@@ -2,7 +2,7 @@
 
 use crate::contact::ContactData;
 use crate::kinematics::FingerKinematics;
-use crate::linalg::{cholesky_in_place, cholesky_solve, with_joint_count};
+use crate::linalg::{ldlt_in_place, ldlt_solve, with_joint_count};
 use crate::model::{MAX_DOF, MAX_LINKS, Model, N_CONSTRAINTS};
 
 /// The constraint matrix `Aᵀ M_s⁻¹ A` is numerically singular below this relative pivot.
@@ -16,8 +16,10 @@ pub struct DynamicsData {
     /// `λ = [f1, f2, λ1, λ2]` (N): normal forces (positive when pushing into the object)
     /// and tangential forces, as the paper orders them.
     pub multipliers_n: [f64; N_CONSTRAINTS],
-    /// Smallest Cholesky pivot of `Aᵀ M_s⁻¹ A` relative to its largest diagonal entry.
+    /// Smallest pivot of `Aᵀ M_s⁻¹ A` (`LDLᵀ`) relative to its largest diagonal entry.
     pub constraint_pivot: f64,
+    /// Scratch: `M_s⁻¹` applied to the free torques and the constraint columns.
+    columns: InverseMassColumns,
 }
 
 impl Default for DynamicsData {
@@ -26,6 +28,7 @@ impl Default for DynamicsData {
             xddot: [0.0; MAX_DOF],
             multipliers_n: [0.0; N_CONSTRAINTS],
             constraint_pivot: 1.0,
+            columns: InverseMassColumns::default(),
         }
     }
 }
@@ -47,44 +50,79 @@ pub enum DynamicsError {
     },
 }
 
+/// One finger's share of the Schur complement: its block of `M_s⁻¹` applied to the free
+/// torques and to the finger part of its two constraint columns (`D_i`, `A_i`).
+#[derive(Clone, Copy, Debug, Default)]
+struct FingerBlock {
+    /// `M_i⁻¹ (u_i − C_i q̇_i)`.
+    free: [f64; MAX_LINKS],
+    /// `M_i⁻¹ D_iiᵀ` and `M_i⁻¹ A_iiᵀ`.
+    cols: [[f64; MAX_LINKS]; 2],
+    /// The finger's contribution to `Aᵀ M_s⁻¹ A` on rows/columns (normal, tangential).
+    k: [[f64; 2]; 2],
+    /// The finger's contribution to `Aᵀ M_s⁻¹ (U − h)` (normal, tangential).
+    image: [f64; 2],
+}
+
+/// Fills `out` for a finger of `N` joints; `rows` are the finger parts of `D_i` and `A_i`.
+/// `false` when `M_i` is not positive definite.
+#[inline]
+fn finger_block<const N: usize>(
+    kin: &FingerKinematics,
+    torques: &[f64; MAX_LINKS],
+    rows: [&[f64]; 2],
+    out: &mut FingerBlock,
+) -> bool {
+    let mut chol = [[0.0; N]; N];
+    for a in 0..N {
+        chol[a].copy_from_slice(&kin.mass[a][..N]);
+    }
+    if ldlt_in_place(&mut chol, N).is_none() {
+        return false;
+    }
+    for k in 0..N {
+        out.free[k] = torques[k] - kin.coriolis[k];
+    }
+    ldlt_solve(&chol, N, &mut out.free[..N]);
+    for c in 0..2 {
+        out.cols[c][..N].copy_from_slice(&rows[c][..N]);
+        ldlt_solve(&chol, N, &mut out.cols[c][..N]);
+    }
+    for a in 0..2 {
+        let row = &rows[a][..N];
+        out.image[a] = (0..N).map(|j| row[j] * out.free[j]).sum();
+        for b in 0..2 {
+            out.k[a][b] = (0..N).map(|j| row[j] * out.cols[b][j]).sum();
+        }
+    }
+    true
+}
+
 /// The constraint Jacobian premultiplied by `M_s⁻¹`, exploiting the block structure: row `c`
 /// of `Aᵀ` touches only its own finger's joints (`c % 2`) and the object.
+#[derive(Clone, Copy, Debug, Default)]
 struct InverseMassColumns {
-    /// `M_i⁻¹ (u_i − C_i q̇_i)` per finger.
-    free: [[f64; MAX_LINKS]; 2],
-    /// `M_i⁻¹` times the finger part of constraint column `c` (finger `c % 2`).
-    finger: [[f64; MAX_LINKS]; N_CONSTRAINTS],
+    /// Per finger.
+    fingers: [FingerBlock; 2],
     /// `M_o⁻¹` times the object part of constraint column `c`.
     object: [[f64; 3]; N_CONSTRAINTS],
 }
 
 impl InverseMassColumns {
-    fn new(
+    fn fill(
+        &mut self,
         model: &Model,
         fingers: &[FingerKinematics; 2],
         contact: &ContactData,
         torques: &[[f64; MAX_LINKS]; 2],
-    ) -> Result<Self, DynamicsError> {
-        let mut out = Self {
-            free: [[0.0; MAX_LINKS]; 2],
-            finger: [[0.0; MAX_LINKS]; N_CONSTRAINTS],
-            object: [[0.0; 3]; N_CONSTRAINTS],
-        };
+    ) -> Result<(), DynamicsError> {
         for (i, kin) in fingers.iter().enumerate() {
-            let rows = [
-                &contact.rows[i][model.joint_offset(i)..],
-                &contact.rows[2 + i][model.joint_offset(i)..],
-            ];
-            let mut cols = [out.finger[i], out.finger[2 + i]];
-            let solved = with_joint_count!(
-                kin.n,
-                finger_block(kin, &torques[i], rows, &mut out.free[i], &mut cols)
-            );
-            if !solved {
+            let off = model.joint_offset(i);
+            let rows = [&contact.rows[i][off..], &contact.rows[2 + i][off..]];
+            let block = &mut self.fingers[i];
+            if !with_joint_count!(kin.n, finger_block(kin, &torques[i], rows, block)) {
                 return Err(DynamicsError::MassMatrix { finger: i });
             }
-            out.finger[i] = cols[0];
-            out.finger[2 + i] = cols[1];
         }
         let o = model.object_offset();
         let object = model.object();
@@ -95,49 +133,50 @@ impl InverseMassColumns {
         ];
         for c in 0..N_CONSTRAINTS {
             for k in 0..3 {
-                out.object[c][k] = contact.rows[c][o + k] * inverse_mass[k];
+                self.object[c][k] = contact.rows[c][o + k] * inverse_mass[k];
             }
         }
-        Ok(out)
+        Ok(())
     }
 
-    /// `Aᵀ M_s⁻¹ A` and the constraint-space image of the free accelerations `Aᵀ M_s⁻¹ (U − h)`.
+    /// `Aᵀ M_s⁻¹ A` into `k` and the constraint-space image of the free accelerations
+    /// `Aᵀ M_s⁻¹ (U − h)` into `image`.
     fn schur(
         &self,
         model: &Model,
         contact: &ContactData,
-    ) -> ([[f64; N_CONSTRAINTS]; N_CONSTRAINTS], [f64; N_CONSTRAINTS]) {
+        k: &mut [[f64; N_CONSTRAINTS]; N_CONSTRAINTS],
+        image: &mut [f64; N_CONSTRAINTS],
+    ) {
         let o = model.object_offset();
-        let mut k = [[0.0; N_CONSTRAINTS]; N_CONSTRAINTS];
-        let mut image = [0.0; N_CONSTRAINTS];
         for a in 0..N_CONSTRAINTS {
-            let finger = a % 2;
-            let off = model.joint_offset(finger);
-            let n = model.fingers()[finger].n_joints();
-            let row = &contact.rows[a];
-            image[a] = (0..n).map(|j| row[off + j] * self.free[finger][j]).sum();
+            let row = &contact.rows[a][o..o + 3];
             for b in 0..=a {
-                let mut s = (0..3).map(|j| row[o + j] * self.object[b][j]).sum::<f64>();
-                if b % 2 == finger {
-                    s += (0..n)
-                        .map(|j| row[off + j] * self.finger[b][j])
-                        .sum::<f64>();
-                }
+                let col = &self.object[b];
+                let s = row[0] * col[0] + row[1] * col[1] + row[2] * col[2];
                 k[a][b] = s;
                 k[b][a] = s;
             }
         }
-        (k, image)
+        // Constraint c of finger i is row i (normal) or 2 + i (tangential).
+        for (i, block) in self.fingers.iter().enumerate() {
+            let idx = [i, 2 + i];
+            for a in 0..2 {
+                image[idx[a]] = block.image[a];
+                for b in 0..2 {
+                    k[idx[a]][idx[b]] += block.k[a][b];
+                }
+            }
+        }
     }
 
     /// `ẋ`-space image of constraint forces: `M_s⁻¹ (U − h) − M_s⁻¹ A λ` into `xddot`.
     fn accelerations(&self, model: &Model, lambda: &[f64; N_CONSTRAINTS], xddot: &mut [f64]) {
-        for i in 0..2 {
+        for (i, block) in self.fingers.iter().enumerate() {
             let off = model.joint_offset(i);
             for j in 0..model.fingers()[i].n_joints() {
-                xddot[off + j] = self.free[i][j]
-                    - self.finger[i][j] * lambda[i]
-                    - self.finger[2 + i][j] * lambda[2 + i];
+                xddot[off + j] =
+                    block.free[j] - block.cols[0][j] * lambda[i] - block.cols[1][j] * lambda[2 + i];
             }
         }
         let o = model.object_offset();
@@ -149,47 +188,20 @@ impl InverseMassColumns {
     }
 }
 
-/// One finger's block of `M_s⁻¹`: `M_i⁻¹ (u_i − C_i q̇_i)` into `free` and `M_i⁻¹` times the
-/// finger part of its two constraint columns (`rows`, starting at the finger's first joint)
-/// into `cols`. `false` when `M_i` is not positive definite.
-#[inline]
-fn finger_block<const N: usize>(
-    kin: &FingerKinematics,
-    torques: &[f64; MAX_LINKS],
-    rows: [&[f64]; 2],
-    free: &mut [f64; MAX_LINKS],
-    cols: &mut [[f64; MAX_LINKS]; 2],
-) -> bool {
-    let mut chol = kin.mass;
-    if cholesky_in_place(&mut chol, N).is_none() {
-        return false;
-    }
-    for k in 0..N {
-        free[k] = torques[k] - kin.coriolis[k];
-    }
-    cholesky_solve(&chol, N, &mut free[..N]);
-    for (col, row) in cols.iter_mut().zip(rows) {
-        col[..N].copy_from_slice(&row[..N]);
-        cholesky_solve(&chol, N, &mut col[..N]);
-    }
-    true
-}
-
-/// Factors `Aᵀ M_s⁻¹ A` and solves it for `rhs` in place; returns the relative pivot.
+/// Factors `Aᵀ M_s⁻¹ A` in place and solves it for `rhs` in place; returns the relative pivot.
 fn solve_schur(
-    mut k: [[f64; N_CONSTRAINTS]; N_CONSTRAINTS],
+    k: &mut [[f64; N_CONSTRAINTS]; N_CONSTRAINTS],
     rhs: &mut [f64; N_CONSTRAINTS],
 ) -> Result<f64, DynamicsError> {
-    let pivot =
-        cholesky_in_place(&mut k, N_CONSTRAINTS).ok_or(DynamicsError::SingularConstraints {
-            relative_pivot: 0.0,
-        })?;
+    let pivot = ldlt_in_place(k, N_CONSTRAINTS).ok_or(DynamicsError::SingularConstraints {
+        relative_pivot: 0.0,
+    })?;
     if pivot < SINGULAR_RELATIVE_PIVOT {
         return Err(DynamicsError::SingularConstraints {
             relative_pivot: pivot,
         });
     }
-    cholesky_solve(&k, N_CONSTRAINTS, rhs);
+    ldlt_solve(k, N_CONSTRAINTS, rhs);
     Ok(pivot)
 }
 
@@ -204,19 +216,19 @@ pub fn dynamics_stage(
     torques: &[[f64; MAX_LINKS]; 2],
     out: &mut DynamicsData,
 ) -> Result<(), DynamicsError> {
-    let columns = InverseMassColumns::new(model, fingers, contact, torques)?;
-    let (k, image) = columns.schur(model, contact);
-    let omega = model.stabilization().omega_rad_per_s;
+    out.columns.fill(model, fingers, contact, torques)?;
+    let mut k = [[0.0; N_CONSTRAINTS]; N_CONSTRAINTS];
     let mut rhs = [0.0; N_CONSTRAINTS];
+    out.columns.schur(model, contact, &mut k, &mut rhs);
+    let omega = model.stabilization().omega_rad_per_s;
     for a in 0..N_CONSTRAINTS {
-        rhs[a] = image[a]
-            + contact.bias[a]
+        rhs[a] += contact.bias[a]
             + 2.0 * omega * contact.velocity_residual_m_per_s[a]
             + omega * omega * contact.position_residual_m[a];
     }
-    out.constraint_pivot = solve_schur(k, &mut rhs)?;
+    out.constraint_pivot = solve_schur(&mut k, &mut rhs)?;
     out.multipliers_n = rhs;
-    columns.accelerations(model, &rhs, &mut out.xddot);
+    out.columns.accelerations(model, &rhs, &mut out.xddot);
     Ok(())
 }
 
@@ -232,12 +244,16 @@ pub fn project_velocity(
     xdot: &mut [f64],
 ) -> Result<(), DynamicsError> {
     let no_torque = [[0.0; MAX_LINKS]; 2];
-    let mut columns = InverseMassColumns::new(model, fingers, contact, &no_torque)?;
-    let (k, _) = columns.schur(model, contact);
+    let mut columns = InverseMassColumns::default();
+    columns.fill(model, fingers, contact, &no_torque)?;
+    let mut k = [[0.0; N_CONSTRAINTS]; N_CONSTRAINTS];
+    columns.schur(model, contact, &mut k, &mut [0.0; N_CONSTRAINTS]);
     let mut w = contact.velocity_residual_m_per_s;
-    solve_schur(k, &mut w)?;
+    solve_schur(&mut k, &mut w)?;
     // With no free acceleration, `accelerations` gives −M_s⁻¹ A w: the correction.
-    columns.free = [[0.0; MAX_LINKS]; 2];
+    for block in &mut columns.fingers {
+        block.free = [0.0; MAX_LINKS];
+    }
     let mut correction = [0.0; MAX_DOF];
     columns.accelerations(model, &w, &mut correction);
     for (v, c) in xdot.iter_mut().zip(correction.iter()).take(model.n_dof()) {

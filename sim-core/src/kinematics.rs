@@ -226,7 +226,7 @@ pub(crate) mod tests {
         for a in 0..3 {
             m[a][..3].copy_from_slice(&k.mass[a][..3]);
         }
-        assert!(crate::linalg::cholesky_in_place(&mut m, 3).is_some());
+        assert!(crate::linalg::ldlt_in_place(&mut m, 3).is_some());
         // Kinetic energy from the links directly: Σ ½ m v_G² + ½ I ω².
         let h = 1e-7;
         let mut qp = Q;
@@ -321,7 +321,7 @@ mod energy_tests {
     use super::tests::paper_finger_spec;
     use super::*;
     use crate::integrate::{Dopri5, Dopri5Options, OdeSystem, Stepper};
-    use crate::linalg::{cholesky_in_place, cholesky_solve};
+    use crate::linalg::{ldlt_in_place, ldlt_solve};
 
     struct FreeFinger {
         finger: Finger,
@@ -336,13 +336,13 @@ mod energy_tests {
         fn rhs(&mut self, _t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), ()> {
             finger_kinematics(&self.finger, &y[..3], &y[3..], &mut self.kin);
             let mut l = self.kin.mass;
-            cholesky_in_place(&mut l, 3).ok_or(())?;
+            ldlt_in_place(&mut l, 3).ok_or(())?;
             let mut acc = [
                 -self.kin.coriolis[0],
                 -self.kin.coriolis[1],
                 -self.kin.coriolis[2],
             ];
-            cholesky_solve(&l, 3, &mut acc);
+            ldlt_solve(&l, 3, &mut acc);
             dydt[..3].copy_from_slice(&y[3..]);
             dydt[3..].copy_from_slice(&acc);
             Ok(())

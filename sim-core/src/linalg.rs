@@ -1,32 +1,38 @@
-//! Tiny dense linear algebra on fixed-capacity stack arrays: Cholesky factor and solve for symmetric positive definite matrices up to `N × N`; no allocation.
+//! Tiny dense linear algebra on fixed-capacity stack arrays: `LDLᵀ` factor and solve for symmetric positive definite matrices up to `N × N`; no allocation.
 
-/// Cholesky factorisation `A = L Lᵀ` in place of the lower triangle of `a` (the first `n`
-/// rows and columns). Returns the smallest pivot `L_kk²` relative to the largest diagonal entry
-/// of `A`, or `None` when a pivot is not positive (the matrix is not positive definite).
+/// Square-root-free Cholesky factorisation `A = L D Lᵀ` in place of the lower triangle of `a`
+/// (the first `n` rows and columns): the unit lower factor below the diagonal, `1/D_jj` on it.
+/// Returns the smallest pivot `D_jj` relative to the largest diagonal entry of `A`, or `None`
+/// when a pivot is not positive (the matrix is not positive definite).
 #[inline]
-pub fn cholesky_in_place<const N: usize>(a: &mut [[f64; N]; N], n: usize) -> Option<f64> {
+pub fn ldlt_in_place<const N: usize>(a: &mut [[f64; N]; N], n: usize) -> Option<f64> {
     let mut max_diag = 0.0_f64;
     for (k, row) in a.iter().enumerate().take(n) {
         max_diag = max_diag.max(row[k]);
     }
+    let mut pivots = [0.0; N];
     let mut min_pivot = f64::INFINITY;
     for j in 0..n {
+        // v_k = L_jk D_k
+        let mut v = [0.0; N];
         let mut d = a[j][j];
         for k in 0..j {
-            d -= a[j][k] * a[j][k];
+            v[k] = a[j][k] * pivots[k];
+            d -= a[j][k] * v[k];
         }
         if d <= 0.0 || d.is_nan() {
             return None;
         }
+        pivots[j] = d;
         min_pivot = min_pivot.min(d);
-        let l_jj = libm::sqrt(d);
-        a[j][j] = l_jj;
+        let inv = 1.0 / d;
+        a[j][j] = inv;
         for i in (j + 1)..n {
             let mut s = a[i][j];
             for k in 0..j {
-                s -= a[i][k] * a[j][k];
+                s -= a[i][k] * v[k];
             }
-            a[i][j] = s / l_jj;
+            a[i][j] = s * inv;
         }
     }
     Some(if max_diag > 0.0 {
@@ -36,22 +42,25 @@ pub fn cholesky_in_place<const N: usize>(a: &mut [[f64; N]; N], n: usize) -> Opt
     })
 }
 
-/// Solves `L Lᵀ x = b` in place of `b`, with `l` from [`cholesky_in_place`].
+/// Solves `L D Lᵀ x = b` in place of `b`, with `l` from [`ldlt_in_place`].
 #[inline]
-pub fn cholesky_solve<const N: usize>(l: &[[f64; N]; N], n: usize, b: &mut [f64]) {
+pub fn ldlt_solve<const N: usize>(l: &[[f64; N]; N], n: usize, b: &mut [f64]) {
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
             s -= l[i][k] * b[k];
         }
-        b[i] = s / l[i][i];
+        b[i] = s;
+    }
+    for i in 0..n {
+        b[i] *= l[i][i];
     }
     for i in (0..n).rev() {
         let mut s = b[i];
         for k in (i + 1)..n {
             s -= l[k][i] * b[k];
         }
-        b[i] = s / l[i][i];
+        b[i] = s;
     }
 }
 
@@ -80,14 +89,14 @@ mod tests {
     fn solves_a_spd_system_to_round_off() {
         let a0 = [[4.0, 1.0, 0.5], [1.0, 3.0, 0.2], [0.5, 0.2, 2.0]];
         let mut l = a0;
-        let rel_pivot = cholesky_in_place(&mut l, 3).expect("spd");
+        let rel_pivot = ldlt_in_place(&mut l, 3).expect("spd");
         assert!(rel_pivot > 0.0 && rel_pivot <= 1.0);
         let x_true = [0.3, -1.0, 2.5];
         let mut b = [0.0; 3];
         for i in 0..3 {
             b[i] = (0..3).map(|j| a0[i][j] * x_true[j]).sum();
         }
-        cholesky_solve(&l, 3, &mut b);
+        ldlt_solve(&l, 3, &mut b);
         for i in 0..3 {
             assert!((b[i] - x_true[i]).abs() < 1e-14, "{i}: {}", b[i]);
         }
@@ -96,6 +105,6 @@ mod tests {
     #[test]
     fn refuses_an_indefinite_matrix() {
         let mut a = [[1.0, 2.0], [2.0, 1.0]];
-        assert!(cholesky_in_place(&mut a, 2).is_none());
+        assert!(ldlt_in_place(&mut a, 2).is_none());
     }
 }

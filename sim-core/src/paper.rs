@@ -34,7 +34,7 @@ pub const OBJECT_INERTIA_KG_M2: f64 = 6e-8;
 pub const KV: f64 = 0.006;
 /// Desired grasping force `f_d` (N).
 pub const F_D_N: f64 = 4.0;
-/// Estimator gain `γ_i` of controller [23].
+/// Estimator gain `γ_i` of the controller of the paper's reference \[23\].
 pub const ESTIMATOR_GAIN: f64 = 0.001;
 
 /// A Table I finger at `base_m`, centres of mass at mid-length.

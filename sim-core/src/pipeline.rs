@@ -1,10 +1,10 @@
 //! The forward pipeline: `State` (what evolves), `Data` (what is derived) and `forward`, which runs the stages in order — 1 kinematics → 2 contact → 3 control → 4 dynamics; stage 5, integration, lives in `simulation`.
 
 use crate::contact::{ContactData, RollingAnchors, contact_stage};
-use crate::control::{ControlEnergy, Controller, JointSensors};
+use crate::control::{ControlOutput, Controller, JointSensors};
 use crate::dynamics::{DynamicsData, DynamicsError, dynamics_stage};
 use crate::kinematics::{FingerKinematics, finger_kinematics};
-use crate::model::{MAX_DOF, MAX_LINKS, Model};
+use crate::model::{MAX_DOF, Model};
 
 /// The evolving state: positions, velocities, time, the rolling anchors fixed at the start, and
 /// two energy integrals kept for the audits.
@@ -47,10 +47,8 @@ pub struct Data {
     pub fingers: [FingerKinematics; 2],
     /// Stage 2: contact frames, constraint rows, bias and residuals.
     pub contact: ContactData,
-    /// Stage 3: joint torques `u_i` (N·m).
-    pub torques: [[f64; MAX_LINKS]; 2],
-    /// Stage 3: the controller's potential and dissipation.
-    pub energy: ControlEnergy,
+    /// Stage 3: joint torques `u_i` and the damping power.
+    pub control: ControlOutput,
     /// Stage 4: accelerations and contact forces.
     pub dynamics: DynamicsData,
     /// Warm starts of the closest-point searches (the previous contact parameters).
@@ -77,7 +75,7 @@ impl Data {
         for (i, kin) in self.fingers.iter().enumerate() {
             let off = model.joint_offset(i);
             for k in 0..kin.n {
-                p += self.torques[i][k] * xdot[off + k];
+                p += self.control.torques[i][k] * xdot[off + k];
             }
         }
         p
@@ -113,6 +111,23 @@ pub fn kinematics_and_contact(
     );
 }
 
+/// What joint encoders and the hand model give a controller at `(t, ẋ)`, from stage 1.
+pub fn joint_sensors<'a>(
+    model: &Model,
+    t_secs: f64,
+    xdot: &'a [f64],
+    data: &'a Data,
+) -> JointSensors<'a> {
+    let off2 = model.joint_offset(1);
+    let n2 = model.fingers()[1].n_joints();
+    JointSensors {
+        t_secs,
+        qdot: [&xdot[..off2], &xdot[off2..off2 + n2]],
+        fingers: &data.fingers,
+        tip_radius_m: model.tip_radius_m(),
+    }
+}
+
 /// Runs stages 1–4 at `(t, x, ẋ)`.
 ///
 /// # Errors
@@ -129,22 +144,15 @@ pub fn forward(
     // 1 kinematics, 2 contact
     kinematics_and_contact(model, x, xdot, anchors, data);
     // 3 control
-    let off2 = model.joint_offset(1);
-    let n2 = model.fingers()[1].n_joints();
-    let sensors = JointSensors {
-        t_secs,
-        qdot: [&xdot[..off2], &xdot[off2..off2 + n2]],
-        fingers: &data.fingers,
-        tip_radius_m: model.tip_radius_m(),
-    };
-    controller.torques(&sensors, &mut data.torques);
-    data.energy = controller.energy(&sensors);
+    let mut control = ControlOutput::default();
+    controller.control(&joint_sensors(model, t_secs, xdot, data), &mut control);
+    data.control = control;
     // 4 dynamics
     dynamics_stage(
         model,
         &data.fingers,
         &data.contact,
-        &data.torques,
+        &data.control.torques,
         &mut data.dynamics,
     )
 }

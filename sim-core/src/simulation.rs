@@ -11,7 +11,7 @@ use crate::integrate::{
 };
 use crate::math::PI;
 use crate::model::Model;
-use crate::pipeline::{Data, State, forward};
+use crate::pipeline::{Data, State, forward, joint_sensors};
 
 /// Which integrator advances the state.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -189,14 +189,31 @@ fn sample_count(duration: f64, interval: f64) -> u64 {
 const N_HEALTH: usize = 12;
 
 /// A sample of the run: the state and the data derived from it at one time.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy)]
 pub struct SampleView<'a> {
     /// The model.
     pub model: &'a Model,
+    /// The controller in charge.
+    pub controller: &'a dyn Controller,
     /// The state at the sample time.
     pub state: &'a State,
     /// Everything stages 1–4 derived from it.
     pub data: &'a Data,
+}
+
+impl SampleView<'_> {
+    /// Kinetic energy `½ ẋᵀ M_s ẋ` (J).
+    pub fn kinetic_energy_j(&self) -> f64 {
+        self.data.kinetic_energy_j(self.model, &self.state.xdot)
+    }
+
+    /// Eq. 30's `V`: kinetic energy plus the controller's potential, for laws that have one (J).
+    pub fn lyapunov_v_j(&self) -> Option<f64> {
+        let sensors = joint_sensors(self.model, self.state.t_secs, &self.state.xdot, self.data);
+        self.controller
+            .potential_j(&sensors)
+            .map(|p| p + self.kinetic_energy_j())
+    }
 }
 
 /// The ODE of stage 5: `y = [x, ẋ, ∫uᵀq̇ dt, ∫W dt]`.
@@ -205,6 +222,8 @@ struct Rhs<'a> {
     controller: &'a dyn Controller,
     state: &'a State,
     data: &'a mut Data,
+    /// The time and state of the last evaluation, whose stage data `data` holds.
+    last: &'a mut (f64, Vec<f64>),
 }
 
 impl OdeSystem for Rhs<'_> {
@@ -230,7 +249,9 @@ impl OdeSystem for Rhs<'_> {
         dydt[..n].copy_from_slice(xdot);
         dydt[n..2 * n].copy_from_slice(&self.data.dynamics.xddot[..n]);
         dydt[2 * n] = self.data.actuator_power_w(self.model, xdot);
-        dydt[2 * n + 1] = self.data.energy.dissipation_w;
+        dydt[2 * n + 1] = self.data.control.dissipation_w;
+        self.last.0 = t_secs;
+        self.last.1.copy_from_slice(y);
         Ok(())
     }
 }
@@ -264,6 +285,8 @@ pub struct Simulation {
     data: Data,
     /// Scratch for the right-hand side.
     rhs_data: Data,
+    /// `(t, y)` at which `rhs_data` was last evaluated.
+    rhs_last: (f64, Vec<f64>),
     /// Health at `state` (positive = healthy).
     health: [f64; N_HEALTH],
     /// Interpolation buffer.
@@ -380,6 +403,7 @@ impl Simulation {
             state: initial,
             data: Data::default(),
             rhs_data: Data::default(),
+            rhs_last: (f64::NAN, y.clone()),
             health: [1.0; N_HEALTH],
             y_buf: y,
             next_sample: 0,
@@ -487,6 +511,7 @@ impl Simulation {
             if evaluated.is_ok() {
                 observer(&SampleView {
                     model: &self.model,
+                    controller: self.controller.as_ref(),
                     state: &s,
                     data: &data,
                 });
@@ -510,6 +535,7 @@ impl Simulation {
             if let Some(reason) = first_unhealthy(&self.health, &self.data) {
                 observer(&SampleView {
                     model: &self.model,
+                    controller: self.controller.as_ref(),
                     state: &self.state,
                     data: &self.data,
                 });
@@ -524,6 +550,7 @@ impl Simulation {
                 controller: self.controller.as_ref(),
                 state: &self.state,
                 data: &mut self.rhs_data,
+                last: &mut self.rhs_last,
             };
             if let Err(e) = self.integrator.step(&mut rhs, t_until) {
                 let reason = match e {
@@ -541,7 +568,14 @@ impl Simulation {
             let mut new_state = self.state;
             unpack(&self.model, t_new, self.integrator.y(), &mut new_state);
             self.state = new_state;
-            self.refresh_current();
+            if self.rhs_last.0 == t_new && self.rhs_last.1 == self.integrator.y() {
+                // DOPRI5's last stage (FSAL) was evaluated at the new state: reuse it.
+                core::mem::swap(&mut self.data, &mut self.rhs_data);
+                self.rhs_last.0 = f64::NAN;
+                self.health = health(&self.model, &self.options, &self.state, &self.data);
+            } else {
+                self.refresh_current();
+            }
             if let Status::Stopped { .. } = self.status {
                 return self.status;
             }
@@ -554,6 +588,7 @@ impl Simulation {
                 self.refresh_current();
                 observer(&SampleView {
                     model: &self.model,
+                    controller: self.controller.as_ref(),
                     state: &self.state,
                     data: &self.data,
                 });
@@ -700,10 +735,10 @@ mod tests {
     }
 
     fn audit(v: &SampleView<'_>) -> Audit {
-        let kinetic_j = v.data.kinetic_energy_j(v.model, &v.state.xdot);
+        let kinetic_j = v.kinetic_energy_j();
         Audit {
             t: v.state.t_secs,
-            v_j: kinetic_j + v.data.energy.potential_j,
+            v_j: v.lyapunov_v_j().unwrap_or(f64::NAN),
             dissipated_j: v.state.dissipated_j,
             kinetic_j,
             work_j: v.state.actuator_work_j,
@@ -871,22 +906,19 @@ mod tests {
     struct Releasing(ShapingController);
 
     impl Controller for Releasing {
-        fn torques(
+        fn control(
             &self,
             sensors: &crate::control::JointSensors<'_>,
-            out: &mut [[f64; crate::model::MAX_LINKS]; 2],
+            out: &mut crate::control::ControlOutput,
         ) {
             let c = ShapingController {
                 f_d_n: 4.0 * (1.0 - 10.0 * sensors.t_secs),
                 ..self.0
             };
-            c.torques(sensors, out);
+            c.control(sensors, out);
         }
-        fn energy(
-            &self,
-            sensors: &crate::control::JointSensors<'_>,
-        ) -> crate::control::ControlEnergy {
-            self.0.energy(sensors)
+        fn potential_j(&self, _sensors: &crate::control::JointSensors<'_>) -> Option<f64> {
+            None
         }
     }
 
@@ -1055,7 +1087,7 @@ mod tests {
     /// The trajectory hash of 1 s of the paper's grasp (γs = 90°, DOPRI5 rtol 1e-8, samples
     /// every 10 ms). Native and wasm32 builds must give these bits; after an intended change of
     /// the numerics, update it from the failure message.
-    const PAPER_TRAJECTORY_HASH: u64 = 0xbeb6_6346_4a00_130c;
+    const PAPER_TRAJECTORY_HASH: u64 = 0x88f9_8ccb_396f_5c9a;
 
     pub(crate) fn paper_trajectory_hash() -> u64 {
         let options = RunOptions {
