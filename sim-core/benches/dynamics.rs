@@ -13,11 +13,7 @@ use sim_core::pipeline::{Data, forward};
 use sim_core::simulation::{RunOptions, Simulation};
 
 fn shaping(gamma_s_deg: f64) -> ShapingController {
-    ShapingController {
-        kv: [paper::KV; 2],
-        f_d_n: paper::F_D_N,
-        gamma_s_rad: deg_to_rad(gamma_s_deg),
-    }
+    ShapingController::constant([paper::KV; 2], paper::F_D_N, deg_to_rad(gamma_s_deg))
 }
 
 fn bench_forward(c: &mut Criterion) {
@@ -40,6 +36,7 @@ fn bench_forward(c: &mut Criterion) {
                     black_box(&state.x),
                     black_box(&state.xdot),
                     &state.anchors,
+                    &state.memory,
                     &mut data,
                 )
                 .expect("forward");

@@ -15,11 +15,8 @@ use sim_core::simulation::{RunOptions, Simulation};
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = Arc::new(paper::model()?);
     for gamma_s_deg in [140.0, 90.0, 0.0] {
-        let controller = ShapingController {
-            kv: [paper::KV; 2],
-            f_d_n: paper::F_D_N,
-            gamma_s_rad: deg_to_rad(gamma_s_deg),
-        };
+        let controller =
+            ShapingController::constant([paper::KV; 2], paper::F_D_N, deg_to_rad(gamma_s_deg));
         let options = RunOptions {
             duration_secs: 5.0,
             ..RunOptions::default()

@@ -16,11 +16,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut state = paper::table_ii_state();
     make_consistent(&model, &mut state, 1e-3)?;
     state.xdot[..9].copy_from_slice(&[0.8, -1.1, 0.6, -0.4, 0.9, -0.7, 0.01, -0.02, 0.5]);
-    let controller = ShapingController {
-        kv: [paper::KV; 2],
-        f_d_n: paper::F_D_N,
-        gamma_s_rad: deg_to_rad(90.0),
-    };
+    let controller = ShapingController::constant([paper::KV; 2], paper::F_D_N, deg_to_rad(90.0));
     let mut data = Data::default();
     let n = 2_000_000;
     let start = std::time::Instant::now();
@@ -34,6 +30,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             &state.x,
             &state.xdot,
             &state.anchors,
+            &state.memory,
             &mut data,
         )?;
         acc += data.dynamics.xddot[0];

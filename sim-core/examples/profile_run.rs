@@ -21,11 +21,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let runs = 40;
     let start = std::time::Instant::now();
     for _ in 0..runs {
-        let controller = ShapingController {
-            kv: [paper::KV; 2],
-            f_d_n: paper::F_D_N,
-            gamma_s_rad: deg_to_rad(90.0),
-        };
+        let controller =
+            ShapingController::constant([paper::KV; 2], paper::F_D_N, deg_to_rad(90.0));
         let mut sim = Simulation::new(
             model.clone(),
             Box::new(controller),

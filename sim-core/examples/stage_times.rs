@@ -9,7 +9,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use sim_core::contact::contact_stage;
-use sim_core::control::{ControlOutput, Controller, ShapingController};
+use sim_core::control::{ControlOutput, ShapingController};
 use sim_core::dynamics::dynamics_stage;
 use sim_core::geometry::ConvexShape;
 use sim_core::initial::make_consistent;
@@ -32,11 +32,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut state = paper::table_ii_state();
     make_consistent(&model, &mut state, 1e-3)?;
     state.xdot[..9].copy_from_slice(&[0.8, -1.1, 0.6, -0.4, 0.9, -0.7, 0.01, -0.02, 0.5]);
-    let controller = ShapingController {
-        kv: [paper::KV; 2],
-        f_d_n: paper::F_D_N,
-        gamma_s_rad: deg_to_rad(90.0),
-    };
+    let controller = ShapingController::constant([paper::KV; 2], paper::F_D_N, deg_to_rad(90.0));
     let mut data = Data::default();
     let n = 2_000_000;
     let (x, xd) = (state.x, state.xdot);
@@ -81,7 +77,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     });
     let mut out = ControlOutput::default();
     time("control", n, || {
-        controller.control(&joint_sensors(&model, 0.0, black_box(&xd), &data), &mut out);
+        controller.torques(&joint_sensors(&model, 0.0, black_box(&xd), &data), &mut out);
     });
     time("dynamics", n, || {
         let ok = dynamics_stage(

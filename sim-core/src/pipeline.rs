@@ -1,7 +1,7 @@
 //! The forward pipeline: `State` (what evolves), `Data` (what is derived) and `forward`, which runs the stages in order — 1 kinematics → 2 contact → 3 control → 4 dynamics; stage 5, integration, lives in `simulation`.
 
 use crate::contact::{ContactData, RollingAnchors, contact_stage};
-use crate::control::{ControlOutput, Controller, JointSensors};
+use crate::control::{ControlInputs, ControlOutput, Controller, ControllerMemory, JointSensors};
 use crate::dynamics::{DynamicsData, DynamicsError, dynamics_stage};
 use crate::kinematics::{FingerKinematics, finger_kinematics};
 use crate::model::{MAX_DOF, Model};
@@ -22,6 +22,8 @@ pub struct State {
     pub actuator_work_j: f64,
     /// `∫ W dt` (eq. 31): energy dissipated by the controller's damping since the start (J).
     pub dissipated_j: f64,
+    /// What the controller remembers from the start.
+    pub memory: ControllerMemory,
 }
 
 impl State {
@@ -34,6 +36,7 @@ impl State {
             anchors: RollingAnchors::default(),
             actuator_work_j: 0.0,
             dissipated_j: 0.0,
+            memory: ControllerMemory::default(),
         };
         s.x[..x.len()].copy_from_slice(x);
         s
@@ -128,6 +131,21 @@ pub fn joint_sensors<'a>(
     }
 }
 
+/// Everything a controller may be given at `(t, ẋ)`, from stages 1 and 2 and the memory.
+pub fn control_inputs<'a>(
+    model: &Model,
+    t_secs: f64,
+    xdot: &'a [f64],
+    memory: &'a ControllerMemory,
+    data: &'a Data,
+) -> ControlInputs<'a> {
+    ControlInputs {
+        joints: joint_sensors(model, t_secs, xdot, data),
+        contact: &data.contact,
+        memory,
+    }
+}
+
 /// Runs stages 1–4 at `(t, x, ẋ)`.
 ///
 /// # Errors
@@ -139,13 +157,17 @@ pub fn forward(
     x: &[f64],
     xdot: &[f64],
     anchors: &RollingAnchors,
+    memory: &ControllerMemory,
     data: &mut Data,
 ) -> Result<(), DynamicsError> {
     // 1 kinematics, 2 contact
     kinematics_and_contact(model, x, xdot, anchors, data);
     // 3 control
     let mut control = ControlOutput::default();
-    controller.control(&joint_sensors(model, t_secs, xdot, data), &mut control);
+    controller.control(
+        &control_inputs(model, t_secs, xdot, memory, data),
+        &mut control,
+    );
     data.control = control;
     // 4 dynamics
     dynamics_stage(

@@ -11,7 +11,7 @@ use crate::integrate::{
 };
 use crate::math::PI;
 use crate::model::Model;
-use crate::pipeline::{Data, State, forward, joint_sensors};
+use crate::pipeline::{Data, State, control_inputs, forward, kinematics_and_contact};
 
 /// Which integrator advances the state.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -209,9 +209,15 @@ impl SampleView<'_> {
 
     /// Eq. 30's `V`: kinetic energy plus the controller's potential, for laws that have one (J).
     pub fn lyapunov_v_j(&self) -> Option<f64> {
-        let sensors = joint_sensors(self.model, self.state.t_secs, &self.state.xdot, self.data);
+        let inputs = control_inputs(
+            self.model,
+            self.state.t_secs,
+            &self.state.xdot,
+            &self.state.memory,
+            self.data,
+        );
         self.controller
-            .potential_j(&sensors)
+            .potential_j(&inputs)
             .map(|p| p + self.kinetic_energy_j())
     }
 }
@@ -244,6 +250,7 @@ impl OdeSystem for Rhs<'_> {
             x,
             xdot,
             &self.state.anchors,
+            &self.state.memory,
             self.data,
         )?;
         dydt[..n].copy_from_slice(xdot);
@@ -386,6 +393,15 @@ impl Simulation {
     ) -> Result<Self, SimError> {
         options.validate()?;
         let adjustment = make_consistent(&model, &mut initial, options.max_initial_gap_m)?;
+        let mut start = Data::default();
+        kinematics_and_contact(
+            &model,
+            &initial.x,
+            &initial.xdot,
+            &initial.anchors,
+            &mut start,
+        );
+        initial.memory.phi_start_rad = [start.fingers[0].phi_rad, start.fingers[1].phi_rad];
         let dim = 2 * model.n_dof() + 2;
         let mut y = vec![0.0; dim];
         pack(&model, &initial, &mut y);
@@ -468,6 +484,7 @@ impl Simulation {
             &s.x,
             &s.xdot,
             &s.anchors,
+            &s.memory,
             &mut self.data,
         ) {
             Ok(()) => self.health = health(&self.model, &self.options, &self.state, &self.data),
@@ -506,6 +523,7 @@ impl Simulation {
                 &s.x,
                 &s.xdot,
                 &s.anchors,
+                &s.memory,
                 &mut data,
             );
             if evaluated.is_ok() {
@@ -625,8 +643,10 @@ impl Simulation {
             let g = |t: f64| -> Result<f64, ()> {
                 integrator.interpolate(t, &mut y);
                 unpack(model, t, &y, &mut s);
-                forward(model, controller, t, &s.x, &s.xdot, &s.anchors, &mut data)
-                    .map_err(|_| ())?;
+                forward(
+                    model, controller, t, &s.x, &s.xdot, &s.anchors, &s.memory, &mut data,
+                )
+                .map_err(|_| ())?;
                 Ok(health(model, options, &s, &data)[k])
             };
             let t_event = locate_root(
@@ -753,11 +773,11 @@ mod tests {
     }
 
     fn shaping(gamma_s_deg: f64) -> Box<dyn Controller + Send> {
-        Box::new(ShapingController {
-            kv: [0.006; 2],
-            f_d_n: 4.0,
-            gamma_s_rad: deg_to_rad(gamma_s_deg),
-        })
+        Box::new(ShapingController::constant(
+            [0.006; 2],
+            4.0,
+            deg_to_rad(gamma_s_deg),
+        ))
     }
 
     fn tight(duration_secs: f64) -> RunOptions {
@@ -908,27 +928,30 @@ mod tests {
     impl Controller for Releasing {
         fn control(
             &self,
-            sensors: &crate::control::JointSensors<'_>,
+            inputs: &crate::control::ControlInputs<'_>,
             out: &mut crate::control::ControlOutput,
         ) {
-            let c = ShapingController {
-                f_d_n: 4.0 * (1.0 - 10.0 * sensors.t_secs),
-                ..self.0
-            };
-            c.control(sensors, out);
+            let f_d_n = 4.0 * (1.0 - 10.0 * inputs.joints.t_secs);
+            ShapingController { f_d_n, ..self.0 }.control(inputs, out);
         }
-        fn potential_j(&self, _sensors: &crate::control::JointSensors<'_>) -> Option<f64> {
+        fn potential_j(&self, _inputs: &crate::control::ControlInputs<'_>) -> Option<f64> {
             None
+        }
+        fn desired_force_n(&self) -> f64 {
+            self.0.f_d_n
+        }
+        fn gamma_s_rad(&self, t_secs: f64) -> Option<f64> {
+            self.0.gamma_s_rad(t_secs)
         }
     }
 
     #[test]
     fn a_released_grasp_stops_when_a_normal_force_reaches_zero() {
-        let controller = Releasing(ShapingController {
-            kv: [0.006; 2],
-            f_d_n: 4.0,
-            gamma_s_rad: deg_to_rad(90.0),
-        });
+        let controller = Releasing(ShapingController::constant(
+            [0.006; 2],
+            4.0,
+            deg_to_rad(90.0),
+        ));
         let (sim, status, _) = paper_run(
             Box::new(controller),
             &crate::paper::table_ii_state(),
