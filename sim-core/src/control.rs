@@ -63,6 +63,31 @@ pub trait Controller {
 
     /// The finger shaping `γ_s(t)` (rad), for laws that have one.
     fn gamma_s_rad(&self, t_secs: f64) -> Option<f64>;
+
+    /// What the theory predicts at equilibrium, for laws it covers.
+    fn equilibrium_theory(&self) -> Option<EquilibriumTheory> {
+        None
+    }
+}
+
+/// What the report needs to know of the law.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum EquilibriumTheory {
+    /// The shaping controller: `f_ci = f_d`, `α = 0`, `φ = φ0`, `φ2 − φ1 = φ0 + γs`, …
+    Shaping {
+        /// `f_d` (N).
+        f_d_n: f64,
+    },
+    /// A law that settles with `f_ci = f_d` and `α = 0` but has no γs (the tactile law [24]).
+    ForceAlongInteractionLine {
+        /// `f_d` (N).
+        f_d_n: f64,
+    },
+    /// The estimator law [23]: `f_ci = f_d/(2r)(l + 2r cos φ0)`.
+    Estimator {
+        /// `f_d` (N).
+        f_d_n: f64,
+    },
 }
 
 /// How γs evolves (Remark 1 allows a time-varying γs between an initial and a final value).
@@ -280,6 +305,10 @@ impl Controller for ShapingController {
     fn gamma_s_rad(&self, t_secs: f64) -> Option<f64> {
         Some(self.gamma_s.at(t_secs).0)
     }
+
+    fn equilibrium_theory(&self) -> Option<EquilibriumTheory> {
+        Some(EquilibriumTheory::Shaping { f_d_n: self.f_d_n })
+    }
 }
 
 /// A tactile sensor's reading of one contact: the frame `{c_i}` as measured.
@@ -424,6 +453,10 @@ impl Controller for TactileController {
         self.torques(&inputs.joints, &touch, out);
     }
 
+    fn equilibrium_theory(&self) -> Option<EquilibriumTheory> {
+        Some(EquilibriumTheory::ForceAlongInteractionLine { f_d_n: self.f_d_n })
+    }
+
     fn potential_j(&self, _inputs: &ControlInputs<'_>) -> Option<f64> {
         None
     }
@@ -484,6 +517,10 @@ impl Controller for EstimatorController {
         self.torques(&inputs.joints, inputs.memory, out);
     }
 
+    fn equilibrium_theory(&self) -> Option<EquilibriumTheory> {
+        Some(EquilibriumTheory::Estimator { f_d_n: self.f_d_n })
+    }
+
     fn potential_j(&self, _inputs: &ControlInputs<'_>) -> Option<f64> {
         None
     }
@@ -534,6 +571,10 @@ impl Controller for ControlLaw {
 
     fn gamma_s_rad(&self, t_secs: f64) -> Option<f64> {
         self.as_controller().gamma_s_rad(t_secs)
+    }
+
+    fn equilibrium_theory(&self) -> Option<EquilibriumTheory> {
+        self.as_controller().equilibrium_theory()
     }
 }
 

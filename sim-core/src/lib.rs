@@ -22,6 +22,7 @@ pub mod kinematics;
 pub mod linalg;
 pub mod math;
 pub mod model;
+pub mod observe;
 pub mod paper;
 pub mod pipeline;
 pub mod simulation;
