@@ -441,6 +441,21 @@ impl Simulation {
         &self.model
     }
 
+    /// The current state as a sample.
+    pub fn view(&self) -> SampleView<'_> {
+        SampleView {
+            model: &self.model,
+            controller: self.controller.as_ref(),
+            state: &self.state,
+            data: &self.data,
+        }
+    }
+
+    /// The controller in charge.
+    pub fn controller(&self) -> &dyn Controller {
+        self.controller.as_ref()
+    }
+
     /// The options.
     pub fn options(&self) -> &RunOptions {
         &self.options
