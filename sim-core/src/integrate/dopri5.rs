@@ -314,9 +314,19 @@ impl Dopri5 {
     ) -> Result<f64, IntegrateError<S::Error>> {
         let t = self.t_secs;
         let n = self.y.len();
-        let y = &self.y;
-        let ys = &mut self.y_stage;
+        // Every buffer re-sliced to `n`, so that the loops below carry no bounds checks.
+        let y = &self.y[..n];
+        let ys = &mut self.y_stage[..n];
         let [k1, k2, k3, k4, k5, k6, k7] = &mut self.k;
+        let (k1, k2, k3, k4, k5, k6, k7) = (
+            &mut k1[..n],
+            &mut k2[..n],
+            &mut k3[..n],
+            &mut k4[..n],
+            &mut k5[..n],
+            &mut k6[..n],
+            &mut k7[..n],
+        );
         let stats = &mut self.stats;
 
         for i in 0..n {
@@ -341,7 +351,7 @@ impl Dopri5 {
         }
         // Stages 6 and 7 sit at t + h; use the exact landing time.
         Self::eval(sys, stats, t_new, ys, k6)?;
-        let yn = &mut self.y_new;
+        let yn = &mut self.y_new[..n];
         for i in 0..n {
             yn[i] =
                 y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
@@ -365,11 +375,21 @@ impl Dopri5 {
 
     /// Stores the dense-output coefficients of the accepted trial step `[t, t + h]`.
     fn store_dense(&mut self, h: f64) {
+        let n = self.y.len();
         let [k1, _, k3, k4, k5, k6, k7] = &self.k;
+        let (k1, k3, k4, k5, k6, k7) = (&k1[..n], &k3[..n], &k4[..n], &k5[..n], &k6[..n], &k7[..n]);
         let [c1, c2, c3, c4, c5] = &mut self.cont;
-        for i in 0..self.y.len() {
-            let y0 = self.y[i];
-            let y1 = self.y_new[i];
+        let (c1, c2, c3, c4, c5) = (
+            &mut c1[..n],
+            &mut c2[..n],
+            &mut c3[..n],
+            &mut c4[..n],
+            &mut c5[..n],
+        );
+        let (y, y_new) = (&self.y[..n], &self.y_new[..n]);
+        for i in 0..n {
+            let y0 = y[i];
+            let y1 = y_new[i];
             let ydiff = y1 - y0;
             let bspl = h * k1[i] - ydiff;
             c1[i] = y0;
