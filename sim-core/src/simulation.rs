@@ -281,10 +281,11 @@ pub struct Simulation {
     integrator: Integrator,
     /// The state at the integrator's current time.
     state: State,
-    /// Stage data at `state`.
-    data: Data,
-    /// Scratch for the right-hand side.
-    rhs_data: Data,
+    /// Stage data at `state` (boxed, so that handing over the FSAL stage's data is a pointer
+    /// swap).
+    data: Box<Data>,
+    /// Scratch for the right-hand side (and for samples between steps).
+    rhs_data: Box<Data>,
     /// `(t, y)` at which `rhs_data` was last evaluated.
     rhs_last: (f64, Vec<f64>),
     /// Health at `state` (positive = healthy).
@@ -401,8 +402,8 @@ impl Simulation {
             options,
             integrator,
             state: initial,
-            data: Data::default(),
-            rhs_data: Data::default(),
+            data: Box::default(),
+            rhs_data: Box::default(),
             rhs_last: (f64::NAN, y.clone()),
             health: [1.0; N_HEALTH],
             y_buf: y,
@@ -498,7 +499,11 @@ impl Simulation {
             self.integrator.interpolate(t, &mut self.y_buf);
             let mut s = self.state;
             unpack(&self.model, t, &self.y_buf, &mut s);
-            let mut data = self.data;
+            // The right-hand side's scratch serves as the sample's: it no longer holds the
+            // FSAL stage once the step is accepted. Warm starts come from the current state.
+            self.rhs_last.0 = f64::NAN;
+            let data = &mut *self.rhs_data;
+            data.hints = self.data.hints;
             let evaluated = forward(
                 &self.model,
                 self.controller.as_ref(),
@@ -506,14 +511,14 @@ impl Simulation {
                 &s.x,
                 &s.xdot,
                 &s.anchors,
-                &mut data,
+                data,
             );
             if evaluated.is_ok() {
                 observer(&SampleView {
                     model: &self.model,
                     controller: self.controller.as_ref(),
                     state: &s,
-                    data: &data,
+                    data,
                 });
             }
             self.next_sample += 1;
@@ -620,7 +625,7 @@ impl Simulation {
             let integrator = &self.integrator;
             let controller = self.controller.as_ref();
             let mut s = self.state;
-            let mut data = self.data;
+            let mut data = *self.data;
             let mut y = self.y_buf.clone();
             let g = |t: f64| -> Result<f64, ()> {
                 integrator.interpolate(t, &mut y);
