@@ -138,6 +138,10 @@ pub fn locate_contact(
 /// `perimeter_m`, reduced to the shorter way round.
 fn arc_difference(a: f64, b: f64, perimeter_m: f64) -> f64 {
     let d = a - b;
+    // Well within half a turn (the common case): `round` would give 0; skip the division.
+    if d.abs() < 0.25 * perimeter_m {
+        return d;
+    }
     d - perimeter_m * libm::round(d / perimeter_m)
 }
 

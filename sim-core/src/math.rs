@@ -193,6 +193,10 @@ pub fn sin_cos(angle_rad: f64) -> (f64, f64) {
 /// Wraps an angle to (-π, π].
 #[inline]
 pub fn wrap_angle(angle_rad: f64) -> f64 {
+    // Already wrapped (the common case: contact angles stay well inside): no division.
+    if angle_rad > -PI && angle_rad <= PI {
+        return angle_rad;
+    }
     let wrapped = angle_rad - 2.0 * PI * libm::floor((angle_rad + PI) / (2.0 * PI));
     if wrapped <= -PI {
         wrapped + 2.0 * PI

@@ -38,6 +38,10 @@ pub(crate) fn unwrap_arc_length(
     perimeter_m: f64,
     within: impl Fn(f64) -> f64,
 ) -> f64 {
+    // Within the first turn (closest-point parameters always are): no division.
+    if (0.0..period).contains(&param) {
+        return within(param);
+    }
     if !param.is_finite() {
         return f64::NAN;
     }
