@@ -157,7 +157,6 @@ pub fn contact_stage(
     hints: &mut [Option<f64>; 2],
     out: &mut ContactData,
 ) {
-    let n_dof = model.n_dof();
     let r = model.tip_radius_m();
     let object = ObjectMotion::from_state(model, x, xdot);
     let o = model.object_offset();
@@ -174,8 +173,9 @@ pub fn contact_stage(
         let off = model.joint_offset(i);
         let (d_rows, a_rows) = out.rows.split_at_mut(2);
         let (d_row, a_row) = (&mut d_rows[i], &mut a_rows[i]);
-        d_row[..n_dof].fill(0.0);
-        a_row[..n_dof].fill(0.0);
+        // Whole rows (a constant size: plain stores, no call to memset).
+        *d_row = [0.0; MAX_DOF];
+        *a_row = [0.0; MAX_DOF];
         for k in 0..kin.n {
             d_row[off + k] = n.dot(kin.jv[k]);
             a_row[off + k] = t.dot(kin.jv[k]) + r;
