@@ -391,7 +391,7 @@ pub fn phi0_from_angles(fingers: &[FingerKinematics; 2], phi_t_rad: [f64; 2]) ->
     0.5 * wrap_angle(fingers[1].phi_rad - fingers[0].phi_rad + phi_t_rad[1] - phi_t_rad[0] - PI)
 }
 
-/// SplitMix64: a small, fast, well-mixed deterministic generator.
+/// `SplitMix64`: a small, fast, well-mixed deterministic generator.
 fn splitmix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
@@ -399,7 +399,7 @@ fn splitmix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// A standard normal value determined by `(seed, k, stream)` (Box–Muller on two SplitMix64 draws).
+/// A standard normal value determined by `(seed, k, stream)` (Box–Muller on two `SplitMix64` draws).
 fn gaussian(seed: u64, k: u64, stream: u64) -> f64 {
     let base = splitmix64(seed ^ splitmix64(k.wrapping_mul(2).wrapping_add(stream << 48)));
     let unit = |bits: u64| ((bits >> 11) as f64 + 0.5) / (1u64 << 53) as f64;

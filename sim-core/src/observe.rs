@@ -333,12 +333,17 @@ impl EquilibriumReport {
                     .map_or((f64::NAN, f64::NAN), |o| quantity(o, f_d, r));
                 let difference = samples.last().map_or(f64::NAN, diff);
                 // The last sample outside the band; settled from the next one on.
-                let settled_at_secs =
-                    match samples.iter().rposition(|o| !(diff(o).abs() <= tolerance)) {
-                        None => samples.first().map(|o| o.t_secs),
-                        Some(k) if k + 1 < samples.len() => Some(samples[k + 1].t_secs),
-                        Some(_) => None,
-                    };
+                let settled_at_secs = match samples.iter().rposition(|o| {
+                    // Outside the band, NaN included.
+                    !matches!(
+                        diff(o).abs().partial_cmp(&tolerance),
+                        Some(core::cmp::Ordering::Less | core::cmp::Ordering::Equal)
+                    )
+                }) {
+                    None => samples.first().map(|o| o.t_secs),
+                    Some(k) if k + 1 < samples.len() => Some(samples[k + 1].t_secs),
+                    Some(_) => None,
+                };
                 EquilibriumCheck {
                     statement,
                     unit,
