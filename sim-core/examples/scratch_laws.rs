@@ -1,5 +1,5 @@
 #![allow(clippy::disallowed_macros, missing_docs)]
-use sim_core::control::*;
+use sim_core::control::{Controller, EstimatorController, TactileController, TactileSensor};
 use sim_core::math::{deg_to_rad, rad_to_deg};
 use sim_core::paper;
 use sim_core::simulation::{RunOptions, Simulation};
@@ -84,7 +84,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 );
             }
         });
-        println!("\n{name}: {:?}", status);
+        println!("\n{name}: {status:?}");
     }
     Ok(())
 }
