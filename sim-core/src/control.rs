@@ -1,4 +1,4 @@
-//! Stage 3, control: joint torques from what each law's sensors give — the shaping controller of the paper (eqs. 9–10) and the estimator law [23] read joint data and forward kinematics only; the tactile law [24] also reads contact frames through a sensor model with angular error and noise.
+//! Stage 3, control: joint torques from what each law's sensors give — the shaping controller of the paper (eqs. 9–10) and the estimator law \[23\] read joint data and forward kinematics only; the tactile law \[24\] also reads contact frames through a sensor model with angular error and noise.
 
 use crate::contact::ContactData;
 use crate::kinematics::FingerKinematics;
@@ -21,7 +21,7 @@ pub struct JointSensors<'a> {
 /// Controller memory, part of the state: what a law remembers from the start of the run.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ControllerMemory {
-    /// `φ_i(0)`, the fingertip orientations at the start (rad): the estimator [23] integrates
+    /// `φ_i(0)`, the fingertip orientations at the start (rad): the estimator \[23\] integrates
     /// `J_ωi q̇_i` from there, `∫₀ᵗ J_ωi q̇_i dτ = φ_i(t) − φ_i(0)`.
     pub phi_start_rad: [f64; 2],
 }
@@ -78,7 +78,7 @@ pub enum EquilibriumTheory {
         /// `f_d` (N).
         f_d_n: f64,
     },
-    /// A law that settles with `f_ci = f_d` and `α = 0` but has no γs (the tactile law [24]).
+    /// A law that settles with `f_ci = f_d` and `α = 0` but has no γs (the tactile law \[24\]).
     ForceAlongInteractionLine {
         /// `f_d` (N).
         f_d_n: f64,
@@ -408,7 +408,7 @@ fn gaussian(seed: u64, k: u64, stream: u64) -> f64 {
     libm::sqrt(-2.0 * libm::log(u1)) * sin_cos(2.0 * PI * u2).1
 }
 
-/// The tactile controller of [24] (section IV): `u_i = −k_vi q̇_i + f_d (D_iiᵀ cos φ0 +
+/// The tactile controller of \[24\] (section IV): `u_i = −k_vi q̇_i + f_d (D_iiᵀ cos φ0 +
 /// (−1)^{i+1} A_iiᵀ sin φ0)`, with `n_ci`, `t_ci` and `φ0` as its tactile sensor measures them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TactileController {
@@ -470,7 +470,7 @@ impl Controller for TactileController {
     }
 }
 
-/// The sensorless controller of [23] with its tangential-force estimator (section IV):
+/// The sensorless controller of \[23\] with its tangential-force estimator (section IV):
 /// `u_i = −k_vi q̇_i + (−1)^i f_d/(2r) J_viᵀ (p_t1 − p_t2) − J_ωiᵀ r N̂_i`,
 /// `N̂_i = (r/γ_i) ∫₀ᵗ J_ωi q̇_i dτ = (r/γ_i)(φ_i(t) − φ_i(0))`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -539,9 +539,9 @@ impl Controller for EstimatorController {
 pub enum ControlLaw {
     /// The paper's shaping controller (eqs. 9–10).
     Shaping(ShapingController),
-    /// The tactile controller [24].
+    /// The tactile controller \[24\].
     Tactile(TactileController),
-    /// The estimator controller [23].
+    /// The estimator controller \[23\].
     Estimator(EstimatorController),
 }
 
