@@ -83,7 +83,7 @@ pub enum EquilibriumTheory {
         /// `f_d` (N).
         f_d_n: f64,
     },
-    /// The estimator law [23]: `f_ci = f_d/(2r)(l + 2r cos φ0)`.
+    /// The estimator law \[23\]: `f_ci = f_d/(2r)(l + 2r cos φ0)`.
     Estimator {
         /// `f_d` (N).
         f_d_n: f64,
