@@ -25,6 +25,7 @@ pub mod model;
 pub mod observe;
 pub mod paper;
 pub mod pipeline;
+pub mod scenario;
 pub mod simulation;
 #[cfg(test)]
 mod testing;
