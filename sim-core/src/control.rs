@@ -1,4 +1,4 @@
-//! Stage 3, control: joint torques from what each law's sensors give — the shaping controller of the paper (eqs. 9–10) and the estimator law [23] read joint data and forward kinematics only; the tactile law [24] also reads contact frames through a sensor model with angular error and noise.
+//! Stage 3, control: joint torques from what each law's sensors give — the shaping controller of the paper (eqs. 9–10) and the estimator law \[23\] read joint data and forward kinematics only; the tactile law \[24\] also reads contact frames through a sensor model with angular error and noise.
 
 use crate::contact::ContactData;
 use crate::kinematics::FingerKinematics;
@@ -21,7 +21,7 @@ pub struct JointSensors<'a> {
 /// Controller memory, part of the state: what a law remembers from the start of the run.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ControllerMemory {
-    /// `φ_i(0)`, the fingertip orientations at the start (rad): the estimator [23] integrates
+    /// `φ_i(0)`, the fingertip orientations at the start (rad): the estimator \[23\] integrates
     /// `J_ωi q̇_i` from there, `∫₀ᵗ J_ωi q̇_i dτ = φ_i(t) − φ_i(0)`.
     pub phi_start_rad: [f64; 2],
 }
@@ -78,12 +78,12 @@ pub enum EquilibriumTheory {
         /// `f_d` (N).
         f_d_n: f64,
     },
-    /// A law that settles with `f_ci = f_d` and `α = 0` but has no γs (the tactile law [24]).
+    /// A law that settles with `f_ci = f_d` and `α = 0` but has no γs (the tactile law \[24\]).
     ForceAlongInteractionLine {
         /// `f_d` (N).
         f_d_n: f64,
     },
-    /// The estimator law [23]: `f_ci = f_d/(2r)(l + 2r cos φ0)`.
+    /// The estimator law \[23\]: `f_ci = f_d/(2r)(l + 2r cos φ0)`.
     Estimator {
         /// `f_d` (N).
         f_d_n: f64,
@@ -391,7 +391,7 @@ pub fn phi0_from_angles(fingers: &[FingerKinematics; 2], phi_t_rad: [f64; 2]) ->
     0.5 * wrap_angle(fingers[1].phi_rad - fingers[0].phi_rad + phi_t_rad[1] - phi_t_rad[0] - PI)
 }
 
-/// SplitMix64: a small, fast, well-mixed deterministic generator.
+/// `SplitMix64`: a small, fast, well-mixed deterministic generator.
 fn splitmix64(mut z: u64) -> u64 {
     z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
@@ -399,7 +399,7 @@ fn splitmix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// A standard normal value determined by `(seed, k, stream)` (Box–Muller on two SplitMix64 draws).
+/// A standard normal value determined by `(seed, k, stream)` (Box–Muller on two `SplitMix64` draws).
 fn gaussian(seed: u64, k: u64, stream: u64) -> f64 {
     let base = splitmix64(seed ^ splitmix64(k.wrapping_mul(2).wrapping_add(stream << 48)));
     let unit = |bits: u64| ((bits >> 11) as f64 + 0.5) / (1u64 << 53) as f64;
@@ -408,7 +408,7 @@ fn gaussian(seed: u64, k: u64, stream: u64) -> f64 {
     libm::sqrt(-2.0 * libm::log(u1)) * sin_cos(2.0 * PI * u2).1
 }
 
-/// The tactile controller of [24] (section IV): `u_i = −k_vi q̇_i + f_d (D_iiᵀ cos φ0 +
+/// The tactile controller of \[24\] (section IV): `u_i = −k_vi q̇_i + f_d (D_iiᵀ cos φ0 +
 /// (−1)^{i+1} A_iiᵀ sin φ0)`, with `n_ci`, `t_ci` and `φ0` as its tactile sensor measures them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TactileController {
@@ -470,7 +470,7 @@ impl Controller for TactileController {
     }
 }
 
-/// The sensorless controller of [23] with its tangential-force estimator (section IV):
+/// The sensorless controller of \[23\] with its tangential-force estimator (section IV):
 /// `u_i = −k_vi q̇_i + (−1)^i f_d/(2r) J_viᵀ (p_t1 − p_t2) − J_ωiᵀ r N̂_i`,
 /// `N̂_i = (r/γ_i) ∫₀ᵗ J_ωi q̇_i dτ = (r/γ_i)(φ_i(t) − φ_i(0))`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -539,9 +539,9 @@ impl Controller for EstimatorController {
 pub enum ControlLaw {
     /// The paper's shaping controller (eqs. 9–10).
     Shaping(ShapingController),
-    /// The tactile controller [24].
+    /// The tactile controller \[24\].
     Tactile(TactileController),
-    /// The estimator controller [23].
+    /// The estimator controller \[23\].
     Estimator(EstimatorController),
 }
 
