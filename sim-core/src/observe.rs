@@ -399,18 +399,25 @@ impl Scene {
         let period = shape.period();
         let n = contour_points.max(3);
         let contour_m = (0..n)
-            .map(|k| p_o + shape.eval(period * k as f64 / n as f64).point.rotated(theta))
+            .map(|k| {
+                p_o + shape
+                    .eval(period * k as f64 / n as f64)
+                    .point
+                    .rotated(theta)
+            })
             .collect();
         let lambda = data.dynamics.multipliers_n;
         let frames = &data.contact.frames;
         Self {
             t_secs: view.state.t_secs,
-            finger_joints_m: [0, 1].map(|i| data.fingers[i].joints_m[..=data.fingers[i].n].to_vec()),
+            finger_joints_m: [0, 1]
+                .map(|i| data.fingers[i].joints_m[..=data.fingers[i].n].to_vec()),
             tip_radius_m: model.tip_radius_m(),
             contour_m,
             object_position_m: p_o,
             contact_points_m: [frames[0].point_m, frames[1].point_m],
-            contact_forces_n: [0, 1].map(|i| frames[i].normal * lambda[i] + frames[i].tangent * lambda[2 + i]),
+            contact_forces_n: [0, 1]
+                .map(|i| frames[i].normal * lambda[i] + frames[i].tangent * lambda[2 + i]),
             normals: [frames[0].normal, frames[1].normal],
         }
     }
@@ -432,21 +439,33 @@ impl RunChecks {
     /// The checks over a run's samples (NaN for an empty run).
     pub fn from_samples(samples: &[Observables]) -> Self {
         let Some(first) = samples.first() else {
-            return Self { energy_balance_rel_err: f64::NAN, max_constraint_residual_m: f64::NAN };
+            return Self {
+                energy_balance_rel_err: f64::NAN,
+                max_constraint_residual_m: f64::NAN,
+            };
         };
-        let max_constraint_residual_m = samples.iter().fold(0.0_f64, |m, o| m.max(o.max_position_residual_m));
+        let max_constraint_residual_m = samples
+            .iter()
+            .fold(0.0_f64, |m, o| m.max(o.max_position_residual_m));
         let energy_balance_rel_err = if first.lyapunov_v_j.is_finite() {
             let v0 = first.lyapunov_v_j;
-            samples.iter().fold(0.0_f64, |m, o| m.max((o.lyapunov_v_j + o.dissipated_j - v0).abs() / v0))
-        } else {
-            let scale = samples
-                .iter()
-                .fold(f64::MIN_POSITIVE, |m, o| m.max(o.kinetic_energy_j).max(o.actuator_work_j.abs()));
             samples.iter().fold(0.0_f64, |m, o| {
-                m.max((o.kinetic_energy_j - first.kinetic_energy_j - o.actuator_work_j).abs() / scale)
+                m.max((o.lyapunov_v_j + o.dissipated_j - v0).abs() / v0)
+            })
+        } else {
+            let scale = samples.iter().fold(f64::MIN_POSITIVE, |m, o| {
+                m.max(o.kinetic_energy_j).max(o.actuator_work_j.abs())
+            });
+            samples.iter().fold(0.0_f64, |m, o| {
+                m.max(
+                    (o.kinetic_energy_j - first.kinetic_energy_j - o.actuator_work_j).abs() / scale,
+                )
             })
         };
-        Self { energy_balance_rel_err, max_constraint_residual_m }
+        Self {
+            energy_balance_rel_err,
+            max_constraint_residual_m,
+        }
     }
 }
 
@@ -470,7 +489,7 @@ mod tests {
         };
         let mut sim =
             Simulation::new(model, Box::new(law), paper::table_ii_state(), options).expect("start");
-        sim.run_to_end(|v| Observables::from_view(v))
+        sim.run_to_end(Observables::from_view)
     }
 
     fn shaping(gamma_s_deg: f64) -> ControlLaw {
@@ -623,7 +642,7 @@ mod tests {
         };
         let mut sim = Simulation::new(model, Box::new(shaping(gamma_s_deg)), initial, options)
             .expect("start");
-        sim.run_to_end(|v| Observables::from_view(v))
+        sim.run_to_end(Observables::from_view)
     }
 
     #[test]

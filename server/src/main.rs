@@ -1,0 +1,158 @@
+//! The `grasplab` command line: `run`, `reproduce`, `sweep`, `bench` and `presets`.
+
+use std::fs;
+use std::io::{BufWriter, IsTerminal};
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use grasplab::record::record;
+use grasplab::summary::Summary;
+use grasplab::{bench, csv, load_scenario, reproduce, sweep};
+
+/// grasplab: the two-finger grasp of "A controller for stable grasping and desired finger
+/// shaping without contact sensing", as a tool.
+#[derive(Parser, Debug)]
+#[command(name = "grasplab", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run one scenario (a JSON file, or a preset name) and print its summary.
+    Run {
+        /// Scenario file, or the name of a preset (see `grasplab presets`).
+        scenario: String,
+        /// Write `samples.csv` (one column per observable) and `summary.json` here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print the summary as one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run every preset of the paper and write its figures (SVG and PNG) and summary.md/json.
+    Reproduce {
+        /// Output folder.
+        #[arg(long, default_value = "out/reproduce")]
+        out: PathBuf,
+    },
+    /// Run a sweep file in parallel on all cores; one CSV row per run.
+    Sweep {
+        /// The sweep file (a base scenario or preset and the parameters to vary).
+        sweep: PathBuf,
+        /// CSV output file (default: standard output).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Measure evaluations per second and the wall time of each preset.
+    Bench {
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+        /// Runs per preset (the best is reported).
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
+    },
+    /// List the built-in presets.
+    Presets,
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    let tty = std::io::stderr().is_terminal();
+    match cli.command {
+        Command::Run {
+            scenario,
+            out,
+            json,
+        } => {
+            let scenario = load_scenario(&scenario)?;
+            let name = scenario.name.clone();
+            let sim = scenario.build()?.start()?;
+            let run = record(&name, sim, &mut |_| ());
+            let summary = Summary::of(&run);
+            if let Some(dir) = out {
+                fs::create_dir_all(&dir)
+                    .with_context(|| format!("cannot create {}", dir.display()))?;
+                let csv_path = dir.join("samples.csv");
+                let file = fs::File::create(&csv_path)
+                    .with_context(|| format!("cannot write {}", csv_path.display()))?;
+                csv::write_samples(&mut BufWriter::new(file), run.n_joints, &run.samples)
+                    .with_context(|| format!("cannot write {}", csv_path.display()))?;
+                let json_path = dir.join("summary.json");
+                fs::write(&json_path, serde_json::to_string_pretty(&summary)?)
+                    .with_context(|| format!("cannot write {}", json_path.display()))?;
+            }
+            if json {
+                println!("{}", serde_json::to_string(&summary)?);
+            } else {
+                print!("{}", summary.to_text());
+            }
+        }
+        Command::Reproduce { out } => {
+            let repro = reproduce::reproduce(&out, tty)?;
+            for c in &repro.comparisons {
+                println!(
+                    "{:<64} paper {:<12} ours {:<44} {}",
+                    c.quantity,
+                    c.paper,
+                    c.ours,
+                    if c.agrees { "agrees" } else { "DIFFERS" }
+                );
+            }
+            println!(
+                "wrote {} figures, summary.md and summary.json to {}",
+                repro.figures.len(),
+                out.display()
+            );
+        }
+        Command::Sweep { sweep: path, out } => {
+            let text = fs::read_to_string(&path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            let spec = sim_core::scenario::Sweep::from_json(&text)
+                .with_context(|| format!("{} is not a valid sweep", path.display()))?;
+            let rows = sweep::run_sweep(&spec, tty)?;
+            match out {
+                Some(file) => {
+                    let f = fs::File::create(&file)
+                        .with_context(|| format!("cannot write {}", file.display()))?;
+                    sweep::write_rows(&mut BufWriter::new(f), &rows)?;
+                    eprintln!("wrote {} runs to {}", rows.len(), file.display());
+                }
+                None => sweep::write_rows(&mut std::io::stdout().lock(), &rows)?,
+            }
+        }
+        Command::Bench { json, repeat } => {
+            let report = bench::bench(repeat)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                println!(
+                    "constrained-dynamics evaluation: {:.0} ns ({:.2} M/s)",
+                    report.ns_per_evaluation,
+                    report.evaluations_per_sec / 1e6
+                );
+                for p in &report.presets {
+                    println!(
+                        "{:<26} {:>6.2} s simulated in {:>8.2} ms ({} steps, {} rejected, {} evaluations; {})",
+                        p.preset,
+                        p.simulated_secs,
+                        p.wall_ms,
+                        p.accepted_steps,
+                        p.rejected_steps,
+                        p.evaluations,
+                        p.status
+                    );
+                }
+            }
+        }
+        Command::Presets => {
+            for name in sim_core::scenario::presets::names() {
+                println!("{name}");
+            }
+        }
+    }
+    Ok(())
+}

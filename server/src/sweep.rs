@@ -1,0 +1,159 @@
+//! `grasplab sweep`: runs every point of a sweep in parallel on all cores and writes one CSV row per run — its parameters, its status and its final values.
+
+use std::io::Write;
+
+use anyhow::Result;
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use sim_core::math::rad_to_deg;
+use sim_core::observe::Observables;
+use sim_core::scenario::{Sweep, SweepRun};
+use sim_core::simulation::Status;
+
+/// The outcome of one sweep point.
+#[derive(Clone, Debug)]
+pub struct SweepRow {
+    /// Index of the point in the sweep.
+    pub index: usize,
+    /// `(path, value)` of each varied parameter.
+    pub parameters: Vec<(String, f64)>,
+    /// The status key, or `error`.
+    pub status: String,
+    /// The error message, for points that could not start.
+    pub error: Option<String>,
+    /// The last sample.
+    pub last: Option<Observables>,
+    /// The largest constraint residual seen (m).
+    pub max_residual_m: f64,
+}
+
+fn run_point(point: &SweepRun) -> SweepRow {
+    let mut row = SweepRow {
+        index: point.index,
+        parameters: point.parameters.clone(),
+        status: "error".into(),
+        error: None,
+        last: None,
+        max_residual_m: f64::NAN,
+    };
+    let started = point
+        .scenario
+        .build()
+        .and_then(sim_core::scenario::BuiltScenario::start);
+    match started {
+        Err(e) => row.error = Some(e.to_string()),
+        Ok(mut sim) => {
+            let mut last = None;
+            let mut max_residual = 0.0_f64;
+            let status: Status = sim.advance(f64::INFINITY, &mut |v| {
+                let o = Observables::from_view(v);
+                max_residual = max_residual.max(o.max_position_residual_m);
+                last = Some(o);
+            });
+            status.key().clone_into(&mut row.status);
+            row.last = last;
+            row.max_residual_m = max_residual;
+        }
+    }
+    row
+}
+
+/// Runs every point of `sweep` (in parallel, rayon's global pool).
+///
+/// # Errors
+/// A sweep that does not expand (bad path, too many points).
+pub fn run_sweep(sweep: &Sweep, show_progress: bool) -> Result<Vec<SweepRow>> {
+    let points = sweep.expand()?;
+    let bar = if show_progress {
+        ProgressBar::new(points.len() as u64)
+    } else {
+        ProgressBar::hidden()
+    };
+    bar.set_style(
+        ProgressStyle::with_template(
+            "sweep [{bar:40}] {pos}/{len} runs {elapsed_precise} (eta {eta})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    let rows: Vec<SweepRow> = points
+        .par_iter()
+        .map(|p| {
+            let row = run_point(p);
+            bar.inc(1);
+            row
+        })
+        .collect();
+    bar.finish();
+    Ok(rows)
+}
+
+fn cell(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:e}")
+    } else {
+        String::new()
+    }
+}
+
+/// Writes the rows as CSV: index, the parameters, status, error, end time and final values.
+///
+/// # Errors
+/// The writer's I/O error.
+pub fn write_rows(out: &mut impl Write, rows: &[SweepRow]) -> std::io::Result<()> {
+    let params: Vec<String> = rows.first().map_or_else(Vec::new, |r| {
+        r.parameters.iter().map(|(p, _)| p.clone()).collect()
+    });
+    let mut header = vec!["index".to_owned()];
+    header.extend(params.iter().cloned());
+    header.extend(
+        [
+            "status",
+            "error",
+            "end_time_s",
+            "f_c1_n",
+            "f_c2_n",
+            "alpha_deg",
+            "phi0_deg",
+            "phi_deg",
+            "phi2_minus_phi1_deg",
+            "tip_distance_m",
+            "interaction_length_m",
+            "x_o_m",
+            "y_o_m",
+            "theta_o_deg",
+            "max_position_residual_m",
+        ]
+        .map(str::to_owned),
+    );
+    writeln!(out, "{}", header.join(","))?;
+    for r in rows {
+        let mut line = vec![r.index.to_string()];
+        line.extend(r.parameters.iter().map(|(_, v)| cell(*v)));
+        line.push(r.status.clone());
+        line.push(
+            r.error
+                .as_deref()
+                .map_or(String::new(), |e| format!("\"{}\"", e.replace('"', "'"))),
+        );
+        let o = r.last.as_ref();
+        let g = |f: fn(&Observables) -> f64| cell(o.map_or(f64::NAN, f));
+        line.extend([
+            g(|o| o.t_secs),
+            g(|o| o.contact_force_n[0]),
+            g(|o| o.contact_force_n[1]),
+            g(|o| rad_to_deg(o.alpha_rad)),
+            g(|o| rad_to_deg(o.phi0_rad)),
+            g(|o| rad_to_deg(o.phi_rad)),
+            g(|o| rad_to_deg(o.finger_angle_diff_rad)),
+            g(|o| o.tip_distance_m),
+            g(|o| o.interaction_length_m),
+            g(|o| o.object_pose[0]),
+            g(|o| o.object_pose[1]),
+            g(|o| rad_to_deg(o.object_pose[2])),
+            cell(r.max_residual_m),
+        ]);
+        writeln!(out, "{}", line.join(","))?;
+    }
+    Ok(())
+}
