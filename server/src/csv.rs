@@ -94,7 +94,7 @@ pub fn header(n_joints: [usize; 2]) -> Vec<String> {
         .collect()
 }
 
-/// Writes the header and one row per sample (`{:e}` full precision; NaN as empty cells).
+/// Writes the header and one row per sample (shortest round-trip decimal, `{:?}`; NaN as empty cells).
 ///
 /// # Errors
 /// The writer's I/O error.
@@ -115,7 +115,7 @@ pub fn write_samples(
             }
             let v = f(o);
             if v.is_finite() {
-                let _ = write!(line, "{v:e}");
+                let _ = write!(line, "{v:?}");
             }
         }
         writeln!(out, "{line}")?;

@@ -3,6 +3,7 @@
 use std::fs;
 use std::io::{BufWriter, IsTerminal};
 use std::path::PathBuf;
+use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
@@ -59,8 +60,22 @@ enum Command {
     Presets,
 }
 
-fn main() -> Result<()> {
-    let cli = Cli::parse();
+/// Runs the command; an error is printed once, as its chain of causes (no backtrace: these are
+/// the user's errors, such as an invalid scenario, not the program's), with exit status 1.
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            for cause in e.chain().skip(1) {
+                eprintln!("  caused by: {cause}");
+            }
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
     let tty = std::io::stderr().is_terminal();
     match cli.command {
         Command::Run {

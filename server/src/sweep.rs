@@ -90,7 +90,7 @@ pub fn run_sweep(sweep: &Sweep, show_progress: bool) -> Result<Vec<SweepRow>> {
 
 fn cell(v: f64) -> String {
     if v.is_finite() {
-        format!("{v:e}")
+        format!("{v:?}")
     } else {
         String::new()
     }

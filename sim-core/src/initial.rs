@@ -32,7 +32,7 @@ pub struct InitialAdjustment {
 pub enum InitialStateError {
     /// A fingertip is too far from (or too deep in) the object to call it a contact.
     #[error(
-        "finger {finger}: the fingertip is {gap_m:e} m from contact (|gap| must be <= {limit_m:e} m); move it onto the object"
+        "finger {finger}: the fingertip is {gap_m:.4} m from contact (|gap| must be <= {limit_m} m); move it onto the object"
     )]
     FarFromContact {
         /// Finger number as in the paper (1 or 2).
@@ -43,7 +43,7 @@ pub enum InitialStateError {
         limit_m: f64,
     },
     /// Newton's method did not reach the tolerance.
-    #[error("the initial pose could not be projected onto contact (residual {residual_m:e} m)")]
+    #[error("the initial pose could not be projected onto contact (residual {residual_m:.3e} m)")]
     NotConverged {
         /// Largest remaining gap (m).
         residual_m: f64,

@@ -78,12 +78,13 @@ pub enum ScenarioError {
         reason: String,
     },
     /// The initial pose could not be made consistent (e.g. a fingertip far from the object).
-    #[error("{path}: {source}")]
+    #[error("{path}: {reason}")]
     InitialState {
         /// Always `initial`.
         path: String,
-        /// The reason, naming the finger.
-        source: crate::initial::InitialStateError,
+        /// The reason, naming the finger (part of this error's message, not a separate cause,
+        /// so that it is reported once).
+        reason: crate::initial::InitialStateError,
     },
 }
 

@@ -187,9 +187,9 @@ fn model_error(e: ModelError) -> ScenarioError {
 )]
 fn sim_error(e: SimError) -> ScenarioError {
     match e {
-        SimError::InitialState(source) => ScenarioError::InitialState {
+        SimError::InitialState(reason) => ScenarioError::InitialState {
             path: "initial".into(),
-            source,
+            reason,
         },
         SimError::Option {
             field,

@@ -625,7 +625,7 @@ fn a_pose_far_from_contact_names_the_finger() {
     assert!(matches!(
         e,
         ScenarioError::InitialState {
-            source: crate::initial::InitialStateError::FarFromContact { finger: 1 | 2, .. },
+            reason: crate::initial::InitialStateError::FarFromContact { finger: 1 | 2, .. },
             ..
         }
     ));
