@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod csv;
+pub mod error;
 pub mod plots;
 pub mod record;
 pub mod reproduce;

@@ -1,0 +1,165 @@
+//! `ApiError`: the one error type of the service; it maps every failure to an HTTP status and the
+//! stable JSON body `{"error": {"code", "message", "field"}}`, and is logged once, where it is
+//! turned into a response.
+
+use axum::Json;
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Serialize;
+use sim_core::scenario::ScenarioError;
+
+/// Why a request failed. The variant decides the status; the message is safe to show (no
+/// internal detail: storage failures are logged in full and answered with a generic message).
+#[derive(Debug, thiserror::Error)]
+pub enum ApiError {
+    /// 400: the body is not JSON, or not of the expected shape (no scenario field to blame).
+    #[error("{message}")]
+    Malformed {
+        /// What the parser said.
+        message: String,
+    },
+    /// 422: a well-formed scenario or sweep that sim-core's validation refused.
+    #[error("{0}")]
+    Invalid(#[from] ScenarioError),
+    /// 422: a request field (not a scenario field) out of range.
+    #[error("{field}: {reason}")]
+    InvalidField {
+        /// The field, e.g. `limit`.
+        field: String,
+        /// What it must be.
+        reason: String,
+    },
+    /// 404: no such job, preset or route.
+    #[error("{what} not found")]
+    NotFound {
+        /// What was looked for, e.g. `job 7f3a…`.
+        what: String,
+    },
+    /// 409: the request conflicts with the resource's state (e.g. cancelling a finished job).
+    #[error("{0}")]
+    Conflict(String),
+    /// 401: a request that changes something lacks the bearer token, or has a wrong one.
+    #[error("a valid bearer token is required (Authorization: Bearer …)")]
+    Unauthorized,
+    /// 413: the body is larger than the configured limit.
+    #[error("the request body is larger than the limit of {limit_bytes} bytes")]
+    TooLarge {
+        /// The limit.
+        limit_bytes: usize,
+    },
+    /// 503 with `Retry-After`: the queue (or the live-session pool) is full.
+    #[error("{what} is full; retry in {retry_after_secs} s")]
+    Busy {
+        /// What is full, e.g. `the job queue (1000 jobs)`.
+        what: String,
+        /// Seconds the client should wait.
+        retry_after_secs: u32,
+    },
+    /// 500: storage or another internal failure; the detail is logged, not returned.
+    #[error("internal error")]
+    Internal(String),
+}
+
+impl ApiError {
+    /// The HTTP status of this error.
+    pub fn status(&self) -> StatusCode {
+        match self {
+            Self::Malformed { .. } => StatusCode::BAD_REQUEST,
+            Self::Invalid(_) | Self::InvalidField { .. } => StatusCode::UNPROCESSABLE_ENTITY,
+            Self::NotFound { .. } => StatusCode::NOT_FOUND,
+            Self::Conflict(_) => StatusCode::CONFLICT,
+            Self::Unauthorized => StatusCode::UNAUTHORIZED,
+            Self::TooLarge { .. } => StatusCode::PAYLOAD_TOO_LARGE,
+            Self::Busy { .. } => StatusCode::SERVICE_UNAVAILABLE,
+            Self::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
+        }
+    }
+
+    /// The stable machine-readable code, e.g. `invalid_scenario`.
+    pub fn code(&self) -> &'static str {
+        match self {
+            Self::Malformed { .. } => "malformed",
+            Self::Invalid(_) => "invalid_scenario",
+            Self::InvalidField { .. } => "invalid_field",
+            Self::NotFound { .. } => "not_found",
+            Self::Conflict(_) => "conflict",
+            Self::Unauthorized => "unauthorized",
+            Self::TooLarge { .. } => "too_large",
+            Self::Busy { .. } => "busy",
+            Self::Internal(_) => "internal",
+        }
+    }
+
+    /// The offending field's path, when there is one.
+    pub fn field(&self) -> Option<&str> {
+        match self {
+            Self::Invalid(e) => Some(e.field()),
+            Self::InvalidField { field, .. } => Some(field),
+            _ => None,
+        }
+    }
+
+    /// The JSON body (also used for error messages on WebSockets).
+    pub fn body(&self) -> ErrorBody {
+        ErrorBody {
+            error: ErrorDetail {
+                code: self.code().to_owned(),
+                message: self.to_string(),
+                field: self.field().map(str::to_owned),
+            },
+        }
+    }
+
+    /// A 404 for `what`.
+    pub fn not_found(what: impl Into<String>) -> Self {
+        Self::NotFound { what: what.into() }
+    }
+
+    /// A 500 whose detail goes to the log only.
+    pub fn internal(detail: impl std::fmt::Display) -> Self {
+        Self::Internal(detail.to_string())
+    }
+}
+
+/// The error body of every failed request: `{"error": {"code", "message", "field"}}`.
+#[derive(Clone, Debug, Serialize, serde::Deserialize, utoipa::ToSchema)]
+pub struct ErrorBody {
+    /// The error.
+    pub error: ErrorDetail,
+}
+
+/// Code, message and field of an error.
+#[derive(Clone, Debug, Serialize, serde::Deserialize, utoipa::ToSchema)]
+pub struct ErrorDetail {
+    /// Stable code: `malformed`, `invalid_scenario`, `invalid_field`, `not_found`, `conflict`,
+    /// `unauthorized`, `too_large`, `busy`, `internal`.
+    pub code: String,
+    /// Human-readable reason.
+    pub message: String,
+    /// Path of the offending field (e.g. `object.shape.radius_m`), when there is one.
+    pub field: Option<String>,
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        let status = self.status();
+        // Logged once, here: server faults as errors with their detail, client faults briefly.
+        match &self {
+            Self::Internal(detail) => tracing::error!(%detail, "internal error"),
+            other => tracing::info!(code = other.code(), message = %other, "request refused"),
+        }
+        let retry = match &self {
+            Self::Busy {
+                retry_after_secs, ..
+            } => Some(*retry_after_secs),
+            _ => None,
+        };
+        let mut response = (status, Json(self.body())).into_response();
+        if let Some(secs) = retry {
+            response
+                .headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from(secs));
+        }
+        response
+    }
+}
