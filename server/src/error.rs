@@ -99,7 +99,7 @@ impl ApiError {
         }
     }
 
-    /// The JSON body (also used for error messages on WebSockets).
+    /// The JSON body (also sent as the error message of a WebSocket session).
     pub fn body(&self) -> ErrorBody {
         ErrorBody {
             error: ErrorDetail {
