@@ -109,6 +109,7 @@ impl ScenarioError {
 
 /// One simulation run, as written in a scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// A short name (not empty), e.g. `fig7_shaping_90`.
@@ -147,6 +148,7 @@ pub struct Scenario {
 
 /// The hand: two planar fingers with hemispherical tips.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct HandConfig {
     /// Exactly two fingers; index 0 is the paper's finger 1.
@@ -157,6 +159,7 @@ pub struct HandConfig {
 
 /// One finger: a serial chain of revolute joints.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct FingerConfig {
     /// Position `[x, y]` of the first joint in the world frame (m).
@@ -167,6 +170,7 @@ pub struct FingerConfig {
 
 /// One rigid link.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct LinkConfig {
     /// Joint-to-joint length (m), > 0.
@@ -183,6 +187,7 @@ pub struct LinkConfig {
 
 /// The rigid object; its frame is at its centre of mass.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct ObjectConfig {
     /// Mass `m_o` (kg), > 0.
@@ -196,6 +201,7 @@ pub struct ObjectConfig {
 /// The object's boundary, tagged by `"type"`. Coordinates are in the object frame (origin at
 /// the centre of mass), lengths in metres.
 #[derive(Clone, Debug, PartialEq, Serialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(tag = "type", rename_all = "snake_case")]
 pub enum ShapeConfig {
     /// `{"type": "circle", "radius_m": …}`.
@@ -215,6 +221,7 @@ pub enum ShapeConfig {
 
 /// A circle centred at the origin.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct CircleConfig {
     /// Radius (m), > 0.
@@ -223,6 +230,7 @@ pub struct CircleConfig {
 
 /// An axis-aligned ellipse centred at the origin.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct EllipseConfig {
     /// Semi-axis along the frame's x (m), > 0.
@@ -233,6 +241,7 @@ pub struct EllipseConfig {
 
 /// A half disk (the paper's object as we read it).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct HalfDiskConfig {
     /// Radius of the arc (m), > 0.
@@ -244,6 +253,7 @@ pub struct HalfDiskConfig {
 
 /// A strictly convex polygon with optionally rounded corners.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct RoundedPolygonConfig {
     /// The vertices `[x, y]` (m), counter-clockwise: 3 to [`MAX_POINTS`].
@@ -255,6 +265,7 @@ pub struct RoundedPolygonConfig {
 
 /// `|x/a|^n + |y/b|^n = 1`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct SuperellipseConfig {
     /// Semi-axis along x (m), > 0.
@@ -267,6 +278,7 @@ pub struct SuperellipseConfig {
 
 /// A closed, convex periodic cubic spline through points.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct SmoothCurveConfig {
     /// The points `[x, y]` (m), counter-clockwise, up to [`MAX_POINTS`].
@@ -275,6 +287,7 @@ pub struct SmoothCurveConfig {
 
 /// Fillet radii of a polygon: one number for every vertex, or one per vertex.
 #[derive(Clone, Debug, PartialEq, Serialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(untagged)]
 pub enum FilletRadii {
     /// The same radius at every vertex (m).
@@ -285,6 +298,7 @@ pub enum FilletRadii {
 
 /// A gain given once for both fingers, or as `[finger 1, finger 2]`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(untagged)]
 pub enum PerFinger {
     /// The same value for both fingers.
@@ -306,6 +320,7 @@ impl PerFinger {
 /// The initial configuration. Positions are projected onto contact (by moving the object
 /// first) when `Simulation::new` starts, if the gaps are within `max_initial_gap_m`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct InitialConfig {
     /// Joint angles (and rates) of finger 1 and finger 2.
@@ -316,6 +331,7 @@ pub struct InitialConfig {
 
 /// A finger's initial joint angles: exactly one of `q_deg` and `q_rad`, one entry per link.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct FingerStart {
     /// Joint angles (deg), each relative to the previous link (the first to the world x axis).
@@ -331,6 +347,7 @@ pub struct FingerStart {
 
 /// The object's initial pose: position, and exactly one of `theta_deg` and `theta_rad`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct ObjectStart {
     /// `x_o` (m).
@@ -356,6 +373,7 @@ pub struct ObjectStart {
 
 /// The control law, tagged by `"law"`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(tag = "law", rename_all = "snake_case")]
 pub enum ControllerConfig {
     /// The paper's controller (eqs. 9–10): `{"law": "shaping", "kv", "f_d_n", "gamma_s_deg"}`.
@@ -369,6 +387,7 @@ pub enum ControllerConfig {
 /// The shaping controller. Give exactly one of `gamma_s_deg` (a constant) and `gamma_s` (a
 /// schedule).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct ShapingConfig {
     /// Joint damping `k_vi` (N·m·s/rad), > 0: one number or `[k1, k2]`.
@@ -385,6 +404,7 @@ pub struct ShapingConfig {
 
 /// A γs schedule, tagged by `"type"`; angles in degrees, times in seconds.
 #[derive(Clone, Debug, PartialEq, Serialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(tag = "type", rename_all = "snake_case")]
 pub enum GammaConfig {
     /// `{"type": "constant", "value_deg"}`.
@@ -400,6 +420,7 @@ pub enum GammaConfig {
 
 /// A constant γs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct ConstantGamma {
     /// γs (deg).
@@ -408,6 +429,7 @@ pub struct ConstantGamma {
 
 /// γs jumps at one time.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct StepGamma {
     /// γs before the step (deg).
@@ -420,6 +442,7 @@ pub struct StepGamma {
 
 /// γs moves from one value to another over an interval.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct RampGamma {
     /// γs before the ramp (deg).
@@ -434,6 +457,7 @@ pub struct RampGamma {
 
 /// The tactile controller of \[24\].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct TactileConfig {
     /// Joint damping `k_vi` (N·m·s/rad), > 0: one number or `[k1, k2]`.
@@ -447,6 +471,7 @@ pub struct TactileConfig {
 
 /// How the tactile sensor errs; every field is optional and defaults to a perfect sensor.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct SensorConfig {
     /// Fixed error on each measured contact-frame angle `[finger 1, finger 2]` (deg), within
@@ -482,6 +507,7 @@ impl Default for SensorConfig {
 
 /// The estimator controller of \[23\].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct EstimatorConfig {
     /// Joint damping `k_vi` (N·m·s/rad), > 0: one number or `[k1, k2]`.
@@ -494,6 +520,7 @@ pub struct EstimatorConfig {
 
 /// The integrator, tagged by `"method"`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(tag = "method", rename_all = "snake_case")]
 pub enum IntegratorConfig {
     /// Adaptive Dormand–Prince 5(4): `{"method": "dopri5", "rtol", "atol", …}`.
@@ -504,6 +531,7 @@ pub enum IntegratorConfig {
 
 /// Options of DOPRI5.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Dopri5Config {
     /// Relative tolerance, at least [`MIN_RTOL`] and below 1.
@@ -523,6 +551,7 @@ pub struct Dopri5Config {
 
 /// Options of RK4.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Rk4Config {
     /// Step (s), > 0; `duration_secs / dt_secs` may give at most [`MAX_RK4_STEPS`] steps.

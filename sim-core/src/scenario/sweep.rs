@@ -27,6 +27,7 @@ pub const MAX_SWEEP_NUMBERS: usize = 20_000_000;
 
 /// A set of runs derived from one scenario.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Sweep {
     /// The base scenario, inline. Give exactly one of `base` and `preset`.
@@ -45,6 +46,7 @@ pub struct Sweep {
 /// One swept number: its path in the scenario's JSON and its values. Give either `values`, or
 /// `from` and `to` (with `steps` on a grid).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct SweepParameter {
     /// Dotted path with `[i]` indices, e.g. `initial.object.x_m`,
@@ -68,6 +70,7 @@ pub struct SweepParameter {
 
 /// How the parameters' values are combined.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum SweepMode {
     /// Every combination (the last parameter varies fastest): `"grid"`.
