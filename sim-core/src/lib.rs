@@ -14,6 +14,7 @@
 pub mod contact;
 pub mod control;
 pub mod dynamics;
+pub mod equilibrium;
 pub mod geometry;
 pub mod hash;
 pub mod initial;

@@ -6,10 +6,14 @@ use crate::control::{
     ControlLaw, EstimatorController, GammaSchedule, ShapingController, TactileController,
     TactileSensor,
 };
+use crate::equilibrium::{
+    EquilibriumError, EquilibriumOptions, EquilibriumPrediction, predict_for_law,
+};
 use crate::geometry::{
     Circle, Ellipse, HalfDisk, MAX_EXPONENT, RoundedPolygon, Shape, ShapeError, SmoothCurve,
     Superellipse,
 };
+use crate::initial::make_consistent;
 use crate::integrate::Dopri5Options;
 use crate::math::{Vec2, deg_to_rad};
 use crate::model::{
@@ -78,6 +82,26 @@ impl BuiltScenario {
             self.options,
         )
         .map_err(sim_error)
+    }
+
+    /// Predicts the resting state of the run without integrating it (see
+    /// [`crate::equilibrium`]): makes the initial state consistent as [`Self::start`] does,
+    /// then minimises the shaping controller's potential on the contact manifold of its
+    /// rolling anchors. A γs schedule counts with its final value.
+    ///
+    /// # Errors
+    /// [`EquilibriumError::NotShaping`] when the law is not the shaping controller,
+    /// [`EquilibriumError::InitialState`] when the pose cannot be made consistent, and the
+    /// other [`EquilibriumError`]s of [`predict_equilibrium`](crate::equilibrium::predict_equilibrium).
+    pub fn predict_equilibrium(
+        &self,
+        options: &EquilibriumOptions,
+    ) -> Result<EquilibriumPrediction, EquilibriumError> {
+        let mut initial = self.initial;
+        if let ControlLaw::Shaping(_) = self.law {
+            make_consistent(&self.model, &mut initial, self.options.max_initial_gap_m)?;
+        }
+        predict_for_law(&self.model, &self.law, &initial, options)
     }
 }
 
