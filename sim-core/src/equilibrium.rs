@@ -30,12 +30,22 @@
 //! `tol_c · L` (m). The contact forces at rest are the KKT multipliers `λ = [f1 f2 λ1 λ2]`; by
 //! section III-A they have magnitude `f_d` along the fingertip line.
 //!
+//! **The minimum is a family, not a point.** `V` and the constraints do not change when the
+//! whole grasp (tips and object) moves rigidly, as far as the fingers can follow (3 directions
+//! for two 3-link fingers): these are the *neutral* modes of the reduced Hessian
+//! ([`EquilibriumPrediction::neutral_directions`]). Where along them a run stops depends on its
+//! transient (inertia, damping), so the resting pose is not determined by `V`; everything
+//! invariant along the family is (forces, `α`, `φ0`, `φ`, `φ2 − φ1`, `φ_ti`, the contact arc
+//! lengths, `l`, the tip distance, `V`), and that is what agrees with long runs to round-off.
+//! The returned state is the member of the family nearest to the (projected) start in the
+//! scaled metric: Gauss–Newton steps along the neutral modes, each followed by a descent.
+//!
 //! A γs schedule is replaced by its final value (the run settles after γs stops changing,
-//! Remark 1). Initial velocities are ignored: the predicted state is the minimum reached by
-//! descent from the initial configuration, which is the run's resting state when `V` has one
-//! minimum in the region the run explores (true of the paper's cases; a fast initial motion
-//! could carry a run over a ridge of `V` into another minimum). The transient is not checked:
-//! a run that leaves the fingertip on the way is not predicted to.
+//! Remark 1). Initial velocities are ignored: the prediction is the minimum reached by descent
+//! from the initial configuration, which is where the run settles when `V` has one family of
+//! minima in the region the run explores (true of the paper's cases; a fast initial motion
+//! could carry a run over a ridge of `V` into another). The transient is not checked: a run
+//! that leaves the fingertip on the way is not predicted to.
 
 #![expect(
     clippy::neg_cmp_op_on_partial_ord,
