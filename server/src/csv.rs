@@ -94,22 +94,31 @@ pub fn header(n_joints: [usize; 2]) -> Vec<String> {
         .collect()
 }
 
-/// Writes the header and one row per sample (shortest round-trip decimal, `{:?}`; NaN as empty cells).
-///
-/// # Errors
-/// The writer's I/O error.
-pub fn write_samples(
-    out: &mut impl Write,
-    n_joints: [usize; 2],
-    samples: &[Observables],
-) -> io::Result<()> {
-    let cols = columns(n_joints);
-    let names: Vec<&str> = cols.iter().map(|(n, _)| n.as_str()).collect();
-    writeln!(out, "{}", names.join(","))?;
-    let mut line = String::new();
-    for o in samples {
-        line.clear();
-        for (k, (_, f)) in cols.iter().enumerate() {
+/// The columns of a hand's samples, to format one sample at a time (e.g. for storage).
+pub struct SampleColumns(Vec<Column>);
+
+impl SampleColumns {
+    /// The columns for a hand with `n_joints` joints per finger.
+    pub fn new(n_joints: [usize; 2]) -> Self {
+        Self(columns(n_joints))
+    }
+
+    /// The header line (no newline).
+    pub fn header(&self) -> String {
+        let names: Vec<&str> = self.0.iter().map(|(n, _)| n.as_str()).collect();
+        names.join(",")
+    }
+
+    /// One sample as a CSV line (no newline): shortest round-trip decimals (`{:?}`), NaN as an
+    /// empty cell.
+    pub fn line(&self, o: &Observables) -> String {
+        let mut line = String::new();
+        self.push_line(&mut line, o);
+        line
+    }
+
+    fn push_line(&self, line: &mut String, o: &Observables) {
+        for (k, (_, f)) in self.0.iter().enumerate() {
             if k > 0 {
                 line.push(',');
             }
@@ -118,6 +127,24 @@ pub fn write_samples(
                 let _ = write!(line, "{v:?}");
             }
         }
+    }
+}
+
+/// Writes the header and one row per sample (see [`SampleColumns::line`]).
+///
+/// # Errors
+/// The writer's I/O error.
+pub fn write_samples(
+    out: &mut impl Write,
+    n_joints: [usize; 2],
+    samples: &[Observables],
+) -> io::Result<()> {
+    let cols = SampleColumns::new(n_joints);
+    writeln!(out, "{}", cols.header())?;
+    let mut line = String::new();
+    for o in samples {
+        line.clear();
+        cols.push_line(&mut line, o);
         writeln!(out, "{line}")?;
     }
     Ok(())

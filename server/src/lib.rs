@@ -1,12 +1,19 @@
 //! The `grasplab` application: runs scenarios, reproduces the paper's figures, sweeps parameters and benchmarks, on top of sim-core (which holds all the physics).
 
+pub mod api;
+pub mod app;
 pub mod bench;
+pub mod config;
 pub mod csv;
 pub mod error;
-pub mod store;
+pub mod job_figures;
+pub mod jobs;
+pub mod live;
+pub mod metrics;
 pub mod plots;
 pub mod record;
 pub mod reproduce;
+pub mod store;
 pub mod summary;
 pub mod sweep;
 

@@ -58,6 +58,22 @@ enum Command {
     },
     /// List the built-in presets.
     Presets,
+    /// Run the service: REST API, WebSocket live sessions, batch jobs and the playground.
+    Serve(grasplab::config::ServeConfig),
+}
+
+/// Structured logs on stderr (`RUST_LOG` filters; default `info`).
+fn init_logging(json: bool) {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
+    if json {
+        builder.json().init();
+    } else {
+        builder.init();
+    }
 }
 
 /// Runs the command; an error is printed once, as its chain of causes (no backtrace: these are
@@ -167,6 +183,14 @@ fn run(cli: Cli) -> Result<()> {
             for name in sim_core::scenario::presets::names() {
                 println!("{name}");
             }
+        }
+        Command::Serve(config) => {
+            init_logging(config.log_json);
+            let runtime = tokio::runtime::Builder::new_multi_thread()
+                .enable_all()
+                .build()
+                .context("cannot start the async runtime")?;
+            runtime.block_on(grasplab::app::serve(config))?;
         }
     }
     Ok(())

@@ -1,5 +1,8 @@
 //! Runs one simulation to its end and keeps what the outputs need: every sample's observables, the status, the initial adjustment, the equilibrium report and the numerical checks.
 
+use std::convert::Infallible;
+use std::ops::ControlFlow;
+
 use sim_core::initial::InitialAdjustment;
 use sim_core::observe::{EquilibriumReport, Observables, RunChecks, Scene, SettleBands};
 use sim_core::simulation::{Simulation, Status};
@@ -33,11 +36,39 @@ const PROGRESS_STEPS: u32 = 100;
 
 /// Runs `sim` to its end; `progress` gets the simulated time after each hundredth of the
 /// duration (s).
-pub fn record(name: &str, mut sim: Simulation, progress: &mut dyn FnMut(f64)) -> RunRecord {
+pub fn record(name: &str, sim: Simulation, progress: &mut dyn FnMut(f64)) -> RunRecord {
+    let flow = record_until::<Infallible>(name, sim, &mut |p| {
+        progress(p.t_secs);
+        ControlFlow::Continue(())
+    });
+    match flow {
+        ControlFlow::Continue(run) => run,
+        ControlFlow::Break(never) => match never {},
+    }
+}
+
+/// What [`record_until`]'s callback sees after each hundredth of the duration.
+pub struct RecordProgress<'a> {
+    /// Simulated time reached (s).
+    pub t_secs: f64,
+    /// Samples recorded so far.
+    pub done: usize,
+    /// The samples new since the previous call.
+    pub new_samples: &'a [Observables],
+}
+
+/// Runs `sim` to its end unless `progress`, called after each hundredth of the duration, breaks
+/// (a canceled job): then its reason is returned instead of a record.
+pub fn record_until<B>(
+    name: &str,
+    mut sim: Simulation,
+    progress: &mut dyn FnMut(RecordProgress<'_>) -> ControlFlow<B>,
+) -> ControlFlow<B, RunRecord> {
     let duration = sim.options().duration_secs;
     let mut samples = Vec::new();
     let mut first_scene = None;
     let mut status = sim.status();
+    let mut reported = 0;
     for k in 1..=PROGRESS_STEPS {
         let until = duration * f64::from(k) / f64::from(PROGRESS_STEPS);
         status = sim.advance(until, &mut |v| {
@@ -46,7 +77,12 @@ pub fn record(name: &str, mut sim: Simulation, progress: &mut dyn FnMut(f64)) ->
             }
             samples.push(Observables::from_view(v));
         });
-        progress(sim.state().t_secs);
+        progress(RecordProgress {
+            t_secs: sim.state().t_secs,
+            done: samples.len(),
+            new_samples: &samples[reported..],
+        })?;
+        reported = samples.len();
         if status != Status::Running {
             break;
         }
@@ -59,7 +95,7 @@ pub fn record(name: &str, mut sim: Simulation, progress: &mut dyn FnMut(f64)) ->
         EquilibriumReport::new(theory, tip_radius_m, &samples, SettleBands::default())
     });
     let fingers = sim.model().fingers();
-    RunRecord {
+    ControlFlow::Continue(RunRecord {
         name: name.to_owned(),
         status,
         adjustment: *sim.initial_adjustment(),
@@ -68,7 +104,7 @@ pub fn record(name: &str, mut sim: Simulation, progress: &mut dyn FnMut(f64)) ->
         samples,
         report,
         scenes: first_scene.map(|first| (first, last_scene)),
-    }
+    })
 }
 
 impl RunRecord {

@@ -190,8 +190,7 @@ pub trait JobStore: Send + Sync {
     ///
     /// # Errors
     /// Storage failure.
-    fn list(&self, state: Option<JobState>, after: i64, limit: u32)
-    -> StoreResult<Vec<StoredJob>>;
+    fn list(&self, state: Option<JobState>, after: i64, limit: u32) -> StoreResult<Vec<StoredJob>>;
     /// Number of jobs in each state.
     ///
     /// # Errors
@@ -429,12 +428,7 @@ impl JobStore for SqliteStore {
             .optional()?)
     }
 
-    fn list(
-        &self,
-        state: Option<JobState>,
-        after: i64,
-        limit: u32,
-    ) -> StoreResult<Vec<StoredJob>> {
+    fn list(&self, state: Option<JobState>, after: i64, limit: u32) -> StoreResult<Vec<StoredJob>> {
         let conn = self.conn()?;
         let mut stmt = conn.prepare_cached(&format!(
             "SELECT {COLUMNS} FROM jobs WHERE seq > ?1 AND (?2 IS NULL OR state = ?2) \
@@ -632,7 +626,10 @@ mod tests {
         assert_eq!(job.progress, (10, 10));
         assert_eq!(store.rows("a", 3, 10).unwrap(), vec!["3,4", "4,4"]);
         assert_eq!(store.header("a").unwrap().as_deref(), Some("t_s,f"));
-        assert!(!store.cancel("a", "t3").unwrap(), "a finished job is not canceled");
+        assert!(
+            !store.cancel("a", "t3").unwrap(),
+            "a finished job is not canceled"
+        );
         store.put_artifact("a", "fig.svg", b"<svg/>").unwrap();
         assert_eq!(store.artifact("a", "fig.svg").unwrap().unwrap(), b"<svg/>");
         assert!(store.delete("a").unwrap());

@@ -2,6 +2,7 @@
 
 use serde::Serialize;
 use sim_core::math::rad_to_deg;
+use sim_core::observe::{EquilibriumReport, Observables};
 use sim_core::simulation::{Status, StopReason};
 
 use crate::record::RunRecord;
@@ -131,6 +132,59 @@ pub struct Checks {
     pub max_constraint_residual_m: f64,
 }
 
+impl Final {
+    /// The final values of a sample (NaN, or null, without one).
+    pub fn of(last: Option<&Observables>) -> Self {
+        let deg = rad_to_deg;
+        let get = |f: fn(&Observables) -> f64| last.map_or(f64::NAN, f);
+        let pair = |f: fn(&Observables) -> [f64; 2]| last.map_or([f64::NAN; 2], f);
+        Self {
+            time_secs: get(|o| o.t_secs),
+            contact_force_n: pair(|o| o.contact_force_n),
+            normal_force_n: pair(|o| o.normal_force_n),
+            tangential_force_n: pair(|o| o.tangential_force_n),
+            alpha_deg: deg(get(|o| o.alpha_rad)),
+            phi0_deg: deg(get(|o| o.phi0_rad)),
+            phi_deg: finite_or_none(deg(get(|o| o.phi_rad))),
+            gamma_s_deg: finite_or_none(deg(get(|o| o.gamma_s_rad))),
+            finger_angle_diff_deg: deg(get(|o| o.finger_angle_diff_rad)),
+            contact_angle_deg: pair(|o| o.contact_angle_rad).map(deg),
+            force_angle_deg: pair(|o| o.force_angle_rad).map(deg),
+            tip_distance_m: get(|o| o.tip_distance_m),
+            interaction_length_m: get(|o| o.interaction_length_m),
+            object_pose: ObjectPose {
+                x_m: get(|o| o.object_pose[0]),
+                y_m: get(|o| o.object_pose[1]),
+                theta_deg: deg(get(|o| o.object_pose[2])),
+            },
+        }
+    }
+}
+
+impl Check {
+    /// Every statement of an equilibrium report, angles in degrees.
+    pub fn all_of(report: &EquilibriumReport) -> Vec<Self> {
+        let deg = rad_to_deg;
+        report
+            .checks
+            .iter()
+            .map(|c| {
+                let scale = if c.unit == "rad" { deg(1.0) } else { 1.0 };
+                Check {
+                    statement: c.statement.clone(),
+                    unit: if c.unit == "rad" { "deg" } else { c.unit },
+                    measured: c.measured * scale,
+                    predicted: c.predicted * scale,
+                    difference: c.difference * scale,
+                    tolerance: c.tolerance * scale,
+                    holds: c.holds(),
+                    settled_at_secs: c.settled_at_secs,
+                }
+            })
+            .collect()
+    }
+}
+
 fn finite_or_none(v: f64) -> Option<f64> {
     v.is_finite().then_some(v)
 }
@@ -160,9 +214,7 @@ impl Summary {
     pub fn of(record: &RunRecord) -> Self {
         let deg = rad_to_deg;
         let last = record.last();
-        let get = |f: fn(&sim_core::observe::Observables) -> f64| last.map_or(f64::NAN, f);
-        let pair =
-            |f: fn(&sim_core::observe::Observables) -> [f64; 2]| last.map_or([f64::NAN; 2], f);
+        let get = |f: fn(&Observables) -> f64| last.map_or(f64::NAN, f);
         let a = &record.adjustment;
         let max_joint_change = a
             .joint_change_rad
@@ -180,45 +232,8 @@ impl Summary {
                 object_rotation_deg: deg(a.object_rotation_rad),
                 max_joint_change_deg: deg(max_joint_change),
             },
-            final_state: Final {
-                time_secs: get(|o| o.t_secs),
-                contact_force_n: pair(|o| o.contact_force_n),
-                normal_force_n: pair(|o| o.normal_force_n),
-                tangential_force_n: pair(|o| o.tangential_force_n),
-                alpha_deg: deg(get(|o| o.alpha_rad)),
-                phi0_deg: deg(get(|o| o.phi0_rad)),
-                phi_deg: finite_or_none(deg(get(|o| o.phi_rad))),
-                gamma_s_deg: finite_or_none(deg(get(|o| o.gamma_s_rad))),
-                finger_angle_diff_deg: deg(get(|o| o.finger_angle_diff_rad)),
-                contact_angle_deg: pair(|o| o.contact_angle_rad).map(deg),
-                force_angle_deg: pair(|o| o.force_angle_rad).map(deg),
-                tip_distance_m: get(|o| o.tip_distance_m),
-                interaction_length_m: get(|o| o.interaction_length_m),
-                object_pose: ObjectPose {
-                    x_m: get(|o| o.object_pose[0]),
-                    y_m: get(|o| o.object_pose[1]),
-                    theta_deg: deg(get(|o| o.object_pose[2])),
-                },
-            },
-            equilibrium: record.report.as_ref().map_or_else(Vec::new, |report| {
-                report
-                    .checks
-                    .iter()
-                    .map(|c| {
-                        let scale = if c.unit == "rad" { deg(1.0) } else { 1.0 };
-                        Check {
-                            statement: c.statement.clone(),
-                            unit: if c.unit == "rad" { "deg" } else { c.unit },
-                            measured: c.measured * scale,
-                            predicted: c.predicted * scale,
-                            difference: c.difference * scale,
-                            tolerance: c.tolerance * scale,
-                            holds: c.holds(),
-                            settled_at_secs: c.settled_at_secs,
-                        }
-                    })
-                    .collect()
-            }),
+            final_state: Final::of(last),
+            equilibrium: record.report.as_ref().map_or_else(Vec::new, Check::all_of),
             checks: Checks {
                 energy_balance_rel_err: record.checks.energy_balance_rel_err,
                 max_constraint_residual_m: record.checks.max_constraint_residual_m,

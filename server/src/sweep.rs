@@ -27,7 +27,8 @@ pub struct SweepRow {
     pub max_residual_m: f64,
 }
 
-fn run_point(point: &SweepRun) -> SweepRow {
+/// Runs one point of a sweep to its end (a point that cannot start is a row with its error).
+pub fn run_point(point: &SweepRun) -> SweepRow {
     let mut row = SweepRow {
         index: point.index,
         parameters: point.parameters.clone(),
@@ -96,49 +97,38 @@ fn cell(v: f64) -> String {
     }
 }
 
-/// Writes the rows as CSV: index, the parameters, status, error, end time and final values.
-///
-/// # Errors
-/// The writer's I/O error.
-pub fn write_rows(out: &mut impl Write, rows: &[SweepRow]) -> std::io::Result<()> {
-    let params: Vec<String> = rows.first().map_or_else(Vec::new, |r| {
-        r.parameters.iter().map(|(p, _)| p.clone()).collect()
-    });
+/// The final values of a sweep row, in CSV order after the parameters, status and error.
+const VALUE_COLUMNS: [&str; 13] = [
+    "end_time_s",
+    "f_c1_n",
+    "f_c2_n",
+    "alpha_deg",
+    "phi0_deg",
+    "phi_deg",
+    "phi2_minus_phi1_deg",
+    "tip_distance_m",
+    "interaction_length_m",
+    "x_o_m",
+    "y_o_m",
+    "theta_o_deg",
+    "max_position_residual_m",
+];
+
+/// The CSV header line of a sweep whose varied parameters are `params` (dotted paths).
+pub fn header_line(params: &[String]) -> String {
     let mut header = vec!["index".to_owned()];
     header.extend(params.iter().cloned());
-    header.extend(
+    header.extend(["status", "error"].map(str::to_owned));
+    header.extend(VALUE_COLUMNS.map(str::to_owned));
+    header.join(",")
+}
+
+impl SweepRow {
+    /// The final values, in the order of the CSV's value columns (NaN when there is none).
+    fn values(&self) -> [f64; 13] {
+        let o = self.last.as_ref();
+        let g = |f: fn(&Observables) -> f64| o.map_or(f64::NAN, f);
         [
-            "status",
-            "error",
-            "end_time_s",
-            "f_c1_n",
-            "f_c2_n",
-            "alpha_deg",
-            "phi0_deg",
-            "phi_deg",
-            "phi2_minus_phi1_deg",
-            "tip_distance_m",
-            "interaction_length_m",
-            "x_o_m",
-            "y_o_m",
-            "theta_o_deg",
-            "max_position_residual_m",
-        ]
-        .map(str::to_owned),
-    );
-    writeln!(out, "{}", header.join(","))?;
-    for r in rows {
-        let mut line = vec![r.index.to_string()];
-        line.extend(r.parameters.iter().map(|(_, v)| cell(*v)));
-        line.push(r.status.clone());
-        line.push(
-            r.error
-                .as_deref()
-                .map_or(String::new(), |e| format!("\"{}\"", e.replace('"', "'"))),
-        );
-        let o = r.last.as_ref();
-        let g = |f: fn(&Observables) -> f64| cell(o.map_or(f64::NAN, f));
-        line.extend([
             g(|o| o.t_secs),
             g(|o| o.contact_force_n[0]),
             g(|o| o.contact_force_n[1]),
@@ -151,9 +141,60 @@ pub fn write_rows(out: &mut impl Write, rows: &[SweepRow]) -> std::io::Result<()
             g(|o| o.object_pose[0]),
             g(|o| o.object_pose[1]),
             g(|o| rad_to_deg(o.object_pose[2])),
-            cell(r.max_residual_m),
-        ]);
-        writeln!(out, "{}", line.join(","))?;
+            self.max_residual_m,
+        ]
+    }
+
+    /// The row as a CSV line (no newline).
+    pub fn csv_line(&self) -> String {
+        let mut line = vec![self.index.to_string()];
+        line.extend(self.parameters.iter().map(|(_, v)| cell(*v)));
+        line.push(self.status.clone());
+        line.push(
+            self.error
+                .as_deref()
+                .map_or(String::new(), |e| format!("\"{}\"", e.replace('"', "'"))),
+        );
+        line.extend(self.values().map(cell));
+        line.join(",")
+    }
+
+    /// The row as a JSON object with the same keys as the CSV header (null for no value).
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut map = serde_json::Map::new();
+        map.insert("index".into(), self.index.into());
+        for (path, v) in &self.parameters {
+            map.insert(path.clone(), json_number(*v));
+        }
+        map.insert("status".into(), self.status.clone().into());
+        map.insert(
+            "error".into(),
+            self.error
+                .clone()
+                .map_or(serde_json::Value::Null, Into::into),
+        );
+        for (name, v) in VALUE_COLUMNS.iter().zip(self.values()) {
+            map.insert((*name).to_owned(), json_number(v));
+        }
+        serde_json::Value::Object(map)
+    }
+}
+
+fn json_number(v: f64) -> serde_json::Value {
+    serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, serde_json::Value::Number)
+}
+
+/// Writes the rows as CSV: index, the parameters, status, error, end time and final values.
+///
+/// # Errors
+/// The writer's I/O error.
+pub fn write_rows(out: &mut impl Write, rows: &[SweepRow]) -> std::io::Result<()> {
+    let params: Vec<String> = rows.first().map_or_else(Vec::new, |r| {
+        r.parameters.iter().map(|(p, _)| p.clone()).collect()
+    });
+    writeln!(out, "{}", header_line(&params))?;
+    for r in rows {
+        writeln!(out, "{}", r.csv_line())?;
     }
     Ok(())
 }

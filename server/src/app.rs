@@ -1,0 +1,319 @@
+//! The service: `app()` builds the router (API, WebSockets, health, metrics, static files and
+//! the middleware stack), `serve()` runs it with its workers until SIGTERM or Ctrl-C and shuts
+//! down gracefully. Invariant: no physics here — every computation is a call into sim-core.
+
+use std::net::SocketAddr;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+use axum::extract::{DefaultBodyLimit, Request, State};
+use axum::http::{HeaderName, HeaderValue, Method, StatusCode};
+use axum::middleware::{self, Next};
+use axum::response::{IntoResponse, Response};
+use axum::{Router, routing::get};
+use tokio::sync::watch;
+use tower_http::cors::{AllowOrigin, CorsLayer};
+use tower_http::request_id::{
+    MakeRequestId, PropagateRequestIdLayer, RequestId, SetRequestIdLayer,
+};
+use tower_http::services::ServeDir;
+use tower_http::timeout::TimeoutLayer;
+use tower_http::trace::TraceLayer;
+
+use crate::config::ServeConfig;
+use crate::error::ApiError;
+use crate::jobs::Jobs;
+use crate::live::{Live, LiveLimits};
+use crate::metrics::{Gauges, Metrics};
+use crate::store::{JobStore, SqliteStore};
+
+/// What every handler shares.
+#[derive(Clone)]
+pub struct AppState {
+    /// The job system.
+    pub jobs: Arc<Jobs>,
+    /// Live WebSocket sessions.
+    pub live: Live,
+    /// Counters and histograms.
+    pub metrics: Arc<Metrics>,
+    /// The bearer token for writes, if any.
+    pub token: Option<Arc<str>>,
+    /// Largest request body (bytes).
+    pub max_body_bytes: usize,
+    /// Largest WebSocket message from a client (bytes).
+    pub max_ws_message_bytes: usize,
+    /// Becomes true when the server shuts down.
+    pub shutdown: watch::Receiver<bool>,
+}
+
+/// Everything `app()` needs besides the state.
+pub struct AppOptions {
+    /// Folder of the static files (the playground).
+    pub web_dir: std::path::PathBuf,
+    /// Origins allowed by CORS (empty: CORS off).
+    pub cors_origins: Vec<String>,
+    /// Time limit until a response starts.
+    pub request_timeout: Duration,
+}
+
+/// Request ids: a random prefix per process and a counter.
+#[derive(Clone)]
+struct Ids {
+    prefix: Arc<str>,
+    next: Arc<AtomicU64>,
+}
+
+impl MakeRequestId for Ids {
+    fn make_request_id<B>(&mut self, _: &axum::http::Request<B>) -> Option<RequestId> {
+        let n = self.next.fetch_add(1, Ordering::Relaxed);
+        HeaderValue::from_str(&format!("{}-{n}", self.prefix))
+            .ok()
+            .map(RequestId::new)
+    }
+}
+
+async fn healthz() -> &'static str {
+    "ok\n"
+}
+
+async fn readyz(State(state): State<AppState>) -> Response {
+    if *state.shutdown.borrow() {
+        return (StatusCode::SERVICE_UNAVAILABLE, "shutting down\n").into_response();
+    }
+    match state.jobs.counts().await {
+        Ok(_) => "ready\n".into_response(),
+        Err(e) => e.into_response(),
+    }
+}
+
+async fn metrics(State(state): State<AppState>) -> Result<Response, ApiError> {
+    let gauges = Gauges {
+        jobs_by_state: state.jobs.counts().await?,
+        queue: state.jobs.load(),
+        live_sessions: state.live.active_sessions(),
+        live_frames: (state.live.frames_sent(), state.live.frames_dropped()),
+    };
+    Ok((
+        [(
+            axum::http::header::CONTENT_TYPE,
+            HeaderValue::from_static("text/plain; version=0.0.4"),
+        )],
+        state.metrics.render(&gauges),
+    )
+        .into_response())
+}
+
+async fn record_latency(State(state): State<AppState>, req: Request, next: Next) -> Response {
+    let start = Instant::now();
+    let response = next.run(req).await;
+    state
+        .metrics
+        .request(response.status().as_u16(), start.elapsed());
+    response
+}
+
+/// The whole router over `state`.
+pub fn app(state: AppState, options: &AppOptions) -> Router {
+    let request_id = HeaderName::from_static("x-request-id");
+    let ids = Ids {
+        prefix: Arc::from(
+            crate::jobs::random_id().map_or_else(|_| "req".into(), |id| id[..8].to_owned()),
+        ),
+        next: Arc::new(AtomicU64::new(1)),
+    };
+    let cors = if options.cors_origins.is_empty() {
+        None
+    } else {
+        let origins: Vec<HeaderValue> = options
+            .cors_origins
+            .iter()
+            .filter_map(|o| HeaderValue::from_str(o).ok())
+            .collect();
+        Some(
+            CorsLayer::new()
+                .allow_origin(AllowOrigin::list(origins))
+                .allow_methods([Method::GET, Method::POST, Method::DELETE])
+                .allow_headers([
+                    axum::http::header::CONTENT_TYPE,
+                    axum::http::header::AUTHORIZATION,
+                    HeaderName::from_static("idempotency-key"),
+                ]),
+        )
+    };
+    let api = crate::api::routes().merge(crate::live::routes(state.live.clone()));
+    let mut router = Router::new()
+        .nest("/api/v1", api)
+        .route("/healthz", get(healthz))
+        .route("/readyz", get(readyz))
+        .route("/metrics", get(metrics))
+        .fallback_service(ServeDir::new(&options.web_dir).append_index_html_on_directories(true))
+        .layer(DefaultBodyLimit::max(state.max_body_bytes))
+        .layer(middleware::from_fn_with_state(state.clone(), record_latency))
+        .layer(TimeoutLayer::with_status_code(
+            StatusCode::REQUEST_TIMEOUT,
+            options.request_timeout,
+        ))
+        .layer(PropagateRequestIdLayer::new(request_id.clone()))
+        .layer(
+            TraceLayer::new_for_http().make_span_with(|req: &axum::http::Request<_>| {
+                let id = req
+                    .headers()
+                    .get("x-request-id")
+                    .and_then(|v| v.to_str().ok())
+                    .unwrap_or("-");
+                tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %id)
+            }),
+        )
+        .layer(SetRequestIdLayer::new(request_id, ids));
+    if let Some(cors) = cors {
+        router = router.layer(cors);
+    }
+    router.with_state(state)
+}
+
+/// Waits for SIGTERM or Ctrl-C.
+async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let term = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let term = std::future::pending::<()>();
+    tokio::select! {
+        () = ctrl_c => {},
+        () = term => {},
+    }
+}
+
+/// A running service (for tests and `grasplab serve`).
+pub struct Service {
+    /// The address it listens on.
+    pub addr: SocketAddr,
+    shutdown: watch::Sender<bool>,
+    done: tokio::task::JoinHandle<()>,
+}
+
+impl Service {
+    /// Starts the service: opens the store, recovers interrupted jobs, starts the workers and
+    /// listens.
+    ///
+    /// # Errors
+    /// Bad configuration, the store cannot be opened, or the address cannot be bound.
+    pub async fn start(config: &ServeConfig) -> anyhow::Result<Self> {
+        let limits = config.job_limits()?;
+        let data_dir = config.data_dir.clone();
+        let store: Arc<dyn JobStore> =
+            Arc::new(tokio::task::spawn_blocking(move || SqliteStore::open(&data_dir)).await??);
+        let metrics = Arc::new(Metrics::default());
+        let jobs = Jobs::new(store, limits, Arc::clone(&metrics));
+        let recovered = jobs.recover().await?;
+        if recovered > 0 {
+            tracing::info!(jobs = recovered, "resuming queued and interrupted jobs");
+        }
+        let (shutdown_tx, shutdown_rx) = watch::channel(false);
+        let live = Live::new(
+            LiveLimits {
+                max_sessions: config.max_live_sessions(),
+                max_message_bytes: config.max_ws_message_bytes(),
+                max_duration_secs: config.max_duration_secs,
+                ..LiveLimits::default()
+            },
+            shutdown_rx.clone(),
+        );
+        let state = AppState {
+            jobs: Arc::clone(&jobs),
+            live,
+            metrics,
+            token: config.token.as_deref().map(Arc::from),
+            max_body_bytes: config.max_body_bytes(),
+            max_ws_message_bytes: config.max_ws_message_bytes(),
+            shutdown: shutdown_rx.clone(),
+        };
+        let router = app(
+            state,
+            &AppOptions {
+                web_dir: config.web_dir.clone(),
+                cors_origins: config.cors_origins.clone(),
+                request_timeout: config.request_timeout(),
+            },
+        );
+        let listener = tokio::net::TcpListener::bind(config.addr).await?;
+        let addr = listener.local_addr()?;
+        let mut workers = jobs.spawn_workers(config.workers(), &shutdown_rx);
+        let grace = Duration::from_secs(config.shutdown_grace_secs);
+        let mut server_shutdown = shutdown_rx.clone();
+        let done = tokio::spawn(async move {
+            let server = axum::serve(listener, router).with_graceful_shutdown(async move {
+                let _ = server_shutdown.wait_for(|s| *s).await;
+            });
+            let mut drain_signal = shutdown_rx.clone();
+            let drain = async move {
+                let _ = drain_signal.wait_for(|s| *s).await;
+                jobs.drain(grace).await;
+                while workers.join_next().await.is_some() {}
+            };
+            // Open connections get the grace period plus a little to finish after the signal.
+            let mut hard_stop = shutdown_rx.clone();
+            let deadline = async move {
+                let _ = hard_stop.wait_for(|s| *s).await;
+                tokio::time::sleep(grace + Duration::from_secs(2)).await;
+            };
+            let serve = async {
+                tokio::select! {
+                    r = server => if let Err(e) = r { tracing::error!(error = %e, "server error") },
+                    () = deadline => tracing::warn!("connections still open after the grace period; closing"),
+                }
+            };
+            tokio::join!(serve, drain);
+            tracing::info!("stopped");
+        });
+        Ok(Self {
+            addr,
+            shutdown: shutdown_tx,
+            done,
+        })
+    }
+
+    /// Starts the shutdown: stop accepting, close WebSockets, let jobs finish or requeue them.
+    pub fn shutdown(&self) {
+        let _ = self.shutdown.send(true);
+    }
+
+    /// Waits until the service has stopped.
+    ///
+    /// # Errors
+    /// The service task panicked.
+    pub async fn stopped(self) -> anyhow::Result<()> {
+        self.done.await?;
+        Ok(())
+    }
+}
+
+/// `grasplab serve`: runs until SIGTERM or Ctrl-C.
+///
+/// # Errors
+/// Startup failures (see [`Service::start`]).
+pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
+    let service = Service::start(&config).await?;
+    let host = if service.addr.ip().is_unspecified() {
+        "127.0.0.1".to_owned()
+    } else {
+        service.addr.ip().to_string()
+    };
+    let url = format!("http://{host}:{}/", service.addr.port());
+    println!("grasplab is serving the playground at {url} (API: {url}api/v1/openapi.json)");
+    tracing::info!(%url, workers = config.workers(), data_dir = %config.data_dir.display(), "listening");
+    shutdown_signal().await;
+    tracing::info!("shutting down");
+    service.shutdown();
+    service.stopped().await
+}

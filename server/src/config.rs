@@ -1,0 +1,130 @@
+//! The configuration of `grasplab serve`: flags with `GRASPLAB_*` environment variables and
+//! defaults. Invariant: every limit is a positive number once parsed.
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use crate::jobs::JobLimits;
+
+/// Options of `grasplab serve` (each also a `GRASPLAB_*` environment variable).
+#[derive(Clone, Debug, clap::Args)]
+pub struct ServeConfig {
+    /// Address to listen on (port 0: any free port; the URL is printed).
+    #[arg(long, env = "GRASPLAB_ADDR", default_value = "127.0.0.1:8080")]
+    pub addr: SocketAddr,
+    /// Folder of the embedded database (jobs and their results).
+    #[arg(long, env = "GRASPLAB_DATA_DIR", default_value = "grasplab-data")]
+    pub data_dir: PathBuf,
+    /// Jobs run at once (default: the number of cores).
+    #[arg(long, env = "GRASPLAB_WORKERS")]
+    pub workers: Option<usize>,
+    /// Bearer token required to create, cancel or delete jobs (reading stays open).
+    #[arg(long, env = "GRASPLAB_TOKEN", hide_env_values = true)]
+    pub token: Option<String>,
+    /// Origins allowed by CORS, comma-separated (default: CORS off).
+    #[arg(long, env = "GRASPLAB_CORS_ORIGINS", value_delimiter = ',')]
+    pub cors_origins: Vec<String>,
+    /// Folder of the playground's static files.
+    #[arg(long, env = "GRASPLAB_WEB_DIR", default_value = "web")]
+    pub web_dir: PathBuf,
+    /// Largest request body (bytes).
+    #[arg(long, env = "GRASPLAB_MAX_BODY_BYTES", default_value_t = 1 << 20, value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_body_bytes: u64,
+    /// Most jobs waiting for a worker.
+    #[arg(long, env = "GRASPLAB_MAX_QUEUED_JOBS", default_value_t = 10_000, value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_queued_jobs: u64,
+    /// Longest simulated duration of a run (s).
+    #[arg(long, env = "GRASPLAB_MAX_DURATION_SECS", default_value_t = 600.0)]
+    pub max_duration_secs: f64,
+    /// Most samples one run may record.
+    #[arg(long, env = "GRASPLAB_MAX_SAMPLES", default_value_t = 1_000_000, value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_samples: u64,
+    /// Most runs in one sweep.
+    #[arg(long, env = "GRASPLAB_MAX_SWEEP_RUNS", default_value_t = 10_000, value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_sweep_runs: u64,
+    /// Most live WebSocket sessions at once.
+    #[arg(long, env = "GRASPLAB_MAX_LIVE_SESSIONS", default_value_t = 256, value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_live_sessions: u64,
+    /// Largest WebSocket message from a client (bytes).
+    #[arg(long, env = "GRASPLAB_MAX_WS_MESSAGE_BYTES", default_value_t = 256 << 10, value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_ws_message_bytes: u64,
+    /// Time limit of a request until its response starts (s).
+    #[arg(long, env = "GRASPLAB_REQUEST_TIMEOUT_SECS", default_value_t = 30, value_parser = clap::value_parser!(u64).range(1..))]
+    pub request_timeout_secs: u64,
+    /// On SIGTERM / Ctrl-C, how long running jobs may take to finish before they are put back
+    /// in the queue (s).
+    #[arg(long, env = "GRASPLAB_SHUTDOWN_GRACE_SECS", default_value_t = 10)]
+    pub shutdown_grace_secs: u64,
+    /// Log as JSON lines instead of text.
+    #[arg(long, env = "GRASPLAB_LOG_JSON")]
+    pub log_json: bool,
+}
+
+/// The error of a configuration value out of range.
+#[derive(Debug, thiserror::Error)]
+#[error("--{flag}: {reason}")]
+pub struct ConfigError {
+    /// The flag.
+    pub flag: &'static str,
+    /// What it must be.
+    pub reason: String,
+}
+
+fn usize_of(v: u64) -> usize {
+    usize::try_from(v).unwrap_or(usize::MAX)
+}
+
+impl ServeConfig {
+    /// Workers: the flag, or the number of cores.
+    pub fn workers(&self) -> usize {
+        self.workers.unwrap_or_else(|| {
+            std::thread::available_parallelism().map_or(2, std::num::NonZero::get)
+        })
+    }
+
+    /// The job limits.
+    ///
+    /// # Errors
+    /// A duration that is not a positive finite number, or zero workers.
+    pub fn job_limits(&self) -> Result<JobLimits, ConfigError> {
+        if !(self.max_duration_secs.is_finite() && self.max_duration_secs > 0.0) {
+            return Err(ConfigError {
+                flag: "max-duration-secs",
+                reason: format!("must be a positive number, got {}", self.max_duration_secs),
+            });
+        }
+        if self.workers == Some(0) {
+            return Err(ConfigError {
+                flag: "workers",
+                reason: "must be at least 1".into(),
+            });
+        }
+        Ok(JobLimits {
+            max_queued: usize_of(self.max_queued_jobs),
+            max_duration_secs: self.max_duration_secs,
+            max_samples: self.max_samples,
+            max_sweep_runs: usize_of(self.max_sweep_runs),
+        })
+    }
+
+    /// The request timeout.
+    pub fn request_timeout(&self) -> Duration {
+        Duration::from_secs(self.request_timeout_secs)
+    }
+
+    /// The largest body, in bytes.
+    pub fn max_body_bytes(&self) -> usize {
+        usize_of(self.max_body_bytes)
+    }
+
+    /// Most live sessions.
+    pub fn max_live_sessions(&self) -> usize {
+        usize_of(self.max_live_sessions)
+    }
+
+    /// Largest WebSocket message.
+    pub fn max_ws_message_bytes(&self) -> usize {
+        usize_of(self.max_ws_message_bytes)
+    }
+}
