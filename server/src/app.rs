@@ -317,3 +317,302 @@ pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
     service.shutdown();
     service.stopped().await
 }
+
+#[cfg(test)]
+mod tests {
+    use axum::body::Body;
+    use axum::http::{Request, header};
+    use http_body_util::BodyExt as _;
+    use tower::ServiceExt as _;
+
+    use super::*;
+    use crate::jobs::JobLimits;
+
+    fn test_app(token: Option<&str>, max_body_bytes: usize) -> Router {
+        let store: Arc<dyn JobStore> = Arc::new(SqliteStore::in_memory().unwrap());
+        let metrics = Arc::new(Metrics::default());
+        let jobs = Jobs::new(store, JobLimits::default(), Arc::clone(&metrics));
+        let (_tx, rx) = watch::channel(false);
+        let state = AppState {
+            jobs,
+            live: Live::new(LiveLimits::default(), rx.clone()),
+            metrics,
+            token: token.map(Arc::from),
+            max_body_bytes,
+            max_ws_message_bytes: 1 << 16,
+            shutdown: rx,
+        };
+        app(
+            state,
+            &AppOptions {
+                web_dir: std::path::PathBuf::from("/nonexistent"),
+                cors_origins: Vec::new(),
+                request_timeout: Duration::from_secs(10),
+            },
+        )
+    }
+
+    async fn call(app: &Router, req: Request<Body>) -> (StatusCode, HeaderMap, serde_json::Value) {
+        let response = app.clone().oneshot(req).await.unwrap();
+        let status = response.status();
+        let headers = response.headers().clone();
+        let bytes = response.into_body().collect().await.unwrap().to_bytes();
+        let json = serde_json::from_slice(&bytes).unwrap_or(serde_json::Value::Null);
+        (status, headers, json)
+    }
+
+    use axum::http::HeaderMap;
+
+    fn post(uri: &str, body: impl Into<Body>) -> Request<Body> {
+        Request::post(uri)
+            .header(header::CONTENT_TYPE, "application/json")
+            .body(body.into())
+            .unwrap()
+    }
+
+    fn get(uri: &str) -> Request<Body> {
+        Request::get(uri).body(Body::empty()).unwrap()
+    }
+
+    fn assert_error(json: &serde_json::Value, code: &str) {
+        assert_eq!(json["error"]["code"], code, "{json}");
+        assert!(
+            json["error"]["message"]
+                .as_str()
+                .is_some_and(|m| !m.is_empty())
+        );
+    }
+
+    #[tokio::test]
+    async fn presets_schemas_and_openapi_are_served() {
+        let app = test_app(None, 1 << 20);
+        let (status, _, presets) = call(&app, get("/api/v1/presets")).await;
+        assert_eq!(status, StatusCode::OK);
+        assert_eq!(
+            presets.as_array().unwrap().len(),
+            sim_core::scenario::presets::names().len()
+        );
+        let (status, _, preset) = call(&app, get("/api/v1/presets/fig7_shaping_90")).await;
+        assert_eq!(status, StatusCode::OK);
+        assert_eq!(preset["controller"]["gamma_s_deg"], 90.0);
+        let (status, _, body) = call(&app, get("/api/v1/presets/nope")).await;
+        assert_eq!(status, StatusCode::NOT_FOUND);
+        assert_error(&body, "not_found");
+        let (_, _, schema) = call(&app, get("/api/v1/schema/scenario.json")).await;
+        assert_eq!(schema["type"], "object");
+        assert!(schema["properties"]["object"].is_object());
+        let (_, _, schema) = call(&app, get("/api/v1/schema/sweep.json")).await;
+        assert!(schema["properties"]["parameters"].is_object());
+        let (_, _, doc) = call(&app, get("/api/v1/openapi.json")).await;
+        assert!(doc["openapi"].as_str().unwrap().starts_with("3."));
+        for path in [
+            "/api/v1/jobs",
+            "/api/v1/jobs/{id}/samples.csv",
+            "/api/v1/equilibrium",
+        ] {
+            assert!(doc["paths"][path].is_object(), "{path} documented");
+        }
+        let (status, _, body) = call(&app, get("/api/v1/no/such/route")).await;
+        assert_eq!(status, StatusCode::NOT_FOUND);
+        assert_error(&body, "not_found");
+    }
+
+    #[tokio::test]
+    async fn bad_submissions_get_their_status_and_the_field() {
+        let app = test_app(None, 4096);
+        let (status, _, body) = call(&app, post("/api/v1/jobs", "{not json")).await;
+        assert_eq!(status, StatusCode::BAD_REQUEST);
+        assert_error(&body, "malformed");
+        let (status, _, body) = call(&app, post("/api/v1/jobs", r#"{"scenario": 3}"#)).await;
+        assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+        assert_error(&body, "invalid_scenario");
+        assert_eq!(body["error"]["field"], "scenario");
+        let mut s: serde_json::Value = serde_json::from_str(
+            &sim_core::scenario::presets::get("fig7_shaping_90")
+                .unwrap()
+                .to_json_pretty(),
+        )
+        .unwrap();
+        s["hand"]["tip_radius_m"] = serde_json::json!(-0.01);
+        let (status, _, body) = call(
+            &app,
+            post(
+                "/api/v1/jobs",
+                serde_json::json!({ "scenario": s }).to_string(),
+            ),
+        )
+        .await;
+        assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+        assert_eq!(body["error"]["field"], "scenario.hand.tip_radius_m");
+        s["hand"]["tip_radius_m"] = serde_json::json!(1e308);
+        s["hand"]["colour"] = serde_json::json!("red");
+        let (status, _, body) = call(
+            &app,
+            post(
+                "/api/v1/jobs",
+                serde_json::json!({ "scenario": s }).to_string(),
+            ),
+        )
+        .await;
+        assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+        assert!(
+            body["error"]["message"]
+                .as_str()
+                .unwrap()
+                .contains("colour"),
+            "{body}"
+        );
+        let big = format!(r#"{{"preset": "{}"}}"#, "x".repeat(5000));
+        let (status, _, body) = call(&app, post("/api/v1/jobs", big)).await;
+        assert_eq!(status, StatusCode::PAYLOAD_TOO_LARGE);
+        assert_error(&body, "too_large");
+        let (status, _, body) = call(&app, get("/api/v1/jobs?state=done")).await;
+        assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+        assert_eq!(body["error"]["field"], "state");
+        let (status, _, body) = call(&app, get("/api/v1/jobs?limit=0")).await;
+        assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+        assert_eq!(body["error"]["field"], "limit");
+        let (status, _, _) = call(&app, get("/api/v1/jobs/unknown")).await;
+        assert_eq!(status, StatusCode::NOT_FOUND);
+        let (status, _, body) = call(&app, post("/api/v1/jobs/unknown/cancel", "")).await;
+        assert_eq!(status, StatusCode::NOT_FOUND);
+        assert_error(&body, "not_found");
+    }
+
+    #[tokio::test]
+    async fn a_submission_is_accepted_stored_and_idempotent_and_writes_need_the_token() {
+        let app = test_app(Some("s3cret"), 1 << 20);
+        let body = r#"{"preset": "fig7_shaping_90"}"#;
+        let (status, _, err) = call(&app, post("/api/v1/jobs", body)).await;
+        assert_eq!(status, StatusCode::UNAUTHORIZED);
+        assert_error(&err, "unauthorized");
+        let with_token = |key: &str| {
+            Request::post("/api/v1/jobs")
+                .header(header::AUTHORIZATION, "Bearer s3cret")
+                .header("idempotency-key", key)
+                .body(Body::from(body))
+                .unwrap()
+        };
+        let (status, headers, job) = call(&app, with_token("k1")).await;
+        assert_eq!(status, StatusCode::ACCEPTED);
+        let id = job["id"].as_str().unwrap().to_owned();
+        assert_eq!(id.len(), 32);
+        assert_eq!(headers[header::LOCATION], format!("/api/v1/jobs/{id}"));
+        assert_eq!(job["state"], "queued");
+        assert_eq!(job["kind"], "run");
+        assert_eq!(job["progress"]["total"], 5001);
+        assert!(
+            job["content_hash"]
+                .as_str()
+                .unwrap()
+                .starts_with("fnv1a64:")
+        );
+        let (_, _, again) = call(&app, with_token("k1")).await;
+        assert_eq!(again["id"], id.as_str(), "same key, same job");
+        let (_, _, other) = call(&app, with_token("k2")).await;
+        assert_ne!(other["id"], id.as_str());
+        // Reading stays open.
+        let (status, _, read) = call(&app, get(&format!("/api/v1/jobs/{id}"))).await;
+        assert_eq!(status, StatusCode::OK);
+        assert_eq!(read["id"], id.as_str());
+        let (_, _, page) = call(&app, get("/api/v1/jobs?limit=1")).await;
+        assert_eq!(page["jobs"].as_array().unwrap().len(), 1);
+        let next = page["next"].as_str().unwrap();
+        let (_, _, page2) = call(&app, get(&format!("/api/v1/jobs?limit=1&after={next}"))).await;
+        assert_eq!(page2["jobs"][0]["id"], other["id"]);
+        // No workers in this test: the job waits; results are a conflict until it succeeds.
+        let (status, _, _) = call(&app, get(&format!("/api/v1/jobs/{id}/summary"))).await;
+        assert_eq!(status, StatusCode::CONFLICT);
+        let (status, _, _) = call(
+            &app,
+            Request::delete(format!("/api/v1/jobs/{id}"))
+                .header(header::AUTHORIZATION, "Bearer s3cret")
+                .body(Body::empty())
+                .unwrap(),
+        )
+        .await;
+        assert_eq!(status, StatusCode::CONFLICT, "a queued job is not deleted");
+        let cancel = |token: &str| {
+            Request::post(format!("/api/v1/jobs/{id}/cancel"))
+                .header(header::AUTHORIZATION, format!("Bearer {token}"))
+                .body(Body::empty())
+                .unwrap()
+        };
+        let (status, _, _) = call(&app, cancel("wrong")).await;
+        assert_eq!(status, StatusCode::UNAUTHORIZED);
+        let (status, _, canceled) = call(&app, cancel("s3cret")).await;
+        assert_eq!(status, StatusCode::OK);
+        assert_eq!(canceled["state"], "canceled");
+        let (status, _, body) = call(&app, cancel("s3cret")).await;
+        assert_eq!(status, StatusCode::CONFLICT);
+        assert_error(&body, "conflict");
+        let (status, _, _) = call(
+            &app,
+            Request::delete(format!("/api/v1/jobs/{id}"))
+                .header(header::AUTHORIZATION, "Bearer s3cret")
+                .body(Body::empty())
+                .unwrap(),
+        )
+        .await;
+        assert_eq!(status, StatusCode::NO_CONTENT);
+        let (status, _, _) = call(&app, get(&format!("/api/v1/jobs/{id}"))).await;
+        assert_eq!(status, StatusCode::NOT_FOUND);
+    }
+
+    #[tokio::test]
+    async fn the_equilibrium_predictor_agrees_with_the_papers_theory() {
+        let app = test_app(None, 1 << 20);
+        let (status, _, eq) = call(
+            &app,
+            post("/api/v1/equilibrium", r#"{"preset": "fig6_shaping_0"}"#),
+        )
+        .await;
+        assert_eq!(status, StatusCode::OK, "{eq}");
+        for i in 0..2 {
+            let f = eq["final"]["contact_force_n"][i].as_f64().unwrap();
+            assert!((f - 4.0).abs() < 1e-6, "f_c = {f}");
+        }
+        let phi0 = eq["final"]["phi0_deg"].as_f64().unwrap();
+        assert!((phi0 - -14.19).abs() < 0.01, "φ0 = {phi0}");
+        assert!(
+            eq["equilibrium"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|c| c["holds"] == true)
+        );
+        let (status, _, err) = call(
+            &app,
+            post("/api/v1/equilibrium", r#"{"preset": "fig4_tactile"}"#),
+        )
+        .await;
+        assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+        assert_eq!(err["error"]["field"], "scenario.controller.law");
+    }
+
+    #[tokio::test]
+    async fn health_readiness_and_metrics_answer() {
+        let app = test_app(None, 1 << 20);
+        let response = app.clone().oneshot(get("/healthz")).await.unwrap();
+        assert_eq!(response.status(), StatusCode::OK);
+        assert!(response.headers().contains_key("x-request-id"));
+        let response = app.clone().oneshot(get("/readyz")).await.unwrap();
+        assert_eq!(response.status(), StatusCode::OK);
+        let response = app.clone().oneshot(get("/metrics")).await.unwrap();
+        let text = String::from_utf8(
+            response
+                .into_body()
+                .collect()
+                .await
+                .unwrap()
+                .to_bytes()
+                .to_vec(),
+        )
+        .unwrap();
+        assert!(text.contains("grasplab_jobs{state=\"queued\"} 0"), "{text}");
+        assert!(
+            text.contains("grasplab_http_request_seconds_count{status=\"2xx\"} 2"),
+            "{text}"
+        );
+    }
+}

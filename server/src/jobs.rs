@@ -187,8 +187,10 @@ impl JobLimits {
     fn admit(&self, input: &JobInput) -> Result<Admitted, ApiError> {
         match input {
             JobInput::Scenario(s) => {
-                self.check_scenario(s, "")?;
-                s.build()?.start()?;
+                self.check_scenario(s, "scenario")?;
+                s.build()
+                    .and_then(sim_core::scenario::BuiltScenario::start)
+                    .map_err(|e| prefix("scenario", e))?;
                 Ok(Admitted {
                     kind: JobKind::Run,
                     spec: s.to_json_pretty(),
@@ -196,7 +198,7 @@ impl JobLimits {
                 })
             }
             JobInput::Sweep(sw) => {
-                let points = sw.expand()?;
+                let points = sw.expand().map_err(|e| prefix("sweep", e))?;
                 if points.len() > self.max_sweep_runs {
                     return Err(ApiError::InvalidField {
                         field: "sweep.parameters".into(),
@@ -209,7 +211,9 @@ impl JobLimits {
                 }
                 for p in &points {
                     self.check_scenario(&p.scenario, &format!("runs[{}]", p.index))?;
-                    p.scenario.build()?;
+                    p.scenario
+                        .build()
+                        .map_err(|e| prefix(&format!("runs[{}]", p.index), e))?;
                 }
                 Ok(Admitted {
                     kind: JobKind::Sweep,
@@ -931,8 +935,8 @@ mod tests {
             ..JobLimits::default()
         };
         s.duration_secs = 20.0;
-        let e = limits.check_scenario(&s, "").unwrap_err();
-        assert_eq!(e.field(), Some("duration_secs"));
+        let e = limits.check_scenario(&s, "scenario").unwrap_err();
+        assert_eq!(e.field(), Some("scenario.duration_secs"));
         s.duration_secs = 5.0;
         let e = limits.check_scenario(&s, "").unwrap_err();
         assert_eq!(e.field(), Some("sample_interval_secs"));
