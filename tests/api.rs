@@ -1,0 +1,456 @@
+//! End-to-end tests of `grasplab serve`: a real server process on a free loopback port, driven
+//! over HTTP and WebSocket as a client would, and stopped (gracefully or with `kill -9`) by the
+//! test. Results are checked against the `grasplab` command line on the same scenario.
+
+#![expect(
+    clippy::expect_used,
+    reason = "test helpers: a failed expectation is a failed test, with its message"
+)]
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+use futures_util::{SinkExt as _, StreamExt as _};
+use serde_json::Value;
+use tokio_tungstenite::tungstenite::Message;
+
+const BIN: &str = env!("CARGO_BIN_EXE_grasplab");
+
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(label: &str) -> Self {
+        static NEXT: AtomicUsize = AtomicUsize::new(0);
+        let n = NEXT.fetch_add(1, Ordering::Relaxed);
+        let dir =
+            std::env::temp_dir().join(format!("grasplab-api-{label}-{}-{n}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("create temp dir");
+        Self(dir)
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// A `grasplab serve` process; killed on drop.
+struct Server {
+    child: Child,
+    url: String,
+}
+
+impl Server {
+    fn start(data_dir: &Path, extra: &[&str]) -> Self {
+        let mut child = Command::new(BIN)
+            .args(["serve", "--addr", "127.0.0.1:0", "--data-dir"])
+            .arg(data_dir)
+            .args(extra)
+            .env("RUST_LOG", "warn")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .expect("start grasplab serve");
+        let stdout = child.stdout.take().expect("stdout");
+        let mut line = String::new();
+        BufReader::new(stdout)
+            .read_line(&mut line)
+            .expect("read the URL line");
+        let url = line
+            .split_whitespace()
+            .find(|w| w.starts_with("http://"))
+            .unwrap_or_else(|| panic!("no URL in {line:?}"))
+            .trim_end_matches('/')
+            .to_owned();
+        Self { child, url }
+    }
+
+    fn api(&self, path: &str) -> String {
+        format!("{}/api/v1{path}", self.url)
+    }
+
+    fn ws(&self, path: &str) -> String {
+        self.api(path).replacen("http://", "ws://", 1)
+    }
+
+    /// SIGTERM, then wait for the exit.
+    fn terminate(mut self) -> std::process::ExitStatus {
+        let pid = self.child.id().to_string();
+        let ok = Command::new("kill")
+            .args(["-TERM", &pid])
+            .status()
+            .expect("kill");
+        assert!(ok.success());
+        self.child.wait().expect("wait")
+    }
+
+    /// `kill -9`.
+    fn crash(mut self) {
+        self.child.kill().expect("kill -9");
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn agent() -> ureq::Agent {
+    ureq::Agent::config_builder()
+        .http_status_as_error(false)
+        .timeout_global(Some(Duration::from_secs(60)))
+        .build()
+        .into()
+}
+
+/// `(status, body)` of a request.
+fn send(req: ureq::RequestBuilder<ureq::typestate::WithBody>, body: &str) -> (u16, String) {
+    let mut r = req
+        .header("content-type", "application/json")
+        .send(body)
+        .expect("request");
+    let status = r.status().as_u16();
+    (status, r.body_mut().read_to_string().expect("body"))
+}
+
+fn get(url: &str) -> (u16, String) {
+    let mut r = agent().get(url).call().expect("request");
+    let status = r.status().as_u16();
+    (status, r.body_mut().read_to_string().expect("body"))
+}
+
+fn json(text: &str) -> Value {
+    serde_json::from_str(text).unwrap_or_else(|e| panic!("not JSON ({e}): {text}"))
+}
+
+fn submit(server: &Server, body: &str, token: Option<&str>) -> Value {
+    let mut req = agent().post(server.api("/jobs"));
+    if let Some(t) = token {
+        req = req.header("authorization", &format!("Bearer {t}"));
+    }
+    let (status, text) = send(req, body);
+    assert_eq!(status, 202, "{text}");
+    json(&text)
+}
+
+fn wait_for_state(server: &Server, id: &str, states: &[&str], within: Duration) -> Value {
+    let deadline = Instant::now() + within;
+    loop {
+        let (status, text) = get(&server.api(&format!("/jobs/{id}")));
+        assert_eq!(status, 200, "{text}");
+        let job = json(&text);
+        if states.iter().any(|s| job["state"] == *s) {
+            return job;
+        }
+        assert!(Instant::now() < deadline, "job {id} still {}", job["state"]);
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// `grasplab` with `args`; its stdout.
+fn cli(args: &[&str], cwd: &Path) -> String {
+    let out = Command::new(BIN)
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("run grasplab");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("utf-8")
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_run_and_a_sweep_give_what_the_command_line_gives() {
+    let dir = TempDir::new("run");
+    let server = Server::start(&dir.0.join("data"), &["--workers", "1"]);
+
+    // Occupy the single worker, so the run below waits in the queue and its events are seen
+    // from the start.
+    let blocker = submit(&server, r#"{"preset": "fig3_shaping_140"}"#, None);
+    let job = submit(&server, r#"{"preset": "fig7_shaping_90"}"#, None);
+    let id = job["id"].as_str().expect("id").to_owned();
+    let (mut ws, _) = tokio_tungstenite::connect_async(server.ws(&format!("/jobs/{id}/events")))
+        .await
+        .expect("events WebSocket");
+    let mut kinds = Vec::new();
+    let mut sample_rows = 0;
+    let mut last_state = String::new();
+    let mut closed = false;
+    while let Some(msg) = tokio::time::timeout(Duration::from_secs(60), ws.next())
+        .await
+        .expect("events keep coming")
+    {
+        match msg.expect("message") {
+            Message::Text(text) => {
+                let event = json(&text);
+                let kind = event["type"].as_str().expect("type").to_owned();
+                if kind == "samples" {
+                    sample_rows += event["rows"].as_array().expect("rows").len();
+                    assert_eq!(event["columns"][0], "t_s");
+                }
+                if kind == "job" {
+                    event["job"]["state"]
+                        .as_str()
+                        .expect("state")
+                        .clone_into(&mut last_state);
+                }
+                kinds.push(kind);
+            }
+            Message::Close(frame) => {
+                assert_eq!(frame.expect("close frame").code, 1000.into());
+                closed = true;
+                break;
+            }
+            _ => {}
+        }
+    }
+    assert!(closed, "the stream closes after the final state");
+    assert_eq!(
+        kinds.first().map(String::as_str),
+        Some("job"),
+        "current state first"
+    );
+    assert_eq!(last_state, "succeeded");
+    assert_eq!(sample_rows, 5001, "every sample streamed once");
+    wait_for_state(
+        &server,
+        blocker["id"].as_str().expect("id"),
+        &["succeeded"],
+        Duration::from_secs(30),
+    );
+
+    // The summary and the samples are those of `grasplab run`.
+    let (status, summary) = get(&server.api(&format!("/jobs/{id}/summary")));
+    assert_eq!(status, 200);
+    let expected = cli(
+        &["run", "fig7_shaping_90", "--json", "--out", "cli"],
+        &dir.0,
+    );
+    assert_eq!(json(&summary), json(&expected));
+    let (status, csv) = get(&server.api(&format!("/jobs/{id}/samples.csv")));
+    assert_eq!(status, 200);
+    let cli_csv = std::fs::read_to_string(dir.0.join("cli/samples.csv")).expect("cli csv");
+    assert!(
+        csv == cli_csv,
+        "samples.csv is byte-identical to grasplab run --out"
+    );
+    let (_, samples) = get(&server.api(&format!("/jobs/{id}/samples.json")));
+    let samples = json(&samples);
+    assert_eq!(samples["rows"].as_array().expect("rows").len(), 5001);
+    assert_eq!(
+        samples["columns"].as_array().expect("columns").len(),
+        csv.lines().next().expect("header").split(',').count()
+    );
+    let (status, svg) = get(&server.api(&format!("/jobs/{id}/figures/grasping_force.svg")));
+    assert_eq!(status, 200);
+    assert!(svg.contains("<svg"));
+
+    // A sweep: one row per run, the same as `grasplab sweep`.
+    let sweep = r#"{"preset": "fig7_shaping_90", "parameters": [{"path": "controller.gamma_s_deg", "values": [0, 90, 140]}], "mode": "grid"}"#;
+    let job = submit(&server, &format!(r#"{{"sweep": {sweep}}}"#), None);
+    assert_eq!(job["kind"], "sweep");
+    assert_eq!(job["progress"]["total"], 3);
+    let id = job["id"].as_str().expect("id");
+    wait_for_state(&server, id, &["succeeded"], Duration::from_secs(60));
+    let (_, csv) = get(&server.api(&format!("/jobs/{id}/samples.csv")));
+    std::fs::write(dir.0.join("sweep.json"), sweep).expect("write sweep");
+    let expected = cli(&["sweep", "sweep.json"], &dir.0);
+    assert_eq!(csv, expected);
+    let (_, summary) = get(&server.api(&format!("/jobs/{id}/summary")));
+    let runs = json(&summary)["runs"].as_array().expect("runs").clone();
+    assert_eq!(runs.len(), 3);
+    assert!(runs.iter().all(|r| r["status"] == "finished"));
+    drop(ws.close(None).await);
+    assert!(server.terminate().success(), "graceful exit");
+}
+
+#[test]
+fn cancel_delete_idempotency_and_the_token() {
+    let dir = TempDir::new("cancel");
+    let server = Server::start(&dir.0.join("data"), &["--token", "t0ken", "--workers", "1"]);
+    let (status, text) = send(
+        agent().post(server.api("/jobs")),
+        r#"{"preset": "fig7_shaping_90"}"#,
+    );
+    assert_eq!(status, 401, "{text}");
+    assert_eq!(json(&text)["error"]["code"], "unauthorized");
+
+    // A long run: 300 s of simulated time.
+    let mut long = json(&get(&server.api("/presets/fig7_shaping_90")).1);
+    long["duration_secs"] = Value::from(300);
+    long["sample_interval_secs"] = Value::from(0.01);
+    let body = serde_json::json!({ "scenario": long }).to_string();
+    let keyed = |key: &str| {
+        let req = agent()
+            .post(server.api("/jobs"))
+            .header("authorization", "Bearer t0ken")
+            .header("idempotency-key", key);
+        let (status, text) = send(req, &body);
+        assert_eq!(status, 202, "{text}");
+        json(&text)
+    };
+    let job = keyed("first");
+    let id = job["id"].as_str().expect("id").to_owned();
+    assert_eq!(
+        keyed("first")["id"],
+        id.as_str(),
+        "a retry returns the same job"
+    );
+    let running = wait_for_state(&server, &id, &["running"], Duration::from_secs(10));
+    assert!(running["progress"]["done"].as_u64().is_some());
+
+    let cancel = |token: &str| {
+        send(
+            agent()
+                .post(server.api(&format!("/jobs/{id}/cancel")))
+                .header("authorization", &format!("Bearer {token}")),
+            "",
+        )
+    };
+    assert_eq!(cancel("wrong").0, 401);
+    let asked = Instant::now();
+    let (status, text) = cancel("t0ken");
+    assert_eq!(status, 200, "{text}");
+    assert_eq!(json(&text)["state"], "canceled");
+    // The worker is free again soon: the next job starts.
+    let next = keyed("second");
+    let next_id = next["id"].as_str().expect("id");
+    wait_for_state(&server, next_id, &["running"], Duration::from_secs(5));
+    let freed = asked.elapsed();
+    assert!(
+        freed < Duration::from_secs(2),
+        "cancel took effect after {freed:?}"
+    );
+    assert_eq!(cancel("t0ken").0, 409, "canceling twice is a conflict");
+
+    let delete = |job: &str, token: &str| {
+        let mut r = agent()
+            .delete(&server.api(&format!("/jobs/{job}")))
+            .header("authorization", &format!("Bearer {token}"))
+            .call()
+            .expect("delete");
+        (
+            r.status().as_u16(),
+            r.body_mut().read_to_string().unwrap_or_default(),
+        )
+    };
+    assert_eq!(
+        delete(next_id, "t0ken").0,
+        409,
+        "a running job is not deleted"
+    );
+    assert_eq!(delete(&id, "nope").0, 401);
+    assert_eq!(delete(&id, "t0ken").0, 204);
+    assert_eq!(get(&server.api(&format!("/jobs/{id}"))).0, 404);
+
+    // Bad input: each its status, and the server keeps serving.
+    let post = |body: &str| {
+        send(
+            agent()
+                .post(server.api("/jobs"))
+                .header("authorization", "Bearer t0ken"),
+            body,
+        )
+    };
+    assert_eq!(post("{").0, 400);
+    assert_eq!(post(r#"{"scenario": {"name": 3}}"#).0, 422);
+    assert_eq!(post(&"x".repeat(2 << 20)).0, 413);
+    let (status, text) = post(r#"{"preset": "fig7_shaping_90", "extra": 1}"#);
+    assert_eq!(status, 400, "{text}");
+    assert_eq!(get(&format!("{}/healthz", server.url)).0, 200);
+}
+
+#[test]
+fn jobs_survive_a_crash_and_finish_with_the_same_results() {
+    let dir = TempDir::new("crash");
+    let data = dir.0.join("data");
+    let preset = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/fig7_shaping_90.json");
+    let mut scenario = json(&std::fs::read_to_string(preset).expect("preset file"));
+    scenario["duration_secs"] = Value::from(60);
+    scenario["sample_interval_secs"] = Value::from(0.01);
+
+    let server = Server::start(&data, &["--workers", "1"]);
+    let ids: Vec<String> = (0..3)
+        .map(|k| {
+            let mut s = scenario.clone();
+            s["name"] = Value::from(format!("long{k}"));
+            let job = submit(
+                &server,
+                &serde_json::json!({ "scenario": s }).to_string(),
+                None,
+            );
+            job["id"].as_str().expect("id").to_owned()
+        })
+        .collect();
+    wait_for_state(&server, &ids[0], &["running"], Duration::from_secs(10));
+    server.crash();
+
+    let server = Server::start(&data, &["--workers", "2"]);
+    for id in &ids {
+        wait_for_state(&server, id, &["succeeded"], Duration::from_secs(120));
+    }
+    for (k, id) in ids.iter().enumerate() {
+        let mut s = scenario.clone();
+        s["name"] = Value::from(format!("long{k}"));
+        let file = dir.0.join(format!("long{k}.json"));
+        std::fs::write(&file, s.to_string()).expect("write");
+        let expected = cli(&["run", file.to_str().expect("path"), "--json"], &dir.0);
+        let (_, summary) = get(&server.api(&format!("/jobs/{id}/summary")));
+        assert_eq!(json(&summary), json(&expected), "job {k} after the restart");
+    }
+    assert!(server.terminate().success());
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn shutdown_puts_running_jobs_back_and_closes_websockets() {
+    let dir = TempDir::new("shutdown");
+    let data = dir.0.join("data");
+    let server = Server::start(&data, &["--workers", "1", "--shutdown-grace-secs", "0"]);
+    let mut long = json(&get(&server.api("/presets/fig7_shaping_90")).1);
+    long["duration_secs"] = Value::from(300);
+    long["sample_interval_secs"] = Value::from(0.01);
+    let job = submit(
+        &server,
+        &serde_json::json!({ "scenario": long }).to_string(),
+        None,
+    );
+    let id = job["id"].as_str().expect("id").to_owned();
+    wait_for_state(&server, &id, &["running"], Duration::from_secs(10));
+    let (mut ws, _) = tokio_tungstenite::connect_async(server.ws(&format!("/jobs/{id}/events")))
+        .await
+        .expect("events WebSocket");
+    let first = ws.next().await.expect("first").expect("message");
+    assert!(first.is_text());
+    let status = tokio::task::spawn_blocking(move || server.terminate())
+        .await
+        .expect("join");
+    assert!(status.success(), "exit status {status:?}");
+    let mut close_code = None;
+    while let Ok(Some(Ok(msg))) = tokio::time::timeout(Duration::from_secs(5), ws.next()).await {
+        if let Message::Close(frame) = msg {
+            close_code = frame.map(|f| u16::from(f.code));
+            break;
+        }
+    }
+    assert_eq!(close_code, Some(1001), "going away");
+    let _ = ws.send(Message::Close(None)).await;
+
+    // The interrupted job waits in the queue for the next start.
+    let server = Server::start(&data, &["--workers", "1"]);
+    let job = json(&get(&server.api(&format!("/jobs/{id}"))).1);
+    assert!(
+        job["state"] == "queued" || job["state"] == "running",
+        "{job}"
+    );
+}
