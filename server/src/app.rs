@@ -329,6 +329,14 @@ mod tests {
     use crate::jobs::JobLimits;
 
     fn test_app(token: Option<&str>, max_body_bytes: usize) -> Router {
+        test_app_serving(token, max_body_bytes, std::path::Path::new("/nonexistent"))
+    }
+
+    fn test_app_serving(
+        token: Option<&str>,
+        max_body_bytes: usize,
+        web_dir: &std::path::Path,
+    ) -> Router {
         let store: Arc<dyn JobStore> = Arc::new(SqliteStore::in_memory().unwrap());
         let metrics = Arc::new(Metrics::default());
         let jobs = Jobs::new(store, JobLimits::default(), Arc::clone(&metrics));
@@ -345,7 +353,7 @@ mod tests {
         app(
             state,
             &AppOptions {
-                web_dir: std::path::PathBuf::from("/nonexistent"),
+                web_dir: web_dir.to_path_buf(),
                 cors_origins: Vec::new(),
                 request_timeout: Duration::from_secs(10),
             },
@@ -588,6 +596,30 @@ mod tests {
         .await;
         assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
         assert_eq!(err["error"]["field"], "scenario.controller.law");
+    }
+
+    #[tokio::test]
+    async fn static_files_are_served_from_the_web_folder_only() {
+        let root = std::env::temp_dir().join(format!("grasplab-web-{}", std::process::id()));
+        let web = root.join("web");
+        std::fs::create_dir_all(&web).unwrap();
+        std::fs::write(web.join("index.html"), "<h1>playground</h1>").unwrap();
+        std::fs::write(root.join("secret.txt"), "secret").unwrap();
+        let app = test_app_serving(None, 1 << 20, &web);
+        let response = app.clone().oneshot(get("/")).await.unwrap();
+        assert_eq!(response.status(), StatusCode::OK);
+        let body = response.into_body().collect().await.unwrap().to_bytes();
+        assert_eq!(&body[..], b"<h1>playground</h1>");
+        for uri in [
+            "/../secret.txt",
+            "/%2e%2e/secret.txt",
+            "/..%2fsecret.txt",
+            "/web/../../secret.txt",
+        ] {
+            let response = app.clone().oneshot(get(uri)).await.unwrap();
+            assert_eq!(response.status(), StatusCode::NOT_FOUND, "{uri}");
+        }
+        let _ = std::fs::remove_dir_all(&root);
     }
 
     #[tokio::test]
