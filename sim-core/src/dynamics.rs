@@ -125,12 +125,7 @@ impl InverseMassColumns {
             }
         }
         let o = model.object_offset();
-        let object = model.object();
-        let inverse_mass = [
-            1.0 / object.mass_kg,
-            1.0 / object.mass_kg,
-            1.0 / object.inertia_kg_m2,
-        ];
+        let inverse_mass = model.object_inverse_mass();
         for c in 0..N_CONSTRAINTS {
             for k in 0..3 {
                 self.object[c][k] = contact.rows[c][o + k] * inverse_mass[k];

@@ -159,6 +159,8 @@ pub struct Model {
     fingers: [Finger; 2],
     tip_radius_m: f64,
     object: Object,
+    /// `M_o⁻¹` on `(x_o, y_o, θ_o)`, computed once: stage 4 needs it every evaluation.
+    object_inverse_mass: [f64; 3],
     stabilization: Stabilization,
 }
 
@@ -260,6 +262,7 @@ impl Model {
         Ok(Self {
             fingers,
             tip_radius_m,
+            object_inverse_mass: [1.0 / mass_kg, 1.0 / mass_kg, 1.0 / inertia_kg_m2],
             object: Object {
                 mass_kg,
                 inertia_kg_m2,
@@ -282,6 +285,11 @@ impl Model {
     /// The object.
     pub fn object(&self) -> &Object {
         &self.object
+    }
+
+    /// The diagonal of the object's inverse mass matrix `M_o⁻¹` (1/kg, 1/kg, 1/(kg·m²)).
+    pub fn object_inverse_mass(&self) -> [f64; 3] {
+        self.object_inverse_mass
     }
 
     /// The object's shape.

@@ -93,6 +93,10 @@ struct PieceData {
     /// For arcs: unit radial directions of the start and end points.
     start_radial: Vec2,
     end_radial: Vec2,
+    /// For arcs: the curvature `1/radius` and the swept angle `len/radius`, as the search
+    /// would compute them (precomputed: two divisions fewer per query); 0 for lines.
+    curvature_per_m: f64,
+    sweep_from_len_rad: f64,
     /// Corner index at the start of this piece, when that joint is sharp.
     start_corner: Option<usize>,
 }
@@ -145,16 +149,19 @@ impl Piecewise {
             } else {
                 None
             };
-            let (start_radial, end_radial) = match piece {
+            let (start_radial, end_radial, curvature_per_m, sweep_from_len_rad) = match piece {
                 Piece::Arc {
+                    radius_m,
                     start_rad,
                     sweep_rad,
                     ..
                 } => (
                     Vec2::from_angle(start_rad),
                     Vec2::from_angle(start_rad + sweep_rad),
+                    1.0 / radius_m,
+                    piece.len_m() / radius_m,
                 ),
-                Piece::Line { .. } => (Vec2::ZERO, Vec2::ZERO),
+                Piece::Line { .. } => (Vec2::ZERO, Vec2::ZERO, 0.0, 0.0),
             };
             data.push(PieceData {
                 piece,
@@ -163,6 +170,8 @@ impl Piecewise {
                 end_point: piece.eval(piece.len_m()).point,
                 start_radial,
                 end_radial,
+                curvature_per_m,
+                sweep_from_len_rad,
                 start_corner,
             });
             breaks.push(s);
@@ -287,15 +296,19 @@ impl Piecewise {
                     libm::atan2(p.start_radial.cross(radial), p.start_radial.dot(radial));
                 // Negative angles just before the start (rounding of the range test) clamp to
                 // the start; only the far side of the gap wraps round.
-                let sweep = p.piece.len_m() / radius_m;
-                if angle < -(crate::math::PI - 0.5 * sweep) {
+                if angle < -(crate::math::PI - 0.5 * p.sweep_from_len_rad) {
                     angle += 2.0 * crate::math::PI;
                 }
                 let s = (angle * radius_m).clamp(0.0, p.piece.len_m());
                 (
                     s,
                     (
-                        arc_point(centre, radius_m, radial),
+                        BoundaryPoint {
+                            point: centre + radial * radius_m,
+                            tangent: radial.perp(),
+                            inward_normal: -radial,
+                            curvature_per_m: p.curvature_per_m,
+                        },
                         centre_dist_m - radius_m,
                     ),
                 )
