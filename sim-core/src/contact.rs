@@ -115,7 +115,7 @@ pub fn locate_contact(
     let shape = model.shape();
     let (s, c) = object.sin_cos;
     let query = (tip_m - object.position_m).rotated_sc(-s, c);
-    let closest = shape.closest_point(query, hint);
+    let (closest, normal_angle_rad) = shape.closest_point_and_normal_angle(query, hint);
     let b = closest.boundary;
     let object_to_contact_m = b.point.rotated_sc(s, c);
     let normal = b.inward_normal.rotated_sc(s, c);
@@ -128,7 +128,7 @@ pub fn locate_contact(
         curvature_per_m: b.curvature_per_m,
         object_to_contact_m,
         center_distance_m: closest.signed_distance_m,
-        phi_t_rad: wrap_angle(object.angle_rad + b.inward_normal.angle() - phi_rad),
+        phi_t_rad: wrap_angle(object.angle_rad + normal_angle_rad - phi_rad),
         arc_length_m: shape.arc_length(closest.param),
         arc_rate_m_per_s: 0.0,
     }

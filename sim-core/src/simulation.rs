@@ -1130,7 +1130,7 @@ mod tests {
     /// The trajectory hash of 1 s of the paper's grasp (γs = 90°, DOPRI5 rtol 1e-8, samples
     /// every 10 ms). Native and wasm32 builds must give these bits; after an intended change of
     /// the numerics, update it from the failure message.
-    const PAPER_TRAJECTORY_HASH: u64 = 0x88f9_8ccb_396f_5c9a;
+    const PAPER_TRAJECTORY_HASH: u64 = 0x6a42_0616_0116_848c;
 
     pub(crate) fn paper_trajectory_hash() -> u64 {
         let options = RunOptions {

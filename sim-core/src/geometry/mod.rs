@@ -62,6 +62,19 @@ pub trait ConvexShape: core::fmt::Debug + Send + Sync {
     /// the object (convexity makes it unique).
     fn closest_point(&self, query: Vec2, hint: Option<f64>) -> ClosestPoint;
 
+    /// [`closest_point`](Self::closest_point) and the angle of its inward normal from the
+    /// object frame's x axis (rad, `(-π, π]` up to rounding). Shapes that already know the
+    /// angle (lines, arcs) override this to spare the contact stage one `atan2` per contact.
+    fn closest_point_and_normal_angle(
+        &self,
+        query: Vec2,
+        hint: Option<f64>,
+    ) -> (ClosestPoint, f64) {
+        let closest = self.closest_point(query, hint);
+        let angle = closest.boundary.inward_normal.angle();
+        (closest, angle)
+    }
+
     /// The largest distance from the object-frame origin to a boundary point (m).
     fn bounding_radius_m(&self) -> f64;
 }
@@ -136,6 +149,14 @@ impl ConvexShape for Shape {
 
     fn closest_point(&self, query: Vec2, hint: Option<f64>) -> ClosestPoint {
         dispatch!(self, s => s.closest_point(query, hint))
+    }
+
+    fn closest_point_and_normal_angle(
+        &self,
+        query: Vec2,
+        hint: Option<f64>,
+    ) -> (ClosestPoint, f64) {
+        dispatch!(self, s => s.closest_point_and_normal_angle(query, hint))
     }
 
     fn bounding_radius_m(&self) -> f64 {

@@ -2,7 +2,7 @@
 
 use super::support::{interval_index, reduce};
 use super::{BoundaryPoint, ClosestPoint};
-use crate::math::Vec2;
+use crate::math::{PI, Vec2, wrap_angle};
 
 /// One piece of a piecewise boundary, traversed counter-clockwise.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -97,6 +97,9 @@ struct PieceData {
     /// would compute them (precomputed: two divisions fewer per query); 0 for lines.
     curvature_per_m: f64,
     sweep_from_len_rad: f64,
+    /// Angle of the inward normal: of a line's, constant; of an arc's, at its start
+    /// (`start_rad + π`, wrapped), so that the normal's angle needs no `atan2`.
+    normal_angle_rad: f64,
     /// Corner index at the start of this piece, when that joint is sharp.
     start_corner: Option<usize>,
 }
@@ -149,20 +152,24 @@ impl Piecewise {
             } else {
                 None
             };
-            let (start_radial, end_radial, curvature_per_m, sweep_from_len_rad) = match piece {
-                Piece::Arc {
-                    radius_m,
-                    start_rad,
-                    sweep_rad,
-                    ..
-                } => (
-                    Vec2::from_angle(start_rad),
-                    Vec2::from_angle(start_rad + sweep_rad),
-                    1.0 / radius_m,
-                    piece.len_m() / radius_m,
-                ),
-                Piece::Line { .. } => (Vec2::ZERO, Vec2::ZERO, 0.0, 0.0),
-            };
+            let (start_radial, end_radial, curvature_per_m, sweep_from_len_rad, normal_angle_rad) =
+                match piece {
+                    Piece::Arc {
+                        radius_m,
+                        start_rad,
+                        sweep_rad,
+                        ..
+                    } => (
+                        Vec2::from_angle(start_rad),
+                        Vec2::from_angle(start_rad + sweep_rad),
+                        1.0 / radius_m,
+                        piece.len_m() / radius_m,
+                        wrap_angle(start_rad + PI),
+                    ),
+                    Piece::Line { dir, .. } => {
+                        (Vec2::ZERO, Vec2::ZERO, 0.0, 0.0, dir.perp().angle())
+                    }
+                };
             data.push(PieceData {
                 piece,
                 start_param: s,
@@ -172,6 +179,7 @@ impl Piecewise {
                 end_radial,
                 curvature_per_m,
                 sweep_from_len_rad,
+                normal_angle_rad,
                 start_corner,
             });
             breaks.push(s);
@@ -223,23 +231,31 @@ impl Piecewise {
     /// The closest boundary point to `q`: corners' open normal cones first, then the nearest
     /// point of every piece (analytic, no sampling).
     pub(crate) fn closest_point(&self, q: Vec2) -> ClosestPoint {
+        self.closest_point_and_normal_angle(q).0
+    }
+
+    /// [`Self::closest_point`] and the angle of its inward normal (rad): from the piece's
+    /// precomputed angle on a line or an arc, by `atan2` at corners and piece ends.
+    pub(crate) fn closest_point_and_normal_angle(&self, q: Vec2) -> (ClosestPoint, f64) {
         // 1. Sharp corners: the query strictly inside a corner's normal cone.
         for (k, c) in self.corners.iter().enumerate() {
             let v = q - c.point;
             if v.dot(c.tangent_in) > 0.0 && v.dot(c.tangent_out) < 0.0 {
                 let mean = c.tangent_in + c.tangent_out;
                 let tangent = mean / mean.norm();
-                return ClosestPoint {
+                let inward_normal = tangent.perp();
+                let closest = ClosestPoint {
                     param: c.param,
                     boundary: BoundaryPoint {
                         point: c.point,
                         tangent,
-                        inward_normal: tangent.perp(),
+                        inward_normal,
                         curvature_per_m: 0.0,
                     },
                     signed_distance_m: v.norm(),
                     corner: Some(k),
                 };
+                return (closest, inward_normal.angle());
             }
         }
         // 2. The nearest point of every piece; keep the best.
@@ -252,12 +268,13 @@ impl Piecewise {
         }
         let (_, i, hit) = best;
         let Some(p) = self.pieces.get(i) else {
-            return ClosestPoint {
+            let closest = ClosestPoint {
                 param: f64::NAN,
                 boundary: nan_boundary(),
                 signed_distance_m: f64::NAN,
                 corner: None,
             };
+            return (closest, f64::NAN);
         };
         let endpoint = |b: BoundaryPoint| {
             let offset = q - b.point;
@@ -271,7 +288,7 @@ impl Piecewise {
                 },
             )
         };
-        let (local_s, (boundary, signed_distance_m)) = match (p.piece, hit) {
+        let (local_s, (boundary, signed_distance_m), normal_angle) = match (p.piece, hit) {
             (Piece::Line { start, dir, .. }, Hit::Interior(t)) => (
                 t,
                 (
@@ -284,6 +301,7 @@ impl Piecewise {
                     // Positive when q is on the outer side (−dir.perp()).
                     (q - start).cross(dir),
                 ),
+                p.normal_angle_rad,
             ),
             (
                 Piece::Arc {
@@ -311,16 +329,21 @@ impl Piecewise {
                         },
                         centre_dist_m - radius_m,
                     ),
+                    // The inward normal −radial turned by `angle` from the start's.
+                    wrap_angle(p.normal_angle_rad + angle),
                 )
             }
-            (_, Hit::Start) => (0.0, endpoint(self.endpoint_geometry(i, true, q))),
-            (_, Hit::End) => (
-                p.piece.len_m(),
-                endpoint(self.endpoint_geometry(i, false, q)),
-            ),
+            (_, Hit::Start) => {
+                let (b, d) = endpoint(self.endpoint_geometry(i, true, q));
+                (0.0, (b, d), b.inward_normal.angle())
+            }
+            (_, Hit::End) => {
+                let (b, d) = endpoint(self.endpoint_geometry(i, false, q));
+                (p.piece.len_m(), (b, d), b.inward_normal.angle())
+            }
         };
         let s = p.start_param + local_s;
-        ClosestPoint {
+        let closest = ClosestPoint {
             param: if s >= self.perimeter_m || s < 0.0 {
                 0.0
             } else {
@@ -329,7 +352,8 @@ impl Piecewise {
             boundary,
             signed_distance_m,
             corner: None,
-        }
+        };
+        (closest, normal_angle)
     }
 
     /// Geometry at the start (or end) of piece `i` seen from `q`. At a sharp corner (not in its

@@ -198,6 +198,14 @@ impl ConvexShape for RoundedPolygon {
         self.boundary.closest_point(query)
     }
 
+    fn closest_point_and_normal_angle(
+        &self,
+        query: Vec2,
+        _hint: Option<f64>,
+    ) -> (ClosestPoint, f64) {
+        self.boundary.closest_point_and_normal_angle(query)
+    }
+
     fn bounding_radius_m(&self) -> f64 {
         self.boundary.bounding_radius_m()
     }

@@ -250,6 +250,15 @@ fn check_closest_on_rings(shape: &dyn ConvexShape) {
             let cp = shape.closest_point(q, None);
             check_answer(shape, q, &cp);
             assert!(cp.signed_distance_m > 0.0);
+            // The same answer with the normal's angle, which agrees with atan2 of the normal.
+            let (with_angle, angle) = shape.closest_point_and_normal_angle(q, None);
+            assert_eq!(with_angle, cp);
+            let diff = crate::math::wrap_angle(angle - cp.boundary.inward_normal.angle());
+            assert!(diff.abs() <= 1e-14, "{q:?}: normal angle off by {diff:e}");
+            assert!(
+                angle > -PI - 1e-15 && angle <= PI + 1e-15,
+                "{q:?}: angle {angle}"
+            );
             let brute = brute_min(&samples, q);
             assert!(
                 cp.signed_distance_m <= brute + 1e-9 * scale,

@@ -58,6 +58,8 @@ const BETA: f64 = 0.04;
 const EXPO1: f64 = 0.2 - BETA * 0.75;
 /// Initial (and floor) value of the previous accepted error norm.
 const FACOLD_MIN: f64 = 1e-4;
+/// `ln FACOLD_MIN` (the controller keeps the logarithm of the previous error norm).
+const LN_FACOLD_MIN: f64 = -9.210_340_371_976_182;
 /// The last step is stretched onto `t_end` if `t + 1.01·h` reaches it (as in dopri5.f).
 const LAST_STEP_STRETCH: f64 = 1.01;
 /// Consecutive non-finite trial steps (each shrinking `h` by 5) before giving up.
@@ -180,8 +182,10 @@ pub struct Dopri5 {
     has_step: bool,
     /// Step size to try next, seconds; 0 means "select on the next step".
     h_next_secs: f64,
-    /// Error norm of the last accepted step (for the PI controller).
-    facold: f64,
+    /// Natural logarithm of the error norm of the last accepted step (for the PI controller;
+    /// kept as a logarithm so that the controller needs one `log` and one `exp` per step
+    /// instead of two `pow`).
+    ln_facold: f64,
     /// The previous attempt was rejected.
     reject: bool,
     /// Step attempts since construction or reset (for `max_steps`).
@@ -219,7 +223,7 @@ impl Dopri5 {
             f_valid: false,
             has_step: false,
             h_next_secs: 0.0,
-            facold: FACOLD_MIN,
+            ln_facold: LN_FACOLD_MIN,
             reject: false,
             attempts: 0,
             stats: StepStats::default(),
@@ -466,10 +470,12 @@ impl Stepper for Dopri5 {
                 self.reject = true;
                 continue;
             }
-            let fac11 = libm::pow(err, EXPO1);
+            // err^EXPO1 / err_old^β as exp(EXPO1·ln err − β·ln err_old) (err = 0 gives 0, as
+            // pow would).
+            let ln_err = libm::log(err);
             if err <= 1.0 {
                 // Accepted.
-                let fac = (fac11 / libm::pow(self.facold, BETA) / SAFE)
+                let fac = (libm::exp(EXPO1 * ln_err - BETA * self.ln_facold) / SAFE)
                     .clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
                 let mut h_new = (h / fac).min(self.opts.h_max_secs);
                 if self.reject {
@@ -479,7 +485,11 @@ impl Stepper for Dopri5 {
                     // step: keep the planned one (matters when `t_end` is a nearby output time).
                     h_new = h_new.max(h_planned);
                 }
-                self.facold = err.max(FACOLD_MIN);
+                self.ln_facold = if err > FACOLD_MIN {
+                    ln_err
+                } else {
+                    LN_FACOLD_MIN
+                };
                 self.store_dense(h);
                 core::mem::swap(&mut self.y, &mut self.y_new);
                 // FSAL: f(t_new, y_new) becomes the first stage of the next step.
@@ -493,7 +503,7 @@ impl Stepper for Dopri5 {
                 return Ok(());
             }
             // Rejected.
-            h /= (1.0 / FAC_MIN).min(fac11 / SAFE);
+            h /= (1.0 / FAC_MIN).min(libm::exp(EXPO1 * ln_err) / SAFE);
             nonfinite_trials = 0;
             self.reject = true;
             self.stats.rejected_steps += 1;
@@ -542,12 +552,22 @@ impl Stepper for Dopri5 {
         self.f_valid = false;
         self.has_step = false;
         self.h_next_secs = 0.0;
-        self.facold = FACOLD_MIN;
+        self.ln_facold = LN_FACOLD_MIN;
         self.reject = false;
         self.attempts = 0;
     }
 
     fn stats(&self) -> StepStats {
         self.stats
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_logarithm_of_the_error_floor_is_exact() {
+        assert_eq!(LN_FACOLD_MIN, libm::log(FACOLD_MIN));
     }
 }
