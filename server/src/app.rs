@@ -337,9 +337,18 @@ mod tests {
         max_body_bytes: usize,
         web_dir: &std::path::Path,
     ) -> Router {
+        test_app_with(token, max_body_bytes, web_dir, JobLimits::default())
+    }
+
+    fn test_app_with(
+        token: Option<&str>,
+        max_body_bytes: usize,
+        web_dir: &std::path::Path,
+        limits: JobLimits,
+    ) -> Router {
         let store: Arc<dyn JobStore> = Arc::new(SqliteStore::in_memory().unwrap());
         let metrics = Arc::new(Metrics::default());
-        let jobs = Jobs::new(store, JobLimits::default(), Arc::clone(&metrics));
+        let jobs = Jobs::new(store, limits, Arc::clone(&metrics));
         let (_tx, rx) = watch::channel(false);
         let state = AppState {
             jobs,
@@ -596,6 +605,29 @@ mod tests {
         .await;
         assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
         assert_eq!(err["error"]["field"], "scenario.controller.law");
+    }
+
+    #[tokio::test]
+    async fn a_full_queue_answers_503_with_retry_after() {
+        let limits = JobLimits {
+            max_queued: 1,
+            ..JobLimits::default()
+        };
+        let app = test_app_with(None, 1 << 20, std::path::Path::new("/nonexistent"), limits);
+        let body = r#"{"preset": "fig7_shaping_90"}"#;
+        let (status, _, _) = call(&app, post("/api/v1/jobs", body)).await;
+        assert_eq!(status, StatusCode::ACCEPTED);
+        let (status, headers, err) = call(&app, post("/api/v1/jobs", body)).await;
+        assert_eq!(status, StatusCode::SERVICE_UNAVAILABLE);
+        assert_error(&err, "busy");
+        assert!(
+            headers[header::RETRY_AFTER]
+                .to_str()
+                .unwrap()
+                .parse::<u32>()
+                .unwrap()
+                > 0
+        );
     }
 
     #[tokio::test]
