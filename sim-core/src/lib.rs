@@ -20,6 +20,7 @@ pub mod initial;
 pub mod integrate;
 pub mod kinematics;
 pub mod linalg;
+pub mod live;
 pub mod math;
 pub mod model;
 pub mod observe;
