@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod csv;
 pub mod error;
+pub mod live;
 pub mod plots;
 pub mod record;
 pub mod reproduce;
