@@ -1095,7 +1095,7 @@ impl Session {
     async fn execute(&mut self, command: Command) -> Result<(), ApiError> {
         let name = command.name();
         if let Command::Start(request) = command {
-            return self.start(request);
+            return self.start(&request);
         }
         let no_run = || ApiError::Conflict(format!("no run to {name}: send start first"));
         let run = self.run.as_mut().ok_or_else(no_run)?;
@@ -1187,7 +1187,22 @@ impl Session {
         }
     }
 
-    fn start(&mut self, request: StartRequest) -> Result<(), ApiError> {
+    fn start(&mut self, request: &StartRequest) -> Result<(), ApiError> {
+        #[derive(Serialize)]
+        struct Started<'a> {
+            #[serde(rename = "type")]
+            kind: &'static str,
+            scenario: &'a str,
+            law: LawParameters,
+            n_joints: [usize; 2],
+            duration_secs: f64,
+            rate_hz: f64,
+            speed: Speed,
+            frame_period_secs: Option<f64>,
+            frame_sim_secs: f64,
+            tip_radius_m: f64,
+            initial_adjustment: Adjustment,
+        }
         self.run = None;
         let scenario = &request.scenario;
         let mut built = scenario
@@ -1205,21 +1220,6 @@ impl Session {
             Speed::Factor(f) => f / request.rate_hz,
             Speed::Max => 1.0 / request.rate_hz,
         };
-        #[derive(Serialize)]
-        struct Started<'a> {
-            #[serde(rename = "type")]
-            kind: &'static str,
-            scenario: &'a str,
-            law: LawParameters,
-            n_joints: [usize; 2],
-            duration_secs: f64,
-            rate_hz: f64,
-            speed: Speed,
-            frame_period_secs: Option<f64>,
-            frame_sim_secs: f64,
-            tip_radius_m: f64,
-            initial_adjustment: Adjustment,
-        }
         let started = to_json(&Started {
             kind: "started",
             scenario: &scenario.name,
