@@ -278,7 +278,17 @@ async fn a_run_and_a_sweep_give_what_the_command_line_gives() {
 #[test]
 fn cancel_delete_idempotency_and_the_token() {
     let dir = TempDir::new("cancel");
-    let server = Server::start(&dir.0.join("data"), &["--token", "t0ken", "--workers", "1"]);
+    let server = Server::start(
+        &dir.0.join("data"),
+        &[
+            "--token",
+            "t0ken",
+            "--workers",
+            "1",
+            "--max-body-bytes",
+            "65536",
+        ],
+    );
     let (status, text) = send(
         agent().post(server.api("/jobs")),
         r#"{"preset": "fig7_shaping_90"}"#,
@@ -365,7 +375,7 @@ fn cancel_delete_idempotency_and_the_token() {
     };
     assert_eq!(post("{").0, 400);
     assert_eq!(post(r#"{"scenario": {"name": 3}}"#).0, 422);
-    assert_eq!(post(&"x".repeat(2 << 20)).0, 413);
+    assert_eq!(post(&"x".repeat(70_000)).0, 413);
     let (status, text) = post(r#"{"preset": "fig7_shaping_90", "extra": 1}"#);
     assert_eq!(status, 400, "{text}");
     assert_eq!(get(&format!("{}/healthz", server.url)).0, 200);
@@ -453,4 +463,43 @@ async fn shutdown_puts_running_jobs_back_and_closes_websockets() {
         job["state"] == "queued" || job["state"] == "running",
         "{job}"
     );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_served_binary_has_live_sessions_and_the_playground() {
+    let dir = TempDir::new("live");
+    let web = Path::new(env!("CARGO_MANIFEST_DIR")).join("../web");
+    let web = web.to_str().expect("utf-8 path");
+    let server = Server::start(&dir.0.join("data"), &["--web-dir", web]);
+    let (status, page) = get(&format!("{}/", server.url));
+    assert_eq!(status, 200);
+    assert!(page.contains("grasplab"));
+    let (mut ws, _) = tokio_tungstenite::connect_async(server.ws("/live"))
+        .await
+        .expect("live WebSocket");
+    let start = r#"{"type": "start", "preset": "fig7_shaping_90", "speed": "max", "rate_hz": 100}"#;
+    ws.send(Message::Text(start.into())).await.expect("send");
+    let mut kinds = Vec::new();
+    while kinds.len() < 3 {
+        let msg = tokio::time::timeout(Duration::from_secs(20), ws.next())
+            .await
+            .expect("a message")
+            .expect("open")
+            .expect("message");
+        if let Message::Text(text) = msg {
+            let m = json(&text);
+            if m["type"] == "frame" {
+                assert!(m["observables"]["f_c_n"].is_array(), "{m}");
+            }
+            kinds.push(m["type"].as_str().expect("type").to_owned());
+        }
+    }
+    assert_eq!(kinds, ["started", "frame", "frame"]);
+    let (_, metrics) = get(&format!("{}/metrics", server.url));
+    assert!(metrics.contains("grasplab_live_sessions 1"), "{metrics}");
+    ws.send(Message::Text(r#"{"type": "stop"}"#.into()))
+        .await
+        .expect("stop");
+    drop(ws);
+    assert!(server.terminate().success());
 }

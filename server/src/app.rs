@@ -114,7 +114,7 @@ async fn record_latency(State(state): State<AppState>, req: Request, next: Next)
 }
 
 /// The whole router over `state`.
-pub fn app(state: AppState, options: &AppOptions) -> Router {
+pub fn app(state: &AppState, options: &AppOptions) -> Router {
     let request_id = HeaderName::from_static("x-request-id");
     let ids = Ids {
         prefix: Arc::from(
@@ -141,12 +141,17 @@ pub fn app(state: AppState, options: &AppOptions) -> Router {
                 ]),
         )
     };
-    let api = crate::api::routes().merge(crate::live::routes(state.live.clone()));
-    let mut router = Router::new()
-        .nest("/api/v1", api)
+    let api = crate::api::routes()
+        .with_state(state.clone())
+        .merge(crate::live::routes(state.live.clone()));
+    let operations = Router::new()
         .route("/healthz", get(healthz))
         .route("/readyz", get(readyz))
         .route("/metrics", get(metrics))
+        .with_state(state.clone());
+    let mut router = Router::new()
+        .nest("/api/v1", api)
+        .merge(operations)
         .fallback_service(ServeDir::new(&options.web_dir).append_index_html_on_directories(true))
         .layer(DefaultBodyLimit::max(state.max_body_bytes))
         .layer(middleware::from_fn_with_state(state.clone(), record_latency))
@@ -169,7 +174,7 @@ pub fn app(state: AppState, options: &AppOptions) -> Router {
     if let Some(cors) = cors {
         router = router.layer(cors);
     }
-    router.with_state(state)
+    router
 }
 
 /// Waits for SIGTERM or Ctrl-C.
@@ -239,7 +244,7 @@ impl Service {
             shutdown: shutdown_rx.clone(),
         };
         let router = app(
-            state,
+            &state,
             &AppOptions {
                 web_dir: config.web_dir.clone(),
                 cors_origins: config.cors_origins.clone(),
@@ -360,7 +365,7 @@ mod tests {
             shutdown: rx,
         };
         app(
-            state,
+            &state,
             &AppOptions {
                 web_dir: web_dir.to_path_buf(),
                 cors_origins: Vec::new(),
