@@ -1,5 +1,7 @@
 //! A 64-bit FNV-1a hash over the bit patterns of `f64` values, to compare trajectories across targets (native, wasm) bit for bit.
 
+use crate::simulation::SampleView;
+
 /// Incremental FNV-1a (64-bit) over `f64` bit patterns.
 ///
 /// ```
@@ -42,6 +44,17 @@ impl TrajectoryHash {
         for v in values {
             self.add(*v);
         }
+    }
+
+    /// Adds one sample of a run, as the cross-target trajectory hashes do: its time, the
+    /// positions `x` and velocities `ẋ` (all degrees of freedom) and the contact forces
+    /// `[f1 f2 λ1 λ2]`.
+    pub fn add_sample(&mut self, view: &SampleView<'_>) {
+        let n = view.model.n_dof();
+        self.add(view.state.t_secs);
+        self.add_all(&view.state.x[..n]);
+        self.add_all(&view.state.xdot[..n]);
+        self.add_all(&view.data.dynamics.multipliers_n);
     }
 
     /// The hash so far.

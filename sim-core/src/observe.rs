@@ -177,6 +177,138 @@ impl Observables {
     }
 }
 
+/// The name of one column of [`Observables::columns`]: `{stem}{finger}_{index}_{unit}`, the
+/// parts that are absent left out with their underscore (`t_s`, `q1_2_rad`, `f_c_1_n`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ColumnName {
+    /// The quantity, e.g. `q`, `f_c`, `x_o`.
+    pub stem: &'static str,
+    /// The finger (1, 2) written right after the stem, for per-joint columns (`q1_…`).
+    pub finger: Option<usize>,
+    /// The joint (per-joint columns) or the finger (per-finger pairs), from 1.
+    pub index: Option<usize>,
+    /// The unit, e.g. `rad`, `n`, `m_per_s`.
+    pub unit: &'static str,
+}
+
+impl core::fmt::Display for ColumnName {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.stem)?;
+        if let Some(finger) = self.finger {
+            write!(f, "{finger}")?;
+        }
+        if let Some(index) = self.index {
+            write!(f, "_{index}")?;
+        }
+        write!(f, "_{}", self.unit)
+    }
+}
+
+/// The names of [`Observables::columns`] for a hand with `n_joints` joints per finger, in
+/// order (those of the server's samples CSV): `t_s`, the joint angles `q{i}_{k}_rad`, the
+/// joint rates `qdot{i}_{k}_rad_per_s`, the object pose and velocity, then the forces, the
+/// force errors, the angles, lengths, energies and residuals of [`Observables`].
+pub fn column_names(n_joints: [usize; 2]) -> Vec<String> {
+    let mut names = Vec::new();
+    Observables::visit_columns(None, n_joints, &mut |name, _| names.push(name.to_string()));
+    names
+}
+
+impl Observables {
+    /// Appends this sample's values in the order of [`column_names`] for a hand with
+    /// `n_joints` joints per finger (at most [`MAX_LINKS`] each). Allocates only to grow `out`.
+    pub fn columns(&self, n_joints: [usize; 2], out: &mut Vec<f64>) {
+        Self::visit_columns(Some(self), n_joints, &mut |_, v| out.push(v));
+    }
+
+    /// The column table: calls `f` with each column's name and value (NaN without a sample).
+    fn visit_columns(o: Option<&Self>, n_joints: [usize; 2], f: &mut dyn FnMut(ColumnName, f64)) {
+        let mut c = ColumnVisitor { o, f };
+        c.single("t", "s", |o| o.t_secs);
+        for (i, &n) in n_joints.iter().enumerate() {
+            for k in 0..n.min(MAX_LINKS) {
+                c.emit("q", Some(i + 1), Some(k + 1), "rad", &|o| o.q_rad[i][k]);
+            }
+        }
+        for (i, &n) in n_joints.iter().enumerate() {
+            for k in 0..n.min(MAX_LINKS) {
+                c.emit("qdot", Some(i + 1), Some(k + 1), "rad_per_s", &|o| {
+                    o.qdot_rad_per_s[i][k]
+                });
+            }
+        }
+        c.single("x_o", "m", |o| o.object_pose[0]);
+        c.single("y_o", "m", |o| o.object_pose[1]);
+        c.single("theta_o", "rad", |o| o.object_pose[2]);
+        c.single("xdot_o", "m_per_s", |o| o.object_velocity[0]);
+        c.single("ydot_o", "m_per_s", |o| o.object_velocity[1]);
+        c.single("thetadot_o", "rad_per_s", |o| o.object_velocity[2]);
+        c.pair("f", "n", |o| o.normal_force_n);
+        c.pair("lambda", "n", |o| o.tangential_force_n);
+        c.pair("f_c", "n", |o| o.contact_force_n);
+        c.pair("delta_f", "n", |o| o.delta_f_n);
+        c.pair("delta_lambda", "n", |o| o.delta_lambda_n);
+        c.pair("delta_n", "n", |o| o.delta_n_n);
+        c.single("s_n", "nm", |o| o.s_n_nm);
+        c.pair("phi_f", "rad", |o| o.force_angle_rad);
+        c.pair("phi_f_geometric", "rad", |o| o.force_angle_geometric_rad);
+        c.single("alpha", "rad", |o| o.alpha_rad);
+        c.single("phi0", "rad", |o| o.phi0_rad);
+        c.single("phi", "rad", |o| o.phi_rad);
+        c.single("gamma_s", "rad", |o| o.gamma_s_rad);
+        c.single("phi2_minus_phi1", "rad", |o| o.finger_angle_diff_rad);
+        c.pair("phi_t", "rad", |o| o.contact_angle_rad);
+        c.single("interaction_length", "m", |o| o.interaction_length_m);
+        c.single("tip_distance", "m", |o| o.tip_distance_m);
+        c.single("line_angle", "rad", |o| o.line_angle_rad);
+        c.single("v", "j", |o| o.lyapunov_v_j);
+        c.single("w", "w", |o| o.dissipation_w);
+        c.single("dissipated", "j", |o| o.dissipated_j);
+        c.single("kinetic_energy", "j", |o| o.kinetic_energy_j);
+        c.single("actuator_work", "j", |o| o.actuator_work_j);
+        c.pair("friction_needed", "1", |o| o.friction_needed);
+        c.single("max_position_residual", "m", |o| o.max_position_residual_m);
+        c.single("max_velocity_residual", "m_per_s", |o| {
+            o.max_velocity_residual_m_per_s
+        });
+    }
+}
+
+/// Walks the column table of [`Observables::visit_columns`].
+struct ColumnVisitor<'a, 'f> {
+    o: Option<&'a Observables>,
+    f: &'f mut dyn FnMut(ColumnName, f64),
+}
+
+impl ColumnVisitor<'_, '_> {
+    fn emit(
+        &mut self,
+        stem: &'static str,
+        finger: Option<usize>,
+        index: Option<usize>,
+        unit: &'static str,
+        get: &dyn Fn(&Observables) -> f64,
+    ) {
+        let name = ColumnName {
+            stem,
+            finger,
+            index,
+            unit,
+        };
+        (self.f)(name, self.o.map_or(f64::NAN, get));
+    }
+
+    fn single(&mut self, stem: &'static str, unit: &'static str, get: fn(&Observables) -> f64) {
+        self.emit(stem, None, None, unit, &get);
+    }
+
+    fn pair(&mut self, stem: &'static str, unit: &'static str, get: fn(&Observables) -> [f64; 2]) {
+        for i in 0..2 {
+            self.emit(stem, None, Some(i + 1), unit, &|o| get(o)[i]);
+        }
+    }
+}
+
 /// One statement of the equilibrium manifold (section III-A) checked at the end of a run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EquilibriumCheck {
@@ -498,6 +630,40 @@ mod tests {
             paper::F_D_N,
             deg_to_rad(gamma_s_deg),
         ))
+    }
+
+    #[test]
+    fn the_columns_are_those_of_the_samples_csv_and_carry_the_values() {
+        let names = column_names([3, 3]);
+        // The server's samples CSV header for the paper's hand (server/src/csv.rs).
+        let csv = "t_s,q1_1_rad,q1_2_rad,q1_3_rad,q2_1_rad,q2_2_rad,q2_3_rad,\
+            qdot1_1_rad_per_s,qdot1_2_rad_per_s,qdot1_3_rad_per_s,qdot2_1_rad_per_s,\
+            qdot2_2_rad_per_s,qdot2_3_rad_per_s,x_o_m,y_o_m,theta_o_rad,xdot_o_m_per_s,\
+            ydot_o_m_per_s,thetadot_o_rad_per_s,f_1_n,f_2_n,lambda_1_n,lambda_2_n,f_c_1_n,\
+            f_c_2_n,delta_f_1_n,delta_f_2_n,delta_lambda_1_n,delta_lambda_2_n,delta_n_1_n,\
+            delta_n_2_n,s_n_nm,phi_f_1_rad,phi_f_2_rad,phi_f_geometric_1_rad,\
+            phi_f_geometric_2_rad,alpha_rad,phi0_rad,phi_rad,gamma_s_rad,\
+            phi2_minus_phi1_rad,phi_t_1_rad,phi_t_2_rad,interaction_length_m,\
+            tip_distance_m,line_angle_rad,v_j,w_w,dissipated_j,kinetic_energy_j,\
+            actuator_work_j,friction_needed_1_1,friction_needed_2_1,\
+            max_position_residual_m,max_velocity_residual_m_per_s";
+        assert_eq!(names.join(","), csv);
+        let (_, samples) = run(shaping(90.0), 0.05);
+        let o = samples.last().expect("samples");
+        let mut values = Vec::new();
+        o.columns([3, 3], &mut values);
+        assert_eq!(values.len(), names.len());
+        let at = |name: &str| values[names.iter().position(|n| n == name).expect(name)];
+        assert_eq!(at("t_s"), o.t_secs);
+        assert_eq!(at("q2_3_rad"), o.q_rad[1][2]);
+        assert_eq!(at("qdot1_2_rad_per_s"), o.qdot_rad_per_s[0][1]);
+        assert_eq!(at("theta_o_rad"), o.object_pose[2]);
+        assert_eq!(at("f_c_2_n"), o.contact_force_n[1]);
+        assert_eq!(at("phi0_rad"), o.phi0_rad);
+        assert_eq!(
+            at("max_velocity_residual_m_per_s"),
+            o.max_velocity_residual_m_per_s
+        );
     }
 
     #[test]

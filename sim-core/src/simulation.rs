@@ -1149,12 +1149,7 @@ mod tests {
         )
         .expect("start");
         let mut hash = crate::hash::TrajectoryHash::new();
-        let status = sim.advance(1.0, &mut |v| {
-            hash.add(v.state.t_secs);
-            hash.add_all(&v.state.x[..9]);
-            hash.add_all(&v.state.xdot[..9]);
-            hash.add_all(&v.data.dynamics.multipliers_n);
-        });
+        let status = sim.advance(1.0, &mut |v| hash.add_sample(v));
         assert_eq!(status, Status::Finished);
         hash.finish()
     }
