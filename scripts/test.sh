@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The test command of the README: installs what a fresh machine lacks, then runs every check
-# that CI runs (formatting, lints, docs, the dependency rule, the wasm build, the tests).
+# that CI runs (formatting, lints, docs, the dependency rule, the wasm builds, the tests).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -26,5 +26,8 @@ step "sim-core builds for wasm32-unknown-unknown"
 cargo build -p sim-core --target wasm32-unknown-unknown --release --locked
 cargo clippy -p sim-core --target wasm32-unknown-unknown --locked -- -D warnings
 
-step "tests"
-cargo test --workspace --locked --release
+step "wasm package (web/pkg) for the parity test"
+scripts/build-wasm.sh
+
+step "tests (with the wasm/native parity: wasm/tests/parity.rs runs tests/wasm/parity.mjs)"
+GRASPLAB_REQUIRE_WASM=1 cargo test --workspace --locked --release

@@ -1,0 +1,357 @@
+//! grasplab-wasm: wasm-bindgen bindings over sim-core for the browser playground. No logic of its own: a [`Sim`] holds a sim-core [`Simulation`] built from a scenario, and its readers copy sim-core's numbers into flat `Float64Array`s, one crossing per frame.
+//!
+//! The JS API (`wasm-bindgen --target web`; every method is documented on its Rust item):
+//!
+//! ```js
+//! import init, { Sim, presets, presetJson, columnNames } from "./pkg/grasplab_wasm.js";
+//! await init();
+//! const sim = Sim.fromPreset("fig7_shaping_90");   // or new Sim(scenarioJsonText)
+//! while (sim.status() === "running") sim.advance(1 / 60);
+//! sim.state();          // Float64Array [t, x…, ẋ…]
+//! sim.observables();    // Float64Array in the order of sim.columnNames()
+//! sim.samplesSince(0);  // every kept sample, row after row
+//! sim.scene(64);        // what to draw (layout on `Sim::scene`)
+//! sim.trajectoryHash(); // 16 hex digits, equal to the native hash of the same run
+//! ```
+//!
+//! Errors are thrown as JS `Error`s whose message is sim-core's, starting with the field path
+//! (`controller.kv: must be > 0, got -1`). Nothing here panics on bad input.
+//!
+//! The Rust methods return plain values (`Vec<f64>` becomes a `Float64Array`, [`Error`] a JS
+//! `Error`), so the native tests call the very same API.
+
+use sim_core::equilibrium::EquilibriumOptions;
+use sim_core::hash::TrajectoryHash;
+use sim_core::observe::{Observables, Scene, column_names};
+use sim_core::scenario::{BuiltScenario, Scenario, presets};
+use sim_core::simulation::{Simulation, Status};
+use wasm_bindgen::prelude::*;
+
+/// Samples kept by default for [`Sim::samples_since`] (about 25 MB for the paper's hand).
+pub const DEFAULT_HISTORY_LIMIT: usize = 50_000;
+
+/// An error for JS: thrown as an `Error` whose message is the text.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Error(pub String);
+
+impl core::fmt::Display for Error {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl From<Error> for JsValue {
+    fn from(e: Error) -> Self {
+        JsError::new(&e.0).into()
+    }
+}
+
+fn error(e: impl core::fmt::Display) -> Error {
+    Error(e.to_string())
+}
+
+/// The names of the built-in scenarios (the paper's figures).
+#[wasm_bindgen]
+pub fn presets() -> Vec<String> {
+    presets::names().iter().map(|&n| n.to_owned()).collect()
+}
+
+/// The preset `name` as scenario JSON (what `new Sim(text)` reads), e.g. to edit it.
+///
+/// # Errors
+/// When there is no such preset.
+#[wasm_bindgen(js_name = presetJson)]
+pub fn preset_json(name: &str) -> Result<String, Error> {
+    presets::get(name)
+        .map(|s| s.to_json_pretty())
+        .ok_or_else(|| unknown_preset(name))
+}
+
+/// The observables' column names for a hand with `joints1` and `joints2` joints per finger
+/// (`t_s`, `q1_1_rad`, …): the order of [`Sim::observables`] and [`Sim::samples_since`] rows,
+/// the same as the server's samples CSV.
+#[wasm_bindgen(js_name = columnNames)]
+pub fn column_names_for(joints1: usize, joints2: usize) -> Vec<String> {
+    column_names([joints1, joints2])
+}
+
+fn unknown_preset(name: &str) -> Error {
+    Error(format!(
+        "preset: no preset called {name:?}; the presets are {}",
+        presets::names().join(", ")
+    ))
+}
+
+/// One run of a scenario, advanced on demand, with the samples it produced.
+#[wasm_bindgen]
+pub struct Sim {
+    /// The scenario's name.
+    name: String,
+    /// The validated scenario, kept to start again on [`Sim::reset`].
+    built: BuiltScenario,
+    run: Simulation,
+    /// Joints per finger.
+    n_joints: [usize; 2],
+    /// Values per sample row (`column_names(n_joints).len()`).
+    n_columns: usize,
+    /// Kept sample rows, flat; the first is sample number `first_kept`.
+    rows: Vec<f64>,
+    first_kept: usize,
+    /// Samples produced so far.
+    n_samples: usize,
+    history_limit: usize,
+    hash: TrajectoryHash,
+}
+
+impl core::fmt::Debug for Sim {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Sim")
+            .field("run", &self.run)
+            .field("n_samples", &self.n_samples)
+            .finish_non_exhaustive()
+    }
+}
+
+#[wasm_bindgen]
+impl Sim {
+    /// Parses, validates and starts a scenario given as JSON text.
+    ///
+    /// # Errors
+    /// The scenario's error, its message starting with the field path.
+    #[wasm_bindgen(constructor)]
+    pub fn new(scenario_json: &str) -> Result<Sim, Error> {
+        Self::from_scenario(&Scenario::from_json(scenario_json).map_err(error)?)
+    }
+
+    /// Starts the built-in scenario `name` (see [`presets`]).
+    ///
+    /// # Errors
+    /// When there is no such preset.
+    #[wasm_bindgen(js_name = fromPreset)]
+    pub fn from_preset(name: &str) -> Result<Sim, Error> {
+        Self::from_scenario(&presets::get(name).ok_or_else(|| unknown_preset(name))?)
+    }
+
+    fn from_scenario(scenario: &Scenario) -> Result<Sim, Error> {
+        let built = scenario.build().map_err(error)?;
+        let run = built.clone().start().map_err(error)?;
+        let fingers = built.model.fingers();
+        let n_joints = [fingers[0].n_joints(), fingers[1].n_joints()];
+        Ok(Self {
+            name: scenario.name.clone(),
+            built,
+            run,
+            n_joints,
+            n_columns: column_names(n_joints).len(),
+            rows: Vec::new(),
+            first_kept: 0,
+            n_samples: 0,
+            history_limit: DEFAULT_HISTORY_LIMIT,
+            hash: TrajectoryHash::new(),
+        })
+    }
+
+    /// Starts the same scenario again from its initial state, forgetting every sample.
+    ///
+    /// # Errors
+    /// Not in practice: the scenario started once already.
+    pub fn reset(&mut self) -> Result<(), Error> {
+        self.run = self.built.clone().start().map_err(error)?;
+        self.rows.clear();
+        self.first_kept = 0;
+        self.n_samples = 0;
+        self.hash = TrajectoryHash::new();
+        Ok(())
+    }
+
+    /// Advances the run by `span_secs` of simulated time (or to its end, or to the event that
+    /// stops it), keeping the new samples; returns how many there were. A span that is not
+    /// finite and positive advances nothing.
+    pub fn advance(&mut self, span_secs: f64) -> usize {
+        if !(span_secs.is_finite() && span_secs > 0.0) {
+            return 0;
+        }
+        let until = self.run.state().t_secs + span_secs;
+        let before = self.n_samples;
+        let (rows, hash, count) = (&mut self.rows, &mut self.hash, &mut self.n_samples);
+        let n_joints = self.n_joints;
+        self.run.advance(until, &mut |view| {
+            hash.add_sample(view);
+            Observables::from_view(view).columns(n_joints, rows);
+            *count += 1;
+        });
+        self.trim_history();
+        self.n_samples - before
+    }
+
+    /// Runs to the end (the duration or the stopping event); returns the number of new samples.
+    #[wasm_bindgen(js_name = runToEnd)]
+    pub fn run_to_end(&mut self) -> usize {
+        self.advance(f64::MAX)
+    }
+
+    /// Drops the oldest rows beyond the history limit (half of the limit at a time, so that
+    /// the copy is rare).
+    fn trim_history(&mut self) {
+        let kept = self.n_samples - self.first_kept;
+        if kept > self.history_limit {
+            let drop = kept - self.history_limit / 2;
+            self.rows.drain(..drop * self.n_columns);
+            self.first_kept += drop;
+        }
+    }
+
+    /// How many samples are kept for [`Sim::samples_since`] (default
+    /// [`DEFAULT_HISTORY_LIMIT`], at least 1); older ones are dropped, the hash still sees all.
+    #[wasm_bindgen(js_name = setHistoryLimit)]
+    pub fn set_history_limit(&mut self, samples: usize) {
+        self.history_limit = samples.max(1);
+        self.trim_history();
+    }
+
+    /// `running`, `finished`, or why the run stopped (`contact_lost`, `slipping`,
+    /// `left_smooth_region`, `contact_off_fingertip`, `fingertips_collide`, `singular`,
+    /// `diverged`).
+    pub fn status(&self) -> String {
+        self.run.status().key().to_owned()
+    }
+
+    /// When the run stopped early (s); `undefined` while running or when finished.
+    #[wasm_bindgen(js_name = stopTime)]
+    pub fn stop_time(&self) -> Option<f64> {
+        match self.run.status() {
+            Status::Stopped { time_secs, .. } => Some(time_secs),
+            Status::Running | Status::Finished => None,
+        }
+    }
+
+    /// The current simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.run.state().t_secs
+    }
+
+    /// The run's duration (s).
+    pub fn duration(&self) -> f64 {
+        self.run.options().duration_secs
+    }
+
+    /// The scenario's name.
+    pub fn name(&self) -> String {
+        self.name.clone()
+    }
+
+    /// Joints per finger, `[n1, n2]`.
+    #[wasm_bindgen(js_name = jointCounts)]
+    pub fn joint_counts(&self) -> Vec<usize> {
+        self.n_joints.to_vec()
+    }
+
+    /// The columns of [`Sim::observables`] and of the rows of [`Sim::samples_since`].
+    #[wasm_bindgen(js_name = columnNames)]
+    pub fn column_names(&self) -> Vec<String> {
+        column_names(self.n_joints)
+    }
+
+    /// Values per observables row.
+    #[wasm_bindgen(js_name = columnCount)]
+    pub fn column_count(&self) -> usize {
+        self.n_columns
+    }
+
+    /// The current state: `[t, x…, ẋ…]` with `x = [q1…, q2…, x_o, y_o, θ_o]` (rad, m) and
+    /// `ẋ` alike (rad/s, m/s), `1 + 2 (n1 + n2 + 3)` values.
+    pub fn state(&self) -> Vec<f64> {
+        let s = self.run.state();
+        let n = self.run.model().n_dof();
+        let mut out = Vec::with_capacity(1 + 2 * n);
+        out.push(s.t_secs);
+        out.extend_from_slice(&s.x[..n]);
+        out.extend_from_slice(&s.xdot[..n]);
+        out
+    }
+
+    /// The observables at the current state, in the order of [`Sim::column_names`].
+    pub fn observables(&self) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.n_columns);
+        Observables::from_view(&self.run.view()).columns(self.n_joints, &mut out);
+        out
+    }
+
+    /// Samples produced so far (the hash covers all of them).
+    #[wasm_bindgen(js_name = sampleCount)]
+    pub fn sample_count(&self) -> usize {
+        self.n_samples
+    }
+
+    /// The number of the oldest sample still kept.
+    #[wasm_bindgen(js_name = firstKeptSample)]
+    pub fn first_kept_sample(&self) -> usize {
+        self.first_kept
+    }
+
+    /// The kept samples numbered `k` and later, row after row ([`Sim::column_count`] values
+    /// each, in the order of [`Sim::column_names`]). Samples older than
+    /// [`Sim::first_kept_sample`] are gone; pass `sampleCount()` of the last call to get only
+    /// the new ones.
+    #[wasm_bindgen(js_name = samplesSince)]
+    pub fn samples_since(&self, k: usize) -> Vec<f64> {
+        let from = k.max(self.first_kept) - self.first_kept;
+        let start = (from * self.n_columns).min(self.rows.len());
+        self.rows[start..].to_vec()
+    }
+
+    /// What to draw at the current state, flat (m, N):
+    /// `[t, r, n1, n2, m, joints1 (n1 + 1 points), joints2 (n2 + 1 points), contour (m points),
+    /// p_o, contact points (2), contact forces on the object (2), inward normals (2)]`,
+    /// every point as `x, y`. A finger's points run from its base to its fingertip centre;
+    /// the contour (counter-clockwise, closed) has `contour_points` points (at least 3).
+    pub fn scene(&self, contour_points: usize) -> Vec<f64> {
+        let scene = Scene::from_view(&self.run.view(), contour_points);
+        let [j1, j2] = &scene.finger_joints_m;
+        let mut out = vec![
+            scene.t_secs,
+            scene.tip_radius_m,
+            (j1.len() - 1) as f64,
+            (j2.len() - 1) as f64,
+            scene.contour_m.len() as f64,
+        ];
+        let points = j1
+            .iter()
+            .chain(j2)
+            .chain(&scene.contour_m)
+            .chain([&scene.object_position_m])
+            .chain(&scene.contact_points_m)
+            .chain(&scene.contact_forces_n)
+            .chain(&scene.normals);
+        for p in points {
+            out.extend([p.x, p.y]);
+        }
+        out
+    }
+
+    /// The FNV-1a hash of the samples so far (time, `x`, `ẋ`, `[f1 f2 λ1 λ2]` of each, as
+    /// sim-core's golden-hash test computes it), 16 hex digits: equal on every target.
+    #[wasm_bindgen(js_name = trajectoryHash)]
+    pub fn trajectory_hash(&self) -> String {
+        format!("{:016x}", self.hash.finish())
+    }
+
+    /// The shaping controller's predicted resting state, as observables (the order of
+    /// [`Sim::column_names`]), found without integrating.
+    ///
+    /// # Errors
+    /// When the law is not the shaping controller, or the predictor fails (the message says why).
+    #[wasm_bindgen(js_name = predictEquilibrium)]
+    pub fn predict_equilibrium(&self) -> Result<Vec<f64>, Error> {
+        let prediction = self
+            .built
+            .predict_equilibrium(&EquilibriumOptions::default())
+            .map_err(|e| Error(format!("equilibrium: {e}")))?;
+        let o = prediction
+            .observables(&self.built.model)
+            .map_err(|e| Error(format!("equilibrium: {e}")))?;
+        let mut out = Vec::with_capacity(self.n_columns);
+        o.columns(self.n_joints, &mut out);
+        Ok(out)
+    }
+}

@@ -1,0 +1,290 @@
+//! The bindings called natively (the same Rust API that JS calls), and the cross-target parity: the presets run to their end in WebAssembly under Node (`tests/wasm/parity.mjs` over the package of `scripts/build-wasm.sh`) must give the native trajectory hash bit for bit; the wall times give WASM's speed relative to native.
+//!
+//! Without the package (`web/pkg/`) the parity test is skipped with a note, unless
+//! `GRASPLAB_REQUIRE_WASM=1` (set by `scripts/test.sh`, which builds the package first).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use grasplab_wasm::{Sim, column_names_for, preset_json, presets};
+use sim_core::hash::TrajectoryHash;
+use sim_core::scenario::presets as core_presets;
+
+const PARITY_PRESETS: [&str; 2] = ["fig7_shaping_90", "fig5_estimator"];
+
+fn sim(name: &str) -> Sim {
+    Sim::from_preset(name).expect("preset")
+}
+
+/// The hash of a whole run computed straight on sim-core, as its golden-hash test does.
+fn core_hash(name: &str) -> String {
+    let mut run = core_presets::get(name)
+        .expect("preset")
+        .build()
+        .expect("build")
+        .start()
+        .expect("start");
+    let mut hash = TrajectoryHash::new();
+    let end = run.options().duration_secs;
+    run.advance(end, &mut |v| hash.add_sample(v));
+    format!("{:016x}", hash.finish())
+}
+
+/// Advances in frames of 1/60 s until the run ends, as a page would; returns the frames.
+fn run_in_frames(s: &mut Sim) -> usize {
+    let mut frames = 0;
+    while s.status() == "running" {
+        s.advance(FRAME_SECS);
+        frames += 1;
+    }
+    frames
+}
+
+const FRAME_SECS: f64 = 1.0 / 60.0;
+
+#[test]
+fn the_bindings_hash_a_run_as_sim_core_does_and_reset_repeats_it() {
+    for name in PARITY_PRESETS {
+        let mut whole = sim(name);
+        whole.run_to_end();
+        assert_eq!(whole.trajectory_hash(), core_hash(name), "{name}");
+        // In frames: the same samples (the integrator stops at each frame's end, so the bits
+        // may differ from the run in one go, but the same frames give the same bits).
+        let mut framed = sim(name);
+        let frames = run_in_frames(&mut framed);
+        assert!(frames > 100, "{name}: {frames} frames");
+        assert_eq!(framed.sample_count(), whole.sample_count());
+        let framed_hash = framed.trajectory_hash();
+        // reset() starts over: the same run again.
+        framed.reset().expect("reset");
+        assert_eq!(framed.sample_count(), 0);
+        assert_eq!(framed.time(), 0.0);
+        assert_eq!(framed.status(), "running");
+        run_in_frames(&mut framed);
+        assert_eq!(framed.trajectory_hash(), framed_hash, "{name}");
+        framed.reset().expect("reset");
+        framed.run_to_end();
+        assert_eq!(framed.trajectory_hash(), whole.trajectory_hash(), "{name}");
+    }
+}
+
+#[test]
+fn readers_have_the_documented_layouts() {
+    let mut s = sim("fig7_shaping_90");
+    assert_eq!(s.name(), "fig7_shaping_90");
+    assert_eq!(s.joint_counts(), vec![3, 3]);
+    let names = s.column_names();
+    assert_eq!(names, column_names_for(3, 3));
+    assert_eq!(names.len(), s.column_count());
+    assert_eq!(names[0], "t_s");
+    assert_eq!(s.status(), "running");
+    assert_eq!(s.stop_time(), None);
+
+    let new = s.advance(0.1);
+    assert_eq!(new, 101, "samples at 0, 1 ms, …, 100 ms");
+    assert!((s.time() - 0.1).abs() < 1e-12);
+    let state = s.state();
+    assert_eq!(state.len(), 1 + 2 * 9);
+    assert_eq!(state[0], s.time());
+    let obs = s.observables();
+    assert_eq!(obs.len(), names.len());
+    assert_eq!(obs[0], state[0]);
+    assert_eq!(obs[1..7], state[1..7], "q1…, q2…");
+    assert_eq!(obs[7..13], state[10..16], "q̇1…, q̇2…");
+    assert_eq!(obs[13..16], state[7..10], "the object pose");
+
+    let rows = s.samples_since(0);
+    assert_eq!(rows.len(), 101 * names.len());
+    assert_eq!(
+        rows[rows.len() - names.len()..],
+        obs[..],
+        "the last row is now"
+    );
+    assert_eq!(s.samples_since(100).len(), names.len());
+    assert!(s.samples_since(101).is_empty());
+    assert!(s.samples_since(usize::MAX).is_empty());
+
+    let scene = s.scene(32);
+    assert_eq!(scene[..5], [s.time(), 0.01, 3.0, 3.0, 32.0]);
+    let points = 4 + 4 + 32 + 1 + 2 + 2 + 2;
+    assert_eq!(scene.len(), 5 + 2 * points);
+    let base2 = &scene[5 + 8..5 + 10];
+    assert_eq!(base2, [0.02, 0.0], "finger 2's base (Table I)");
+
+    // The history keeps at most its limit, the hash sees everything.
+    s.set_history_limit(10);
+    assert!(s.samples_since(0).len() <= 10 * names.len());
+    assert!(s.first_kept_sample() > 0);
+    s.advance(0.05);
+    assert_eq!(s.sample_count(), 151);
+    assert!(s.samples_since(0).len() <= 10 * names.len());
+    let last = s.samples_since(s.sample_count() - 1);
+    assert_eq!(last.len(), names.len(), "the newest sample is kept");
+    assert_eq!(last[0], 0.15);
+
+    // Advancing by nothing, or by nonsense, does nothing.
+    assert_eq!(s.advance(0.0), 0);
+    assert_eq!(s.advance(f64::NAN), 0);
+    assert_eq!(s.advance(-1.0), 0);
+}
+
+#[test]
+fn errors_carry_the_field_path() {
+    let err = |r: Result<Sim, grasplab_wasm::Error>| r.expect_err("refused").0;
+    assert!(err(Sim::new("{")).starts_with(". ") || err(Sim::new("{")).starts_with(".:"));
+    let mut text = preset_json("fig7_shaping_90").expect("preset");
+    assert!(Sim::new(&text).is_ok());
+    text = text.replacen("\"kv\": 0.006", "\"kv\": -1", 1);
+    let e = err(Sim::new(&text));
+    assert!(e.starts_with("controller.kv: "), "{e}");
+    let e = err(Sim::from_preset("fig99"));
+    assert!(
+        e.starts_with("preset: ") && e.contains("fig7_shaping_90"),
+        "{e}"
+    );
+    assert!(preset_json("fig99").is_err());
+    assert_eq!(
+        presets(),
+        core_presets::names()
+            .iter()
+            .map(|n| (*n).to_owned())
+            .collect::<Vec<_>>()
+    );
+    let e = sim("fig5_estimator")
+        .predict_equilibrium()
+        .expect_err("not shaping")
+        .0;
+    assert!(e.starts_with("equilibrium: "), "{e}");
+}
+
+#[test]
+fn the_predicted_equilibrium_is_where_the_run_ends() {
+    let mut s = sim("fig7_shaping_90");
+    let predicted = s.predict_equilibrium().expect("prediction");
+    s.run_to_end();
+    assert_eq!(s.status(), "finished");
+    let end = s.observables();
+    let names = s.column_names();
+    for col in [
+        "f_c_1_n",
+        "f_c_2_n",
+        "phi0_rad",
+        "alpha_rad",
+        "tip_distance_m",
+    ] {
+        let k = names.iter().position(|n| n == col).expect(col);
+        assert!(
+            (predicted[k] - end[k]).abs() < 1e-3,
+            "{col}: predicted {} vs {}",
+            predicted[k],
+            end[k]
+        );
+    }
+}
+
+/// One line of `parity.mjs`.
+#[derive(Debug)]
+struct WasmRun {
+    preset: String,
+    status: String,
+    samples: u64,
+    hash: String,
+    hash_frames: String,
+    wall_ms: f64,
+}
+
+fn parse_line(line: &str) -> WasmRun {
+    let v: serde_json::Value = serde_json::from_str(line).expect("a JSON line");
+    let s = |k: &str| v[k].as_str().expect(k).to_owned();
+    WasmRun {
+        preset: s("preset"),
+        status: s("status"),
+        samples: v["samples"].as_u64().expect("samples"),
+        hash: s("hash"),
+        hash_frames: s("hash_frames"),
+        wall_ms: v["wall_ms"].as_f64().expect("wall_ms"),
+    }
+}
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("workspace")
+        .to_owned()
+}
+
+#[test]
+fn wasm_runs_give_the_native_hashes() {
+    let root = workspace();
+    let pkg =
+        std::env::var_os("GRASPLAB_WASM_PKG").map_or_else(|| root.join("web/pkg"), PathBuf::from);
+    let required = std::env::var("GRASPLAB_REQUIRE_WASM").is_ok_and(|v| v == "1");
+    if !pkg.join("grasplab_wasm_bg.wasm").exists() {
+        assert!(
+            !required,
+            "no wasm package in {} (scripts/build-wasm.sh builds it)",
+            pkg.display()
+        );
+        eprintln!(
+            "skipped: no wasm package in {} (run scripts/build-wasm.sh)",
+            pkg.display()
+        );
+        return;
+    }
+    let repeats = 3;
+    let out = Command::new("node")
+        .arg(root.join("tests/wasm/parity.mjs"))
+        .arg("--pkg")
+        .arg(&pkg)
+        .args(["--repeats", &repeats.to_string()])
+        .args(PARITY_PRESETS)
+        .output()
+        .expect("node (Node.js 20 or later) runs");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "parity.mjs failed:\n{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let runs: Vec<WasmRun> = stdout.lines().map(parse_line).collect();
+    assert_eq!(runs.len(), PARITY_PRESETS.len(), "{stdout}");
+    for (name, wasm) in PARITY_PRESETS.iter().zip(&runs) {
+        assert_eq!(wasm.preset, *name);
+        let mut best_ms = f64::INFINITY;
+        let mut native = sim(name);
+        for _ in 0..repeats {
+            let start = Instant::now();
+            native = sim(name);
+            native.run_to_end();
+            best_ms = best_ms.min(start.elapsed().as_secs_f64() * 1e3);
+        }
+        assert_eq!(wasm.status, native.status(), "{name}: status");
+        assert_eq!(
+            wasm.samples,
+            native.sample_count() as u64,
+            "{name}: samples"
+        );
+        assert_eq!(
+            wasm.hash,
+            native.trajectory_hash(),
+            "{name}: the wasm trajectory differs from the native one"
+        );
+        let mut framed = sim(name);
+        run_in_frames(&mut framed);
+        assert_eq!(
+            wasm.hash_frames,
+            framed.trajectory_hash(),
+            "{name}: the wasm trajectory in frames of 1/60 s differs from the native one"
+        );
+        println!(
+            "{name}: hash {} (in frames {}) on both; {} samples; wasm {:.1} ms, native {:.1} ms: wasm runs at {:.2}× native speed",
+            wasm.hash,
+            wasm.hash_frames,
+            wasm.samples,
+            wasm.wall_ms,
+            best_ms,
+            best_ms / wasm.wall_ms
+        );
+    }
+}
