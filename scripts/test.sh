@@ -24,7 +24,7 @@ scripts/check-deps.sh
 
 step "sim-core builds for wasm32-unknown-unknown"
 cargo build -p sim-core --target wasm32-unknown-unknown --release --locked
-cargo clippy -p sim-core --target wasm32-unknown-unknown --locked -- -D warnings
+cargo clippy -p sim-core -p grasplab-wasm --target wasm32-unknown-unknown --locked -- -D warnings
 
 step "wasm package (web/pkg) for the parity test"
 scripts/build-wasm.sh

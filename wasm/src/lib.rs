@@ -123,7 +123,7 @@ impl Sim {
         Self::from_scenario(&Scenario::from_json(scenario_json).map_err(error)?)
     }
 
-    /// Starts the built-in scenario `name` (see [`presets`]).
+    /// Starts the built-in scenario `name` (see [`presets()`]).
     ///
     /// # Errors
     /// When there is no such preset.

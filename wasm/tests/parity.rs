@@ -2,6 +2,10 @@
 //!
 //! Without the package (`web/pkg/`) the parity test is skipped with a note, unless
 //! `GRASPLAB_REQUIRE_WASM=1` (set by `scripts/test.sh`, which builds the package first).
+#![expect(
+    clippy::expect_used,
+    reason = "test helpers: a failed expectation is a failed test, with its message"
+)]
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -232,7 +236,7 @@ fn wasm_runs_give_the_native_hashes() {
         );
         return;
     }
-    let repeats = 3;
+    let repeats = 10;
     let out = Command::new("node")
         .arg(root.join("tests/wasm/parity.mjs"))
         .arg("--pkg")
