@@ -187,7 +187,8 @@ async fn a_run_and_a_sweep_give_what_the_command_line_gives() {
     let mut sample_rows = 0;
     let mut last_state = String::new();
     let mut closed = false;
-    while let Some(msg) = tokio::time::timeout(Duration::from_secs(60), ws.next())
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(60);
+    while let Some(msg) = tokio::time::timeout_at(deadline, ws.next())
         .await
         .expect("events keep coming")
     {
@@ -477,11 +478,12 @@ async fn the_served_binary_has_live_sessions_and_the_playground() {
     let (mut ws, _) = tokio_tungstenite::connect_async(server.ws("/live"))
         .await
         .expect("live WebSocket");
-    let start = r#"{"type": "start", "preset": "fig7_shaping_90", "speed": "max", "rate_hz": 100}"#;
+    let start = r#"{"type": "start", "preset": "fig7_shaping_90", "speed": "max", "rate_hz": 50}"#;
     ws.send(Message::Text(start.into())).await.expect("send");
     let mut kinds = Vec::new();
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(20);
     while kinds.len() < 3 {
-        let msg = tokio::time::timeout(Duration::from_secs(20), ws.next())
+        let msg = tokio::time::timeout_at(deadline, ws.next())
             .await
             .expect("a message")
             .expect("open")
