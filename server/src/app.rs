@@ -467,6 +467,26 @@ mod tests {
         assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
         assert_eq!(body["error"]["field"], "scenario.hand.tip_radius_m");
         s["hand"]["tip_radius_m"] = serde_json::json!(1e308);
+        let (status, _, body) = call(
+            &app,
+            post(
+                "/api/v1/jobs",
+                serde_json::json!({ "scenario": s }).to_string(),
+            ),
+        )
+        .await;
+        assert_eq!(
+            status,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "a huge number: {body}"
+        );
+        assert_eq!(body["error"]["field"], "scenario.hand.tip_radius_m");
+        let (status, _, body) = call(
+            &app,
+            post("/api/v1/jobs", r#"{"scenario": {"duration_secs": NaN}}"#),
+        )
+        .await;
+        assert_eq!(status, StatusCode::BAD_REQUEST, "NaN is not JSON: {body}");
         s["hand"]["colour"] = serde_json::json!("red");
         let (status, _, body) = call(
             &app,
