@@ -274,27 +274,7 @@ pub fn parse_job_input(body: &[u8]) -> Result<JobInput, ApiError> {
 
 /// The error with its field path under `root` (e.g. `scenario.object.shape.radius_m`).
 fn prefix(root: &str, e: ScenarioError) -> ApiError {
-    let joined = |path: &str| {
-        if path == "." || path.is_empty() {
-            root.to_owned()
-        } else {
-            format!("{root}.{path}")
-        }
-    };
-    ApiError::Invalid(match e {
-        ScenarioError::Json { path, message } => ScenarioError::Json {
-            path: joined(&path),
-            message,
-        },
-        ScenarioError::Invalid { path, reason } => ScenarioError::Invalid {
-            path: joined(&path),
-            reason,
-        },
-        ScenarioError::InitialState { path, reason } => ScenarioError::InitialState {
-            path: joined(&path),
-            reason,
-        },
-    })
+    ApiError::Invalid(e.under(root))
 }
 
 /// A job that a worker may run: its cancel flags, live progress and event channel.

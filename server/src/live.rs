@@ -55,7 +55,7 @@ use sim_core::initial::InitialAdjustment;
 use sim_core::live::{LawParameters, LiveSimulation, ParameterChange};
 use sim_core::math::rad_to_deg;
 use sim_core::observe::{EquilibriumReport, Observables, RunChecks, SettleBands};
-use sim_core::scenario::{BuiltScenario, Scenario, ScenarioError, presets};
+use sim_core::scenario::{BuiltScenario, Scenario, presets};
 use sim_core::simulation::Status;
 use tokio::sync::{Notify, watch};
 use tokio::task::JoinHandle;
@@ -290,31 +290,6 @@ fn invalid(field: impl Into<String>, reason: impl Into<String>) -> ApiError {
     }
 }
 
-/// `e` with its path under `prefix` (a scenario nested in a message).
-fn prefixed(prefix: &str, e: ScenarioError) -> ScenarioError {
-    let join = |p: &str| {
-        if p == "." {
-            prefix.to_owned()
-        } else {
-            format!("{prefix}.{p}")
-        }
-    };
-    match e {
-        ScenarioError::Json { path, message } => ScenarioError::Json {
-            path: join(&path),
-            message,
-        },
-        ScenarioError::Invalid { path, reason } => ScenarioError::Invalid {
-            path: join(&path),
-            reason,
-        },
-        ScenarioError::InitialState { path, reason } => ScenarioError::InitialState {
-            path: join(&path),
-            reason,
-        },
-    }
-}
-
 /// Parses a client message; `limits` bound `rate_hz` and the scenario's duration.
 ///
 /// # Errors
@@ -400,7 +375,7 @@ fn parse_start(mut map: Map<String, Value>, limits: &LiveLimits) -> Result<Start
             return Err(invalid("preset", format!("must be a string, got {other}")));
         }
         (Some(v), None) => Scenario::from_json(&v.to_string())
-            .map_err(|e| ApiError::Invalid(prefixed("scenario", e)))?,
+            .map_err(|e| ApiError::Invalid(e.under("scenario")))?,
     };
     if scenario.duration_secs > limits.max_duration_secs {
         return Err(invalid(
@@ -1207,11 +1182,11 @@ impl Session {
         let scenario = &request.scenario;
         let mut built = scenario
             .build()
-            .map_err(|e| ApiError::Invalid(prefixed("scenario", e)))?;
+            .map_err(|e| ApiError::Invalid(e.under("scenario")))?;
         // Frames read the current state; the simulation's own sample grid is not used.
         built.options.sample_interval_secs = built.options.duration_secs;
         let sim = LiveSimulation::start(built.clone())
-            .map_err(|e| ApiError::Invalid(prefixed("scenario", e)))?;
+            .map_err(|e| ApiError::Invalid(e.under("scenario")))?;
         let fingers = sim.simulation().model().fingers();
         let n_joints = [fingers[0].n_joints(), fingers[1].n_joints()];
         let tip_radius_m = sim.simulation().model().tip_radius_m();
@@ -1493,7 +1468,7 @@ mod tests {
             panic!("not a start")
         };
         let e = s.scenario.build().expect_err("refused");
-        assert_eq!(prefixed("scenario", e).field(), "scenario.object.mass_kg");
+        assert_eq!(e.under("scenario").field(), "scenario.object.mass_kg");
         sc.object.mass_kg = 0.08;
         sc.duration_secs = 1e5;
         let text = format!(r#"{{"type":"start","scenario":{}}}"#, sc.to_json_pretty());

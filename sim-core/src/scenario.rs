@@ -89,6 +89,26 @@ pub enum ScenarioError {
 }
 
 impl ScenarioError {
+    /// The same error with its path under `root`, for a scenario nested in a larger document
+    /// (e.g. `object.mass_kg` under `scenario` is `scenario.object.mass_kg`).
+    #[must_use]
+    pub fn under(self, root: &str) -> Self {
+        match self {
+            Self::Json { path, message } => Self::Json {
+                path: json::join_path(root, &path),
+                message,
+            },
+            Self::Invalid { path, reason } => Self::Invalid {
+                path: json::join_path(root, &path),
+                reason,
+            },
+            Self::InitialState { path, reason } => Self::InitialState {
+                path: json::join_path(root, &path),
+                reason,
+            },
+        }
+    }
+
     /// The path of the offending field (`.` for the whole document).
     pub fn field(&self) -> &str {
         match self {
