@@ -7,37 +7,19 @@
     reason = "test helpers: a failed expectation is a failed test, with its message"
 )]
 
+mod common;
+
 use std::io::{BufRead, BufReader};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
+use common::{TempDir, repo};
 use futures_util::{SinkExt as _, StreamExt as _};
 use serde_json::Value;
 use tokio_tungstenite::tungstenite::Message;
 
 const BIN: &str = env!("CARGO_BIN_EXE_grasplab");
-
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(label: &str) -> Self {
-        static NEXT: AtomicUsize = AtomicUsize::new(0);
-        let n = NEXT.fetch_add(1, Ordering::Relaxed);
-        let dir =
-            std::env::temp_dir().join(format!("grasplab-api-{label}-{}-{n}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("create temp dir");
-        Self(dir)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
 
 /// A `grasplab serve` process; killed on drop.
 struct Server {
@@ -173,7 +155,7 @@ fn cli(args: &[&str], cwd: &Path) -> String {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_run_and_a_sweep_give_what_the_command_line_gives() {
     let dir = TempDir::new("run");
-    let server = Server::start(&dir.0.join("data"), &["--workers", "1"]);
+    let server = Server::start(&dir.path().join("data"), &["--workers", "1"]);
 
     // Occupy the single worker, so the run below waits in the queue and its events are seen
     // from the start.
@@ -236,12 +218,12 @@ async fn a_run_and_a_sweep_give_what_the_command_line_gives() {
     assert_eq!(status, 200);
     let expected = cli(
         &["run", "fig7_shaping_90", "--json", "--out", "cli"],
-        &dir.0,
+        dir.path(),
     );
     assert_eq!(json(&summary), json(&expected));
     let (status, csv) = get(&server.api(&format!("/jobs/{id}/samples.csv")));
     assert_eq!(status, 200);
-    let cli_csv = std::fs::read_to_string(dir.0.join("cli/samples.csv")).expect("cli csv");
+    let cli_csv = std::fs::read_to_string(dir.path().join("cli/samples.csv")).expect("cli csv");
     assert!(
         csv == cli_csv,
         "samples.csv is byte-identical to grasplab run --out"
@@ -265,8 +247,8 @@ async fn a_run_and_a_sweep_give_what_the_command_line_gives() {
     let id = job["id"].as_str().expect("id");
     wait_for_state(&server, id, &["succeeded"], Duration::from_secs(60));
     let (_, csv) = get(&server.api(&format!("/jobs/{id}/samples.csv")));
-    std::fs::write(dir.0.join("sweep.json"), sweep).expect("write sweep");
-    let expected = cli(&["sweep", "sweep.json"], &dir.0);
+    std::fs::write(dir.path().join("sweep.json"), sweep).expect("write sweep");
+    let expected = cli(&["sweep", "sweep.json"], dir.path());
     assert_eq!(csv, expected);
     let (_, summary) = get(&server.api(&format!("/jobs/{id}/summary")));
     let runs = json(&summary)["runs"].as_array().expect("runs").clone();
@@ -280,7 +262,7 @@ async fn a_run_and_a_sweep_give_what_the_command_line_gives() {
 fn cancel_delete_idempotency_and_the_token() {
     let dir = TempDir::new("cancel");
     let server = Server::start(
-        &dir.0.join("data"),
+        &dir.path().join("data"),
         &[
             "--token",
             "t0ken",
@@ -385,8 +367,8 @@ fn cancel_delete_idempotency_and_the_token() {
 #[test]
 fn jobs_survive_a_crash_and_finish_with_the_same_results() {
     let dir = TempDir::new("crash");
-    let data = dir.0.join("data");
-    let preset = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/fig7_shaping_90.json");
+    let data = dir.path().join("data");
+    let preset = repo().join("scenarios/fig7_shaping_90.json");
     let mut scenario = json(&std::fs::read_to_string(preset).expect("preset file"));
     scenario["duration_secs"] = Value::from(60);
     scenario["sample_interval_secs"] = Value::from(0.01);
@@ -414,9 +396,9 @@ fn jobs_survive_a_crash_and_finish_with_the_same_results() {
     for (k, id) in ids.iter().enumerate() {
         let mut s = scenario.clone();
         s["name"] = Value::from(format!("long{k}"));
-        let file = dir.0.join(format!("long{k}.json"));
+        let file = dir.path().join(format!("long{k}.json"));
         std::fs::write(&file, s.to_string()).expect("write");
-        let expected = cli(&["run", file.to_str().expect("path"), "--json"], &dir.0);
+        let expected = cli(&["run", file.to_str().expect("path"), "--json"], dir.path());
         let (_, summary) = get(&server.api(&format!("/jobs/{id}/summary")));
         assert_eq!(json(&summary), json(&expected), "job {k} after the restart");
     }
@@ -426,7 +408,7 @@ fn jobs_survive_a_crash_and_finish_with_the_same_results() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn shutdown_puts_running_jobs_back_and_closes_websockets() {
     let dir = TempDir::new("shutdown");
-    let data = dir.0.join("data");
+    let data = dir.path().join("data");
     let server = Server::start(&data, &["--workers", "1", "--shutdown-grace-secs", "0"]);
     let mut long = json(&get(&server.api("/presets/fig7_shaping_90")).1);
     long["duration_secs"] = Value::from(300);
@@ -469,9 +451,9 @@ async fn shutdown_puts_running_jobs_back_and_closes_websockets() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_served_binary_has_live_sessions_and_the_playground() {
     let dir = TempDir::new("live");
-    let web = Path::new(env!("CARGO_MANIFEST_DIR")).join("../web");
+    let web = repo().join("web");
     let web = web.to_str().expect("utf-8 path");
-    let server = Server::start(&dir.0.join("data"), &["--web-dir", web]);
+    let server = Server::start(&dir.path().join("data"), &["--web-dir", web]);
     let (status, page) = get(&format!("{}/", server.url));
     assert_eq!(status, 200);
     assert!(page.contains("grasplab"));

@@ -657,7 +657,7 @@ async fn follow_job(
     mut shutdown: tokio::sync::watch::Receiver<bool>,
 ) {
     if socket
-        .send(Message::Text(sub.current.to_string().into()))
+        .send(Message::Text(sub.current.text.to_string().into()))
         .await
         .is_err()
     {
@@ -676,15 +676,11 @@ async fn follow_job(
     loop {
         tokio::select! {
             event = events.recv() => match event {
-                Ok(text) => {
-                    let is_final = text.starts_with("{\"type\":\"job\"")
-                        && ["succeeded", "failed", "canceled"]
-                            .iter()
-                            .any(|s| text.contains(&format!("\"state\":\"{s}\"")));
-                    if socket.send(Message::Text(text.to_string().into())).await.is_err() {
+                Ok(event) => {
+                    if socket.send(Message::Text(event.text.to_string().into())).await.is_err() {
                         return;
                     }
-                    if is_final {
+                    if event.is_final {
                         let _ = socket.send(close(1000, "the job has finished")).await;
                         return;
                     }

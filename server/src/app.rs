@@ -392,6 +392,14 @@ mod tests {
             .unwrap()
     }
 
+    async fn submit_scenario(
+        app: &Router,
+        scenario: &serde_json::Value,
+    ) -> (StatusCode, HeaderMap, serde_json::Value) {
+        let body = serde_json::json!({ "scenario": scenario }).to_string();
+        call(app, post("/api/v1/jobs", body)).await
+    }
+
     fn get(uri: &str) -> Request<Body> {
         Request::get(uri).body(Body::empty()).unwrap()
     }
@@ -456,25 +464,11 @@ mod tests {
         )
         .unwrap();
         s["hand"]["tip_radius_m"] = serde_json::json!(-0.01);
-        let (status, _, body) = call(
-            &app,
-            post(
-                "/api/v1/jobs",
-                serde_json::json!({ "scenario": s }).to_string(),
-            ),
-        )
-        .await;
+        let (status, _, body) = submit_scenario(&app, &s).await;
         assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
         assert_eq!(body["error"]["field"], "scenario.hand.tip_radius_m");
         s["hand"]["tip_radius_m"] = serde_json::json!(1e308);
-        let (status, _, body) = call(
-            &app,
-            post(
-                "/api/v1/jobs",
-                serde_json::json!({ "scenario": s }).to_string(),
-            ),
-        )
-        .await;
+        let (status, _, body) = submit_scenario(&app, &s).await;
         assert_eq!(
             status,
             StatusCode::UNPROCESSABLE_ENTITY,
@@ -488,14 +482,7 @@ mod tests {
         .await;
         assert_eq!(status, StatusCode::BAD_REQUEST, "NaN is not JSON: {body}");
         s["hand"]["colour"] = serde_json::json!("red");
-        let (status, _, body) = call(
-            &app,
-            post(
-                "/api/v1/jobs",
-                serde_json::json!({ "scenario": s }).to_string(),
-            ),
-        )
-        .await;
+        let (status, _, body) = submit_scenario(&app, &s).await;
         assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
         assert!(
             body["error"]["message"]

@@ -26,11 +26,11 @@ impl SampleColumns {
         self.names.join(",")
     }
 
-    /// One sample as a CSV line (no newline): shortest round-trip decimals (`{:?}`), NaN as an
-    /// empty cell.
-    pub fn line(&self, o: &Observables) -> String {
+    /// One sample as a CSV line (no newline, cells as [`push_cell`] writes them); `values` is
+    /// left holding the sample's values in column order (for callers that also need them).
+    pub fn line(&self, o: &Observables, values: &mut Vec<f64>) -> String {
         let mut line = String::new();
-        self.push_line(&mut line, o, &mut Vec::new());
+        self.push_line(&mut line, o, values);
         line
     }
 
@@ -41,11 +41,22 @@ impl SampleColumns {
             if k > 0 {
                 line.push(',');
             }
-            if v.is_finite() {
-                let _ = write!(line, "{v:?}");
-            }
+            push_cell(line, *v);
         }
     }
+}
+
+/// Appends one CSV cell: the shortest decimal that reads back to the same `f64` (`{:?}`), or
+/// nothing for NaN and infinities.
+pub fn push_cell(line: &mut String, v: f64) {
+    if v.is_finite() {
+        let _ = write!(line, "{v:?}");
+    }
+}
+
+/// A number as JSON: null for NaN and infinities (which JSON cannot hold).
+pub fn json_number(v: f64) -> serde_json::Value {
+    serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, serde_json::Value::Number)
 }
 
 /// Writes the header and one row per sample (see [`SampleColumns::line`]).

@@ -14,7 +14,7 @@ use serde::Serialize;
 use sim_core::scenario::{Scenario, ScenarioError, Sweep, presets};
 use tokio::sync::{Notify, broadcast, mpsc};
 
-use crate::csv::SampleColumns;
+use crate::csv::{SampleColumns, json_number};
 use crate::error::{ApiError, ErrorDetail};
 use crate::metrics::Metrics;
 use crate::record::{RecordProgress, record_until};
@@ -285,8 +285,8 @@ struct Active {
     requeue: AtomicBool,
     /// Units done (live; the store has it only at start and end).
     done: AtomicU64,
-    /// JSON text events for `/jobs/{id}/events`.
-    events: broadcast::Sender<Arc<str>>,
+    /// Events for `/jobs/{id}/events`.
+    events: broadcast::Sender<JobEvent>,
 }
 
 impl Active {
@@ -329,12 +329,31 @@ pub struct Jobs {
     metrics: Arc<Metrics>,
 }
 
+/// One event of a job, as the JSON text sent to subscribers.
+#[derive(Clone, Debug)]
+pub struct JobEvent {
+    /// The message.
+    pub text: Arc<str>,
+    /// True for the job's final state: nothing follows it.
+    pub is_final: bool,
+}
+
+impl JobEvent {
+    /// A progress or samples event.
+    fn progress(event: &serde_json::Value) -> Self {
+        Self {
+            text: Arc::from(event.to_string()),
+            is_final: false,
+        }
+    }
+}
+
 /// A job's event stream: the current state first, then what happens.
 pub struct Subscription {
     /// The job as it is now (JSON event text).
-    pub current: Arc<str>,
+    pub current: JobEvent,
     /// Later events; `None` when the job had already finished.
-    pub events: Option<broadcast::Receiver<Arc<str>>>,
+    pub events: Option<broadcast::Receiver<JobEvent>>,
 }
 
 impl Jobs {
@@ -415,9 +434,12 @@ impl Jobs {
         }
     }
 
-    fn job_event(job: &Job) -> Arc<str> {
+    fn job_event(job: &Job) -> JobEvent {
         let event = serde_json::json!({ "type": "job", "job": job });
-        Arc::from(event.to_string())
+        JobEvent {
+            text: Arc::from(event.to_string()),
+            is_final: job.state.is_final(),
+        }
     }
 
     async fn publish_state(&self, id: &str) {
@@ -787,26 +809,21 @@ fn execute_run(spec: &str, active: &Active) -> Outcome {
     let header = columns.header();
     let column_names: Vec<&str> = header.split(',').collect();
     let mut rows = Vec::new();
+    let mut values = Vec::new();
     let flow = record_until(&scenario.name, sim, &mut |p: RecordProgress<'_>| {
         let from = rows.len();
-        rows.extend(p.new_samples.iter().map(|o| columns.line(o)));
+        let streaming = active.events.receiver_count() > 0;
+        let mut batch = Vec::new();
+        for o in p.new_samples {
+            rows.push(columns.line(o, &mut values));
+            if streaming {
+                batch.push(serde_json::Value::Array(
+                    values.iter().map(|v| json_number(*v)).collect(),
+                ));
+            }
+        }
         active.done.store(p.done as u64, Ordering::Relaxed);
-        if active.events.receiver_count() > 0 {
-            let batch: Vec<serde_json::Value> = rows[from..]
-                .iter()
-                .map(|line| {
-                    serde_json::Value::Array(
-                        line.split(',')
-                            .map(|c| {
-                                c.parse::<f64>()
-                                    .ok()
-                                    .and_then(serde_json::Number::from_f64)
-                                    .map_or(serde_json::Value::Null, serde_json::Value::Number)
-                            })
-                            .collect(),
-                    )
-                })
-                .collect();
+        if streaming {
             let event = serde_json::json!({
                 "type": "samples",
                 "from": from,
@@ -814,7 +831,7 @@ fn execute_run(spec: &str, active: &Active) -> Outcome {
                 "rows": batch,
                 "progress": { "done": p.done, "unit": "samples" },
             });
-            let _ = active.events.send(Arc::from(event.to_string()));
+            active.events.send(JobEvent::progress(&event)).ok();
         }
         interrupt_of(active)
     });
@@ -857,7 +874,7 @@ fn execute_sweep(spec: &str, active: &Active) -> Outcome {
                 "progress": { "done": k + 1, "total": points.len(), "unit": "runs" },
                 "row": table.last(),
             });
-            let _ = active.events.send(Arc::from(event.to_string()));
+            active.events.send(JobEvent::progress(&event)).ok();
         }
     }
     let summary = serde_json::json!({ "runs": table, "parameters": params });

@@ -575,20 +575,6 @@ fn ack(of: &str, t: f64, parameters: Option<LawParameters>) -> String {
     Value::Object(m).to_string()
 }
 
-fn adjustment_json(a: &InitialAdjustment) -> Adjustment {
-    let max_joint_change = a
-        .joint_change_rad
-        .iter()
-        .flatten()
-        .fold(0.0_f64, |m, v| m.max(v.abs()));
-    Adjustment {
-        gap_before_m: a.gap_before_m,
-        object_shift_m: [a.object_shift_m.x, a.object_shift_m.y],
-        object_rotation_deg: rad_to_deg(a.object_rotation_rad),
-        max_joint_change_deg: rad_to_deg(max_joint_change),
-    }
-}
-
 // ---------------------------------------------------------------------------------------------
 // The outbox: the bounded, coalescing queue between the session and the socket writer
 
@@ -1209,7 +1195,7 @@ impl Session {
             },
             frame_sim_secs,
             tip_radius_m,
-            initial_adjustment: adjustment_json(&adjustment),
+            initial_adjustment: Adjustment::of(&adjustment),
         });
         self.run = Some(Run {
             built,

@@ -16,17 +16,6 @@ use crate::plots;
 use crate::record::{RunRecord, record};
 use crate::summary::Summary;
 
-/// The presets the figures need, in the paper's order.
-pub const PRESETS: [&str; 7] = [
-    "fig3_shaping_140",
-    "fig4_tactile",
-    "fig5_estimator",
-    "fig6_shaping_0",
-    "fig7_shaping_90",
-    "fig14_tactile_error_5deg",
-    "tactile_error_1deg",
-];
-
 /// One number the paper reports, beside ours.
 #[derive(Clone, Debug, Serialize)]
 pub struct Comparison {
@@ -237,7 +226,7 @@ fn markdown(repro: &Reproduction) -> String {
 pub fn reproduce(out_dir: &Path, show_progress: bool) -> Result<Reproduction> {
     fs::create_dir_all(out_dir).with_context(|| format!("cannot create {}", out_dir.display()))?;
     let bar = if show_progress {
-        ProgressBar::new(100 * PRESETS.len() as u64)
+        ProgressBar::new(100 * presets::names().len() as u64)
     } else {
         ProgressBar::hidden()
     };
@@ -247,7 +236,8 @@ pub fn reproduce(out_dir: &Path, show_progress: bool) -> Result<Reproduction> {
             .progress_chars("=> "),
     );
     bar.set_message("simulating");
-    let runs: Vec<RunRecord> = PRESETS
+    // Every preset is one of the paper's simulated figures.
+    let runs: Vec<RunRecord> = presets::names()
         .par_iter()
         .map(|name| -> Result<RunRecord> {
             let scenario = presets::get(name).with_context(|| format!("no preset named {name}"))?;

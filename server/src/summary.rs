@@ -1,6 +1,7 @@
 //! The JSON summary of a run (`grasplab run --json`, `summary.json`, the REST API): stable keys, angles in degrees, lengths in metres, forces in newtons.
 
 use serde::Serialize;
+use sim_core::initial::InitialAdjustment;
 use sim_core::math::rad_to_deg;
 use sim_core::observe::{EquilibriumReport, Observables};
 use sim_core::simulation::{Status, StopReason};
@@ -132,6 +133,23 @@ pub struct Checks {
     pub max_constraint_residual_m: f64,
 }
 
+impl Adjustment {
+    /// What the initial projection changed, angles in degrees.
+    pub fn of(a: &InitialAdjustment) -> Self {
+        let max_joint_change = a
+            .joint_change_rad
+            .iter()
+            .flatten()
+            .fold(0.0_f64, |m, v| m.max(v.abs()));
+        Self {
+            gap_before_m: a.gap_before_m,
+            object_shift_m: [a.object_shift_m.x, a.object_shift_m.y],
+            object_rotation_deg: rad_to_deg(a.object_rotation_rad),
+            max_joint_change_deg: rad_to_deg(max_joint_change),
+        }
+    }
+}
+
 impl Final {
     /// The final values of a sample (NaN, or null, without one).
     pub fn of(last: Option<&Observables>) -> Self {
@@ -212,26 +230,13 @@ fn stop_of(status: Status) -> Option<Stop> {
 impl Summary {
     /// The summary of a record.
     pub fn of(record: &RunRecord) -> Self {
-        let deg = rad_to_deg;
         let last = record.last();
-        let get = |f: fn(&Observables) -> f64| last.map_or(f64::NAN, f);
-        let a = &record.adjustment;
-        let max_joint_change = a
-            .joint_change_rad
-            .iter()
-            .flatten()
-            .fold(0.0_f64, |m, v| m.max(v.abs()));
         Self {
             scenario: record.name.clone(),
             status: record.status.key(),
             stop: stop_of(record.status),
-            end_time_secs: get(|o| o.t_secs),
-            initial_adjustment: Adjustment {
-                gap_before_m: a.gap_before_m,
-                object_shift_m: [a.object_shift_m.x, a.object_shift_m.y],
-                object_rotation_deg: deg(a.object_rotation_rad),
-                max_joint_change_deg: deg(max_joint_change),
-            },
+            end_time_secs: last.map_or(f64::NAN, |o| o.t_secs),
+            initial_adjustment: Adjustment::of(&record.adjustment),
             final_state: Final::of(last),
             equilibrium: record.report.as_ref().map_or_else(Vec::new, Check::all_of),
             checks: Checks {

@@ -6,6 +6,8 @@ use anyhow::Result;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use sim_core::math::rad_to_deg;
+
+use crate::csv::{json_number, push_cell};
 use sim_core::observe::Observables;
 use sim_core::scenario::{Sweep, SweepRun};
 use sim_core::simulation::Status;
@@ -90,11 +92,9 @@ pub fn run_sweep(sweep: &Sweep, show_progress: bool) -> Result<Vec<SweepRow>> {
 }
 
 fn cell(v: f64) -> String {
-    if v.is_finite() {
-        format!("{v:?}")
-    } else {
-        String::new()
-    }
+    let mut s = String::new();
+    push_cell(&mut s, v);
+    s
 }
 
 /// The final values of a sweep row, in CSV order after the parameters, status and error.
@@ -178,10 +178,6 @@ impl SweepRow {
         }
         serde_json::Value::Object(map)
     }
-}
-
-fn json_number(v: f64) -> serde_json::Value {
-    serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, serde_json::Value::Number)
 }
 
 /// Writes the rows as CSV: index, the parameters, status, error, end time and final values.
