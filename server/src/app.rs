@@ -552,14 +552,13 @@ mod tests {
         // No workers in this test: the job waits; results are a conflict until it succeeds.
         let (status, _, _) = call(&app, get(&format!("/api/v1/jobs/{id}/summary"))).await;
         assert_eq!(status, StatusCode::CONFLICT);
-        let (status, _, _) = call(
-            &app,
+        let delete = || {
             Request::delete(format!("/api/v1/jobs/{id}"))
                 .header(header::AUTHORIZATION, "Bearer s3cret")
                 .body(Body::empty())
-                .unwrap(),
-        )
-        .await;
+                .unwrap()
+        };
+        let (status, _, _) = call(&app, delete()).await;
         assert_eq!(status, StatusCode::CONFLICT, "a queued job is not deleted");
         let cancel = |token: &str| {
             Request::post(format!("/api/v1/jobs/{id}/cancel"))
@@ -575,14 +574,7 @@ mod tests {
         let (status, _, body) = call(&app, cancel("s3cret")).await;
         assert_eq!(status, StatusCode::CONFLICT);
         assert_error(&body, "conflict");
-        let (status, _, _) = call(
-            &app,
-            Request::delete(format!("/api/v1/jobs/{id}"))
-                .header(header::AUTHORIZATION, "Bearer s3cret")
-                .body(Body::empty())
-                .unwrap(),
-        )
-        .await;
+        let (status, _, _) = call(&app, delete()).await;
         assert_eq!(status, StatusCode::NO_CONTENT);
         let (status, _, _) = call(&app, get(&format!("/api/v1/jobs/{id}"))).await;
         assert_eq!(status, StatusCode::NOT_FOUND);

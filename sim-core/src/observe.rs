@@ -813,19 +813,9 @@ mod tests {
 
     #[test]
     fn shaping_settles_on_the_equilibrium_manifold_for_other_shapes_and_poses() {
-        use crate::geometry::{Ellipse, RoundedPolygon, Superellipse};
-        let half_gap = (paper::table_ii_tip_m(1) - paper::table_ii_tip_m(0)).norm() * 0.5
-            - paper::TIP_RADIUS_M;
-        let trapezoid = RoundedPolygon::new(
-            &[
-                Vec2::new(-half_gap, -0.012),
-                Vec2::new(half_gap, -0.012),
-                Vec2::new(0.6 * half_gap, 0.012),
-                Vec2::new(-0.6 * half_gap, 0.012),
-            ],
-            &[0.002; 4],
-        )
-        .expect("trapezoid");
+        use crate::geometry::{Ellipse, Superellipse};
+        let half_gap = crate::testing::half_gap_m();
+        let trapezoid = crate::testing::trapezoid_between_tips();
         // (name, shape, γs in degrees, seconds to settle to the tight bands below)
         let shapes: [(&str, crate::geometry::Shape, f64, f64); 3] = [
             (

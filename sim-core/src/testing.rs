@@ -51,3 +51,26 @@ pub fn circle_between_tips() -> (Shape, [f64; 3]) {
         [centre.x, centre.y, 0.3],
     )
 }
+
+/// Half the gap between the Table II fingertip surfaces (m): the half-width of an object that
+/// fits between them.
+pub fn half_gap_m() -> f64 {
+    (crate::paper::table_ii_tip_m(1) - crate::paper::table_ii_tip_m(0)).norm() * 0.5
+        - crate::paper::TIP_RADIUS_M
+}
+
+/// A rounded trapezoid (the paper's polygonal example) that fits between the Table II tips:
+/// base `2·half_gap`, top `1.2·half_gap`, height 24 mm, 2 mm fillets.
+pub fn trapezoid_between_tips() -> crate::geometry::RoundedPolygon {
+    let half_gap = half_gap_m();
+    crate::geometry::RoundedPolygon::new(
+        &[
+            Vec2::new(-half_gap, -0.012),
+            Vec2::new(half_gap, -0.012),
+            Vec2::new(0.6 * half_gap, 0.012),
+            Vec2::new(-0.6 * half_gap, 0.012),
+        ],
+        &[0.002; 4],
+    )
+    .expect("trapezoid")
+}

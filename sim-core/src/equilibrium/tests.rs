@@ -4,13 +4,14 @@
 
 use super::*;
 use crate::control::{ControlLaw, TactileController, TactileSensor};
-use crate::geometry::{Ellipse, RoundedPolygon, Shape};
+use crate::geometry::{Ellipse, Shape};
 use crate::initial::make_consistent;
 use crate::math::{Vec2, deg_to_rad};
 use crate::model::{FingerSpec, LinkSpec, ModelSpec, ObjectSpec, Stabilization};
 use crate::paper;
 use crate::scenario::{BuiltScenario, presets};
 use crate::simulation::{RunOptions, Simulation, Status};
+use crate::testing::{half_gap_m, trapezoid_between_tips};
 use std::sync::Arc;
 
 /// Long enough for every case here to settle far below the tolerances (they settle to 1e-6
@@ -213,23 +214,10 @@ fn between_tips(shape: Shape) -> (Model, State) {
     (model, initial)
 }
 
-fn half_gap_m() -> f64 {
-    (paper::table_ii_tip_m(1) - paper::table_ii_tip_m(0)).norm() * 0.5 - paper::TIP_RADIUS_M
-}
-
 #[test]
 fn other_shapes_settle_where_predicted() {
     let half_gap = half_gap_m();
-    let trapezoid = RoundedPolygon::new(
-        &[
-            Vec2::new(-half_gap, -0.012),
-            Vec2::new(half_gap, -0.012),
-            Vec2::new(0.6 * half_gap, 0.012),
-            Vec2::new(-0.6 * half_gap, 0.012),
-        ],
-        &[0.002; 4],
-    )
-    .expect("trapezoid");
+    let trapezoid = trapezoid_between_tips();
     let cases: [(&str, Shape, f64); 2] = [
         (
             "ellipse",
