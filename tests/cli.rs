@@ -305,3 +305,30 @@ fn presets_lists_the_papers_figures() {
         assert!(names.iter().any(|n| n == name), "{name} in {names:?}");
     }
 }
+
+#[test]
+fn bench_json_reports_evaluations_and_every_preset() {
+    let dir = TempDir::new("bench");
+    let out = grasplab(&["bench", "--json", "--repeat", "1"], dir.path());
+    assert!(out.status.success(), "stderr: {}", stderr(&out));
+    let b: Value = serde_json::from_str(&stdout(&out)).expect("stdout is JSON");
+    let per_sec = num(&b, "/evaluations_per_sec");
+    let ns = num(&b, "/ns_per_evaluation");
+    assert!(per_sec > 0.0 && ns > 0.0, "{b}");
+    assert!(
+        (per_sec * ns * 1e-9 - 1.0).abs() < 1e-9,
+        "the two figures agree"
+    );
+    let presets = b["presets"].as_array().expect("presets");
+    assert_eq!(presets.len(), 7);
+    for p in presets {
+        assert!(num(p, "/wall_ms") > 0.0, "{p}");
+        assert!(num(p, "/evaluations") > 0.0, "{p}");
+    }
+    let fig7 = presets
+        .iter()
+        .find(|p| p["preset"] == "fig7_shaping_90")
+        .expect("fig7");
+    assert_eq!(fig7["status"], "finished");
+    assert!((num(fig7, "/simulated_secs") - 5.0).abs() < 1e-12);
+}
