@@ -177,25 +177,38 @@ pub fn app(state: &AppState, options: &AppOptions) -> Router {
     router
 }
 
-/// Waits for SIGTERM or Ctrl-C.
-async fn shutdown_signal() {
-    let ctrl_c = async {
-        let _ = tokio::signal::ctrl_c().await;
-    };
+/// SIGTERM or Ctrl-C, registered when made: a signal that arrives after [`Signals::new`] is
+/// never lost to the default action, even before [`Signals::recv`] is first polled.
+struct Signals {
     #[cfg(unix)]
-    let term = async {
-        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
-            Ok(mut s) => {
-                s.recv().await;
-            }
-            Err(_) => std::future::pending::<()>().await,
+    terminate: tokio::signal::unix::Signal,
+    #[cfg(unix)]
+    interrupt: tokio::signal::unix::Signal,
+}
+
+impl Signals {
+    fn new() -> std::io::Result<Self> {
+        #[cfg(unix)]
+        {
+            use tokio::signal::unix::{SignalKind, signal};
+            Ok(Self {
+                terminate: signal(SignalKind::terminate())?,
+                interrupt: signal(SignalKind::interrupt())?,
+            })
         }
-    };
-    #[cfg(not(unix))]
-    let term = std::future::pending::<()>();
-    tokio::select! {
-        () = ctrl_c => {},
-        () = term => {},
+        #[cfg(not(unix))]
+        Ok(Self {})
+    }
+
+    /// Waits for the first of the signals.
+    async fn recv(&mut self) {
+        #[cfg(unix)]
+        tokio::select! {
+            _ = self.terminate.recv() => {},
+            _ = self.interrupt.recv() => {},
+        }
+        #[cfg(not(unix))]
+        let _ = tokio::signal::ctrl_c().await;
     }
 }
 
@@ -308,6 +321,8 @@ impl Service {
 /// # Errors
 /// Startup failures (see [`Service::start`]).
 pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
+    // Before the URL is printed: whoever reads it may send SIGTERM at once.
+    let mut signals = Signals::new()?;
     let service = Service::start(&config).await?;
     let host = if service.addr.ip().is_unspecified() {
         "127.0.0.1".to_owned()
@@ -317,7 +332,7 @@ pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
     let url = format!("http://{host}:{}/", service.addr.port());
     println!("grasplab is serving the playground at {url} (API: {url}api/v1/openapi.json)");
     tracing::info!(%url, workers = config.workers(), data_dir = %config.data_dir.display(), "listening");
-    shutdown_signal().await;
+    signals.recv().await;
     tracing::info!("shutting down");
     service.shutdown();
     service.stopped().await
