@@ -560,6 +560,12 @@ impl Simulation {
 
     /// Advances until `t_until_secs` (clamped to the duration) or an event, calling `observer`
     /// for every sample on the grid `k · sample_interval_secs` and once more at a stop.
+    ///
+    /// The integrator takes whole steps: the state ends at the end of the step that reaches
+    /// `t_until_secs` (at most one step later; exactly at the duration at the end), and only
+    /// the duration and events cut a step short. So a run's bits do not depend on the spans it
+    /// is advanced by: frames of 1/60 s, a hundred progress chunks and one call to the end give
+    /// the same samples and the same trajectory hash.
     pub fn advance(
         &mut self,
         t_until_secs: f64,
@@ -590,7 +596,7 @@ impl Simulation {
                 data: &mut self.rhs_data,
                 last: &mut self.rhs_last,
             };
-            if let Err(e) = self.integrator.step(&mut rhs, t_until) {
+            if let Err(e) = self.integrator.step(&mut rhs, self.options.duration_secs) {
                 let reason = match e {
                     IntegrateError::Rhs(DynamicsError::SingularConstraints { .. }) => {
                         StopReason::Singular { finger: None }
@@ -1152,6 +1158,41 @@ mod tests {
         let status = sim.advance(1.0, &mut |v| hash.add_sample(v));
         assert_eq!(status, Status::Finished);
         hash.finish()
+    }
+
+    #[test]
+    fn the_spans_of_advance_do_not_change_the_bits() {
+        let options = RunOptions {
+            duration_secs: 1.0,
+            ..RunOptions::default()
+        };
+        let model = Arc::new(crate::paper::model().expect("paper model"));
+        let start = || {
+            Simulation::new(
+                Arc::clone(&model),
+                shaping(90.0),
+                crate::paper::table_ii_state(),
+                options,
+            )
+            .expect("start")
+        };
+        let mut whole = start();
+        let mut whole_hash = crate::hash::TrajectoryHash::new();
+        whole.advance(1.0, &mut |v| whole_hash.add_sample(v));
+        for spans in [vec![1.0 / 60.0], vec![0.013, 0.21, 0.0007, 0.37]] {
+            let mut framed = start();
+            let mut hash = crate::hash::TrajectoryHash::new();
+            let mut k = 0;
+            while framed.status() == Status::Running {
+                let until = framed.state().t_secs + spans[k % spans.len()];
+                framed.advance(until, &mut |v| hash.add_sample(v));
+                assert!(framed.state().t_secs >= until.min(1.0), "stopped short of {until}");
+                k += 1;
+            }
+            assert!(k > 4, "{k} calls");
+            assert_eq!(hash.finish(), whole_hash.finish(), "spans {spans:?}");
+            assert_eq!(framed.state().x, whole.state().x, "final state, spans {spans:?}");
+        }
     }
 
     #[test]
