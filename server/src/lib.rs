@@ -13,6 +13,8 @@ pub mod metrics;
 pub mod plots;
 pub mod record;
 pub mod reproduce;
+#[cfg(feature = "rerun")]
+pub mod rerun;
 pub mod store;
 pub mod summary;
 pub mod sweep;

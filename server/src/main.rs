@@ -32,6 +32,15 @@ enum Command {
         /// Print the summary as one JSON object instead of text.
         #[arg(long)]
         json: bool,
+        /// Also write a Rerun recording of the run to this `.rrd` file (needs the `rerun`
+        /// feature; see docs/rerun.md).
+        #[arg(long, value_name = "FILE", conflicts_with = "rerun_connect")]
+        rrd: Option<PathBuf>,
+        /// Also stream the run to a Rerun viewer's gRPC address, e.g.
+        /// `rerun+http://127.0.0.1:9876/proxy` (start one with `rerun --serve-grpc`; needs the
+        /// `rerun` feature).
+        #[arg(long, value_name = "URL")]
+        rerun_connect: Option<String>,
     },
     /// Run every preset of the paper and write its figures (SVG and PNG) and summary.md/json.
     Reproduce {
@@ -60,6 +69,60 @@ enum Command {
     Presets,
     /// Run the service: REST API, WebSocket live sessions, batch jobs and the playground.
     Serve(grasplab::config::ServeConfig),
+}
+
+/// Where `run` sends a Rerun recording: `--rrd FILE` or `--rerun-connect URL`.
+enum RerunOut {
+    File(PathBuf),
+    Connect(String),
+}
+
+/// The flag as given, e.g. `--rrd out.rrd`.
+impl std::fmt::Display for RerunOut {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::File(path) => write!(f, "--rrd {}", path.display()),
+            Self::Connect(url) => write!(f, "--rerun-connect {url}"),
+        }
+    }
+}
+
+/// Runs `scenario` and records it to Rerun (the sink is opened first: a bad path or URL fails
+/// before the run); reports what was logged on stderr.
+#[cfg(feature = "rerun")]
+fn record_with_rerun(
+    scenario: &sim_core::scenario::Scenario,
+    to: RerunOut,
+) -> Result<grasplab::record::RunRecord> {
+    use grasplab::rerun::{RerunError, Target, record_to};
+    let flag = to.to_string();
+    let target = match to {
+        RerunOut::File(path) => Target::File(path),
+        RerunOut::Connect(url) => Target::Connect(url),
+    };
+    let (run, written) = record_to(scenario, &target).map_err(|e| match e {
+        RerunError::Scenario(e) => anyhow::Error::new(e),
+        e => anyhow::Error::new(e).context(format!("{flag}: no recording was made")),
+    })?;
+    eprintln!(
+        "rerun: {} samples and {} scenes on the {} timeline to {target}",
+        written.samples,
+        written.scenes,
+        grasplab::rerun::TIMELINE
+    );
+    Ok(run)
+}
+
+/// Without the `rerun` feature: the flag's error, before anything runs.
+#[cfg(not(feature = "rerun"))]
+fn record_with_rerun(
+    _: &sim_core::scenario::Scenario,
+    to: RerunOut,
+) -> Result<grasplab::record::RunRecord> {
+    anyhow::bail!(
+        "{to} needs Rerun support, and this grasplab was built without it: build with \
+         `cargo build --release -p grasplab --features rerun`"
+    )
 }
 
 /// Structured logs on stderr (`RUST_LOG` filters; default `info`).
@@ -98,11 +161,22 @@ fn run(cli: Cli) -> Result<()> {
             scenario,
             out,
             json,
+            rrd,
+            rerun_connect,
         } => {
             let scenario = load_scenario(&scenario)?;
-            let name = scenario.name.clone();
-            let sim = scenario.build()?.start()?;
-            let run = record(&name, sim, &mut |_| ());
+            let rerun = match (rrd, rerun_connect) {
+                (Some(path), _) => Some(RerunOut::File(path)),
+                (None, Some(url)) => Some(RerunOut::Connect(url)),
+                (None, None) => None,
+            };
+            let run = match rerun {
+                None => {
+                    let sim = scenario.build()?.start()?;
+                    record(&scenario.name, sim, &mut |_| ())
+                }
+                Some(to) => record_with_rerun(&scenario, to)?,
+            };
             let summary = Summary::of(&run);
             if let Some(dir) = out {
                 fs::create_dir_all(&dir)

@@ -6,8 +6,8 @@ use sim_core::observe::{Observables, Scene};
 
 use crate::record::RunRecord;
 
-/// Metres of arrow per newton of contact force in pose figures.
-const FORCE_SCALE_M_PER_N: f64 = 0.002;
+/// Metres of arrow per newton of contact force in pose figures (and Rerun scenes).
+pub const FORCE_SCALE_M_PER_N: f64 = 0.002;
 
 fn xy(v: Vec2) -> (f64, f64) {
     (v.x, v.y)

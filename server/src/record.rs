@@ -5,7 +5,7 @@ use std::ops::ControlFlow;
 
 use sim_core::initial::InitialAdjustment;
 use sim_core::observe::{EquilibriumReport, Observables, RunChecks, Scene, SettleBands};
-use sim_core::simulation::{Simulation, Status};
+use sim_core::simulation::{SampleView, Simulation, Status};
 
 /// A finished (or stopped) run.
 #[derive(Clone, Debug)]
@@ -61,7 +61,18 @@ pub struct RecordProgress<'a> {
 /// (a canceled job): then its reason is returned instead of a record.
 pub fn record_until<B>(
     name: &str,
+    sim: Simulation,
+    progress: &mut dyn FnMut(RecordProgress<'_>) -> ControlFlow<B>,
+) -> ControlFlow<B, RunRecord> {
+    record_observed(name, sim, &mut |_, _| (), progress)
+}
+
+/// [`record_until`] that also shows `on_sample` each sample as it is made: the simulation's
+/// view of it (to draw a [`Scene`] from) and its observables (those the record keeps).
+pub fn record_observed<B>(
+    name: &str,
     mut sim: Simulation,
+    on_sample: &mut dyn FnMut(&SampleView<'_>, &Observables),
     progress: &mut dyn FnMut(RecordProgress<'_>) -> ControlFlow<B>,
 ) -> ControlFlow<B, RunRecord> {
     let duration = sim.options().duration_secs;
@@ -75,7 +86,9 @@ pub fn record_until<B>(
             if first_scene.is_none() {
                 first_scene = Some(Scene::from_view(v, CONTOUR_POINTS));
             }
-            samples.push(Observables::from_view(v));
+            let observables = Observables::from_view(v);
+            on_sample(v, &observables);
+            samples.push(observables);
         });
         progress(RecordProgress {
             t_secs: sim.state().t_secs,
