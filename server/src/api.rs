@@ -44,6 +44,7 @@ pub fn routes() -> Router<AppState> {
         .route("/jobs/{id}/samples.json", get(samples_json))
         .route("/jobs/{id}/figures", get(list_figures))
         .route("/jobs/{id}/figures/{file}", get(get_figure))
+        .route("/jobs/{id}/recording.rrd", get(get_recording))
         .route("/jobs/{id}/events", get(job_events))
         .route("/equilibrium", post(equilibrium))
         .fallback(not_found)
@@ -89,8 +90,27 @@ async fn method_not_allowed() -> ApiError {
 )]
 pub struct ApiDoc;
 
+/// The paths that only a build with the `rerun` feature has.
+#[cfg(feature = "rerun")]
+#[derive(OpenApi)]
+#[openapi(paths(get_recording), components(schemas(RrdFile)))]
+struct RerunApiDoc;
+
+/// The OpenAPI document of this build (with the recording route when it has the `rerun`
+/// feature).
+pub fn openapi_doc() -> utoipa::openapi::OpenApi {
+    #[cfg_attr(
+        not(feature = "rerun"),
+        expect(unused_mut, reason = "merged with the feature")
+    )]
+    let mut doc = ApiDoc::openapi();
+    #[cfg(feature = "rerun")]
+    doc.merge(RerunApiDoc::openapi());
+    doc
+}
+
 async fn openapi() -> Response {
-    json_text(ApiDoc::openapi().to_pretty_json().unwrap_or_default())
+    json_text(openapi_doc().to_pretty_json().unwrap_or_default())
 }
 
 fn json_text(text: String) -> Response {
@@ -564,12 +584,7 @@ async fn list_figures(
     State(state): State<AppState>,
     Path(id): Path<String>,
 ) -> Result<Json<FigureList>, ApiError> {
-    let job = state.jobs.require_succeeded(&id).await?;
-    if job.kind != crate::store::JobKind::Run {
-        return Err(ApiError::Conflict(
-            "figures exist for runs, not sweeps".into(),
-        ));
-    }
+    succeeded_run(&state, &id, "figures").await?;
     Ok(Json(FigureList {
         figures: crate::job_figures::NAMES
             .iter()
@@ -599,12 +614,7 @@ async fn get_figure(
         .filter(|n| crate::job_figures::NAMES.contains(n))
         .ok_or_else(|| ApiError::not_found(format!("figure {file}")))?
         .to_owned();
-    let job = state.jobs.require_succeeded(&id).await?;
-    if job.kind != crate::store::JobKind::Run {
-        return Err(ApiError::Conflict(
-            "figures exist for runs, not sweeps".into(),
-        ));
-    }
+    let job = succeeded_run(&state, &id, "figures").await?;
     let store = state.jobs.store();
     let svg = tokio::task::spawn_blocking(move || {
         crate::job_figures::figure(store.as_ref(), &job, &name)
@@ -619,6 +629,78 @@ async fn get_figure(
         svg,
     )
         .into_response())
+}
+
+/// A succeeded run job, for results only runs have (`what`: e.g. `figures`).
+///
+/// # Errors
+/// 404 unknown; 409 not succeeded, or a sweep.
+async fn succeeded_run(
+    state: &AppState,
+    id: &str,
+    what: &str,
+) -> Result<crate::store::StoredJob, ApiError> {
+    let job = state.jobs.require_succeeded(id).await?;
+    if job.kind != crate::store::JobKind::Run {
+        return Err(ApiError::Conflict(format!(
+            "{what} exist for runs, not sweeps"
+        )));
+    }
+    Ok(job)
+}
+
+/// The bytes of an `.rrd` file (Rerun 0.33).
+#[cfg(feature = "rerun")]
+#[derive(utoipa::ToSchema)]
+#[schema(value_type = String, format = Binary)]
+pub struct RrdFile(Vec<u8>);
+
+#[cfg(feature = "rerun")]
+impl IntoResponse for RrdFile {
+    fn into_response(self) -> Response {
+        (
+            [(
+                header::CONTENT_TYPE,
+                HeaderValue::from_static("application/octet-stream"),
+            )],
+            self.0,
+        )
+            .into_response()
+    }
+}
+
+/// A run's Rerun recording (`.rrd`, Rerun 0.33; see docs/rerun.md): the scene on a `sim_time`
+/// timeline, every observable as scalars, a blueprint, the scenario and the equilibrium report.
+/// Made on first request by re-running the job's scenario (runs are deterministic), at most
+/// 20 000 samples and 2 000 scenes (longer runs are thinned), then kept.
+#[cfg_attr(feature = "rerun", utoipa::path(get, path = "/api/v1/jobs/{id}/recording.rrd", tag = "results",
+    params(("id" = String, Path, description = "Job id")),
+    responses((status = 200, description = "The recording", content_type = "application/octet-stream", body = RrdFile),
+              (status = 404, description = "No such job", body = ErrorBody),
+              (status = 409, description = "Not a succeeded run", body = ErrorBody))))]
+async fn get_recording(
+    State(state): State<AppState>,
+    Path(id): Path<String>,
+) -> Result<Response, ApiError> {
+    #[cfg(feature = "rerun")]
+    {
+        let job = succeeded_run(&state, &id, "recordings").await?;
+        let store = state.jobs.store();
+        let bytes =
+            tokio::task::spawn_blocking(move || crate::rerun::job_recording(store.as_ref(), &job))
+                .await
+                .map_err(ApiError::internal)??;
+        Ok(RrdFile(bytes).into_response())
+    }
+    #[cfg(not(feature = "rerun"))]
+    {
+        let _ = (state, id);
+        Err(ApiError::NotImplemented(
+            "Rerun recordings: this server was built without the `rerun` feature \
+             (cargo build --release -p grasplab --features rerun)"
+                .into(),
+        ))
+    }
 }
 
 /// Interval of WebSocket pings on event streams.

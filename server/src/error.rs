@@ -55,6 +55,10 @@ pub enum ApiError {
         /// Seconds the client should wait.
         retry_after_secs: u32,
     },
+    /// 501: a feature this build does not have (e.g. Rerun recordings without the `rerun`
+    /// cargo feature); the message says how to get it.
+    #[error("{0}")]
+    NotImplemented(String),
     /// 500: storage or another internal failure; the detail is logged, not returned.
     #[error("internal error")]
     Internal(String),
@@ -71,6 +75,7 @@ impl ApiError {
             Self::Unauthorized => StatusCode::UNAUTHORIZED,
             Self::TooLarge { .. } => StatusCode::PAYLOAD_TOO_LARGE,
             Self::Busy { .. } => StatusCode::SERVICE_UNAVAILABLE,
+            Self::NotImplemented(_) => StatusCode::NOT_IMPLEMENTED,
             Self::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
         }
     }
@@ -86,6 +91,7 @@ impl ApiError {
             Self::Unauthorized => "unauthorized",
             Self::TooLarge { .. } => "too_large",
             Self::Busy { .. } => "busy",
+            Self::NotImplemented(_) => "not_implemented",
             Self::Internal(_) => "internal",
         }
     }
@@ -132,7 +138,7 @@ pub struct ErrorBody {
 #[derive(Clone, Debug, Serialize, serde::Deserialize, utoipa::ToSchema)]
 pub struct ErrorDetail {
     /// Stable code: `malformed`, `invalid_scenario`, `invalid_field`, `not_found`, `conflict`,
-    /// `unauthorized`, `too_large`, `busy`, `internal`.
+    /// `unauthorized`, `too_large`, `busy`, `not_implemented`, `internal`.
     pub code: String,
     /// Human-readable reason.
     pub message: String,

@@ -115,6 +115,10 @@ fn record_with_rerun(
 
 /// Without the `rerun` feature: the flag's error, before anything runs.
 #[cfg(not(feature = "rerun"))]
+#[expect(
+    clippy::needless_pass_by_value,
+    reason = "the signature of the feature's version, which consumes it"
+)]
 fn record_with_rerun(
     _: &sim_core::scenario::Scenario,
     to: RerunOut,

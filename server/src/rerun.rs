@@ -317,6 +317,50 @@ pub struct Written {
     pub scenes: usize,
 }
 
+/// How densely a run is logged.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Decimation {
+    /// Every `sample_stride`-th sample is logged as scalars (and always the last).
+    pub sample_stride: usize,
+    /// Scenes at the first sample at or after each multiple of this (s), and at the end.
+    pub scene_interval_secs: f64,
+}
+
+impl Decimation {
+    /// Every sample, a scene every [`SCENE_INTERVAL_SECS`] (what `grasplab run --rrd` logs).
+    pub const FULL: Self = Self {
+        sample_stride: 1,
+        scene_interval_secs: SCENE_INTERVAL_SECS,
+    };
+
+    /// [`Self::FULL`], thinned so that `scenario`'s run logs about `max_samples` samples and
+    /// `max_scenes` scenes at most (the service's recordings stay a few tens of MB for any
+    /// run it accepts).
+    pub fn at_most(scenario: &Scenario, max_samples: usize, max_scenes: usize) -> Self {
+        let duration = scenario.duration_secs.max(0.0);
+        let expected = duration / scenario.sample_interval_secs.max(f64::MIN_POSITIVE) + 1.0;
+        let stride = libm::ceil(expected / max_samples.max(1) as f64);
+        Self {
+            // A finite stride of at least 1; a huge one (a silly interval) logs the ends only.
+            sample_stride: if stride.is_finite() && stride >= 1.0 {
+                usize_of(stride)
+            } else {
+                1
+            },
+            scene_interval_secs: SCENE_INTERVAL_SECS.max(duration / max_scenes.max(1) as f64),
+        }
+    }
+}
+
+#[expect(
+    clippy::cast_possible_truncation,
+    clippy::cast_sign_loss,
+    reason = "a positive whole number, clamped to usize"
+)]
+fn usize_of(v: f64) -> usize {
+    v.min(usize::MAX as f64) as usize
+}
+
 /// Opens a recording stream to `target`; `recording_id` names the recording (a random one
 /// when `None`).
 ///
@@ -370,7 +414,7 @@ pub fn deliver(rec: RecordingStream, target: &Target) -> Result<(), RerunError> 
 /// See [`open`], [`log_run`] and [`deliver`].
 pub fn record_to(scenario: &Scenario, target: &Target) -> Result<(RunRecord, Written), RerunError> {
     let rec = open(target, None)?;
-    let out = log_run(&rec, scenario)?;
+    let out = log_run(&rec, scenario, Decimation::FULL)?;
     deliver(rec, target)?;
     Ok(out)
 }
@@ -382,13 +426,45 @@ pub fn record_to(scenario: &Scenario, target: &Target) -> Result<(RunRecord, Wri
 pub fn recording_bytes(
     scenario: &Scenario,
     recording_id: &str,
+    decimation: Decimation,
 ) -> Result<(Vec<u8>, Written), RerunError> {
     let (rec, storage) = builder(Some(recording_id))
         .memory()
         .map_err(RerunError::log)?;
-    let (_, written) = log_run(&rec, scenario)?;
+    let (_, written) = log_run(&rec, scenario, decimation)?;
     let bytes = storage.drain_as_bytes().map_err(RerunError::log)?;
     Ok((bytes, written))
+}
+
+/// Most samples a recording of the service holds (longer runs are thinned: [`Decimation`]).
+pub const SERVICE_MAX_SAMPLES: usize = 20_000;
+
+/// Most scenes a recording of the service holds.
+pub const SERVICE_MAX_SCENES: usize = 2_000;
+
+/// The artifact name of a job's recording in the store.
+const JOB_RECORDING: &str = "recording.rrd";
+
+/// The Rerun recording of a succeeded run job (`GET /api/v1/jobs/{id}/recording.rrd`): made on
+/// first request by re-running the job's scenario (the bits of the stored run), named by the
+/// job id, thinned to [`SERVICE_MAX_SAMPLES`] samples and [`SERVICE_MAX_SCENES`] scenes, then
+/// kept in the store like the job's figures.
+///
+/// # Errors
+/// 500 for storage failures or a re-run the SDK refused.
+pub fn job_recording(
+    store: &dyn crate::store::JobStore,
+    job: &crate::store::StoredJob,
+) -> Result<Vec<u8>, crate::error::ApiError> {
+    use crate::error::ApiError;
+    crate::job_figures::cached(store, job, JOB_RECORDING, |scenario| {
+        let decimation = Decimation::at_most(scenario, SERVICE_MAX_SAMPLES, SERVICE_MAX_SCENES);
+        match recording_bytes(scenario, &job.id, decimation) {
+            Ok((bytes, _)) => Ok(bytes),
+            Err(RerunError::Scenario(e)) => Err(ApiError::Invalid(e)),
+            Err(e) => Err(ApiError::internal(e)),
+        }
+    })
 }
 
 /// Runs `scenario` to its end and logs it to `rec`: the blueprint and the scenario first, the
@@ -399,6 +475,7 @@ pub fn recording_bytes(
 pub fn log_run(
     rec: &RecordingStream,
     scenario: &Scenario,
+    decimation: Decimation,
 ) -> Result<(RunRecord, Written), RerunError> {
     let built = scenario.build()?;
     let f_d_n = built.law.desired_force_n();
@@ -409,7 +486,7 @@ pub fn log_run(
         .send(rec, BlueprintActivation::default())
         .map_err(RerunError::log)?;
     log_static(rec, scenario)?;
-    let mut logger = Logger::new(rec, n_joints, f_d_n);
+    let mut logger = Logger::new(rec, n_joints, f_d_n, decimation);
     let flow = record_observed::<Infallible>(
         &scenario.name,
         sim,
@@ -680,6 +757,9 @@ struct Series {
 struct Logger<'a> {
     rec: &'a RecordingStream,
     n_joints: [usize; 2],
+    decimation: Decimation,
+    /// Samples seen so far (logged or not).
+    seen: usize,
     series: Vec<Series>,
     columns: Vec<f64>,
     scenes: Vec<Scene>,
@@ -691,7 +771,12 @@ struct Logger<'a> {
 }
 
 impl<'a> Logger<'a> {
-    fn new(rec: &'a RecordingStream, n_joints: [usize; 2], f_d_n: f64) -> Self {
+    fn new(
+        rec: &'a RecordingStream,
+        n_joints: [usize; 2],
+        f_d_n: f64,
+        decimation: Decimation,
+    ) -> Self {
         let mut series: Vec<Series> = column_names(n_joints)
             .iter()
             .enumerate()
@@ -715,6 +800,11 @@ impl<'a> Logger<'a> {
         Self {
             rec,
             n_joints,
+            decimation: Decimation {
+                sample_stride: decimation.sample_stride.max(1),
+                ..decimation
+            },
+            seen: 0,
             series,
             columns: Vec::new(),
             scenes: Vec::new(),
@@ -733,6 +823,25 @@ impl<'a> Logger<'a> {
         if self.error.is_some() {
             return;
         }
+        if self.seen % self.decimation.sample_stride == 0 {
+            self.push_scalars(o);
+        }
+        self.seen += 1;
+        if o.t_secs >= self.next_scene_secs - TIME_EPS_SECS {
+            self.push_scene(Scene::from_view(view, CONTOUR_POINTS));
+            let interval = self.decimation.scene_interval_secs;
+            let k = libm::floor(o.t_secs / interval + TIME_EPS_SECS) + 1.0;
+            self.next_scene_secs = k * interval;
+        }
+        if self.unsent >= FLUSH_EVERY_SAMPLES
+            && let Err(e) = self.send()
+        {
+            self.error = Some(e);
+        }
+    }
+
+    /// Buffers one sample's scalars (non-finite values left out).
+    fn push_scalars(&mut self, o: &Observables) {
         let t = nanos(o.t_secs);
         self.columns.clear();
         o.columns(self.n_joints, &mut self.columns);
@@ -747,17 +856,7 @@ impl<'a> Logger<'a> {
             }
         }
         self.written.samples += 1;
-        if o.t_secs >= self.next_scene_secs - TIME_EPS_SECS {
-            self.push_scene(Scene::from_view(view, CONTOUR_POINTS));
-            let k = libm::floor(o.t_secs / SCENE_INTERVAL_SECS + TIME_EPS_SECS) + 1.0;
-            self.next_scene_secs = k * SCENE_INTERVAL_SECS;
-        }
         self.unsent += 1;
-        if self.unsent >= FLUSH_EVERY_SAMPLES
-            && let Err(e) = self.send()
-        {
-            self.error = Some(e);
-        }
     }
 
     fn push_scene(&mut self, scene: Scene) {
@@ -766,10 +865,16 @@ impl<'a> Logger<'a> {
         self.written.scenes += 1;
     }
 
-    /// The last scene (a stop between grid times), the unsent data, the first error.
+    /// The last sample and scene (when they fell between the logged ones), the unsent data;
+    /// or the first error.
     fn finish(mut self, run: &RunRecord) -> Result<Written, RerunError> {
         if let Some(e) = self.error.take() {
             return Err(e);
+        }
+        if let Some(last) = run.last()
+            && self.seen.saturating_sub(1) % self.decimation.sample_stride != 0
+        {
+            self.push_scalars(last);
         }
         if let Some((_, last)) = &run.scenes
             && self
@@ -1042,7 +1147,7 @@ mod tests {
     fn a_recording_reads_back_with_every_sample_scene_and_document() {
         // 0.25 s sampled every 5 ms: 51 samples, a scene every other sample (26).
         let (bytes, written) =
-            recording_bytes(&short(0.25, 0.005), "unit-test").expect("recording");
+            recording_bytes(&short(0.25, 0.005), "unit-test", Decimation::FULL).expect("recording");
         assert_eq!(
             written,
             Written {
@@ -1109,7 +1214,8 @@ mod tests {
     fn an_end_between_grid_times_gets_its_own_last_scene() {
         // 0.123 s with 2 ms samples: scenes at 0, 10, …, 120 ms (13) and at the end.
         let run_end = 0.123;
-        let (bytes, written) = recording_bytes(&short(run_end, 0.002), "stop").expect("recording");
+        let (bytes, written) =
+            recording_bytes(&short(run_end, 0.002), "stop", Decimation::FULL).expect("recording");
         let contents = read_contents(bytes.as_slice()).expect("readable");
         let scene_times = &contents.entities[&format!("/{WORLD}/contacts")].times;
         assert_eq!(scene_times.len(), written.scenes);
@@ -1122,12 +1228,53 @@ mod tests {
     }
 
     #[test]
+    fn a_thinned_recording_keeps_every_kth_sample_the_last_and_sparser_scenes() {
+        // 0.5 s every 2 ms: 251 samples; at most 60 → every 5th (0, 10, …, 500 ms: 51), and
+        // at most 20 scenes → one every 25 ms (21).
+        let scenario = short(0.5, 0.002);
+        let decimation = Decimation::at_most(&scenario, 60, 20);
+        assert_eq!(decimation.sample_stride, 5);
+        assert!((decimation.scene_interval_secs - 0.025).abs() < 1e-15);
+        let (bytes, written) = recording_bytes(&scenario, "thin", decimation).expect("recording");
+        assert_eq!(
+            written,
+            Written {
+                samples: 51,
+                scenes: 21
+            }
+        );
+        let contents = read_contents(bytes.as_slice()).expect("readable");
+        let samples = &contents.entities["/plots/angles/alpha_deg"].times;
+        assert_eq!(*samples, (0..51).map(|k| k * 10_000_000).collect());
+        let scenes = &contents.entities[&format!("/{WORLD}/forces")].times;
+        // The first 2 ms sample at or after each 25 ms: 0, 26, 50, 76, … ms.
+        let at_or_after = |k: i64| (25 * k + 1) / 2 * 2 * 1_000_000;
+        assert_eq!(*scenes, (0..21).map(at_or_after).collect());
+        // 0.5 s every 3 ms: 167 grid samples and the end (168); every 3rd (0, 3, …, 165: 56)
+        // misses the end, which is logged too.
+        let scenario = short(0.5, 0.003);
+        let decimation = Decimation::at_most(&scenario, 60, 20);
+        assert_eq!(decimation.sample_stride, 3);
+        let (bytes, written) = recording_bytes(&scenario, "end", decimation).expect("recording");
+        assert_eq!(written.samples, 57);
+        let contents = read_contents(bytes.as_slice()).expect("readable");
+        let samples = &contents.entities["/plots/angles/alpha_deg"].times;
+        assert_eq!(samples.last().copied(), Some(500_000_000));
+        assert_eq!(samples.len(), 57);
+        // Runs within the bounds are logged in full.
+        assert_eq!(
+            Decimation::at_most(&short(5.0, 0.001), 20_000, 2_000),
+            Decimation::FULL
+        );
+    }
+
+    #[test]
     fn undefined_quantities_are_left_out_not_logged_as_nan() {
         // The tactile law [24] has no γs: φ, γs and ΔN are NaN at every sample.
         let mut s = presets::get("fig4_tactile").expect("preset");
         s.duration_secs = 0.05;
         s.sample_interval_secs = 0.01;
-        let (bytes, written) = recording_bytes(&s, "tactile").expect("recording");
+        let (bytes, written) = recording_bytes(&s, "tactile", Decimation::FULL).expect("recording");
         let contents = read_contents(bytes.as_slice()).expect("readable");
         assert_eq!(written.samples, 6);
         assert!(!contents.entities.contains_key("/plots/angles/phi_deg"));
