@@ -486,6 +486,9 @@ pub fn log_run(
         .send(rec, BlueprintActivation::default())
         .map_err(RerunError::log)?;
     log_static(rec, scenario)?;
+    // Out of the batcher before the run's chunks: a viewer reading the stream in order has the
+    // layout, the styles and the mirror before the first scene.
+    rec.flush_async().map_err(RerunError::log)?;
     let mut logger = Logger::new(rec, n_joints, f_d_n, decimation);
     let flow = record_observed::<Infallible>(
         &scenario.name,
@@ -556,7 +559,7 @@ mod colour {
 
     pub const OBJECT: Color = rgba(90, 90, 90, 255);
     pub const FINGERS: [Color; 2] = [rgba(31, 119, 180, 255), rgba(255, 127, 14, 255)];
-    pub const TIPS: [Color; 2] = [rgba(31, 119, 180, 90), rgba(255, 127, 14, 90)];
+    pub const TIPS: [Color; 2] = [rgba(31, 119, 180, 150), rgba(255, 127, 14, 150)];
     pub const CONTACTS: Color = rgba(214, 39, 40, 255);
     pub const FORCES: Color = rgba(44, 160, 44, 255);
     pub const TIP_LINE: Color = rgba(148, 103, 189, 255);
