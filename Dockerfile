@@ -1,14 +1,17 @@
 # grasplab: the service image. Not built in CI (no Docker engine there); its steps mirror the
-# README's run command: build the `grasplab` binary in release, then `grasplab serve`.
+# README's run command (scripts/serve.sh): build the playground's files (scripts/build-web.sh:
+# the WASM package and the vendored npm packages), build the `grasplab` binary in release, then
+# `grasplab serve`.
 
 # --- build ---------------------------------------------------------------------------------
 FROM rust:1.95-slim-bookworm AS build
 WORKDIR /src
-# gcc for the bundled SQLite (rusqlite's `bundled` feature).
-RUN apt-get update && apt-get install -y --no-install-recommends gcc libc6-dev \
+# gcc for the bundled SQLite (rusqlite's `bundled` feature); node and npm for web/vendor.
+RUN apt-get update && apt-get install -y --no-install-recommends gcc libc6-dev nodejs npm \
     && rm -rf /var/lib/apt/lists/*
 COPY . .
-RUN cargo build --release --locked -p grasplab \
+RUN scripts/build-web.sh \
+    && cargo build --release --locked -p grasplab \
     && cp target/release/grasplab /usr/local/bin/grasplab
 
 # --- run -----------------------------------------------------------------------------------

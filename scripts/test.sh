@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The test command of the README: installs what a fresh machine lacks, then runs every check
-# that CI runs (formatting, lints, docs, the dependency rule, the wasm builds, the tests).
+# that CI runs (formatting, lints, docs, the dependency rule, the wasm builds, the playground
+# files, the tests, the browser tests).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -26,8 +27,25 @@ step "sim-core builds for wasm32-unknown-unknown"
 cargo build -p sim-core --target wasm32-unknown-unknown --release --locked
 cargo clippy -p sim-core -p grasplab-wasm --target wasm32-unknown-unknown --locked -- -D warnings
 
-step "wasm package (web/pkg) for the parity test"
-scripts/build-wasm.sh
+step "system packages for the browser tests (chromium, node)"
+if ! command -v chromium >/dev/null || ! command -v npm >/dev/null; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
+      chromium chromium-driver nodejs npm >/dev/null
+  else
+    echo "the browser tests need chromium and npm: apt-get install chromium chromium-driver nodejs npm" >&2
+    exit 1
+  fi
+fi
 
-step "tests (with the wasm/native parity: wasm/tests/parity.rs runs tests/wasm/parity.mjs)"
-GRASPLAB_REQUIRE_WASM=1 cargo test --workspace --locked --release
+step "playground files: web/pkg (wasm) and web/vendor (npm ci)"
+scripts/build-web.sh
+
+step "web modules parse (node --check)"
+shopt -s nullglob
+for f in web/*.js tests/browser/*.mjs tests/wasm/*.mjs; do node --check "$f"; done
+shopt -u nullglob
+
+step "tests (with the wasm/native parity and the browser tests in chromium)"
+GRASPLAB_REQUIRE_WASM=1 GRASPLAB_REQUIRE_BROWSER=1 cargo test --workspace --locked --release

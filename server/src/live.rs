@@ -875,6 +875,7 @@ impl Run {
             report,
             checks: self.tracker.checks.unwrap_or(RunChecks::from_samples(&[])),
             scenes: None,
+            trajectory_hash: None,
         };
         let mut summary = Summary::of(&record);
         summary.samples = self.tracker.frames;

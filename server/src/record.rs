@@ -3,6 +3,7 @@
 use std::convert::Infallible;
 use std::ops::ControlFlow;
 
+use sim_core::hash::TrajectoryHash;
 use sim_core::initial::InitialAdjustment;
 use sim_core::observe::{EquilibriumReport, Observables, RunChecks, Scene, SettleBands};
 use sim_core::simulation::{Simulation, Status};
@@ -26,6 +27,9 @@ pub struct RunRecord {
     pub checks: RunChecks,
     /// What a viewer draws at the first and the last sample.
     pub scenes: Option<(Scene, Scene)>,
+    /// The trajectory hash of every sample (sim-core's [`TrajectoryHash`]), when the record saw
+    /// them all.
+    pub trajectory_hash: Option<u64>,
 }
 
 /// Points on the object's contour in a [`Scene`].
@@ -69,6 +73,7 @@ pub fn record_until<B>(
     let mut first_scene = None;
     let mut status = sim.status();
     let mut reported = 0;
+    let mut hash = TrajectoryHash::new();
     for k in 1..=PROGRESS_STEPS {
         let until = duration * f64::from(k) / f64::from(PROGRESS_STEPS);
         status = sim.advance(until, &mut |v| {
@@ -76,6 +81,7 @@ pub fn record_until<B>(
                 first_scene = Some(Scene::from_view(v, CONTOUR_POINTS));
             }
             samples.push(Observables::from_view(v));
+            hash.add_sample(v);
         });
         progress(RecordProgress {
             t_secs: sim.state().t_secs,
@@ -104,6 +110,7 @@ pub fn record_until<B>(
         samples,
         report,
         scenes: first_scene.map(|first| (first, last_scene)),
+        trajectory_hash: Some(hash.finish()),
     })
 }
 
@@ -156,8 +163,19 @@ pub(crate) mod tests {
             sample_interval_secs: 1e-2,
             ..RunOptions::default()
         };
-        let sim =
-            Simulation::new(model, Box::new(law), paper::table_ii_state(), options).expect("start");
+        let start = || {
+            Simulation::new(
+                Arc::clone(&model),
+                Box::new(law),
+                paper::table_ii_state(),
+                options,
+            )
+            .expect("start")
+        };
+        let mut one_go = start();
+        let mut hash = TrajectoryHash::new();
+        one_go.advance(0.5, &mut |v| hash.add_sample(v));
+        let sim = start();
         let mut progress = Vec::new();
         let run = record("paper", sim, &mut |t| progress.push(t));
         assert_eq!(run.status, Status::Finished);
@@ -169,5 +187,10 @@ pub(crate) mod tests {
         assert_eq!((start.t_secs, end.t_secs), (0.0, 0.5));
         assert_eq!(start.finger_joints_m[0].len(), 4);
         assert!(run.report.is_some());
+        assert_eq!(
+            run.trajectory_hash,
+            Some(hash.finish()),
+            "a hundred chunks give the bits of the run in one go"
+        );
     }
 }

@@ -31,6 +31,9 @@ pub struct Summary {
     pub checks: Checks,
     /// Number of samples.
     pub samples: usize,
+    /// sim-core's trajectory hash of every sample (16 hex digits; the same for the same
+    /// scenario on every target and however the run was advanced), when all were seen.
+    pub trajectory_hash: Option<String>,
 }
 
 /// Why and where a run stopped early.
@@ -244,6 +247,7 @@ impl Summary {
                 max_constraint_residual_m: record.checks.max_constraint_residual_m,
             },
             samples: record.samples.len(),
+            trajectory_hash: record.trajectory_hash.map(|h| format!("{h:016x}")),
         }
     }
 

@@ -503,17 +503,27 @@ mod tests {
             gamma_s_deg: Some(45.0),
             ..ParameterChange::default()
         };
+        // Whole integrator steps: the change lands at the end of the step past 1 s.
+        let t0 = live.state().t_secs;
+        assert!((1.0..1.01).contains(&t0), "t = {t0}");
         let p = live.apply(&change).expect("apply");
         assert_eq!(p.gamma_s_deg, Some(90.0));
         assert_eq!(p.gamma_s_target_deg, Some(45.0));
         assert_eq!(
             p.gamma_s_settles_at_secs,
-            Some(1.0 + DEFAULT_GAMMA_RAMP_SECS)
+            Some(t0 + DEFAULT_GAMMA_RAMP_SECS)
         );
-        // Halfway through the smooth ramp γs is halfway.
-        live.advance(1.25, &mut |_| ());
+        // On the way γs follows the smooth (cosine) ramp from 90° to 45°.
+        live.advance(t0 + 0.5 * DEFAULT_GAMMA_RAMP_SECS, &mut |_| ());
         let mid = live.observables();
-        assert!((mid.gamma_s_rad - deg_to_rad(67.5)).abs() < 1e-12);
+        let s = (mid.t_secs - t0) / DEFAULT_GAMMA_RAMP_SECS;
+        assert!((0.5..0.6).contains(&s), "s = {s}");
+        let expected = deg_to_rad(90.0 - 45.0 * 0.5 * (1.0 - libm::cos(PI * s)));
+        assert!(
+            (mid.gamma_s_rad - expected).abs() < 1e-12,
+            "γs = {} vs {expected}",
+            mid.gamma_s_rad
+        );
         let status = live.advance(12.0, &mut |_| ());
         assert_eq!(status, Status::Finished);
         let end = live.observables();

@@ -1186,12 +1186,19 @@ mod tests {
             while framed.status() == Status::Running {
                 let until = framed.state().t_secs + spans[k % spans.len()];
                 framed.advance(until, &mut |v| hash.add_sample(v));
-                assert!(framed.state().t_secs >= until.min(1.0), "stopped short of {until}");
+                assert!(
+                    framed.state().t_secs >= until.min(1.0),
+                    "stopped short of {until}"
+                );
                 k += 1;
             }
             assert!(k > 4, "{k} calls");
             assert_eq!(hash.finish(), whole_hash.finish(), "spans {spans:?}");
-            assert_eq!(framed.state().x, whole.state().x, "final state, spans {spans:?}");
+            assert_eq!(
+                framed.state().x,
+                whole.state().x,
+                "final state, spans {spans:?}"
+            );
         }
     }
 

@@ -50,7 +50,7 @@ for (const name of names) {
     };
     sim.free();
   }
-  // As a page advances it: frames of 1/60 s (the bits depend on where the frames end).
+  // As a page advances it: frames of 1/60 s (must give the same bits as the run in one go).
   const framed = Sim.fromPreset(name);
   while (framed.status() === "running") framed.advance(1 / 60);
   result.hash_frames = framed.trajectoryHash();

@@ -1,4 +1,4 @@
-//! grasplab-wasm: wasm-bindgen bindings over sim-core for the browser playground. No logic of its own: a [`Sim`] holds a sim-core [`Simulation`] built from a scenario, and its readers copy sim-core's numbers into flat `Float64Array`s, one crossing per frame.
+//! grasplab-wasm: wasm-bindgen bindings over sim-core for the browser playground. No logic of its own: a [`Sim`] holds a sim-core [`LiveSimulation`] built from a scenario, and its readers copy sim-core's numbers into flat `Float64Array`s, one crossing per frame.
 //!
 //! The JS API (`wasm-bindgen --target web`; every method is documented on its Rust item):
 //!
@@ -11,6 +11,8 @@
 //! sim.observables();    // Float64Array in the order of sim.columnNames()
 //! sim.samplesSince(0);  // every kept sample, row after row
 //! sim.scene(64);        // what to draw (layout on `Sim::scene`)
+//! sim.set('{"gamma_s_deg": 45, "gamma_s_ramp_secs": 0.5}'); // live change (Remark 1)
+//! sim.sceneAt(k, 64);   // what was drawn at kept sample k (timeline scrub)
 //! sim.trajectoryHash(); // 16 hex digits, equal to the native hash of the same run
 //! ```
 //!
@@ -20,11 +22,15 @@
 //! The Rust methods return plain values (`Vec<f64>` becomes a `Float64Array`, [`Error`] a JS
 //! `Error`), so the native tests call the very same API.
 
-use sim_core::equilibrium::EquilibriumOptions;
+use sim_core::control::ControlLaw;
+use sim_core::equilibrium::{EquilibriumOptions, EquilibriumPrediction, predict_for_law};
 use sim_core::hash::TrajectoryHash;
+use sim_core::live::{LiveSimulation, ParameterChange};
+use sim_core::model::Model;
 use sim_core::observe::{Observables, Scene, column_names};
+use sim_core::pipeline::{Data, State, forward};
 use sim_core::scenario::{BuiltScenario, Scenario, presets};
-use sim_core::simulation::{Simulation, Status};
+use sim_core::simulation::{SampleView, Status};
 use wasm_bindgen::prelude::*;
 
 /// Samples kept by default for [`Sim::samples_since`] (about 25 MB for the paper's hand).
@@ -89,7 +95,7 @@ pub struct Sim {
     name: String,
     /// The validated scenario, kept to start again on [`Sim::reset`].
     built: BuiltScenario,
-    run: Simulation,
+    run: LiveSimulation,
     /// Joints per finger.
     n_joints: [usize; 2],
     /// Values per sample row (`column_names(n_joints).len()`).
@@ -97,6 +103,10 @@ pub struct Sim {
     /// Kept sample rows, flat; the first is sample number `first_kept`.
     rows: Vec<f64>,
     first_kept: usize,
+    /// The state of each kept row (for [`Sim::scene_at`]).
+    states: Vec<State>,
+    /// The laws in charge, each with the number of the first sample it produced.
+    laws: Vec<(usize, ControlLaw)>,
     /// Samples produced so far.
     n_samples: usize,
     history_limit: usize,
@@ -134,7 +144,8 @@ impl Sim {
 
     fn from_scenario(scenario: &Scenario) -> Result<Sim, Error> {
         let built = scenario.build().map_err(error)?;
-        let run = built.clone().start().map_err(error)?;
+        let run = LiveSimulation::start(built.clone()).map_err(error)?;
+        let laws = vec![(0, *run.law())];
         let fingers = built.model.fingers();
         let n_joints = [fingers[0].n_joints(), fingers[1].n_joints()];
         Ok(Self {
@@ -144,6 +155,8 @@ impl Sim {
             n_joints,
             n_columns: column_names(n_joints).len(),
             rows: Vec::new(),
+            states: Vec::new(),
+            laws,
             first_kept: 0,
             n_samples: 0,
             history_limit: DEFAULT_HISTORY_LIMIT,
@@ -156,8 +169,10 @@ impl Sim {
     /// # Errors
     /// Not in practice: the scenario started once already.
     pub fn reset(&mut self) -> Result<(), Error> {
-        self.run = self.built.clone().start().map_err(error)?;
+        self.run = LiveSimulation::start(self.built.clone()).map_err(error)?;
+        self.laws = vec![(0, *self.run.law())];
         self.rows.clear();
+        self.states.clear();
         self.first_kept = 0;
         self.n_samples = 0;
         self.hash = TrajectoryHash::new();
@@ -166,18 +181,34 @@ impl Sim {
 
     /// Advances the run by `span_secs` of simulated time (or to its end, or to the event that
     /// stops it), keeping the new samples; returns how many there were. A span that is not
-    /// finite and positive advances nothing.
+    /// finite and positive advances nothing. The run takes whole integrator steps, so it may
+    /// end up to one step past the span, and the spans never change the trajectory's bits.
     pub fn advance(&mut self, span_secs: f64) -> usize {
         if !(span_secs.is_finite() && span_secs > 0.0) {
             return 0;
         }
-        let until = self.run.state().t_secs + span_secs;
+        self.advance_to(self.run.state().t_secs + span_secs)
+    }
+
+    /// Advances the run to the simulated time `t_secs` (see [`Sim::advance`]); a time not
+    /// later than now advances nothing. Returns the number of new samples.
+    #[wasm_bindgen(js_name = advanceTo)]
+    pub fn advance_to(&mut self, t_secs: f64) -> usize {
+        if t_secs.is_nan() || t_secs <= self.run.state().t_secs {
+            return 0;
+        }
         let before = self.n_samples;
-        let (rows, hash, count) = (&mut self.rows, &mut self.hash, &mut self.n_samples);
+        let (rows, states, hash, count) = (
+            &mut self.rows,
+            &mut self.states,
+            &mut self.hash,
+            &mut self.n_samples,
+        );
         let n_joints = self.n_joints;
-        self.run.advance(until, &mut |view| {
+        self.run.advance(t_secs, &mut |view| {
             hash.add_sample(view);
             Observables::from_view(view).columns(n_joints, rows);
+            states.push(*view.state);
             *count += 1;
         });
         self.trim_history();
@@ -187,7 +218,32 @@ impl Sim {
     /// Runs to the end (the duration or the stopping event); returns the number of new samples.
     #[wasm_bindgen(js_name = runToEnd)]
     pub fn run_to_end(&mut self) -> usize {
-        self.advance(f64::MAX)
+        self.advance_to(f64::INFINITY)
+    }
+
+    /// Changes the law's parameters now, as the live WebSocket's `set` does: JSON with any of
+    /// `gamma_s_deg` / `gamma_s_rad`, `gamma_s_ramp_secs`, `gamma_s_profile`, `f_d_n`, `kv`,
+    /// `sensor_error_deg` (see `docs/live-protocol.md`). A γs change ramps from the current γs
+    /// (Remark 1). Returns the law's parameters after the change, as JSON (see
+    /// [`Sim::parameters`]).
+    ///
+    /// # Errors
+    /// `field: reason` for a refused change (nothing is changed), or `.: the run has ended`.
+    pub fn set(&mut self, change_json: &str) -> Result<String, Error> {
+        let change = ParameterChange::from_json(change_json).map_err(error)?;
+        let parameters = self.run.apply(&change).map_err(error)?;
+        self.laws.push((self.n_samples, *self.run.law()));
+        serde_json::to_string(&parameters).map_err(error)
+    }
+
+    /// The law's parameters now, as JSON: `{"law", "f_d_n", "kv": [k1, k2]}` and, by law,
+    /// `gamma_s_deg`, `gamma_s_target_deg`, `gamma_s_settles_at_secs` (while γs moves),
+    /// `sensor_error_deg`.
+    ///
+    /// # Errors
+    /// Not in practice (the parameters are plain numbers).
+    pub fn parameters(&self) -> Result<String, Error> {
+        serde_json::to_string(&self.run.parameters()).map_err(error)
     }
 
     /// Drops the oldest rows beyond the history limit (half of the limit at a time, so that
@@ -197,6 +253,7 @@ impl Sim {
         if kept > self.history_limit {
             let drop = kept - self.history_limit / 2;
             self.rows.drain(..drop * self.n_columns);
+            self.states.drain(..drop);
             self.first_kept += drop;
         }
     }
@@ -232,7 +289,7 @@ impl Sim {
 
     /// The run's duration (s).
     pub fn duration(&self) -> f64 {
-        self.run.options().duration_secs
+        self.run.simulation().options().duration_secs
     }
 
     /// The scenario's name.
@@ -262,7 +319,7 @@ impl Sim {
     /// `ẋ` alike (rad/s, m/s), `1 + 2 (n1 + n2 + 3)` values.
     pub fn state(&self) -> Vec<f64> {
         let s = self.run.state();
-        let n = self.run.model().n_dof();
+        let n = self.run.simulation().model().n_dof();
         let mut out = Vec::with_capacity(1 + 2 * n);
         out.push(s.t_secs);
         out.extend_from_slice(&s.x[..n]);
@@ -273,7 +330,7 @@ impl Sim {
     /// The observables at the current state, in the order of [`Sim::column_names`].
     pub fn observables(&self) -> Vec<f64> {
         let mut out = Vec::with_capacity(self.n_columns);
-        Observables::from_view(&self.run.view()).columns(self.n_joints, &mut out);
+        Observables::from_view(&self.run.simulation().view()).columns(self.n_joints, &mut out);
         out
     }
 
@@ -306,27 +363,46 @@ impl Sim {
     /// every point as `x, y`. A finger's points run from its base to its fingertip centre;
     /// the contour (counter-clockwise, closed) has `contour_points` points (at least 3).
     pub fn scene(&self, contour_points: usize) -> Vec<f64> {
-        let scene = Scene::from_view(&self.run.view(), contour_points);
-        let [j1, j2] = &scene.finger_joints_m;
-        let mut out = vec![
-            scene.t_secs,
-            scene.tip_radius_m,
-            (j1.len() - 1) as f64,
-            (j2.len() - 1) as f64,
-            scene.contour_m.len() as f64,
-        ];
-        let points = j1
+        flat_scene(&Scene::from_view(
+            &self.run.simulation().view(),
+            contour_points,
+        ))
+    }
+
+    /// What was drawn at sample `k` (a number between [`Sim::first_kept_sample`] and
+    /// [`Sim::sample_count`]), laid out as [`Sim::scene`]: for scrubbing back along the
+    /// timeline. The derived data are computed again from the kept state with the law that was
+    /// in charge then.
+    ///
+    /// # Errors
+    /// When sample `k` is not kept, or its state cannot be evaluated again.
+    #[wasm_bindgen(js_name = sceneAt)]
+    pub fn scene_at(&self, k: usize, contour_points: usize) -> Result<Vec<f64>, Error> {
+        let state = k
+            .checked_sub(self.first_kept)
+            .and_then(|i| self.states.get(i))
+            .ok_or_else(|| {
+                Error(format!(
+                    "sample: {k} is not kept (kept: {} to {})",
+                    self.first_kept,
+                    self.n_samples.saturating_sub(1)
+                ))
+            })?;
+        let law = self
+            .laws
             .iter()
-            .chain(j2)
-            .chain(&scene.contour_m)
-            .chain([&scene.object_position_m])
-            .chain(&scene.contact_points_m)
-            .chain(&scene.contact_forces_n)
-            .chain(&scene.normals);
-        for p in points {
-            out.extend([p.x, p.y]);
-        }
-        out
+            .rev()
+            .find(|(first, _)| *first <= k)
+            .map_or(&self.laws[0].1, |(_, law)| law);
+        let model = self.run.simulation().model();
+        let data = derived(model, law, state).map_err(|e| Error(format!("sample: {e}")))?;
+        let view = SampleView {
+            model,
+            controller: law,
+            state,
+            data: &data,
+        };
+        Ok(flat_scene(&Scene::from_view(&view, contour_points)))
     }
 
     /// The FNV-1a hash of the samples so far (time, `x`, `ẋ`, `[f1 f2 λ1 λ2]` of each, as
@@ -336,22 +412,90 @@ impl Sim {
         format!("{:016x}", self.hash.finish())
     }
 
-    /// The shaping controller's predicted resting state, as observables (the order of
-    /// [`Sim::column_names`]), found without integrating.
+    /// The shaping controller's predicted resting state from the current state with the law
+    /// in charge now (after a γs change: where the new γs leads), as observables in the order
+    /// of [`Sim::column_names`]; found without integrating.
     ///
     /// # Errors
     /// When the law is not the shaping controller, or the predictor fails (the message says why).
     #[wasm_bindgen(js_name = predictEquilibrium)]
     pub fn predict_equilibrium(&self) -> Result<Vec<f64>, Error> {
-        let prediction = self
-            .built
-            .predict_equilibrium(&EquilibriumOptions::default())
-            .map_err(|e| Error(format!("equilibrium: {e}")))?;
+        let prediction = self.prediction()?;
         let o = prediction
-            .observables(&self.built.model)
+            .observables(self.run.simulation().model())
             .map_err(|e| Error(format!("equilibrium: {e}")))?;
         let mut out = Vec::with_capacity(self.n_columns);
         o.columns(self.n_joints, &mut out);
         Ok(out)
     }
+
+    /// The predicted resting state of [`Sim::predict_equilibrium`] laid out as [`Sim::scene`]
+    /// (contact forces at rest): the ghost a viewer draws.
+    ///
+    /// # Errors
+    /// As [`Sim::predict_equilibrium`].
+    #[wasm_bindgen(js_name = equilibriumScene)]
+    pub fn equilibrium_scene(&self, contour_points: usize) -> Result<Vec<f64>, Error> {
+        let prediction = self.prediction()?;
+        let model = self.run.simulation().model();
+        let data = prediction
+            .data(model)
+            .map_err(|e| Error(format!("equilibrium: {e}")))?;
+        let view = SampleView {
+            model,
+            controller: &prediction.controller,
+            state: &prediction.state,
+            data: &data,
+        };
+        Ok(flat_scene(&Scene::from_view(&view, contour_points)))
+    }
+}
+
+impl Sim {
+    fn prediction(&self) -> Result<EquilibriumPrediction, Error> {
+        predict_for_law(
+            self.run.simulation().model(),
+            self.run.law(),
+            self.run.state(),
+            &EquilibriumOptions::default(),
+        )
+        .map_err(|e| Error(format!("equilibrium: {e}")))
+    }
+}
+
+/// Stages 1–4 at `state` under `law`.
+fn derived(
+    model: &Model,
+    law: &ControlLaw,
+    s: &State,
+) -> Result<Data, sim_core::dynamics::DynamicsError> {
+    let mut data = Data::default();
+    forward(
+        model, law, s.t_secs, &s.x, &s.xdot, &s.anchors, &s.memory, &mut data,
+    )?;
+    Ok(data)
+}
+
+/// A [`Scene`] flat, in the layout of [`Sim::scene`].
+fn flat_scene(scene: &Scene) -> Vec<f64> {
+    let [j1, j2] = &scene.finger_joints_m;
+    let mut out = vec![
+        scene.t_secs,
+        scene.tip_radius_m,
+        (j1.len() - 1) as f64,
+        (j2.len() - 1) as f64,
+        scene.contour_m.len() as f64,
+    ];
+    let points = j1
+        .iter()
+        .chain(j2)
+        .chain(&scene.contour_m)
+        .chain([&scene.object_position_m])
+        .chain(&scene.contact_points_m)
+        .chain(&scene.contact_forces_n)
+        .chain(&scene.normals);
+    for p in points {
+        out.extend([p.x, p.y]);
+    }
+    out
 }

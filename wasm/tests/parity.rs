@@ -53,13 +53,13 @@ fn the_bindings_hash_a_run_as_sim_core_does_and_reset_repeats_it() {
         let mut whole = sim(name);
         whole.run_to_end();
         assert_eq!(whole.trajectory_hash(), core_hash(name), "{name}");
-        // In frames: the same samples (the integrator stops at each frame's end, so the bits
-        // may differ from the run in one go, but the same frames give the same bits).
+        // In frames: the very same bits (the integrator takes whole steps whatever the spans).
         let mut framed = sim(name);
         let frames = run_in_frames(&mut framed);
         assert!(frames > 100, "{name}: {frames} frames");
         assert_eq!(framed.sample_count(), whole.sample_count());
         let framed_hash = framed.trajectory_hash();
+        assert_eq!(framed_hash, whole.trajectory_hash(), "{name}: frames");
         // reset() starts over: the same run again.
         framed.reset().expect("reset");
         assert_eq!(framed.sample_count(), 0);
@@ -86,8 +86,14 @@ fn readers_have_the_documented_layouts() {
     assert_eq!(s.stop_time(), None);
 
     let new = s.advance(0.1);
-    assert_eq!(new, 101, "samples at 0, 1 ms, …, 100 ms");
-    assert!((s.time() - 0.1).abs() < 1e-12);
+    // Whole integrator steps: at most one step (well under 10 ms here) past the span.
+    assert!(s.time() >= 0.1 && s.time() < 0.11, "t = {}", s.time());
+    let on_grid = |t: f64| {
+        (0..1_000_000_u32)
+            .take_while(|&k| f64::from(k) * 0.001 <= t + 1e-12)
+            .count()
+    };
+    assert_eq!(new, on_grid(s.time()), "samples at 0, 1 ms, … up to now");
     let state = s.state();
     assert_eq!(state.len(), 1 + 2 * 9);
     assert_eq!(state[0], s.time());
@@ -99,14 +105,14 @@ fn readers_have_the_documented_layouts() {
     assert_eq!(obs[13..16], state[7..10], "the object pose");
 
     let rows = s.samples_since(0);
-    assert_eq!(rows.len(), 101 * names.len());
-    assert_eq!(
-        rows[rows.len() - names.len()..],
-        obs[..],
-        "the last row is now"
+    assert_eq!(rows.len(), new * names.len());
+    let last_row = &rows[rows.len() - names.len()..];
+    assert!(
+        last_row[0] <= s.time() && s.time() - last_row[0] < 0.001,
+        "the last row is the newest grid time"
     );
-    assert_eq!(s.samples_since(100).len(), names.len());
-    assert!(s.samples_since(101).is_empty());
+    assert_eq!(s.samples_since(new - 1).len(), names.len());
+    assert!(s.samples_since(new).is_empty());
     assert!(s.samples_since(usize::MAX).is_empty());
 
     let scene = s.scene(32);
@@ -120,12 +126,13 @@ fn readers_have_the_documented_layouts() {
     s.set_history_limit(10);
     assert!(s.samples_since(0).len() <= 10 * names.len());
     assert!(s.first_kept_sample() > 0);
-    s.advance(0.05);
-    assert_eq!(s.sample_count(), 151);
+    s.advance_to(0.15);
+    assert_eq!(s.sample_count(), on_grid(s.time()));
     assert!(s.samples_since(0).len() <= 10 * names.len());
     let last = s.samples_since(s.sample_count() - 1);
     assert_eq!(last.len(), names.len(), "the newest sample is kept");
-    assert_eq!(last[0], 0.15);
+    assert!((last[0] - 0.001 * (s.sample_count() - 1) as f64).abs() < 1e-12);
+    assert_eq!(s.advance_to(0.1), 0, "back in time: nothing");
 
     // Advancing by nothing, or by nonsense, does nothing.
     assert_eq!(s.advance(0.0), 0);
@@ -185,6 +192,116 @@ fn the_predicted_equilibrium_is_where_the_run_ends() {
             end[k]
         );
     }
+}
+
+fn column(s: &Sim, name: &str) -> usize {
+    s.column_names()
+        .iter()
+        .position(|n| n == name)
+        .unwrap_or_else(|| panic!("no column {name}"))
+}
+
+#[test]
+fn a_live_gamma_s_change_reshapes_the_grasp_as_eq_27_says() {
+    let mut s = sim("fig7_shaping_90");
+    s.advance_to(1.0);
+    let parameters: serde_json::Value = serde_json::from_str(
+        &s.set(r#"{"gamma_s_deg": 60, "gamma_s_ramp_secs": 0.5}"#)
+            .expect("set"),
+    )
+    .expect("JSON");
+    assert_eq!(parameters["law"], "shaping");
+    let target = parameters["gamma_s_target_deg"].as_f64().expect("target");
+    assert!((target - 60.0).abs() < 1e-12, "{parameters}");
+    let settles = parameters["gamma_s_settles_at_secs"]
+        .as_f64()
+        .expect("ramping");
+    assert!((settles - (s.time() + 0.5)).abs() < 1e-12, "{parameters}");
+    // The ghost now shows the rest pose of the new γs.
+    let ghost = s.predict_equilibrium().expect("prediction");
+    s.run_to_end();
+    assert_eq!(s.status(), "finished");
+    let end = s.observables();
+    let (diff, phi0) = (column(&s, "phi2_minus_phi1_rad"), column(&s, "phi0_rad"));
+    let eq27 = end[phi0] + 60_f64.to_radians();
+    assert!(
+        (end[diff] - eq27).abs() < 1e-4,
+        "φ2 − φ1 = {} vs φ0 + γs = {eq27}",
+        end[diff]
+    );
+    assert!(
+        (ghost[diff] - end[diff]).abs() < 1e-3,
+        "ghost {} vs end {}",
+        ghost[diff],
+        end[diff]
+    );
+    let params: serde_json::Value =
+        serde_json::from_str(&s.parameters().expect("JSON")).expect("JSON");
+    let now = params["gamma_s_deg"].as_f64().expect("γs");
+    assert!((now - 60.0).abs() < 1e-12, "{params}");
+
+    // Refused changes name the field and change nothing.
+    let mut s = sim("fig7_shaping_90");
+    s.advance(0.1);
+    let before = s.parameters().expect("JSON");
+    for (change, field) in [
+        (r#"{"f_d_n": -1}"#, "f_d_n: "),
+        (r#"{"sensor_error_deg": [1, 1]}"#, "sensor_error_deg: "),
+        (r#"{"gamma": 1}"#, "gamma"),
+    ] {
+        let e = s.set(change).expect_err(change).0;
+        assert!(e.starts_with(field), "{change}: {e}");
+    }
+    assert_eq!(s.parameters().expect("JSON"), before);
+    s.run_to_end();
+    assert!(
+        s.set(r#"{"f_d_n": 3}"#)
+            .expect_err("ended")
+            .0
+            .starts_with(".: ")
+    );
+}
+
+#[test]
+fn scenes_of_kept_samples_and_of_the_ghost_have_the_scene_layout() {
+    let mut s = sim("fig7_shaping_90");
+    let at_start = s.scene(16);
+    assert_eq!(
+        s.scene_at(0, 16)
+            .expect_err("nothing kept yet")
+            .0
+            .split(':')
+            .next(),
+        Some("sample")
+    );
+    s.advance_to(0.2);
+    assert_eq!(
+        s.scene_at(0, 16).expect("kept"),
+        at_start,
+        "sample 0 is the start"
+    );
+    s.set(r#"{"f_d_n": 2}"#).expect("set");
+    s.advance_to(0.4);
+    let k = s.sample_count() - 1;
+    let row = s.samples_since(k);
+    let scene = s.scene_at(k, 16).expect("kept");
+    assert_eq!(scene.len(), at_start.len());
+    assert_eq!(scene[0], row[0], "the sample's time");
+    // The contact forces drawn are the sample's (under the law in charge then: f_d = 2 N).
+    let forces = 5 + 2 * (4 + 4 + 16 + 1 + 2);
+    let drawn = scene[forces].hypot(scene[forces + 1]);
+    let f_c1 = row[column(&s, "f_c_1_n")];
+    assert!(
+        (drawn - f_c1).abs() < 1e-9 * f_c1,
+        "drawn {drawn} vs sample {f_c1}"
+    );
+    assert!(s.scene_at(k + 1, 16).is_err());
+    let ghost = s.equilibrium_scene(16).expect("ghost");
+    assert_eq!(ghost.len(), at_start.len());
+    assert!(
+        (ghost[forces].hypot(ghost[forces + 1]) - 2.0).abs() < 1e-6,
+        "f_c = f_d at rest"
+    );
 }
 
 /// One line of `parity.mjs`.
@@ -280,6 +397,10 @@ fn wasm_runs_give_the_native_hashes() {
             wasm.hash_frames,
             framed.trajectory_hash(),
             "{name}: the wasm trajectory in frames of 1/60 s differs from the native one"
+        );
+        assert_eq!(
+            wasm.hash_frames, wasm.hash,
+            "{name}: frames changed the bits"
         );
         println!(
             "{name}: hash {} (in frames {}) on both; {} samples; wasm {:.1} ms, native {:.1} ms: wasm runs at {:.2}× native speed",
