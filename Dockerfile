@@ -10,8 +10,10 @@ WORKDIR /src
 RUN apt-get update && apt-get install -y --no-install-recommends gcc libc6-dev nodejs npm \
     && rm -rf /var/lib/apt/lists/*
 COPY . .
+# With the `rerun` feature: job recordings (GET /api/v1/jobs/{id}/recording.rrd) for the
+# embedded Rerun viewer, web/rerun.html (docs/rerun.md).
 RUN scripts/build-web.sh \
-    && cargo build --release --locked -p grasplab \
+    && cargo build --release --locked -p grasplab --features rerun \
     && cp target/release/grasplab /usr/local/bin/grasplab
 
 # --- run -----------------------------------------------------------------------------------

@@ -3,7 +3,7 @@
 # wasm binding or I/O crate. Fails listing the offending crates.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-forbidden='^(tokio|axum|hyper|tower|mio|wasm-bindgen|js-sys|web-sys|reqwest|async-std|futures|rayon|crossbeam|rusqlite|sqlx|plotters|std-fs)( |$)'
+forbidden='^(rerun|re_[a-z_]+|tokio|axum|hyper|tower|mio|wasm-bindgen|js-sys|web-sys|reqwest|async-std|futures|rayon|crossbeam|rusqlite|sqlx|plotters|std-fs)( |$)'
 deps=$(cargo tree -p sim-core -e normal,build --prefix none --locked | sed 's/ (\*)$//' | sort -u)
 bad=$(printf '%s\n' "$deps" | grep -E "$forbidden" || true)
 if [ -n "$bad" ]; then

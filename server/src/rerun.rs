@@ -263,22 +263,31 @@ impl std::fmt::Display for Target {
 #[derive(Debug, thiserror::Error)]
 pub enum RerunError {
     /// The `.rrd` file cannot be created.
-    #[error("cannot create the recording {}", path.display())]
+    #[error("cannot create the recording {}: {reason}", path.display())]
     File {
         /// The file.
         path: PathBuf,
-        /// What the SDK said.
-        #[source]
-        source: rerun::RecordingStreamError,
+        /// Why (the operating system's reason).
+        reason: String,
     },
     /// Not a Rerun gRPC proxy URL.
-    #[error("{url} is not a Rerun gRPC proxy URL (expected e.g. {EXAMPLE_URL})")]
+    #[error("{url} is not a Rerun gRPC proxy URL (expected e.g. {EXAMPLE_URL}): {reason}")]
     Url {
         /// The URL given.
         url: String,
-        /// What the SDK said.
-        #[source]
-        source: rerun::RecordingStreamError,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// Nothing accepts connections at the URL.
+    #[error(
+        "no Rerun viewer listens at {url} ({reason}); start one with \
+         `rerun --serve-grpc --bind 127.0.0.1` (pip install rerun-sdk==0.33.0)"
+    )]
+    NoViewer {
+        /// The URL given.
+        url: String,
+        /// The connection error.
+        reason: String,
     },
     /// The last messages did not reach the file or the viewer in time.
     #[error(
@@ -365,24 +374,70 @@ fn usize_of(v: f64) -> usize {
 /// when `None`).
 ///
 /// # Errors
-/// The file cannot be created, or the URL is not a gRPC proxy URL. (Whether a viewer listens
-/// at the URL shows only when the recording is delivered: [`deliver`].)
+/// The file cannot be created; the URL is not a gRPC proxy URL, or nothing listens there.
 pub fn open(target: &Target, recording_id: Option<&str>) -> Result<RecordingStream, RerunError> {
     let builder = builder(recording_id);
     match target {
-        Target::File(path) => builder.save(path).map_err(|source| RerunError::File {
+        Target::File(path) => builder.save(path).map_err(|e| RerunError::File {
             path: path.clone(),
-            source,
+            reason: root_cause(&e),
         }),
         Target::Connect(url) => {
+            check_listening(url)?;
             builder
                 .connect_grpc_opts(url.clone())
-                .map_err(|source| RerunError::Url {
+                .map_err(|e| RerunError::Url {
                     url: url.clone(),
-                    source,
+                    reason: root_cause(&e),
                 })
         }
     }
+}
+
+/// The innermost error of a chain (the SDK nests its own, each repeating the next).
+fn root_cause(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut e = e;
+    while let Some(inner) = e.source() {
+        e = inner;
+    }
+    e.to_string()
+}
+
+/// How long to try to reach a viewer before the run.
+const CONNECT_TIMEOUT: Duration = Duration::from_secs(3);
+
+/// Refuses a URL that is not a gRPC proxy URL, or where nothing accepts a TCP connection:
+/// the SDK would retry such a connection for ever, and block once its queue is full.
+fn check_listening(url: &str) -> Result<(), RerunError> {
+    use rerun::external::re_uri::RedapUri;
+    use std::net::{TcpStream, ToSocketAddrs as _};
+    let bad = |reason: String| RerunError::Url {
+        url: url.to_owned(),
+        reason,
+    };
+    let origin = match url.parse::<RedapUri>() {
+        Ok(RedapUri::Proxy(uri)) => uri.origin,
+        Ok(_) => return Err(bad("the path must be /proxy".into())),
+        Err(e) => return Err(bad(root_cause(&e))),
+    };
+    let host = origin.format_host();
+    let host = host.trim_start_matches('[').trim_end_matches(']');
+    let no_viewer = |reason: String| RerunError::NoViewer {
+        url: url.to_owned(),
+        reason,
+    };
+    let addrs: Vec<_> = (host, origin.port)
+        .to_socket_addrs()
+        .map_err(|e| no_viewer(e.to_string()))?
+        .collect();
+    let mut last = format!("{host} has no address");
+    for addr in addrs {
+        match TcpStream::connect_timeout(&addr, CONNECT_TIMEOUT) {
+            Ok(_) => return Ok(()),
+            Err(e) => last = format!("{addr}: {e}"),
+        }
+    }
+    Err(no_viewer(last))
 }
 
 fn builder(recording_id: Option<&str>) -> RecordingStreamBuilder {
@@ -1039,6 +1094,8 @@ pub struct EntityContents {
 pub struct Contents {
     /// The application id of the recording.
     pub application_id: Option<String>,
+    /// Its recording id (a job's id, for the service's recordings).
+    pub recording_id: Option<String>,
     /// Each entity of the recording (not of the blueprint), by path (`/scene/world/contacts`).
     pub entities: BTreeMap<String, EntityContents>,
     /// Whether a blueprint came with it.
@@ -1060,6 +1117,7 @@ pub fn read_contents(reader: impl BufRead) -> Result<Contents, RerunError> {
                     StoreKind::Blueprint => out.has_blueprint = true,
                     StoreKind::Recording => {
                         out.application_id = Some(id.application_id().to_string());
+                        out.recording_id = Some(id.recording_id().to_string());
                     }
                 }
             }
@@ -1160,6 +1218,7 @@ mod tests {
         );
         let contents = read_contents(bytes.as_slice()).expect("readable");
         assert_eq!(contents.application_id.as_deref(), Some(APPLICATION_ID));
+        assert_eq!(contents.recording_id.as_deref(), Some("unit-test"));
         assert!(contents.has_blueprint);
         let times = |path: &str| {
             let e = contents
@@ -1317,13 +1376,44 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("grasplab-rerun-unit-{}", std::process::id()));
         let missing = dir.join("no/such/folder/x.rrd");
         let err = open(&Target::File(missing.clone()), None).expect_err("no folder");
-        assert!(
-            err.to_string().contains(&missing.display().to_string()),
-            "{err}"
-        );
+        let text = err.to_string();
+        assert!(text.contains(&missing.display().to_string()), "{text}");
+        assert!(text.contains("No such file or directory"), "{text}");
         let err = open(&Target::Connect("http://localhost:9876".into()), None)
             .expect_err("not rerun+http");
-        assert!(err.to_string().contains("http://localhost:9876"), "{err}");
-        assert!(err.to_string().contains(EXAMPLE_URL), "{err}");
+        let text = err.to_string();
+        assert!(
+            text.contains("http://localhost:9876") && text.contains(EXAMPLE_URL),
+            "{text}"
+        );
+        let err = open(
+            &Target::Connect("rerun+http://127.0.0.1:9876/catalog".into()),
+            None,
+        )
+        .expect_err("not /proxy");
+        assert!(matches!(err, RerunError::Url { .. }), "{err}");
+        // A port nobody listens on: taken, then closed again.
+        let port = std::net::TcpListener::bind("127.0.0.1:0")
+            .and_then(|l| l.local_addr())
+            .expect("a free port")
+            .port();
+        let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+        let start = std::time::Instant::now();
+        let err = open(&Target::Connect(url.clone()), None).expect_err("nothing listens");
+        assert!(start.elapsed() < CONNECT_TIMEOUT + Duration::from_secs(1));
+        let text = err.to_string();
+        assert!(matches!(err, RerunError::NoViewer { .. }), "{text}");
+        assert!(
+            text.contains(&url) && text.contains("rerun --serve-grpc"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn a_listening_port_passes_the_check() {
+        let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+        let port = listener.local_addr().expect("addr").port();
+        check_listening(&format!("rerun+http://127.0.0.1:{port}/proxy")).expect("listening");
+        check_listening(&format!("rerun+http://localhost:{port}/proxy")).expect("by name");
     }
 }
