@@ -49,3 +49,27 @@ shopt -u nullglob
 
 step "tests (with the wasm/native parity and the browser tests in chromium)"
 GRASPLAB_REQUIRE_WASM=1 GRASPLAB_REQUIRE_BROWSER=1 cargo test --workspace --locked --release
+
+# --- the rerun feature (issue 6; docs/rerun.md) --------------------------------------------
+# Built once, in debug and without debug info (the SDK is a few hundred crates; never in
+# release here). The pinned PyPI wheel's `rerun` verifies the recordings and is the live
+# viewer of tests/rerun.rs; the browser tests run again with this binary, so that
+# tests/browser/rerun.test.mjs opens a job's recording in the embedded viewer.
+step "rerun feature: the pinned rerun CLI (pip install rerun-sdk==0.33.0 into target/rerun-venv)"
+if [ ! -x target/rerun-venv/bin/rerun ]; then
+  if ! python3 -m venv target/rerun-venv; then
+    rm -rf target/rerun-venv
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends python3-venv >/dev/null
+    python3 -m venv target/rerun-venv
+  fi
+  target/rerun-venv/bin/pip install --quiet --disable-pip-version-check rerun-sdk==0.33.0
+fi
+
+step "rerun feature: clippy, the recording tests and the browser tests (debug)"
+export CARGO_PROFILE_DEV_DEBUG=0
+cargo clippy -p grasplab --features rerun --all-targets --locked -- -D warnings
+GRASPLAB_REQUIRE_RERUN_CLI=1 GRASPLAB_REQUIRE_BROWSER=1 \
+  cargo test -p grasplab --features rerun --locked --lib --test rerun --test browser
+unset CARGO_PROFILE_DEV_DEBUG
+# --- end of the rerun feature ---------------------------------------------------------------

@@ -192,8 +192,8 @@ fn rerun_cli() -> Option<PathBuf> {
 
 fn rerun_command(cli: &Path) -> Command {
     let mut c = Command::new(cli);
-    // No usage reports from a test run.
-    c.env("RERUN_ANALYTICS", "0").env("RERUN_TELEMETRY", "0");
+    // Rerun's CLI sends no usage analytics when `CI` is set.
+    c.env("CI", "1");
     c
 }
 
