@@ -1,7 +1,7 @@
 //! End-to-end tests of the `rerun` feature: `grasplab run --rrd` and `--rerun-connect` as a user
 //! calls them, and `GET /api/v1/jobs/{id}/recording.rrd` of a real `grasplab serve`. Each
 //! recording is read back (`grasplab::rerun::read_contents`, the SDK's own decoder) and its
-//! entity paths and `sim_time` times compared with the run's samples CSV; when the pinned PyPI
+//! entity paths and `sim_time` times compared with the run's samples CSV; when the pinned Python
 //! wheel's `rerun` is there (`GRASPLAB_RERUN_CLI`, or `target/rerun-venv/bin/rerun` as
 //! `scripts/test.sh` installs it) it verifies the file and serves as the live viewer; with
 //! `GRASPLAB_REQUIRE_RERUN_CLI=1` its absence fails the test.

@@ -350,12 +350,8 @@ impl Decimation {
         let expected = duration / scenario.sample_interval_secs.max(f64::MIN_POSITIVE) + 1.0;
         let stride = libm::ceil(expected / max_samples.max(1) as f64);
         Self {
-            // A finite stride of at least 1; a huge one (a silly interval) logs the ends only.
-            sample_stride: if stride.is_finite() && stride >= 1.0 {
-                usize_of(stride)
-            } else {
-                1
-            },
+            // At least 1; an overflowing one logs the first and the last sample only.
+            sample_stride: if stride >= 1.0 { usize_of(stride) } else { 1 },
             scene_interval_secs: SCENE_INTERVAL_SECS.max(duration / max_scenes.max(1) as f64),
         }
     }
@@ -441,7 +437,7 @@ fn check_listening(url: &str) -> Result<(), RerunError> {
 }
 
 fn builder(recording_id: Option<&str>) -> RecordingStreamBuilder {
-    let builder = RecordingStreamBuilder::new(APPLICATION_ID).send_properties(false);
+    let builder = RecordingStreamBuilder::new(APPLICATION_ID);
     match recording_id {
         Some(id) => builder.recording_id(id.to_owned()),
         None => builder,
@@ -539,6 +535,8 @@ pub fn log_run(
     let n_joints = [fingers[0].n_joints(), fingers[1].n_joints()];
     blueprint()
         .send(rec, BlueprintActivation::default())
+        .map_err(RerunError::log)?;
+    rec.send_recording_name(scenario.name.as_str())
         .map_err(RerunError::log)?;
     log_static(rec, scenario)?;
     // Out of the batcher before the run's chunks: a viewer reading the stream in order has the
