@@ -698,4 +698,27 @@ mod tests {
             "{text}"
         );
     }
+
+    #[tokio::test]
+    async fn recordings_need_the_rerun_feature_and_are_documented_with_it() {
+        let app = test_app(None, 1 << 20);
+        let uri = "/api/v1/jobs/0123456789abcdef0123456789abcdef/recording.rrd";
+        let (status, _, body) = call(&app, get(uri)).await;
+        let (_, _, doc) = call(&app, get("/api/v1/openapi.json")).await;
+        let documented = doc["paths"]["/api/v1/jobs/{id}/recording.rrd"].is_object();
+        if cfg!(feature = "rerun") {
+            assert_eq!(status, StatusCode::NOT_FOUND);
+            assert_error(&body, "not_found");
+            assert!(documented);
+        } else {
+            assert_eq!(status, StatusCode::NOT_IMPLEMENTED);
+            assert_error(&body, "not_implemented");
+            let message = body["error"]["message"].as_str().unwrap();
+            assert!(message.contains("--features rerun"), "{message}");
+            assert!(
+                !documented,
+                "no recording route in the document without the feature"
+            );
+        }
+    }
 }
