@@ -1,0 +1,685 @@
+// The playground's wiring: loads the wasm core, holds the scenario and the current run (in the browser or on the server), drives playback frame by frame, and keeps the viewer, plots, timeline, readout, URL and controls in step.
+
+import { loadCore, WasmRun } from "./wasm-run.js";
+import { LiveRun } from "./live-run.js";
+import { History } from "./history.js";
+import { drawingColumns, handOf, poseOf } from "./geometry.js";
+import { Viewer } from "./viewer.js";
+import { Plots } from "./plots.js";
+import { ScenarioForm, numberOf } from "./controls.js";
+import { Readout } from "./readout.js";
+import { Jobs } from "./jobs.js";
+import { download, linkFor, readUrl, writeUrl } from "./share.js";
+
+const $ = (id) => document.getElementById(id);
+
+/** Simulated time of one Step in the browser (s). */
+const STEP_SECS = 0.01;
+/** Longest wall-clock gap one frame makes up for (s): a hidden tab does not jump ahead. */
+const MAX_FRAME_SECS = 0.1;
+/** Plots and numbers are refreshed at most this often while playing (ms). */
+const REFRESH_MS = 100;
+/** Trail points drawn at most. */
+const TRAIL_POINTS = 500;
+const DEFAULT_PRESET = "fig7_shaping_90";
+
+const app = {
+  core: null,
+  scenario: null, // the scenario shown (what a run starts from)
+  preset: null, // its preset's name while unchanged
+  mode: "wasm",
+  run: null, // the WasmRun of the scenario (in server mode: geometry, validation, prediction)
+  live: null, // the LiveRun in server mode
+  history: null,
+  hand: null,
+  dc: null,
+  playing: false,
+  speed: 1,
+  cursor: null, // the time shown, or null to follow the latest sample
+  fd: [[0, 4]], // f_d since each time [t, N]: the law's parameter, for the plot
+  pred: null, // the predicted resting row, or an Error
+  lastFrame: 0,
+  lastRefresh: 0,
+  dirty: true,
+  trailsKey: "",
+};
+
+let viewer;
+let plots;
+let form;
+let readout;
+let jobs;
+
+// ---------- scenario ----------
+
+function presetScenario(name) {
+  return JSON.parse(app.core.presetJson(name));
+}
+
+function sameAsPreset(scenario, name) {
+  try {
+    return !!name && JSON.stringify(presetScenario(name)) === JSON.stringify(scenario);
+  } catch {
+    return false;
+  }
+}
+
+/**
+ * Makes `scenario` (an object, or JSON text) the current one: a new run at t = 0, paused.
+ * Returns false, showing sim-core's message, when it cannot be built; the previous run stays.
+ */
+function loadScenario(scenario, { preset = null, fit = false, fromForm = false } = {}) {
+  const text = typeof scenario === "string" ? scenario : JSON.stringify(scenario);
+  let run;
+  try {
+    run = new WasmRun(text);
+  } catch (e) {
+    form.showError(e.message ?? String(e));
+    setStatus("error", "invalid scenario");
+    return false;
+  }
+  const object = typeof scenario === "string" ? JSON.parse(scenario) : structuredClone(scenario);
+  form.showError(null);
+  stopEverything();
+  app.run?.free();
+  app.run = run;
+  app.scenario = object;
+  app.preset = preset ?? (sameAsPreset(object, app.preset) ? app.preset : null);
+  app.hand = handOf(object);
+  app.dc = drawingColumns(run.columns, run.jointCounts);
+  app.history = new History(run.columns.count);
+  app.cursor = null;
+  app.fd = [[0, object.controller.f_d_n]];
+  plots.setup(run.columns, { fdAt });
+  refreshPrediction();
+  if (!fromForm) form.show(object);
+  $("scenario-json").value = JSON.stringify(object, null, 2);
+  $("preset").value = app.preset ?? "";
+  syncLiveControls(run.parameters() ?? lawParameters(object.controller));
+  viewer.setPose(poseNow());
+  if (fit) viewer.fit();
+  writeUrl({ preset: app.preset, scenario: object, mode: app.mode });
+  setLiveMessage("");
+  app.dirty = true;
+  return true;
+}
+
+/** The law's parameters as the scenario states them (before `Sim.parameters` exists). */
+function lawParameters(c) {
+  return { law: c.law, f_d_n: c.f_d_n, kv: c.kv, gamma_s_deg: c.gamma_s_deg ?? null, sensor_error_deg: c.sensor?.angle_error_deg ?? null };
+}
+
+function refreshPrediction() {
+  app.pred = app.run.predict();
+  viewer.ghost = app.pred instanceof Error ? null : poseOf(app.hand, app.run.contour, app.dc, app.pred);
+}
+
+function fdAt(t) {
+  let v = app.fd[0][1];
+  for (const [from, fd] of app.fd) if (t >= from) v = fd;
+  return v;
+}
+
+// ---------- playback ----------
+
+function stopEverything() {
+  app.playing = false;
+  if (app.live) {
+    app.live.close();
+    app.live = null;
+  }
+}
+
+function isServer() {
+  return app.mode === "server";
+}
+
+async function play() {
+  app.cursor = null;
+  if (isServer()) {
+    const live = app.live;
+    if (!live || live.phase === "idle" || live.phase === "closed") await startLive();
+    else if (live.phase === "paused") live.resume();
+    else if (live.phase === "ended") {
+      clearHistory();
+      live.reset();
+      live.resume();
+    }
+    app.playing = true;
+  } else {
+    if (!app.run.running) reset();
+    app.playing = true;
+    app.lastFrame = performance.now();
+  }
+  app.dirty = true;
+}
+
+function pause() {
+  if (isServer()) app.live?.pause();
+  app.playing = false;
+  app.dirty = true;
+}
+
+function toggle() {
+  if (app.playing) pause();
+  else play();
+}
+
+async function step() {
+  app.cursor = null;
+  if (isServer()) {
+    if (!app.live || app.live.phase === "idle" || app.live.phase === "closed") {
+      await startLive();
+      app.live.pause();
+      app.playing = false;
+      return;
+    }
+    if (app.live.phase === "running") app.live.pause();
+    app.playing = false;
+    if (app.live.phase !== "ended") app.live.step();
+    return;
+  }
+  app.playing = false;
+  append(app.run.advance(STEP_SECS));
+}
+
+function reset() {
+  app.cursor = null;
+  if (isServer()) {
+    if (app.live && app.live.phase !== "closed" && app.live.phase !== "idle") {
+      clearHistory();
+      app.live.reset();
+    }
+    return;
+  }
+  app.playing = false;
+  app.run.reset();
+  clearHistory();
+  refreshPrediction();
+  syncLiveControls(app.run.parameters() ?? lawParameters(app.scenario.controller));
+}
+
+function clearHistory() {
+  app.history.clear();
+  app.fd = [[0, app.scenario.controller.f_d_n]];
+  plots.reset();
+  app.dirty = true;
+}
+
+function append(flat) {
+  if (flat.length) {
+    app.history.appendFlat(flat);
+    app.dirty = true;
+  }
+}
+
+function frame(now) {
+  if (!isServer() && app.playing && app.run) {
+    const dt = Math.min((now - app.lastFrame) / 1000, MAX_FRAME_SECS);
+    const span = app.speed === "max" ? Infinity : dt * app.speed;
+    append(app.run.advance(span));
+    if (!app.run.running) {
+      app.playing = false;
+      app.dirty = true;
+    }
+  }
+  app.lastFrame = now;
+  if (app.dirty) render(now);
+  requestAnimationFrame(frame);
+}
+
+// ---------- server mode ----------
+
+async function startLive() {
+  clearHistory();
+  const live = new LiveRun(app.scenario, app.run.columns, {
+    onStarted: (msg) => {
+      if (app.live !== live) return;
+      syncLiveControls(msg.law);
+      setLiveMessage(`server run started: ${msg.rate_hz} frames/s, ${msg.frame_sim_secs.toPrecision(3)} s of simulation per frame`);
+    },
+    onRow: (row) => {
+      if (app.live !== live) return;
+      app.history.appendFlat(row);
+      app.dirty = true;
+    },
+    onAck: (msg) => {
+      if (app.live !== live) return;
+      if (msg.of === "set" && msg.parameters) {
+        if (Number.isFinite(msg.parameters.f_d_n)) app.fd.push([msg.t, msg.parameters.f_d_n]);
+        describeParameters(msg.parameters);
+      }
+      if (msg.of === "pause" || msg.of === "step") app.playing = false;
+      app.dirty = true;
+    },
+    onEnded: () => {
+      if (app.live !== live) return;
+      app.playing = false;
+      app.dirty = true;
+    },
+    onError: (error) => {
+      const text = error.field && !error.message.startsWith(error.field) ? `${error.field}: ${error.message}` : error.message;
+      if (error.field?.startsWith("scenario")) form.showError(text.replace(/^scenario\./, ""));
+      else setLiveMessage(text, true);
+      app.dirty = true;
+    },
+    onClose: (e) => {
+      if (app.live !== live) return;
+      app.playing = false;
+      if (e.code !== 1000) setLiveMessage(`the live session closed (${e.code}${e.reason ? `: ${e.reason}` : ""})`, true);
+      app.dirty = true;
+    },
+  });
+  app.live = live;
+  try {
+    await live.start(app.speed);
+  } catch (e) {
+    setLiveMessage(e.message, true);
+    app.live = null;
+    app.playing = false;
+  }
+}
+
+function setMode(mode) {
+  if (mode === app.mode) return;
+  stopEverything();
+  app.mode = mode;
+  for (const r of document.querySelectorAll('input[name="mode"]')) r.checked = r.value === mode;
+  if (app.run) {
+    app.run.reset();
+    clearHistory();
+    refreshPrediction();
+  }
+  writeUrl({ preset: app.preset, scenario: app.scenario, mode });
+  setLiveMessage(mode === "server" ? "Server mode: Play starts a live session on the server (/api/v1/live)." : "");
+  app.dirty = true;
+}
+
+// ---------- live parameters ----------
+
+function setLiveMessage(text, error = false) {
+  const m = $("live-message");
+  m.textContent = text;
+  m.classList.toggle("error", error);
+}
+
+function describeParameters(p) {
+  const parts = [`f_d = ${p.f_d_n} N`, `k_v = ${[].concat(p.kv).join(", ")}`];
+  if (p.gamma_s_deg !== null && p.gamma_s_deg !== undefined) {
+    parts.unshift(`γs = ${(+p.gamma_s_deg).toFixed(2)}°`);
+    if (p.gamma_s_target_deg !== null && p.gamma_s_target_deg !== undefined) {
+      parts.push(`→ ${(+p.gamma_s_target_deg).toFixed(2)}° by t = ${(+p.gamma_s_settles_at_secs).toFixed(3)} s`);
+    }
+  }
+  if (p.sensor_error_deg) parts.push(`sensor error ${p.sensor_error_deg.join(", ")}°`);
+  setLiveMessage(`now: ${parts.join(" · ")}`);
+}
+
+function syncLiveControls(p) {
+  const law = p?.law ?? app.scenario.controller.law;
+  const shaping = law === "shaping";
+  const tactile = law === "tactile";
+  const g = p?.gamma_s_target_deg ?? p?.gamma_s_deg;
+  if (shaping && Number.isFinite(g)) {
+    $("gamma-slider").value = String(g);
+    $("gamma-number").value = String(+(+g).toFixed(6));
+  }
+  for (const id of ["gamma-slider", "gamma-number", "gamma-ramp", "gamma-profile"]) $(id).disabled = !shaping;
+  for (const id of ["live-e1", "live-e2"]) $(id).disabled = !tactile;
+  if (p) {
+    $("live-fd").value = String(p.f_d_n);
+    $("live-kv").value = [].concat(p.kv).join(", ");
+    if (p.sensor_error_deg) [$("live-e1").value, $("live-e2").value] = p.sensor_error_deg.map(String);
+  }
+}
+
+/** Sends a `set` (the live protocol's change object) to the run in charge. */
+function applyLive(change) {
+  if (isServer()) {
+    if (!app.live || app.live.phase === "idle" || app.live.phase === "closed") {
+      setLiveMessage("start the server run first (Play), then change parameters live", true);
+      return;
+    }
+    try {
+      app.live.set(change);
+    } catch (e) {
+      setLiveMessage(e.message, true);
+    }
+    return;
+  }
+  try {
+    const t = app.run.time();
+    const p = app.run.set(change);
+    if (Number.isFinite(p.f_d_n) && p.f_d_n !== fdAt(t)) app.fd.push([t, p.f_d_n]);
+    describeParameters(p);
+    refreshPrediction();
+    app.dirty = true;
+  } catch (e) {
+    setLiveMessage(e.message ?? String(e), true);
+  }
+}
+
+function gammaChange() {
+  const change = { gamma_s_deg: numberOf($("gamma-number").value), gamma_s_ramp_secs: numberOf($("gamma-ramp").value), gamma_s_profile: $("gamma-profile").value };
+  applyLive(change);
+}
+
+// ---------- drawing ----------
+
+function shownRow() {
+  const h = app.history;
+  if (h && h.length) {
+    const k = app.cursor === null ? h.length - 1 : h.indexAt(app.cursor);
+    return { row: h.row(k), index: k };
+  }
+  return { row: app.run.currentRow(), index: -1 };
+}
+
+function poseNow() {
+  return poseOf(app.hand, app.run.contour, app.dc, shownRow().row);
+}
+
+function trails(index) {
+  const h = app.history;
+  const key = `${h.version}:${index}:${h.length}`;
+  if (key === app.trailsKey) return viewer.trails;
+  app.trailsKey = key;
+  const last = index < 0 ? h.length - 1 : index;
+  const every = Math.max(1, Math.ceil((last + 1) / TRAIL_POINTS));
+  const tips = [[], []];
+  const object = [];
+  for (let k = 0; k <= last; k += every) {
+    const p = poseOf(app.hand, [], app.dc, h.row(k));
+    tips[0].push(p.tips[0]);
+    tips[1].push(p.tips[1]);
+    object.push([p.object.x, p.object.y]);
+  }
+  return { tips, object };
+}
+
+function runInfo(row) {
+  const h = app.history;
+  const r = app.hand.r;
+  const t = row[0];
+  if (isServer()) {
+    const live = app.live;
+    const status = !live ? "ready" : live.phase === "ended" ? live.endStatus : live.phase === "idle" ? "ready" : live.phase;
+    const hash = live?.summary?.trajectory_hash ?? null;
+    const note = live ? `Server: ${live.frames} frames at 30 Hz${live.dropped ? `, ${live.dropped} coalesced` : ""}${hash ? "; the hash covers the frames" : ""}.` : "Server mode: press Play to start a live session.";
+    return { status, t, samples: h.length, hash, fd: fdAt(t), r, note };
+  }
+  const run = app.run;
+  let status = run.status();
+  if (status === "running" && run.sampleCount() === 0) status = "ready";
+  else if (status === "running" && !app.playing) status = "paused";
+  const stop = run.stopTime();
+  const note = stop !== undefined ? `Stopped: ${run.status().replace(/_/g, " ")} at t = ${stop.toFixed(4)} s.` : "";
+  return { status, t, samples: run.sampleCount(), hash: run.hash(), fd: fdAt(t), r, note };
+}
+
+function setStatus(state, text) {
+  const pill = $("status-pill");
+  pill.dataset.state = state;
+  pill.textContent = text;
+}
+
+function render(now = performance.now()) {
+  const { row, index } = shownRow();
+  viewer.editable = !app.playing;
+  viewer.trails = viewer.layers.trails && app.history.length ? trails(index) : null;
+  viewer.setPose(poseOf(app.hand, app.run.contour, app.dc, row));
+  const h = app.history;
+  const t0 = h.length ? h.cols[0][0] : 0;
+  const t1 = h.length ? h.cols[0][h.length - 1] : 0;
+  const tl = $("timeline");
+  tl.min = String(t0);
+  tl.max = String(t1);
+  if (document.activeElement !== tl || app.cursor === null) tl.value = String(row[0]);
+  tl.setAttribute("aria-valuetext", `t = ${row[0].toFixed(3)} s`);
+  const duration = app.scenario.duration_secs;
+  $("time").textContent = `t = ${row[0].toFixed(3)} s / ${duration} s${app.cursor !== null ? " (scrubbed)" : ""}`;
+  $("follow").disabled = app.cursor === null;
+  const info = runInfo(row);
+  const running = app.playing;
+  $("play").textContent = running ? "❚❚ Pause" : "▶ Play";
+  $("play").setAttribute("aria-pressed", String(running));
+  const stateName = info.status === "finished" ? "finished" : info.status === "running" ? "running" : ["ready", "paused", "connecting"].includes(info.status) ? "idle" : "stopped";
+  setStatus(stateName, `${isServer() ? "server · " : ""}${info.status.replace(/_/g, " ")} · t = ${row[0].toFixed(3)} s`);
+  const refreshDue = !running || now - app.lastRefresh > REFRESH_MS;
+  if (refreshDue) {
+    app.lastRefresh = now;
+    plots.update(h);
+    plots.setCursor(app.cursor === null ? null : row[0]);
+    readout.show(app.run.columns, row, info, app.pred);
+    document.body.dataset.runStatus = info.status;
+  }
+  app.dirty = running || !refreshDue;
+}
+
+// ---------- dragging the initial pose ----------
+
+let dragPreview = null;
+let dragPending = null;
+
+function draggedScenario(p) {
+  const s = structuredClone(app.scenario);
+  const o = s.initial.object;
+  o.x_m = +p.x.toFixed(6);
+  o.y_m = +p.y.toFixed(6);
+  if ("theta_rad" in o) o.theta_rad = +p.theta.toFixed(6);
+  else o.theta_deg = +((p.theta * 180) / Math.PI).toFixed(3);
+  return s;
+}
+
+function onDrag(p, done) {
+  if (app.playing) pause();
+  if (done) {
+    dragPreview?.free();
+    dragPreview = null;
+    dragPending = null;
+    if (!loadScenario(draggedScenario(p))) viewer.setPose(poseNow());
+    return;
+  }
+  if (dragPending) {
+    dragPending = p;
+    return;
+  }
+  dragPending = p;
+  requestAnimationFrame(() => {
+    const q = dragPending;
+    dragPending = null;
+    if (!q) return;
+    try {
+      const run = new WasmRun(JSON.stringify(draggedScenario(q)));
+      dragPreview?.free();
+      dragPreview = run;
+      form.showError(null);
+      viewer.pose = poseOf(app.hand, run.contour, drawingColumns(run.columns, run.jointCounts), run.currentRow());
+      viewer.draw();
+    } catch (e) {
+      form.showError(e.message ?? String(e));
+    }
+  });
+}
+
+// ---------- wiring ----------
+
+function bind() {
+  $("preset").addEventListener("change", (e) => {
+    if (e.target.value) loadScenario(presetScenario(e.target.value), { preset: e.target.value, fit: true });
+  });
+  for (const r of document.querySelectorAll('input[name="mode"]')) r.addEventListener("change", () => r.checked && setMode(r.value));
+  $("play").addEventListener("click", toggle);
+  $("step").addEventListener("click", step);
+  $("reset").addEventListener("click", reset);
+  $("speed").addEventListener("change", (e) => {
+    app.speed = e.target.value === "max" ? "max" : Number(e.target.value);
+    if (isServer() && app.live && app.live.phase !== "closed") setLiveMessage("The server run keeps its speed; the new one applies at the next start (Reset or another preset).");
+  });
+  $("timeline").addEventListener("input", (e) => {
+    const t = Number(e.target.value);
+    app.cursor = t >= Number(e.target.max) ? null : t;
+    app.dirty = true;
+    render();
+  });
+  $("follow").addEventListener("click", () => {
+    app.cursor = null;
+    app.dirty = true;
+    render();
+  });
+  $("zoom-in").addEventListener("click", () => viewer.zoom(1.25));
+  $("zoom-out").addEventListener("click", () => viewer.zoom(0.8));
+  $("zoom-fit").addEventListener("click", () => viewer.fit());
+  for (const c of document.querySelectorAll("[data-layer]")) {
+    c.addEventListener("change", () => {
+      viewer.layers[c.dataset.layer] = c.checked;
+      app.trailsKey = "";
+      app.dirty = true;
+      render();
+    });
+  }
+  $("force-scale").addEventListener("input", (e) => {
+    const v = Number(e.target.value);
+    if (v > 0) {
+      viewer.forceScale = v / 1000;
+      viewer.draw();
+    }
+  });
+  // live parameters
+  $("gamma-slider").addEventListener("input", (e) => {
+    $("gamma-number").value = e.target.value;
+  });
+  $("gamma-slider").addEventListener("change", gammaChange);
+  $("gamma-number").addEventListener("change", (e) => {
+    $("gamma-slider").value = e.target.value;
+    gammaChange();
+  });
+  $("live-fd").addEventListener("change", (e) => applyLive({ f_d_n: numberOf(e.target.value) }));
+  $("live-kv").addEventListener("change", (e) => {
+    const parts = e.target.value.split(/[,;\s]+/).filter(Boolean).map(numberOf);
+    applyLive({ kv: parts.length === 1 ? parts[0] : parts });
+  });
+  for (const id of ["live-e1", "live-e2"]) {
+    $(id).addEventListener("change", () => applyLive({ sensor_error_deg: [numberOf($("live-e1").value), numberOf($("live-e2").value)] }));
+  }
+  // JSON, share, export
+  $("json-apply").addEventListener("click", () => loadScenario($("scenario-json").value, { fit: true }));
+  $("copy-link").addEventListener("click", async () => {
+    const href = linkFor({ preset: app.preset, scenario: app.scenario, mode: app.mode });
+    try {
+      await navigator.clipboard.writeText(href);
+      $("share-message").textContent = "Link copied: it reproduces this scenario.";
+    } catch {
+      $("share-message").textContent = href;
+    }
+  });
+  $("export-csv").addEventListener("click", () => {
+    download(`${app.scenario.name}-samples.csv`, app.history.toCsv(app.run.columns.names), "text/csv");
+  });
+  $("export-json").addEventListener("click", () => {
+    download(`${app.scenario.name}.json`, `${JSON.stringify(app.scenario, null, 2)}\n`, "application/json");
+  });
+  $("import-json").addEventListener("change", async (e) => {
+    const file = e.target.files[0];
+    if (file) loadScenario(await file.text(), { fit: true });
+    e.target.value = "";
+  });
+  document.addEventListener("keydown", keydown);
+}
+
+function keydown(e) {
+  const tag = e.target.tagName;
+  if (["INPUT", "TEXTAREA", "SELECT"].includes(tag) || e.target.isContentEditable) return;
+  if (e.ctrlKey || e.metaKey || e.altKey) return;
+  const h = app.history;
+  switch (e.key) {
+    case " ":
+      if (tag === "BUTTON" || tag === "SUMMARY" || tag === "A") return;
+      toggle();
+      break;
+    case "ArrowRight":
+      if (app.cursor !== null) app.cursor = Math.min(app.cursor + 0.1, h.cols[0][h.length - 1]);
+      else step();
+      break;
+    case "ArrowLeft":
+      if (h.length) app.cursor = Math.max((app.cursor ?? h.cols[0][h.length - 1]) - 0.1, h.cols[0][0]);
+      break;
+    case "Home":
+      if (h.length) app.cursor = h.cols[0][0];
+      break;
+    case "End":
+      app.cursor = null;
+      break;
+    case "r":
+    case "R":
+      reset();
+      break;
+    case "f":
+    case "F":
+      viewer.fit();
+      break;
+    case "+":
+    case "=":
+      viewer.zoom(1.25);
+      break;
+    case "-":
+      viewer.zoom(0.8);
+      break;
+    default:
+      return;
+  }
+  e.preventDefault();
+  app.dirty = true;
+  render();
+}
+
+async function main() {
+  viewer = new Viewer($("viewer-canvas"), { onDrag });
+  plots = new Plots($("plots"), {
+    onScrub: (t) => {
+      const h = app.history;
+      app.cursor = h.length && t < h.cols[0][h.length - 1] ? Math.max(t, h.cols[0][0]) : null;
+      app.dirty = true;
+      render();
+    },
+  });
+  readout = new Readout($("readout"));
+  form = new ScenarioForm($("scenario-form"), $("scenario-error"), (s) => {
+    clearTimeout(app.formTimer);
+    app.formTimer = setTimeout(() => loadScenario(s, { fromForm: true }), 120);
+  });
+  try {
+    app.core = await loadCore();
+  } catch (e) {
+    setStatus("error", "the wasm core did not load");
+    $("readout").textContent = `The wasm core did not load (${e.message}). Build it with scripts/build-wasm.sh.`;
+    return;
+  }
+  const select = $("preset");
+  select.replaceChildren(new Option("— edited scenario —", ""), ...app.core.presets.map((n) => new Option(n, n)));
+  jobs = new Jobs(
+    { list: $("jobs"), editor: $("sweep-editor"), error: $("jobs-error"), submitRun: $("submit-run") },
+    { getScenario: () => structuredClone(app.scenario), getPreset: () => app.preset },
+  );
+  bind();
+  const asked = readUrl();
+  if (asked.mode) setModeQuiet(asked.mode);
+  let loaded = false;
+  if (asked.scenarioText) loaded = loadScenario(asked.scenarioText, { fit: true });
+  else if (asked.preset && app.core.presets.includes(asked.preset)) loaded = loadScenario(presetScenario(asked.preset), { preset: asked.preset, fit: true });
+  if (!loaded) loadScenario(presetScenario(DEFAULT_PRESET), { preset: DEFAULT_PRESET, fit: true });
+  if (asked.error) form.showError(asked.error);
+  requestAnimationFrame((t) => {
+    app.lastFrame = t;
+    frame(t);
+  });
+  window.grasplab = { app, play, pause, step, reset, setMode, loadScenario };
+  document.body.dataset.ready = "true";
+}
+
+function setModeQuiet(mode) {
+  app.mode = mode;
+  for (const r of document.querySelectorAll('input[name="mode"]')) r.checked = r.value === mode;
+}
+
+main();

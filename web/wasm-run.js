@@ -1,0 +1,119 @@
+// A run in the browser: grasplab-wasm's Sim for one scenario, advanced by frames of wall-clock time × speed; hands its new sample rows to the app. All numbers are sim-core's.
+
+import init, { Sim, presets, presetJson } from "./pkg/grasplab_wasm.js";
+import { Columns } from "./columns.js";
+import { contourFromScene } from "./geometry.js";
+
+let ready = null;
+
+/** Loads the wasm module once; returns the preset names and `presetJson`. */
+export async function loadCore() {
+  ready ??= init();
+  await ready;
+  return { presets: presets(), presetJson };
+}
+
+/** Points on the object's contour as drawn. */
+const CONTOUR_POINTS = 160;
+
+/** Longest wall-clock time one frame may spend simulating at speed "max" (ms). */
+const MAX_FRAME_BUDGET_MS = 14;
+
+export class WasmRun {
+  /** Builds and starts `scenarioText` (throws sim-core's error, field path first). */
+  constructor(scenarioText) {
+    this.sim = new Sim(scenarioText);
+    this.kind = "wasm";
+    this.columns = new Columns(this.sim.columnNames());
+    this.jointCounts = Array.from(this.sim.jointCounts());
+    this.pulled = 0;
+    const state = this.sim.state();
+    const n = this.jointCounts[0] + this.jointCounts[1];
+    this.contour = contourFromScene(this.sim.scene(CONTOUR_POINTS), [state[1 + n], state[2 + n], state[3 + n]]);
+    this.canSet = typeof this.sim.set === "function";
+  }
+
+  /** The row at the current state (before the first sample, or while paused). */
+  currentRow() {
+    return this.sim.observables();
+  }
+
+  status() {
+    return this.sim.status();
+  }
+
+  time() {
+    return this.sim.time();
+  }
+
+  duration() {
+    return this.sim.duration();
+  }
+
+  stopTime() {
+    return this.sim.stopTime();
+  }
+
+  hash() {
+    return this.sim.trajectoryHash();
+  }
+
+  sampleCount() {
+    return this.sim.sampleCount();
+  }
+
+  get running() {
+    return this.sim.status() === "running";
+  }
+
+  /** The samples produced since the last call, flat. */
+  pull() {
+    const flat = this.sim.samplesSince(this.pulled);
+    this.pulled = this.sim.sampleCount();
+    return flat;
+  }
+
+  /**
+   * Advances by `span` simulated seconds (`Infinity` with speed "max": as far as a frame's
+   * time budget allows, in spans of 0.05 s); returns the new rows, flat.
+   */
+  advance(span) {
+    if (!this.running) return new Float64Array(0);
+    if (span === Infinity) {
+      const start = performance.now();
+      while (this.running && performance.now() - start < MAX_FRAME_BUDGET_MS) this.sim.advance(0.05);
+    } else if (span > 0) {
+      this.sim.advance(span);
+    }
+    return this.pull();
+  }
+
+  reset() {
+    this.sim.reset();
+    this.pulled = 0;
+  }
+
+  /** Changes the law's parameters now (the `set` of the live protocol); returns them. */
+  set(change) {
+    if (!this.canSet) throw new Error("live changes need Sim.set in grasplab-wasm (not in this build)");
+    return JSON.parse(this.sim.set(JSON.stringify(change)));
+  }
+
+  /** The law's parameters, when the binding offers them. */
+  parameters() {
+    return typeof this.sim.parameters === "function" ? JSON.parse(this.sim.parameters()) : null;
+  }
+
+  /** The predicted resting state as a row, or an Error (the law has none, or it failed). */
+  predict() {
+    try {
+      return this.sim.predictEquilibrium();
+    } catch (e) {
+      return e instanceof Error ? e : new Error(String(e));
+    }
+  }
+
+  free() {
+    this.sim.free();
+  }
+}
