@@ -673,7 +673,7 @@ async function main() {
     app.lastFrame = t;
     frame(t);
   });
-  window.grasplab = { app, play, pause, step, reset, setMode, loadScenario };
+  window.grasplab = { app, viewer, plots, play, pause, step, reset, setMode, loadScenario };
   document.body.dataset.ready = "true";
 }
 

@@ -54,13 +54,13 @@ export class Readout {
         el("span", {}, el("strong", {}, this.span("samples")), " samples"),
         el("span", {}, "hash ", el("strong", { class: "mono" }, this.span("hash", "FNV-1a hash of every sample so far (sim-core's trajectory hash): the same natively, in Node and in the browser for the same run"))),
         el("span", {}, "V = ", el("strong", {}, this.span("v", "the Lyapunov function of eq. 30")), " J")),
-      el("table", {},
+      el("div", { class: "table-wrap" }, el("table", {},
         el("thead", {}, el("tr", {},
           el("th", { scope: "col" }, "at the shown time"),
           el("th", { scope: "col" }, "measured"),
           el("th", { scope: "col", title: "what section III-A says at rest, from the measured angles" }, "at rest (III-A)"),
           el("th", { scope: "col", title: "the equilibrium predictor (the dashed ghost)" }, "predicted rest"))),
-        el("tbody", {}, ...rows)),
+        el("tbody", {}, ...rows))),
       this.note,
     );
   }

@@ -588,8 +588,9 @@ export class Viewer {
     const x = this.width / 2;
     const parts = [`t = ${pose.t.toFixed(3)} s`];
     if (this.layers.angles) parts.push(`α = ${(pose.alpha * DEG).toFixed(3)}°`, `φ0 = ${(pose.phi0 * DEG).toFixed(3)}°`);
-    this.text(parts.join("    "), [x, 24], COLORS.text, "center");
-    if (this.ghost && this.layers.ghost) this.text("dashed: the predicted rest", [x, 40], COLORS.ghost, "center");
+    const y = this.width < 600 ? 56 : 24; // below the toolbars on a narrow screen
+    this.text(parts.join("    "), [x, y], COLORS.text, "center");
+    if (this.ghost && this.layers.ghost) this.text("dashed: the predicted rest", [x, y + 16], COLORS.ghost, "center");
   }
 
   arrow(from, vec, color, width = 2) {

@@ -1,0 +1,196 @@
+// The playground in the browser (WASM mode), driven through its controls: the Fig. 7 preset played in frames gives the native final numbers and trajectory hash; the viewer draws sim-core's scene; a γs change mid-run reshapes the fingers to eq. 27; a negative tip radius shows sim-core's field-path message and the page goes on; screenshots at 1280×800 and 390×844.
+import { execFileSync } from "node:child_process";
+import { assert, assertClose, env, launch, shot, step } from "./lib.mjs";
+
+const { url, bin } = env();
+const native = JSON.parse(
+  execFileSync(bin, ["run", "scenarios/fig7_shaping_90.json", "--json"], { encoding: "utf8" }),
+);
+
+/** Longest wait for a run of 5 simulated seconds to finish in the page (ms). */
+const RUN_TIMEOUT = 60_000;
+
+const value = async (page, id) => page.getAttribute(`[data-testid="${id}"]`, "data-value");
+const number = async (page, id) => Number(await value(page, id));
+
+async function open(page, query = "?preset=fig7_shaping_90") {
+  await page.goto(`${url}/${query}`);
+  await page.waitForSelector("body[data-ready=true]", { timeout: 20_000 });
+}
+
+async function waitStatus(page, status, timeout = RUN_TIMEOUT) {
+  await page.waitForSelector(`body[data-run-status="${status}"]`, { timeout });
+}
+
+/** Waits until the shown simulated time reaches `t` (s). */
+async function waitTime(page, t, timeout = RUN_TIMEOUT) {
+  await page.waitForFunction((t) => Number(document.querySelector('[data-testid="sim-time"]').dataset.value) >= t, t, { timeout });
+}
+
+const browser = await launch({ viewport: { width: 1280, height: 800 } });
+let failures = 0;
+async function test(name, body) {
+  try {
+    await step(name, body);
+  } catch (e) {
+    failures += 1;
+    console.log(`     ${e.stack ?? e.message}`);
+  }
+}
+
+try {
+  const { page, errors } = browser;
+
+  await test("Fig. 7 played in frames at 10× gives the native final f_c, φ2 − φ1 and trajectory hash", async () => {
+    await open(page);
+    assert((await page.inputValue('[data-testid="preset"]')) === "fig7_shaping_90", "the preset picker shows fig7_shaping_90");
+    await page.selectOption('[data-testid="speed"]', "10");
+    await page.click('[data-testid="play"]');
+    await waitStatus(page, "running", 10_000);
+    await waitStatus(page, "finished");
+    const fc = [await number(page, "fc1"), await number(page, "fc2")];
+    for (const i of [0, 1]) {
+      assertClose(fc[i], native.final.contact_force_n[i], 1e-9, `final f_c${i + 1} in the page vs grasplab run`, { relative: true });
+    }
+    const diff = await number(page, "phi-diff");
+    assertClose(diff, native.final.finger_angle_diff_deg, 1e-9, "final φ2 − φ1 (deg) vs grasplab run", { relative: true });
+    assertClose(await number(page, "phi0"), native.final.phi0_deg, 1e-9, "final φ0 (deg)", { relative: true });
+    assertClose(await number(page, "sim-time"), native.end_time_secs, 1e-12, "end time");
+    assert((await number(page, "samples")) === native.samples, `samples ${await value(page, "samples")} vs ${native.samples}`);
+    const hash = await value(page, "hash");
+    assert(/^[0-9a-f]{16}$/.test(native.trajectory_hash ?? ""), `grasplab run --json has a trajectory_hash (${native.trajectory_hash})`);
+    assert(hash === native.trajectory_hash, `hash in the page ${hash} vs native ${native.trajectory_hash}`);
+    // Played in frames (each advance a frame's wall time × 10), not in one go.
+    const frames = await page.evaluate(() => window.grasplab.app.history.length);
+    assert(frames === native.samples, `the history has every sample (${frames})`);
+    console.log(`     f_c = ${fc.join(", ")} N, φ2 − φ1 = ${diff}°, hash ${hash} = native`);
+  });
+
+  await test("the viewer draws sim-core's scene (fingers, contacts, forces) at scrubbed samples", async () => {
+    const worst = await page.evaluate(async () => {
+      const { poseOf } = await import("/geometry.js");
+      const { app } = window.grasplab;
+      let worst = 0;
+      for (const k of [0, 250, 1000, 5000]) {
+        const s = app.run.sim.sceneAt(k, 8);
+        const pose = poseOf(app.hand, app.run.contour, app.dc, app.history.row(k));
+        const n1 = s[2];
+        const n2 = s[3];
+        const m = s[4];
+        const pts = [];
+        for (let i = 5; i < s.length; i += 2) pts.push([s[i], s[i + 1]]);
+        const joints = [pts.slice(0, n1 + 1), pts.slice(n1 + 1, n1 + n2 + 2)];
+        const rest = pts.slice(n1 + n2 + 2 + m);
+        const [, c1, c2, f1, f2] = rest;
+        const d = (a, b) => Math.hypot(a[0] - b[0], a[1] - b[1]);
+        joints.forEach((js, i) => js.forEach((p, j) => { worst = Math.max(worst, d(p, pose.fingers[i][j])); }));
+        worst = Math.max(worst, d(c1, pose.contacts[0]), d(c2, pose.contacts[1]));
+        const force = (f) => [f.normal[0] + f.tangential[0], f.normal[1] + f.tangential[1]];
+        worst = Math.max(worst, d(f1, force(pose.forces[0])) * 1e-3, d(f2, force(pose.forces[1])) * 1e-3);
+      }
+      return worst;
+    });
+    assert(worst < 1e-12, `the drawn geometry differs from sceneAt by ${worst}`);
+    // The timeline scrubs back: the readout and the plots' cursor follow it.
+    await page.fill('[data-testid="timeline"]', "0.5");
+    await page.waitForFunction(() => Math.abs(Number(document.querySelector('[data-testid="sim-time"]').dataset.value) - 0.5) < 2e-3, null, { timeout: 5000 });
+    const cursor = await page.evaluate(() => window.grasplab.plots.cursorT);
+    assertClose(cursor, 0.5, 2e-3, "the plots' cursor after scrubbing");
+    await page.keyboard.press("End");
+  });
+
+  await test("screenshot at 1280×800", async () => {
+    await page.fill('[data-testid="timeline"]', "0.35");
+    await page.waitForTimeout(300);
+    const path = await shot(page, "playground-1280x800");
+    console.log(`     ${path}`);
+    await page.keyboard.press("End");
+  });
+
+  await test("moving the γs slider mid-run reshapes the fingers: φ2 − φ1 → φ0 + γs (eq. 27)", async () => {
+    await open(page);
+    await page.selectOption('[data-testid="speed"]', "2");
+    await page.click('[data-testid="play"]');
+    await waitTime(page, 1.0, 20_000);
+    await page.fill('[data-testid="gamma-slider"]', "45");
+    await page.waitForFunction(() => /→ 45\.00°/.test(document.querySelector('[data-testid="live-message"]').textContent), null, { timeout: 5000 });
+    const changedAt = await number(page, "sim-time");
+    await waitStatus(page, "finished");
+    const gs = await number(page, "gamma-s");
+    const diff = await number(page, "phi-diff");
+    const phi0 = await number(page, "phi0");
+    assertClose(gs, 45, 1e-9, "γs at the end (deg)");
+    const residual = diff - (phi0 + gs);
+    assertClose(residual, 0, 0.01, `eq. 27 residual φ2 − φ1 − (φ0 + γs) (deg) at t = 5 s, γs set at t = ${changedAt.toFixed(3)} s`);
+    assert(native.final.finger_angle_diff_deg - diff > 30, `the shaping followed: φ2 − φ1 = ${diff}° (was ${native.final.finger_angle_diff_deg}° at γs = 90°)`);
+    for (const i of [1, 2]) assertClose(await number(page, `fc${i}`), 4, 1e-6, `f_c${i} after the change`);
+    const predicted = await number(page, "pred-phi-diff");
+    assertClose(diff, predicted, 0.05, "φ2 − φ1 vs the predicted rest (the ghost) after the change");
+    console.log(`     γs 90° → 45° at t = ${changedAt.toFixed(3)} s: φ2 − φ1 = ${diff.toFixed(6)}°, φ0 = ${phi0.toFixed(6)}°, residual ${residual.toExponential(2)}°`);
+  });
+
+  await test("a negative tip radius shows sim-core's message with the field path, and nothing breaks", async () => {
+    await open(page);
+    await page.fill('[data-testid="tip-radius"]', "-0.01");
+    const box = page.locator('[data-testid="scenario-error"]');
+    await box.waitFor({ state: "visible", timeout: 5000 });
+    const text = (await box.textContent()).trim();
+    assert(text.startsWith("hand.tip_radius_m:"), `the message starts with the field path: "${text}"`);
+    assert(/must be > 0/.test(text) && /-0\.01/.test(text), `the message says what is wrong: "${text}"`);
+    assert((await page.getAttribute('[data-testid="tip-radius"]', "aria-invalid")) === "true", "the input is marked invalid");
+    // The page still works: the previous run stays, a valid value clears the message and plays.
+    await page.fill('[data-testid="tip-radius"]', "0.01");
+    await box.waitFor({ state: "hidden", timeout: 5000 });
+    await page.selectOption('[data-testid="speed"]', "max");
+    await page.click('[data-testid="play"]');
+    await waitStatus(page, "finished");
+    assert((await value(page, "hash")) === native.trajectory_hash, "after the fix the run is Fig. 7's again");
+    console.log(`     shown: "${text}"`);
+  });
+
+  await test("the share link reproduces an edited scenario", async () => {
+    await open(page);
+    await page.fill('[data-testid="object-x"]', "0.0176");
+    await page.waitForFunction(() => location.hash.startsWith("#s="), null, { timeout: 5000 });
+    const link = page.url();
+    await page.goto("about:blank");
+    await page.goto(link);
+    await page.waitForSelector("body[data-ready=true]", { timeout: 20_000 });
+    const x = await page.inputValue('[data-testid="object-x"]');
+    assert(Number(x) === 0.0176, `the link's scenario has x_o = 0.0176 (got ${x})`);
+    assert((await page.inputValue('[data-testid="preset"]')) === "", "and is marked as edited");
+  });
+
+  assert(errors.length === 0, `errors in the page: ${errors.join("; ")}`);
+} catch (e) {
+  failures += 1;
+  console.log(e.stack ?? e.message);
+} finally {
+  await browser.close();
+}
+
+// The phone-sized layout: the controls stack under the canvas, nothing is wider than the screen.
+const phone = await launch({ viewport: { width: 390, height: 844 } });
+try {
+  await test("a phone-sized viewport (390×844): controls under the canvas, no sideways scrolling; screenshot", async () => {
+    const { page, errors } = phone;
+    await open(page);
+    await page.selectOption('[data-testid="speed"]', "max");
+    await page.click('[data-testid="play"]');
+    await waitStatus(page, "finished");
+    const canvas = await page.locator('[data-testid="viewer"]').boundingBox();
+    const controls = await page.locator("aside.controls").boundingBox();
+    assert(canvas.width <= 390 && canvas.height > 200, `the canvas fits the screen (${canvas.width}×${canvas.height})`);
+    assert(controls.y >= canvas.y + canvas.height, "the controls come after the canvas");
+    const wide = await page.evaluate(() => document.documentElement.scrollWidth);
+    assert(wide <= 390, `the page is ${wide} px wide`);
+    await page.evaluate(() => window.scrollTo(0, 0));
+    console.log(`     ${await shot(page, "playground-390x844")}`);
+    assert(errors.length === 0, `errors in the page: ${errors.join("; ")}`);
+  });
+} finally {
+  await phone.close();
+}
+
+console.log(failures ? `${failures} failed` : "all passed");
+process.exit(failures ? 1 : 0);
