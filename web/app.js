@@ -437,7 +437,7 @@ function render(now = performance.now()) {
   if (document.activeElement !== tl || app.cursor === null) tl.value = String(row[0]);
   tl.setAttribute("aria-valuetext", `t = ${row[0].toFixed(3)} s`);
   const duration = app.scenario.duration_secs;
-  $("time").textContent = `t = ${row[0].toFixed(3)} s / ${duration} s${app.cursor !== null ? " (scrubbed)" : ""}`;
+  $("time").textContent = `t = ${row[0].toFixed(3)} s / ${duration} s`;
   $("follow").disabled = app.cursor === null;
   const info = runInfo(row);
   const running = app.playing;
@@ -449,7 +449,7 @@ function render(now = performance.now()) {
   if (refreshDue) {
     app.lastRefresh = now;
     plots.update(h);
-    plots.setCursor(app.cursor === null ? null : row[0]);
+    plots.setCursor(app.cursor === null ? null : row[0], index);
     readout.show(app.run.columns, row, info, app.pred);
     document.body.dataset.runStatus = info.status;
   }

@@ -19,9 +19,9 @@ export const PANELS = [
     ],
   },
   {
-    id: "force-angles", title: "Force angles (Fig. 12)", unit: "deg", series: [
-      { col: "phi_f_1_rad", deg: true, label: "atan(λ1/f1)", stroke: C1 },
-      { col: "phi_f_2_rad", deg: true, label: "atan(λ2/f2)", stroke: C2 },
+    id: "force-angles", title: "Force angles φ_fi = atan(λi/fi) (Fig. 12)", unit: "deg", series: [
+      { col: "phi_f_1_rad", deg: true, label: "φ_f1", stroke: C1 },
+      { col: "phi_f_2_rad", deg: true, label: "φ_f2", stroke: C2 },
       { col: "phi0_rad", deg: true, label: "φ0", stroke: "#444", dash: [6, 4] },
     ],
   },
@@ -130,7 +130,7 @@ export class Plots {
         { size: 52, label: panel.unit, labelSize: 14, stroke: "#555", grid: { stroke: "rgba(0,0,0,0.06)" }, ticks: { stroke: "rgba(0,0,0,0.15)" } },
       ],
       series: [
-        { label: "t (s)", value: (u, v) => (v == null ? "–" : v.toFixed(3)) },
+        { label: "t", value: (u, v) => (v == null ? "–" : v.toFixed(3)) },
         ...series.map((s) => ({
           label: s.label,
           stroke: s.stroke,
@@ -221,10 +221,17 @@ export class Plots {
     p.u.setData(p.data, forceReset || !p.zoomed);
   }
 
-  /** Moves the timeline cursor (a red line on every plot); `null` hides it. */
-  setCursor(t) {
+  /**
+   * Moves the timeline cursor (a red line on every plot; `null` hides it) and shows the values
+   * of sample `index` (the shown one; -1: none) in the legends of the plots not hovered.
+   */
+  setCursor(t, index = -1) {
     this.cursorT = t;
-    for (const p of this.plots) p.u.redraw(false, false);
+    for (const p of this.plots) {
+      p.u.redraw(false, false);
+      const hovered = p.u.cursor.left >= 0;
+      if (!hovered && index >= 0 && index < p.data[0].length) p.u.setLegend({ idx: index });
+    }
   }
 }
 

@@ -104,7 +104,7 @@ export class Viewer {
     const h = Math.max(b[3] - b[1], 1e-4);
     this.view.cx = (b[0] + b[2]) / 2;
     this.view.cy = (b[1] + b[3]) / 2;
-    this.view.scale = Math.min(this.width / (w * 1.3), this.height / (h * 1.25));
+    this.view.scale = Math.min(this.width / (w * 1.2), this.height / (h * 1.14));
     this.draw();
   }
 

@@ -1,0 +1,133 @@
+// The playground against the server: server mode runs Fig. 7 over the live WebSocket (frames arrive, the plots fill, the final numbers agree with WASM and grasplab run, a γs change goes over the socket); a batch run job shows its results and links; a 2-point sweep submitted from the sweep editor finishes and its CSV downloads with one row per run.
+import { execFileSync } from "node:child_process";
+import { assert, assertClose, env, launch, shot, step } from "./lib.mjs";
+
+const { url, bin } = env();
+const native = JSON.parse(
+  execFileSync(bin, ["run", "scenarios/fig7_shaping_90.json", "--json"], { encoding: "utf8" }),
+);
+
+const value = async (page, id) => page.getAttribute(`[data-testid="${id}"]`, "data-value");
+const number = async (page, id) => Number(await value(page, id));
+
+async function open(page, query) {
+  await page.goto(`${url}/${query}`);
+  await page.waitForSelector("body[data-ready=true]", { timeout: 20_000 });
+}
+
+const browser = await launch({ viewport: { width: 1280, height: 800 } });
+let failures = 0;
+async function test(name, body) {
+  try {
+    await step(name, body);
+  } catch (e) {
+    failures += 1;
+    console.log(`     ${e.stack ?? e.message}`);
+  }
+}
+
+try {
+  const { page, errors } = browser;
+
+  await test("server mode: Fig. 7 over the live WebSocket, frames plotted, final numbers as in WASM and grasplab run", async () => {
+    await open(page, "?preset=fig7_shaping_90&mode=server");
+    assert(await page.isChecked('[data-testid="mode-server"]'), "the link's mode=server selects server mode");
+    await page.selectOption('[data-testid="speed"]', "max");
+    const sockets = [];
+    page.on("websocket", (ws) => sockets.push(ws.url()));
+    await page.click('[data-testid="play"]');
+    await page.waitForSelector('body[data-run-status="finished"]', { timeout: 60_000 });
+    assert(sockets.some((u) => u.endsWith("/api/v1/live")), `a live WebSocket was opened (${sockets.join(", ")})`);
+    const frames = await page.evaluate(() => window.grasplab.app.live.frames);
+    const plotted = await page.evaluate(() => window.grasplab.plots.plots.map((p) => p.data[0].length));
+    // speed "max" at 30 frames per second of the server's frame grid: 5 s / (1/30 s) + frame 0
+    assert(frames >= 150, `${frames} frames arrived`);
+    assert(plotted.every((n) => n === frames), `every plot has every frame (${plotted.join(", ")} of ${frames})`);
+    const fc = [await number(page, "fc1"), await number(page, "fc2")];
+    const diff = await number(page, "phi-diff");
+    for (const i of [0, 1]) {
+      assertClose(fc[i], native.final.contact_force_n[i], 1e-9, `f_c${i + 1} at the server's last frame vs grasplab run (= WASM's)`, { relative: true });
+    }
+    assertClose(diff, native.final.finger_angle_diff_deg, 1e-9, "φ2 − φ1 (deg) at the last frame", { relative: true });
+    assertClose(await number(page, "sim-time"), native.end_time_secs, 1e-9, "the last frame's time");
+    console.log(`     ${frames} frames; f_c = ${fc.join(", ")} N, φ2 − φ1 = ${diff}° (native ${native.final.finger_angle_diff_deg}°)`);
+  });
+
+  await test("server mode: a γs change goes over the socket and the run settles on eq. 27", async () => {
+    await page.selectOption('[data-testid="speed"]', "5");
+    // The speed is fixed at a session's start: leave server mode and come back for a new one.
+    await page.check('[data-testid="mode-wasm"]');
+    await page.check('[data-testid="mode-server"]');
+    await page.click('[data-testid="play"]');
+    await page.waitForFunction(() => Number(document.querySelector('[data-testid="sim-time"]').dataset.value) >= 1, null, { timeout: 20_000 });
+    await page.fill('[data-testid="gamma-number"]', "120");
+    await page.dispatchEvent('[data-testid="gamma-number"]', "change");
+    await page.waitForFunction(() => /→ 120\.00°/.test(document.querySelector('[data-testid="live-message"]').textContent), null, { timeout: 5000 });
+    await page.waitForSelector('body[data-run-status="finished"]', { timeout: 30_000 });
+    const gs = await number(page, "gamma-s");
+    const residual = (await number(page, "phi-diff")) - ((await number(page, "phi0")) + gs);
+    assertClose(gs, 120, 1e-9, "γs at the end");
+    assertClose(residual, 0, 0.01, "eq. 27 residual (deg)");
+    console.log(`     eq. 27 residual ${residual.toExponential(2)}° after γs → 120° over the socket`);
+  });
+
+  await test("a run job: submitted, followed to succeeded, summary shown, links to CSV, figures and Rerun", async () => {
+    await open(page, "?preset=fig7_shaping_90");
+    await page.click('[data-testid="submit-run"]');
+    const job = page.locator('li.job[data-kind="run"]').first();
+    await job.locator('[data-testid="job-final"]').waitFor({ timeout: 60_000 });
+    assert((await job.getAttribute("data-state")) === "succeeded", `the job succeeded (${await job.getAttribute("data-state")})`);
+    const id = await job.getAttribute("data-job-id");
+    const final = await job.locator('[data-testid="job-final"]').textContent();
+    assert(/f_c = 4, 4 N/.test(final), `the job's final line: ${final}`);
+    assert((await job.locator('[data-testid="job-rerun"]').getAttribute("href")) === `rerun.html?job=${id}`, "Open in Rerun links rerun.html?job=ID");
+    const csv = await page.evaluate(async (href) => (await fetch(href)).text(), await job.locator('[data-testid="job-csv"]').getAttribute("href"));
+    assert(csv.trim().split("\n").length === native.samples + 1, `samples.csv has ${native.samples} rows and a header`);
+  });
+
+  await test("a 2-point sweep from the sweep editor finishes and its CSV downloads with one row per run", async () => {
+    await page.fill('[data-testid="sweep-path"]', "controller.gamma_s_deg");
+    await page.fill('[data-testid="sweep-values"]', "45, 90");
+    await page.click('[data-testid="submit-sweep"]');
+    const job = page.locator('li.job[data-kind="sweep"]').first();
+    await job.locator('[data-testid="sweep-table"]').waitFor({ timeout: 120_000 });
+    assert((await job.getAttribute("data-state")) === "succeeded", "the sweep succeeded");
+    const rows = await job.locator('[data-testid="sweep-table"] tbody tr').count();
+    assert(rows === 2, `the per-run table has ${rows} rows`);
+    const href = await job.locator('[data-testid="job-csv"]').getAttribute("href");
+    const [download] = await Promise.all([
+      page.waitForEvent("download", { timeout: 20_000 }),
+      page.evaluate((href) => {
+        const a = document.createElement("a");
+        a.href = href;
+        a.download = "";
+        document.body.append(a);
+        a.click();
+        a.remove();
+      }, href),
+    ]);
+    const path = await download.path();
+    const text = (await import("node:fs")).readFileSync(path, "utf8");
+    const lines = text.trim().split("\n");
+    const header = lines[0].split(",");
+    assert(lines.length === 3, `the CSV has a header and 2 rows: ${lines.length} lines`);
+    const col = (name) => header.indexOf(name);
+    assert(col("controller.gamma_s_deg") > 0 && col("f_c1_n") > 0 && col("phi2_minus_phi1_deg") > 0, `header: ${lines[0]}`);
+    const cells = lines.slice(1).map((l) => l.split(","));
+    assert(cells.map((c) => Number(c[col("controller.gamma_s_deg")])).join() === "45,90", "one row per γs");
+    assert(cells.every((c) => c[col("status")] === "finished"), "both runs finished");
+    assertClose(Number(cells[1][col("phi2_minus_phi1_deg")]), native.final.finger_angle_diff_deg, 1e-9, "the γs = 90° row's φ2 − φ1 = Fig. 7's", { relative: true });
+    await shot(page, "playground-jobs-1280x800");
+    console.log(`     ${download.suggestedFilename()}: ${lines.length - 1} rows`);
+  });
+
+  assert(errors.length === 0, `errors in the page: ${errors.join("; ")}`);
+} catch (e) {
+  failures += 1;
+  console.log(e.stack ?? e.message);
+} finally {
+  await browser.close();
+}
+
+console.log(failures ? `${failures} failed` : "all passed");
+process.exit(failures ? 1 : 0);
