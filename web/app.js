@@ -438,6 +438,8 @@ function render(now = performance.now()) {
   tl.setAttribute("aria-valuetext", `t = ${row[0].toFixed(3)} s`);
   const duration = app.scenario.duration_secs;
   $("time").textContent = `t = ${row[0].toFixed(3)} s / ${duration} s`;
+  const g = (name) => row[app.run.columns.i(name)] * (180 / Math.PI);
+  $("hud").textContent = `t = ${row[0].toFixed(3)} s · α = ${g("alpha_rad").toFixed(3)}° · φ0 = ${g("phi0_rad").toFixed(3)}°`;
   $("follow").disabled = app.cursor === null;
   const info = runInfo(row);
   const running = app.playing;
@@ -647,7 +649,14 @@ async function main() {
   form = new ScenarioForm($("scenario-form"), $("scenario-error"), (s) => {
     clearTimeout(app.formTimer);
     app.formTimer = setTimeout(() => loadScenario(s, { fromForm: true }), 120);
-  });
+  }, $("viewer-message"));
+  // Where a new centred shape goes: midway between the fingertips at the start, touching both.
+  form.placeHint = () => {
+    const row = app.history.length ? app.history.row(0) : app.run.currentRow();
+    const [t1, t2] = poseOf(app.hand, [], app.dc, row).tips;
+    const size = Math.hypot(t2[0] - t1[0], t2[1] - t1[1]) / 2 - app.hand.r;
+    return { x: (t1[0] + t2[0]) / 2, y: (t1[1] + t2[1]) / 2, size };
+  };
   try {
     app.core = await loadCore();
   } catch (e) {

@@ -88,7 +88,15 @@ function defaultShape(type, s) {
     case "ellipse": return { type, semi_axis_x_m: s, semi_axis_y_m: +(1.25 * s).toPrecision(6) };
     case "half_disk": return { type, radius_m: s };
     case "superellipse": return { type, a_m: s, b_m: s, exponent: 4 };
-    case "rounded_polygon": return { type, vertices_m: ring(6, s, s), fillet_radii_m: +(0.15 * s).toPrecision(4) };
+    case "rounded_polygon": {
+      // a hexagon with flat sides (not corners) at distance s along ±x, where the tips are
+      const R = s / Math.cos(Math.PI / 6);
+      const vertices = Array.from({ length: 6 }, (_, k) => {
+        const a = Math.PI / 6 + (Math.PI / 3) * k;
+        return [+(R * Math.cos(a)).toPrecision(6), +(R * Math.sin(a)).toPrecision(6)];
+      });
+      return { type, vertices_m: vertices, fillet_radii_m: +(0.15 * s).toPrecision(4) };
+    }
     default: return { type: "smooth_curve", points_m: ring(8, s, +(1.2 * s).toPrecision(6)) };
   }
 }
@@ -112,9 +120,10 @@ function defaultController(law, from) {
 
 export class ScenarioForm {
   /** Renders into `form`; `onChange(scenario)` after every edit. */
-  constructor(form, errorBox, onChange) {
+  constructor(form, errorBox, onChange, mirror = null) {
     this.form = form;
     this.errorBox = errorBox;
+    this.mirror = mirror; // a second place for the message (the viewer's banner)
     this.onChange = onChange;
     this.scenario = null;
     form.addEventListener("input", (e) => this.edited(e));
@@ -222,7 +231,14 @@ export class ScenarioForm {
       s.controller = defaultController(t.value, s.controller);
       rerender = true;
     } else if (path === "object.shape.type") {
-      s.object.shape = defaultShape(t.value, sizeOf(s.object.shape));
+      // A centred shape goes between the fingertips at the start, sized to touch them, so that
+      // sim-core can project the pose onto contact (the app knows where the tips are).
+      const place = t.value === "half_disk" ? null : this.placeHint?.();
+      if (place) {
+        s.initial.object.x_m = +place.x.toFixed(6);
+        s.initial.object.y_m = +place.y.toFixed(6);
+      }
+      s.object.shape = defaultShape(t.value, +(place?.size ?? sizeOf(s.object.shape)).toPrecision(4));
       rerender = true;
     } else if (path === "integrator.method") {
       s.integrator = t.value === "rk4" ? { method: "rk4", dt_secs: 1e-4 } : { method: "dopri5", rtol: 1e-8, atol: 1e-10 };
@@ -246,6 +262,10 @@ export class ScenarioForm {
   showError(message) {
     for (const i of this.form.querySelectorAll("[aria-invalid]")) i.removeAttribute("aria-invalid");
     const box = this.errorBox;
+    if (this.mirror) {
+      this.mirror.hidden = !message;
+      this.mirror.textContent = message ?? "";
+    }
     if (!message) {
       box.hidden = true;
       box.textContent = "";

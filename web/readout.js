@@ -13,15 +13,15 @@ export function fmt(v, digits = 6) {
 
 /** Rows: [label, measured testid, theory testid, predicted testid, title]. */
 const ROWS = [
-  ["f_c1 (N)", "fc1", "fd", "pred-fc1", "contact force magnitude √(f1² + λ1²); at rest f_d"],
-  ["f_c2 (N)", "fc2", "fd2", "pred-fc2", "contact force magnitude √(f2² + λ2²); at rest f_d"],
-  ["α (deg)", "alpha", "alpha-theory", "pred-alpha", "angle from the bisector's normal to c1c2; at rest 0"],
-  ["φ_f1, φ_f2 (deg)", "force-angles", "force-angles-theory", "pred-force-angles", "force angles atan(λi/fi) (eq. 21); at rest ±φ0 (eq. 1 with α = 0)"],
-  ["∠(t1t2, c1c2) (deg)", "line-angle", "line-angle-theory", null, "the fingertip line is parallel to the interaction line at rest"],
+  ["f_c1 (N) → f_d", "fc1", "fd", "pred-fc1", "contact force magnitude √(f1² + λ1²); at rest f_d"],
+  ["f_c2 (N) → f_d", "fc2", "fd2", "pred-fc2", "contact force magnitude √(f2² + λ2²); at rest f_d"],
+  ["α (deg) → 0", "alpha", "alpha-theory", "pred-alpha", "angle from the bisector's normal to c1c2; at rest 0"],
+  ["φ_f1, φ_f2 (deg) → ±φ0", "force-angles", "force-angles-theory", "pred-force-angles", "force angles atan(λi/fi) (eq. 21); at rest ±φ0 (eq. 1 with α = 0)"],
+  ["∠(t1t2, c1c2) (deg) → 0", "line-angle", "line-angle-theory", null, "the fingertip line is parallel to the interaction line at rest"],
   ["φ0 (deg)", "phi0", null, "pred-phi0", "half the angle between the contact tangents"],
   ["γs (deg)", "gamma-s", null, null, "the designer's shaping angle"],
-  ["φ2 − φ1 (deg)", "phi-diff", "eq27", "pred-phi-diff", "relative finger orientation; at rest φ0 + γs (eq. 27)"],
-  ["‖t1t2‖ (mm)", "tip-distance", "eq24", "pred-tip-distance", "fingertip distance; at rest l + 2r cos φ0 (eq. 24)"],
+  ["φ2 − φ1 (deg) → φ0 + γs", "phi-diff", "eq27", "pred-phi-diff", "relative finger orientation; at rest φ0 + γs (eq. 27)"],
+  ["‖t1t2‖ (mm) → l + 2r cos φ0", "tip-distance", "eq24", "pred-tip-distance", "fingertip distance; at rest l + 2r cos φ0 (eq. 24)"],
 ];
 
 export class Readout {
@@ -56,7 +56,7 @@ export class Readout {
         el("span", {}, "V = ", el("strong", {}, this.span("v", "the Lyapunov function of eq. 30")), " J")),
       el("div", { class: "table-wrap" }, el("table", {},
         el("thead", {}, el("tr", {},
-          el("th", { scope: "col" }, "at the shown time"),
+          el("th", { scope: "col" }, "at the shown time → at rest"),
           el("th", { scope: "col" }, "measured"),
           el("th", { scope: "col", title: "what section III-A says at rest, from the measured angles" }, "at rest (III-A)"),
           el("th", { scope: "col", title: "the equilibrium predictor (the dashed ghost)" }, "predicted rest"))),
@@ -92,8 +92,8 @@ export class Readout {
     const fc = [g("f_c_1_n"), g("f_c_2_n")];
     this.set("fc1", fmt(fc[0]), fc[0], settled(fc[0] - fd, 1e-3));
     this.set("fc2", fmt(fc[1]), fc[1], settled(fc[1] - fd, 1e-3));
-    this.set("fd", `f_d = ${fmt(fd, 3)}`, fd);
-    this.set("fd2", `f_d = ${fmt(fd, 3)}`, fd);
+    this.set("fd", fmt(fd, 3), fd);
+    this.set("fd2", fmt(fd, 3), fd);
     const alpha = g("alpha_rad") * DEG;
     this.set("alpha", fmt(alpha, 5), alpha, settled(alpha, 0.01));
     this.set("alpha-theory", "0", 0);
@@ -110,11 +110,11 @@ export class Readout {
     const diff = g("phi2_minus_phi1_rad") * DEG;
     const eq27 = phi0 + gs;
     this.set("phi-diff", fmt(diff, 5), diff, settled(diff - eq27, 0.01));
-    this.set("eq27", Number.isFinite(eq27) ? `φ0 + γs = ${fmt(eq27, 5)}` : "—", eq27);
+    this.set("eq27", fmt(eq27, 5), eq27);
     const tip = g("tip_distance_m") * 1000;
     const eq24 = (g("interaction_length_m") + 2 * info.r * Math.cos(g("phi0_rad"))) * 1000;
     this.set("tip-distance", fmt(tip, 5), tip, settled(tip - eq24, 1e-3));
-    this.set("eq24", `l + 2r cos φ0 = ${fmt(eq24, 5)}`, eq24);
+    this.set("eq24", fmt(eq24, 5), eq24);
     const v = g("v_j");
     this.set("v", fmt(v, 5), v);
 

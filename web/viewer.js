@@ -269,7 +269,6 @@ export class Viewer {
     }
     this.drawScaleBar();
     if (this.layers.forces) this.drawForceLegend();
-    if (pose) this.drawHud(pose);
   }
 
   path(points, close) {
@@ -583,16 +582,6 @@ export class Viewer {
     }
   }
 
-  /** The angles' values and the time, at the top of the canvas. */
-  drawHud(pose) {
-    const x = this.width / 2;
-    const parts = [`t = ${pose.t.toFixed(3)} s`];
-    if (this.layers.angles) parts.push(`α = ${(pose.alpha * DEG).toFixed(3)}°`, `φ0 = ${(pose.phi0 * DEG).toFixed(3)}°`);
-    const y = this.width < 600 ? 56 : 24; // below the toolbars on a narrow screen
-    this.text(parts.join("    "), [x, y], COLORS.text, "center");
-    if (this.ghost && this.layers.ghost) this.text("dashed: the predicted rest", [x, y + 16], COLORS.ghost, "center");
-  }
-
   arrow(from, vec, color, width = 2) {
     const a = this.toScreen(from);
     const b = this.toScreen([from[0] + vec[0], from[1] + vec[1]]);
@@ -686,5 +675,6 @@ export class Viewer {
     ctx.restore();
     this.text("tangential λᵢ", [right, y - 14], COLORS.tangential, "right");
     this.text("normal fᵢ ·", [right - w2 - 4, y - 14], COLORS.normal, "right");
+    if (this.ghost && this.layers.ghost) this.text("dashed: the predicted rest", [right, y - 46], COLORS.ghost, "right");
   }
 }
