@@ -350,6 +350,7 @@ function applyLive(change) {
   try {
     const t = app.run.time();
     const p = app.run.set(change);
+    app.lastSet = { t, parameters: p };
     if (Number.isFinite(p.f_d_n) && p.f_d_n !== fdAt(t)) app.fd.push([t, p.f_d_n]);
     describeParameters(p);
     refreshPrediction();
@@ -446,7 +447,7 @@ function render(now = performance.now()) {
   $("play").textContent = running ? "❚❚ Pause" : "▶ Play";
   $("play").setAttribute("aria-pressed", String(running));
   const stateName = info.status === "finished" ? "finished" : info.status === "running" ? "running" : ["ready", "paused", "connecting"].includes(info.status) ? "idle" : "stopped";
-  setStatus(stateName, `${isServer() ? "server · " : ""}${info.status.replace(/_/g, " ")} · t = ${row[0].toFixed(3)} s`);
+  setStatus(stateName, `${isServer() ? "server · " : ""}${info.status.replace(/_/g, " ")} · ${app.cursor === null ? "" : "viewing "}t = ${row[0].toFixed(3)} s`);
   const refreshDue = !running || now - app.lastRefresh > REFRESH_MS;
   if (refreshDue) {
     app.lastRefresh = now;

@@ -19,6 +19,13 @@ export const PANELS = [
     ],
   },
   {
+    id: "shaping", title: "Finger shaping: φ2 − φ1 → φ0 + γs (eq. 27)", unit: "deg", series: [
+      { col: "phi2_minus_phi1_rad", deg: true, label: "φ2 − φ1", stroke: COLORS.tipLine },
+      { derived: (g) => (g("phi0_rad") + g("gamma_s_rad")) * DEG, label: "φ0 + γs", stroke: "#444", dash: [6, 4] },
+      { col: "gamma_s_rad", deg: true, label: "γs", stroke: "#999", dash: [2, 3] },
+    ],
+  },
+  {
     id: "force-angles", title: "Force angles φ_fi = atan(λi/fi) (Fig. 12)", unit: "deg", series: [
       { col: "phi_f_1_rad", deg: true, label: "φ_f1", stroke: C1 },
       { col: "phi_f_2_rad", deg: true, label: "φ_f2", stroke: C2 },
@@ -30,13 +37,6 @@ export const PANELS = [
       { col: "alpha_rad", deg: true, label: "α", stroke: COLORS.interaction },
       { col: "phi0_rad", deg: true, label: "φ0", stroke: "#444" },
       { col: "phi_rad", deg: true, label: "φ", stroke: COLORS.tangential, dash: [6, 4] },
-    ],
-  },
-  {
-    id: "shaping", title: "Finger shaping: φ2 − φ1 → φ0 + γs (eq. 27)", unit: "deg", series: [
-      { col: "phi2_minus_phi1_rad", deg: true, label: "φ2 − φ1", stroke: COLORS.tipLine },
-      { derived: (g) => (g("phi0_rad") + g("gamma_s_rad")) * DEG, label: "φ0 + γs", stroke: "#444", dash: [6, 4] },
-      { col: "gamma_s_rad", deg: true, label: "γs", stroke: "#999", dash: [2, 3] },
     ],
   },
   {

@@ -29,6 +29,7 @@ async function waitTime(page, t, timeout = RUN_TIMEOUT) {
 
 const browser = await launch({ viewport: { width: 1280, height: 800 } });
 let failures = 0;
+let gammaChangedAt = 1;
 async function test(name, body) {
   try {
     await step(name, body);
@@ -99,14 +100,6 @@ try {
     await page.keyboard.press("End");
   });
 
-  await test("screenshot at 1280×800", async () => {
-    await page.fill('[data-testid="timeline"]', "0.35");
-    await page.waitForTimeout(300);
-    const path = await shot(page, "playground-1280x800");
-    console.log(`     ${path}`);
-    await page.keyboard.press("End");
-  });
-
   await test("moving the γs slider mid-run reshapes the fingers: φ2 − φ1 → φ0 + γs (eq. 27)", async () => {
     await open(page);
     await page.selectOption('[data-testid="speed"]', "2");
@@ -114,7 +107,8 @@ try {
     await waitTime(page, 1.0, 20_000);
     await page.fill('[data-testid="gamma-slider"]', "45");
     await page.waitForFunction(() => /→ 45\.00°/.test(document.querySelector('[data-testid="live-message"]').textContent), null, { timeout: 5000 });
-    const changedAt = await number(page, "sim-time");
+    const changedAt = await page.evaluate(() => window.grasplab.app.lastSet.t);
+    gammaChangedAt = changedAt;
     await waitStatus(page, "finished");
     const gs = await number(page, "gamma-s");
     const diff = await number(page, "phi-diff");
@@ -127,6 +121,19 @@ try {
     const predicted = await number(page, "pred-phi-diff");
     assertClose(diff, predicted, 0.05, "φ2 − φ1 vs the predicted rest (the ghost) after the change");
     console.log(`     γs 90° → 45° at t = ${changedAt.toFixed(3)} s: φ2 − φ1 = ${diff.toFixed(6)}°, φ0 = ${phi0.toFixed(6)}°, residual ${residual.toExponential(2)}°`);
+  });
+
+  await test("screenshot at 1280×800 (scrubbed back into the reshaping after the γs change)", async () => {
+    const t = await page.evaluate(() => {
+      const h = window.grasplab.app.history;
+      return h.length ? h.cols[0][h.length - 1] : 0;
+    });
+    assert(t === 5, `the γs run is still shown (t = ${t})`);
+    await page.fill('[data-testid="timeline"]', String(gammaChangedAt + 0.45));
+    await page.evaluate(() => document.activeElement?.blur());
+    await page.waitForTimeout(300);
+    const path = await shot(page, "playground-1280x800");
+    console.log(`     ${path}`);
   });
 
   await test("a negative tip radius shows sim-core's message with the field path, and nothing breaks", async () => {
