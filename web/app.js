@@ -406,7 +406,7 @@ function runInfo(row) {
     const live = app.live;
     const status = !live ? "ready" : live.phase === "ended" ? live.endStatus : live.phase === "idle" ? "ready" : live.phase;
     const hash = live?.summary?.trajectory_hash ?? null;
-    const note = live ? `Server: ${live.frames} frames at 30 Hz${live.dropped ? `, ${live.dropped} coalesced` : ""}${hash ? "; the hash covers the frames" : ""}.` : "Server mode: press Play to start a live session.";
+    const note = live ? `Server: ${live.frames} frames at ${live.started?.rate_hz ?? "…"} Hz${live.dropped ? `, ${live.dropped} coalesced` : ""}${hash ? "; the hash covers the frames" : ""}.` : "Server mode: press Play to start a live session.";
     return { status, t, samples: h.length, hash, fd: fdAt(t), r, note };
   }
   const run = app.run;
@@ -675,10 +675,16 @@ async function main() {
   const asked = readUrl();
   if (asked.mode) setModeQuiet(asked.mode);
   let loaded = false;
-  if (asked.scenarioText) loaded = loadScenario(asked.scenarioText, { fit: true });
-  else if (asked.preset && app.core.presets.includes(asked.preset)) loaded = loadScenario(presetScenario(asked.preset), { preset: asked.preset, fit: true });
+  let refused = asked.error ?? null;
+  if (asked.scenarioText) {
+    loaded = loadScenario(asked.scenarioText, { fit: true });
+    if (!loaded) refused = `the link's scenario was refused — ${$("scenario-error").textContent}`;
+  } else if (asked.preset) {
+    if (app.core.presets.includes(asked.preset)) loaded = loadScenario(presetScenario(asked.preset), { preset: asked.preset, fit: true });
+    else refused = `preset: no preset called "${asked.preset}"`;
+  }
   if (!loaded) loadScenario(presetScenario(DEFAULT_PRESET), { preset: DEFAULT_PRESET, fit: true });
-  if (asked.error) form.showError(asked.error);
+  if (refused) form.showError(refused);
   requestAnimationFrame((t) => {
     app.lastFrame = t;
     frame(t);

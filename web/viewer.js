@@ -102,9 +102,12 @@ export class Viewer {
     }
     const w = Math.max(b[2] - b[0], 1e-4);
     const h = Math.max(b[3] - b[1], 1e-4);
+    // Leave a strip at the bottom for the scale bar and the force legend.
+    const strip = 58;
+    const free = Math.max(this.height - strip, this.height * 0.6);
+    this.view.scale = Math.min(this.width / (w * 1.16), free / (h * 1.08));
     this.view.cx = (b[0] + b[2]) / 2;
-    this.view.cy = (b[1] + b[3]) / 2;
-    this.view.scale = Math.min(this.width / (w * 1.2), this.height / (h * 1.14));
+    this.view.cy = (b[1] + b[3]) / 2 - (this.height - free) / 2 / this.view.scale;
     this.draw();
   }
 
@@ -667,7 +670,8 @@ export class Viewer {
     const x = right - len * this.view.scale;
     this.arrow(this.toWorld([x, y]), [len, 0], COLORS.resultant, 1.6);
     this.text(`${n} N`, [x - 6, y + 4], COLORS.text, "right");
-    this.text(`forces on the object, 1 N = ${+(this.forceScale * 1000).toPrecision(3)} mm`, [right, y - 30], COLORS.text, "right");
+    const narrow = this.width < 520;
+    this.text(narrow ? `1 N = ${+(this.forceScale * 1000).toPrecision(3)} mm` : `forces on the object, 1 N = ${+(this.forceScale * 1000).toPrecision(3)} mm`, [right, y - 30], COLORS.text, "right");
     const ctx = this.ctx;
     ctx.save();
     ctx.font = "12px system-ui, -apple-system, 'Segoe UI', sans-serif";
@@ -675,6 +679,6 @@ export class Viewer {
     ctx.restore();
     this.text("tangential λᵢ", [right, y - 14], COLORS.tangential, "right");
     this.text("normal fᵢ ·", [right - w2 - 4, y - 14], COLORS.normal, "right");
-    if (this.ghost && this.layers.ghost) this.text("dashed: the predicted rest", [right, y - 46], COLORS.ghost, "right");
+    if (this.ghost && this.layers.ghost && !narrow) this.text("dashed: the predicted rest", [right, y - 46], COLORS.ghost, "right");
   }
 }
