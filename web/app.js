@@ -189,6 +189,8 @@ function reset() {
     if (app.live && app.live.phase !== "closed" && app.live.phase !== "idle") {
       clearHistory();
       app.live.reset();
+      app.run.reset();
+      refreshPrediction();
     }
     return;
   }
@@ -232,6 +234,8 @@ function frame(now) {
 
 async function startLive() {
   clearHistory();
+  app.run.reset(); // the local copy (geometry, ghost) back to the scenario's law
+  refreshPrediction();
   const live = new LiveRun(app.scenario, app.run.columns, {
     onStarted: (msg) => {
       if (app.live !== live) return;
@@ -248,6 +252,16 @@ async function startLive() {
       if (msg.of === "set" && msg.parameters) {
         if (Number.isFinite(msg.parameters.f_d_n)) app.fd.push([msg.t, msg.parameters.f_d_n]);
         describeParameters(msg.parameters);
+        // The ghost: the local copy of the scenario (at its start) takes the same change and
+        // predicts the rest under the new law.
+        if (live.lastChange) {
+          try {
+            app.run.set(live.lastChange);
+            refreshPrediction();
+          } catch {
+            // the server accepted it; a local refusal only leaves the old ghost
+          }
+        }
       }
       if (msg.of === "pause" || msg.of === "step") app.playing = false;
       app.dirty = true;
@@ -341,6 +355,7 @@ function applyLive(change) {
       return;
     }
     try {
+      app.live.lastChange = change;
       app.live.set(change);
     } catch (e) {
       setLiveMessage(e.message, true);
@@ -406,7 +421,9 @@ function runInfo(row) {
     const live = app.live;
     const status = !live ? "ready" : live.phase === "ended" ? live.endStatus : live.phase === "idle" ? "ready" : live.phase;
     const hash = live?.summary?.trajectory_hash ?? null;
-    const note = live ? `Server: ${live.frames} frames at ${live.started?.rate_hz ?? "…"} Hz${live.dropped ? `, ${live.dropped} coalesced` : ""}${hash ? "; the hash covers the frames" : ""}.` : "Server mode: press Play to start a live session.";
+    const note = live
+      ? `Server: ${live.frames} frames at ${live.started?.rate_hz ?? "…"} Hz${live.dropped ? `, ${live.dropped} coalesced` : ""}; ${hash ? "the hash covers the frames" : "live frames have no trajectory hash (a batch job's summary has one)"}.`
+      : "Server mode: press Play to start a live session.";
     return { status, t, samples: h.length, hash, fd: fdAt(t), r, note };
   }
   const run = app.run;

@@ -68,6 +68,7 @@ try {
     const residual = (await number(page, "phi-diff")) - ((await number(page, "phi0")) + gs);
     assertClose(gs, 120, 1e-9, "γs at the end");
     assertClose(residual, 0, 0.01, "eq. 27 residual (deg)");
+    assertClose(await number(page, "pred-phi-diff"), await number(page, "phi-diff"), 0.05, "the ghost (predicted rest under the new γs) vs the server's last frame, φ2 − φ1 (deg)");
     console.log(`     eq. 27 residual ${residual.toExponential(2)}° after γs → 120° over the socket`);
   });
 
