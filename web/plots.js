@@ -84,7 +84,10 @@ export class Plots {
   setup(columns, context) {
     this.context = context;
     for (const p of this.plots) p.u.destroy();
-    this.container.replaceChildren();
+    this.empty = document.createElement("p");
+    this.empty.className = "plots-empty";
+    this.empty.textContent = "The time responses fill in as the run plays (▶ Play or Space). Click a plot to show that time; drag to zoom, double-click to unzoom.";
+    this.container.replaceChildren(this.empty);
     this.plots = PANELS.map((panel) => this.build(panel, columns));
     this.columns = columns;
     this.reset();
@@ -187,6 +190,7 @@ export class Plots {
   /** Appends the rows of `history` not yet plotted, and redraws. */
   update(history) {
     if (!this.columns) return;
+    this.empty.hidden = history.length > 0;
     if (this.version !== history.version) {
       this.fed = 0;
       this.version = history.version;
