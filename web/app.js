@@ -6,9 +6,11 @@ import { History } from "./history.js";
 import { drawingColumns, handOf, poseOf } from "./geometry.js";
 import { Viewer } from "./viewer.js";
 import { Plots } from "./plots.js";
-import { ScenarioForm, numberOf } from "./controls.js";
+import { ScenarioForm } from "./controls.js";
 import { Readout } from "./readout.js";
 import { Jobs } from "./jobs.js";
+import { LivePanel } from "./live-panel.js";
+import { bindKeys } from "./keys.js";
 import { download, linkFor, readUrl, writeUrl } from "./share.js";
 
 const $ = (id) => document.getElementById(id);
@@ -49,6 +51,7 @@ let plots;
 let form;
 let readout;
 let jobs;
+let livePanel;
 
 // ---------- scenario ----------
 
@@ -95,11 +98,11 @@ function loadScenario(scenario, { preset = null, fit = false, fromForm = false }
   if (!fromForm) form.show(object);
   $("scenario-json").value = JSON.stringify(object, null, 2);
   $("preset").value = app.preset ?? "";
-  syncLiveControls(run.parameters() ?? lawParameters(object.controller));
+  livePanel.sync(run.parameters() ?? lawParameters(object.controller));
   viewer.setPose(poseNow());
   if (fit) viewer.fit();
   writeUrl({ preset: app.preset, scenario: object, mode: app.mode });
-  setLiveMessage("");
+  livePanel.say("");
   app.dirty = true;
   return true;
 }
@@ -198,7 +201,7 @@ function reset() {
   app.run.reset();
   clearHistory();
   refreshPrediction();
-  syncLiveControls(app.run.parameters() ?? lawParameters(app.scenario.controller));
+  livePanel.sync(app.run.parameters() ?? lawParameters(app.scenario.controller));
 }
 
 function clearHistory() {
@@ -239,8 +242,8 @@ async function startLive() {
   const live = new LiveRun(app.scenario, app.run.columns, {
     onStarted: (msg) => {
       if (app.live !== live) return;
-      syncLiveControls(msg.law);
-      setLiveMessage(`server run started: ${msg.rate_hz} frames/s, ${msg.frame_sim_secs.toPrecision(3)} s of simulation per frame`);
+      livePanel.sync(msg.law);
+      livePanel.say(`server run started: ${msg.rate_hz} frames/s, ${msg.frame_sim_secs.toPrecision(3)} s of simulation per frame`);
     },
     onRow: (row) => {
       if (app.live !== live) return;
@@ -251,7 +254,7 @@ async function startLive() {
       if (app.live !== live) return;
       if (msg.of === "set" && msg.parameters) {
         if (Number.isFinite(msg.parameters.f_d_n)) app.fd.push([msg.t, msg.parameters.f_d_n]);
-        describeParameters(msg.parameters);
+        livePanel.describe(msg.parameters);
         // The ghost: the local copy of the scenario (at its start) takes the same change and
         // predicts the rest under the new law.
         if (live.lastChange) {
@@ -274,13 +277,13 @@ async function startLive() {
     onError: (error) => {
       const text = error.field && !error.message.startsWith(error.field) ? `${error.field}: ${error.message}` : error.message;
       if (error.field?.startsWith("scenario")) form.showError(text.replace(/^scenario\./, ""));
-      else setLiveMessage(text, true);
+      else livePanel.say(text, true);
       app.dirty = true;
     },
     onClose: (e) => {
       if (app.live !== live) return;
       app.playing = false;
-      if (e.code !== 1000) setLiveMessage(`the live session closed (${e.code}${e.reason ? `: ${e.reason}` : ""})`, true);
+      if (e.code !== 1000) livePanel.say(`the live session closed (${e.code}${e.reason ? `: ${e.reason}` : ""})`, true);
       app.dirty = true;
     },
   });
@@ -288,7 +291,7 @@ async function startLive() {
   try {
     await live.start(app.speed);
   } catch (e) {
-    setLiveMessage(e.message, true);
+    livePanel.say(e.message, true);
     app.live = null;
     app.playing = false;
   }
@@ -305,60 +308,24 @@ function setMode(mode) {
     refreshPrediction();
   }
   writeUrl({ preset: app.preset, scenario: app.scenario, mode });
-  setLiveMessage(mode === "server" ? "Server mode: Play starts a live session on the server (/api/v1/live)." : "");
+  livePanel.say(mode === "server" ? "Server mode: Play starts a live session on the server (/api/v1/live)." : "");
   app.dirty = true;
 }
 
 // ---------- live parameters ----------
 
-function setLiveMessage(text, error = false) {
-  const m = $("live-message");
-  m.textContent = text;
-  m.classList.toggle("error", error);
-}
-
-function describeParameters(p) {
-  const parts = [`f_d = ${p.f_d_n} N`, `k_v = ${[].concat(p.kv).join(", ")}`];
-  if (p.gamma_s_deg !== null && p.gamma_s_deg !== undefined) {
-    parts.unshift(`γs = ${(+p.gamma_s_deg).toFixed(2)}°`);
-    if (p.gamma_s_target_deg !== null && p.gamma_s_target_deg !== undefined) {
-      parts.push(`→ ${(+p.gamma_s_target_deg).toFixed(2)}° by t = ${(+p.gamma_s_settles_at_secs).toFixed(3)} s`);
-    }
-  }
-  if (p.sensor_error_deg) parts.push(`sensor error ${p.sensor_error_deg.join(", ")}°`);
-  setLiveMessage(`now: ${parts.join(" · ")}`);
-}
-
-function syncLiveControls(p) {
-  const law = p?.law ?? app.scenario.controller.law;
-  const shaping = law === "shaping";
-  const tactile = law === "tactile";
-  const g = p?.gamma_s_target_deg ?? p?.gamma_s_deg;
-  if (shaping && Number.isFinite(g)) {
-    $("gamma-slider").value = String(g);
-    $("gamma-number").value = String(+(+g).toFixed(6));
-  }
-  for (const id of ["gamma-slider", "gamma-number", "gamma-ramp", "gamma-profile"]) $(id).disabled = !shaping;
-  for (const id of ["live-e1", "live-e2"]) $(id).disabled = !tactile;
-  if (p) {
-    $("live-fd").value = String(p.f_d_n);
-    $("live-kv").value = [].concat(p.kv).join(", ");
-    if (p.sensor_error_deg) [$("live-e1").value, $("live-e2").value] = p.sensor_error_deg.map(String);
-  }
-}
-
 /** Sends a `set` (the live protocol's change object) to the run in charge. */
 function applyLive(change) {
   if (isServer()) {
     if (!app.live || app.live.phase === "idle" || app.live.phase === "closed") {
-      setLiveMessage("start the server run first (Play), then change parameters live", true);
+      livePanel.say("start the server run first (Play), then change parameters live", true);
       return;
     }
     try {
       app.live.lastChange = change;
       app.live.set(change);
     } catch (e) {
-      setLiveMessage(e.message, true);
+      livePanel.say(e.message, true);
     }
     return;
   }
@@ -367,17 +334,12 @@ function applyLive(change) {
     const p = app.run.set(change);
     app.lastSet = { t, parameters: p };
     if (Number.isFinite(p.f_d_n) && p.f_d_n !== fdAt(t)) app.fd.push([t, p.f_d_n]);
-    describeParameters(p);
+    livePanel.describe(p);
     refreshPrediction();
     app.dirty = true;
   } catch (e) {
-    setLiveMessage(e.message ?? String(e), true);
+    livePanel.say(e.message ?? String(e), true);
   }
-}
-
-function gammaChange() {
-  const change = { gamma_s_deg: numberOf($("gamma-number").value), gamma_s_ramp_secs: numberOf($("gamma-ramp").value), gamma_s_profile: $("gamma-profile").value };
-  applyLive(change);
 }
 
 // ---------- drawing ----------
@@ -534,7 +496,7 @@ function bind() {
   $("reset").addEventListener("click", reset);
   $("speed").addEventListener("change", (e) => {
     app.speed = e.target.value === "max" ? "max" : Number(e.target.value);
-    if (isServer() && app.live && app.live.phase !== "closed") setLiveMessage("The server run keeps its speed; the new one applies at the next start (Reset or another preset).");
+    if (isServer() && app.live && app.live.phase !== "closed") livePanel.say("The server run keeps its speed; the new one applies at the next start (Reset or another preset).");
   });
   $("timeline").addEventListener("input", (e) => {
     const t = Number(e.target.value);
@@ -565,23 +527,6 @@ function bind() {
       viewer.draw();
     }
   });
-  // live parameters
-  $("gamma-slider").addEventListener("input", (e) => {
-    $("gamma-number").value = e.target.value;
-  });
-  $("gamma-slider").addEventListener("change", gammaChange);
-  $("gamma-number").addEventListener("change", (e) => {
-    $("gamma-slider").value = e.target.value;
-    gammaChange();
-  });
-  $("live-fd").addEventListener("change", (e) => applyLive({ f_d_n: numberOf(e.target.value) }));
-  $("live-kv").addEventListener("change", (e) => {
-    const parts = e.target.value.split(/[,;\s]+/).filter(Boolean).map(numberOf);
-    applyLive({ kv: parts.length === 1 ? parts[0] : parts });
-  });
-  for (const id of ["live-e1", "live-e2"]) {
-    $(id).addEventListener("change", () => applyLive({ sensor_error_deg: [numberOf($("live-e1").value), numberOf($("live-e2").value)] }));
-  }
   // JSON, share, export
   $("json-apply").addEventListener("click", () => loadScenario($("scenario-json").value, { fit: true }));
   $("copy-link").addEventListener("click", async () => {
@@ -604,53 +549,28 @@ function bind() {
     if (file) loadScenario(await file.text(), { fit: true });
     e.target.value = "";
   });
-  document.addEventListener("keydown", keydown);
-}
-
-function keydown(e) {
-  const tag = e.target.tagName;
-  if (["INPUT", "TEXTAREA", "SELECT"].includes(tag) || e.target.isContentEditable) return;
-  if (e.ctrlKey || e.metaKey || e.altKey) return;
-  const h = app.history;
-  switch (e.key) {
-    case " ":
-      if (tag === "BUTTON" || tag === "SUMMARY" || tag === "A") return;
-      toggle();
-      break;
-    case "ArrowRight":
-      if (app.cursor !== null) app.cursor = Math.min(app.cursor + 0.1, h.cols[0][h.length - 1]);
-      else step();
-      break;
-    case "ArrowLeft":
-      if (h.length) app.cursor = Math.max((app.cursor ?? h.cols[0][h.length - 1]) - 0.1, h.cols[0][0]);
-      break;
-    case "Home":
-      if (h.length) app.cursor = h.cols[0][0];
-      break;
-    case "End":
+  const latest = () => app.history.cols[0][app.history.length - 1];
+  bindKeys({
+    toggle,
+    right: () => (app.cursor !== null ? (app.cursor = Math.min(app.cursor + 0.1, latest())) : step()),
+    left: () => {
+      if (app.history.length) app.cursor = Math.max((app.cursor ?? latest()) - 0.1, app.history.cols[0][0]);
+    },
+    home: () => {
+      if (app.history.length) app.cursor = app.history.cols[0][0];
+    },
+    end: () => {
       app.cursor = null;
-      break;
-    case "r":
-    case "R":
-      reset();
-      break;
-    case "f":
-    case "F":
-      viewer.fit();
-      break;
-    case "+":
-    case "=":
-      viewer.zoom(1.25);
-      break;
-    case "-":
-      viewer.zoom(0.8);
-      break;
-    default:
-      return;
-  }
-  e.preventDefault();
-  app.dirty = true;
-  render();
+    },
+    reset,
+    fit: () => viewer.fit(),
+    zoomIn: () => viewer.zoom(1.25),
+    zoomOut: () => viewer.zoom(0.8),
+    after: () => {
+      app.dirty = true;
+      render();
+    },
+  });
 }
 
 async function main() {
@@ -664,6 +584,7 @@ async function main() {
     },
   });
   readout = new Readout($("readout"));
+  livePanel = new LivePanel(applyLive);
   form = new ScenarioForm($("scenario-form"), $("scenario-error"), (s) => {
     clearTimeout(app.formTimer);
     app.formTimer = setTimeout(() => loadScenario(s, { fromForm: true }), 120);

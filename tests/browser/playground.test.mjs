@@ -155,6 +155,23 @@ try {
     console.log(`     shown: "${text}"`);
   });
 
+  await test("the keyboard drives playback: Space plays and pauses, → steps 10 ms, ← scrubs back", async () => {
+    await open(page);
+    await page.focus('[data-testid="viewer"]');
+    await page.keyboard.press("Space");
+    await waitStatus(page, "running", 10_000);
+    await page.keyboard.press("Space");
+    await waitStatus(page, "paused", 10_000);
+    const t0 = await number(page, "sim-time");
+    await page.keyboard.press("ArrowRight");
+    await page.waitForFunction((t0) => Number(document.querySelector('[data-testid="sim-time"]').dataset.value) > t0, t0, { timeout: 5000 });
+    const t1 = await number(page, "sim-time");
+    assert(t1 - t0 > 0.009 && t1 - t0 < 0.02, `→ stepped by ${t1 - t0} s`);
+    await page.keyboard.press("ArrowLeft");
+    await page.waitForFunction((t1) => Number(document.querySelector('[data-testid="sim-time"]').dataset.value) < t1 - 0.05, t1, { timeout: 5000 });
+    assert((await page.getAttribute('[data-testid="play"]', "aria-pressed")) === "false", "the play button says it is not playing");
+  });
+
   await test("the share link reproduces an edited scenario", async () => {
     await open(page);
     await page.fill('[data-testid="object-x"]', "0.0176");
