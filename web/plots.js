@@ -69,6 +69,9 @@ export const PANELS = [
   },
 ];
 
+/** Most points a plot keeps per series; beyond, every other point is dropped (and new ones are taken at the wider stride). */
+export const MAX_PLOT_POINTS = 20_000;
+
 export class Plots {
   /** `container` holds one figure per panel; `onScrub(t)` when a plot is clicked. */
   constructor(container, { onScrub } = {}) {
@@ -179,6 +182,7 @@ export class Plots {
   /** Forgets the data (a new run). */
   reset() {
     this.fed = 0;
+    this.stride = 1;
     this.version = null;
     for (const p of this.plots) {
       for (const a of p.data) a.length = 0;
@@ -193,12 +197,14 @@ export class Plots {
     this.empty.hidden = history.length > 0;
     if (this.version !== history.version) {
       this.fed = 0;
+      this.stride = Math.max(1, 2 ** Math.ceil(Math.log2(history.length / MAX_PLOT_POINTS)));
       this.version = history.version;
       for (const p of this.plots) for (const a of p.data) a.length = 0;
     }
     const from = this.fed;
     const to = history.length;
     if (to > from) {
+      const stride = this.stride;
       const cols = this.columns;
       const t = history.column(0);
       const getter = (k) => (name) => history.cols[cols.i(name)][k];
@@ -208,7 +214,7 @@ export class Plots {
           const c = history.cols[cols.i(s.col)];
           return s.deg ? (k) => c[k] * DEG : (k) => c[k];
         });
-        for (let k = from; k < to; k++) {
+        for (let k = from; k < to; k += stride) {
           p.data[0].push(t[k]);
           readers.forEach((read, j) => {
             const v = read(k);
@@ -216,7 +222,13 @@ export class Plots {
           });
         }
       }
-      this.fed = to;
+      // the next row to plot is the first of the next stride
+      this.fed = from + Math.ceil((to - from) / stride) * stride;
+      if (this.plots[0] && this.plots[0].data[0].length > MAX_PLOT_POINTS) {
+        for (const p of this.plots) for (let j = 0; j < p.data.length; j++) p.data[j] = p.data[j].filter((_, i) => i % 2 === 0);
+        this.stride *= 2;
+        this.fed = this.plots[0].data[0].length * this.stride;
+      }
     }
     for (const p of this.plots) this.refresh(p, false);
   }
@@ -234,7 +246,8 @@ export class Plots {
     for (const p of this.plots) {
       p.u.redraw(false, false);
       const hovered = p.u.cursor.left >= 0;
-      if (!hovered && index >= 0 && index < p.data[0].length) p.u.setLegend({ idx: index });
+      const idx = Math.floor(index / this.stride);
+      if (!hovered && index >= 0 && idx < p.data[0].length) p.u.setLegend({ idx });
     }
   }
 }
