@@ -196,7 +196,7 @@ try {
 // The phone-sized layout: the controls stack under the canvas, nothing is wider than the screen.
 const phone = await launch({ viewport: { width: 390, height: 844 } });
 try {
-  await test("a phone-sized viewport (390×844): controls under the canvas, no sideways scrolling; screenshot", async () => {
+  await test("a phone-sized viewport (390×844): controls under the canvas, no sideways scrolling; screenshot; then 1024×768", async () => {
     const { page, errors } = phone;
     await open(page);
     await page.selectOption('[data-testid="speed"]', "max");
@@ -210,6 +210,11 @@ try {
     assert(wide <= 390, `the page is ${wide} px wide`);
     await page.evaluate(() => window.scrollTo(0, 0));
     console.log(`     ${await shot(page, "playground-390x844")}`);
+    // A tablet width (two columns, the page's height free): the canvas keeps a bounded height.
+    await page.setViewportSize({ width: 1024, height: 768 });
+    await page.waitForTimeout(500);
+    const tablet = await page.locator('[data-testid="viewer"]').boundingBox();
+    assert(tablet.height > 250 && tablet.height <= 768 * 0.6, `the canvas at 1024×768 is ${tablet.height} px high`);
     assert(errors.length === 0, `errors in the page: ${errors.join("; ")}`);
   });
 } finally {
