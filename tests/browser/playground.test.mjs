@@ -155,6 +155,60 @@ try {
     console.log(`     shown: "${text}"`);
   });
 
+  await test("dragging the object sets the initial pose (projected onto contact); too far, sim-core's message shows over the viewer", async () => {
+    await open(page);
+    const at = (dx, dy) => page.evaluate(([dx, dy]) => {
+      const v = window.grasplab.viewer;
+      const o = v.pose.object;
+      const r = v.canvas.getBoundingClientRect();
+      // a point inside the half disk (its arc bulges toward −x), moved by (dx, dy) m
+      const p = v.toScreen([o.x - 0.006 + dx, o.y + dy]);
+      return [r.left + p[0], r.top + p[1]];
+    }, [dx, dy]);
+    const x0 = Number(await page.inputValue('[data-testid="object-x"]'));
+    const [sx, sy] = await at(0, 0);
+    const [ex, ey] = await at(0.0005, 0);
+    await page.mouse.move(sx, sy);
+    await page.mouse.down();
+    await page.mouse.move(ex, ey, { steps: 6 });
+    await page.mouse.up();
+    await page.waitForFunction((x0) => Math.abs(Number(document.querySelector('[data-testid="object-x"]').value) - x0 - 0.0005) < 1e-4, x0, { timeout: 5000 });
+    assert(await page.locator('[data-testid="scenario-error"]').isHidden(), "a small move projects onto contact without an error");
+    assert((await page.inputValue('[data-testid="preset"]')) === "", "the dragged scenario is an edited one");
+    const [fx, fy] = await at(0.03, 0.01);
+    const [gx, gy] = await at(0, 0);
+    await page.mouse.move(gx, gy);
+    await page.mouse.down();
+    await page.mouse.move(fx, fy, { steps: 6 });
+    await page.mouse.up();
+    const banner = page.locator('[data-testid="viewer-message"]');
+    await banner.waitFor({ state: "visible", timeout: 5000 });
+    const text = await banner.textContent();
+    assert(/^initial: finger \d: /.test(text), `the viewer says why the pose cannot be projected: "${text}"`);
+    const x1 = Number(await page.inputValue('[data-testid="object-x"]'));
+    assertClose(x1, x0 + 0.0005, 1e-4, "the refused drag leaves the last good pose");
+    console.log(`     shown: "${text}"`);
+  });
+
+  await test("the estimator controller [23] (Fig. 16) in the page: f_c settles near 7.78 N, no predicted rest", async () => {
+    await open(page, "?preset=fig5_estimator");
+    await page.selectOption('[data-testid="speed"]', "max");
+    await page.click('[data-testid="play"]');
+    await waitStatus(page, "finished");
+    assertClose(await number(page, "fc1"), 7.7857, 1e-3, "f_c1 at the end (N)");
+    assert(/needs the shaping controller/.test(await page.textContent('[data-testid="readout-note"]')), "the readout says why there is no ghost");
+  });
+
+  await test("Samples CSV exports the run: a header of column names and one row per sample", async () => {
+    const [download] = await Promise.all([page.waitForEvent("download", { timeout: 10_000 }), page.click('[data-testid="export-csv"]')]);
+    const text = (await import("node:fs")).readFileSync(await download.path(), "utf8");
+    const lines = text.trim().split("\n");
+    const header = lines[0].split(",");
+    assert(header[0] === "t_s" && header.includes("f_c_1_n") && header.includes("phi2_minus_phi1_rad"), `header: ${lines[0].slice(0, 80)}…`);
+    assert(lines.length === native.samples + 1, `${lines.length - 1} rows`);
+    assert(download.suggestedFilename() === "fig5_estimator-samples.csv", download.suggestedFilename());
+  });
+
   await test("the keyboard drives playback: Space plays and pauses, → steps 10 ms, ← scrubs back", async () => {
     await open(page);
     await page.focus('[data-testid="viewer"]');
