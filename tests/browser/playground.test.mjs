@@ -214,6 +214,7 @@ try {
     await page.focus('[data-testid="viewer"]');
     await page.keyboard.press("Space");
     await waitStatus(page, "running", 10_000);
+    await waitTime(page, 0.3, 10_000); // far enough from t = 0 for ← to go back 0.1 s
     await page.keyboard.press("Space");
     await waitStatus(page, "paused", 10_000);
     const t0 = await number(page, "sim-time");
@@ -223,6 +224,7 @@ try {
     assert(t1 - t0 > 0.009 && t1 - t0 < 0.02, `→ stepped by ${t1 - t0} s`);
     await page.keyboard.press("ArrowLeft");
     await page.waitForFunction((t1) => Number(document.querySelector('[data-testid="sim-time"]').dataset.value) < t1 - 0.05, t1, { timeout: 5000 });
+    assertClose(await number(page, "sim-time"), t1 - 0.1, 2e-3, "← went back 0.1 s");
     assert((await page.getAttribute('[data-testid="play"]', "aria-pressed")) === "false", "the play button says it is not playing");
   });
 
