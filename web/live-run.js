@@ -41,8 +41,10 @@ export function frameRow(columns, frame) {
   pair("delta_n", "n", o.delta_n_n);
   put("s_n_nm", o.s_n_nm);
   pair("phi_f", "rad", o.force_angle_deg, RAD);
+  pair("phi_f_geometric", "rad", o.force_angle_geometric_deg, RAD);
   pair("phi_t", "rad", o.contact_angle_deg, RAD);
-  const deg = (name, v) => put(name, v === null ? null : v * RAD);
+  const deg = (name, v) => put(name, v === null || v === undefined ? null : v * RAD);
+  deg("line_angle_rad", o.line_angle_deg);
   deg("alpha_rad", o.alpha_deg);
   deg("phi0_rad", o.phi0_deg);
   deg("phi_rad", o.phi_deg);
@@ -54,6 +56,7 @@ export function frameRow(columns, frame) {
   put("w_w", o.w_w);
   put("kinetic_energy_j", o.kinetic_j);
   put("dissipated_j", o.dissipated_j);
+  put("actuator_work_j", o.actuator_work_j);
   o.friction_needed?.forEach((v, i) => put(`friction_needed_${i + 1}_1`, v));
   put("max_position_residual_m", o.max_position_residual_m);
   return row;
