@@ -377,7 +377,6 @@ function trails(index) {
 
 function runInfo(row) {
   const h = app.history;
-  const r = app.hand.r;
   const t = row[0];
   if (isServer()) {
     const live = app.live;
@@ -386,7 +385,7 @@ function runInfo(row) {
     const note = live
       ? `Server: ${live.frames} frames at ${live.started?.rate_hz ?? "…"} Hz${live.dropped ? `, ${live.dropped} coalesced` : ""}; ${hash ? "the hash covers the frames" : "live frames have no trajectory hash (a batch job's summary has one)"}.`
       : "Server mode: press Play to start a live session.";
-    return { status, t, samples: h.length, hash, fd: fdAt(t), r, note };
+    return { status, t, samples: h.length, hash, note };
   }
   const run = app.run;
   let status = run.status();
@@ -394,7 +393,7 @@ function runInfo(row) {
   else if (status === "running" && !app.playing) status = "paused";
   const stop = run.stopTime();
   const note = stop !== undefined ? `Stopped: ${run.status().replace(/_/g, " ")} at t = ${stop.toFixed(4)} s.` : "";
-  return { status, t, samples: run.sampleCount(), hash: run.hash(), fd: fdAt(t), r, note };
+  return { status, t, samples: run.sampleCount(), hash: run.hash(), note };
 }
 
 function setStatus(state, text) {
@@ -432,7 +431,9 @@ function render(now = performance.now()) {
     app.lastRefresh = now;
     plots.update(h);
     plots.setCursor(app.cursor === null ? null : row[0], index);
-    readout.show(app.run.columns, row, info, app.pred);
+    // Server frames are rows of the same scenario: the local core checks them too (after a
+    // live change of f_d, against the new f_d at every time).
+    readout.show(app.run.columns, row, info, app.run.checks(row), app.pred);
     document.body.dataset.runStatus = info.status;
   }
   app.dirty = running || !refreshDue;

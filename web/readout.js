@@ -1,4 +1,4 @@
-// The numbers panel: run status, sim time, trajectory hash, and the equilibrium statements of section III-A (f_ci = f_d, α = 0, φ_fi = ±φ0, t1t2 ∥ c1c2, eq. 24, eq. 27) at the shown sample, beside the predicted resting state; each key number has a stable data-testid and its full-precision value in data-value.
+// The numbers panel: run status, sim time, trajectory hash, and the equilibrium statements of section III-A at the shown sample as sim-core checks them for the law in charge (Sim.equilibriumChecks: f_ci = f_d, or [23]'s force; t1t2 ∥ c1c2; α = 0; eq. 27; eq. 24), beside the predicted resting state; each key number has a stable data-testid and its full-precision value in data-value.
 
 import { el } from "./controls.js";
 
@@ -11,18 +11,22 @@ export function fmt(v, digits = 6) {
   return v.toFixed(digits);
 }
 
-/** Rows: [label, measured testid, theory testid, predicted testid, title]. */
+/** Rows: [label, measured testid, theory testid, predicted testid, title, the sim-core
+ * statement (its start) that gives the theory column]. */
 const ROWS = [
-  ["f_c1 (N) → f_d", "fc1", "fd", "pred-fc1", "contact force magnitude √(f1² + λ1²); at rest f_d"],
-  ["f_c2 (N) → f_d", "fc2", "fd2", "pred-fc2", "contact force magnitude √(f2² + λ2²); at rest f_d"],
-  ["α (deg) → 0", "alpha", "alpha-theory", "pred-alpha", "angle from the bisector's normal to c1c2; at rest 0"],
-  ["φ_f1, φ_f2 (deg) → ±φ0", "force-angles", "force-angles-theory", "pred-force-angles", "force angles atan(λi/fi) (eq. 21); at rest ±φ0 (eq. 1 with α = 0)"],
-  ["∠(t1t2, c1c2) (deg) → 0", "line-angle", "line-angle-theory", null, "the fingertip line is parallel to the interaction line at rest"],
-  ["φ0 (deg)", "phi0", null, "pred-phi0", "half the angle between the contact tangents"],
-  ["γs (deg)", "gamma-s", null, null, "the designer's shaping angle"],
-  ["φ2 − φ1 (deg) → φ0 + γs", "phi-diff", "eq27", "pred-phi-diff", "relative finger orientation; at rest φ0 + γs (eq. 27)"],
-  ["‖t1t2‖ (mm) → l + 2r cos φ0", "tip-distance", "eq24", "pred-tip-distance", "fingertip distance; at rest l + 2r cos φ0 (eq. 24)"],
+  ["f_c1 (N) → f_d", "fc1", "fd", "pred-fc1", "contact force magnitude √(f1² + λ1²); at rest f_d", "f_c1 ="],
+  ["f_c2 (N) → f_d", "fc2", "fd2", "pred-fc2", "contact force magnitude √(f2² + λ2²); at rest f_d", "f_c2 ="],
+  ["α (deg) → 0", "alpha", "alpha-theory", "pred-alpha", "angle from the bisector's normal to c1c2; at rest 0", "α = 0"],
+  ["φ_f1, φ_f2 (deg) → ±φ0", "force-angles", "force-angles-theory", "pred-force-angles", "force angles atan(λi/fi) (eq. 21); at rest ±φ0 (eq. 1 with α = 0)", null],
+  ["∠(t1t2, c1c2) (deg) → 0", "line-angle", "line-angle-theory", null, "the fingertip line is parallel to the interaction line at rest", "t1t2 ∥ c1c2"],
+  ["φ0 (deg)", "phi0", null, "pred-phi0", "half the angle between the contact tangents", null],
+  ["γs (deg)", "gamma-s", null, null, "the designer's shaping angle", null],
+  ["φ2 − φ1 (deg) → φ0 + γs", "phi-diff", "eq27", "pred-phi-diff", "relative finger orientation; at rest φ0 + γs (eq. 27)", "φ2 − φ1 ="],
+  ["‖t1t2‖ (mm) → l + 2r cos φ0", "tip-distance", "eq24", "pred-tip-distance", "fingertip distance; at rest l + 2r cos φ0 (eq. 24)", "‖p_t2 − p_t1‖ ="],
 ];
+
+/** A check's value in the table's unit: rad → deg, m → mm, N as it is. */
+const inTableUnit = (c, v) => (c.unit === "rad" ? v * DEG : c.unit === "m" ? v * 1000 : v);
 
 export class Readout {
   constructor(root) {
@@ -45,8 +49,12 @@ export class Readout {
 
   build() {
     this.note = el("p", { class: "note", "data-testid": "readout-note" });
-    const rows = ROWS.map(([label, m, th, pr, title]) => el("tr", {},
-      el("td", { title }, label), this.cell(m), this.cell(th), this.cell(pr)));
+    this.labels = new Map();
+    const rows = ROWS.map(([label, m, th, pr, title]) => {
+      const name = el("td", { title }, label);
+      this.labels.set(m, { td: name, label });
+      return el("tr", {}, name, this.cell(m), this.cell(th), this.cell(pr));
+    });
     this.root.replaceChildren(
       el("h2", {},
         el("strong", {}, this.span("status")),
@@ -58,7 +66,7 @@ export class Readout {
         el("thead", {}, el("tr", {},
           el("th", { scope: "col" }, "at the shown time → at rest"),
           el("th", { scope: "col" }, "measured"),
-          el("th", { scope: "col", title: "what section III-A says at rest, from the measured angles" }, "at rest (III-A)"),
+          el("th", { scope: "col", title: "what section III-A says at rest for the law in charge, from the measured angles (sim-core's equilibrium checks)" }, "at rest (III-A)"),
           el("th", { scope: "col", title: "the equilibrium predictor (the dashed ghost)" }, "predicted rest"))),
         el("tbody", {}, ...rows))),
       this.note,
@@ -76,9 +84,10 @@ export class Readout {
 
   /**
    * Shows the sample `row` (columns `cols`), the run's `info` ({status, t, samples, hash,
-   * fd, r, note}) and the predicted row `pred` (or an Error).
+   * note}), sim-core's section III-A `checks` at that row (or an Error) and the predicted
+   * row `pred` (or an Error).
    */
-  show(cols, row, info, pred) {
+  show(cols, row, info, checks, pred) {
     const at = (r) => (name) => (r && cols.has(name) ? r[cols.i(name)] : NaN);
     const g = at(row);
     const settled = (d, tol) => (Number.isFinite(d) ? Math.abs(d) <= tol : undefined);
@@ -88,33 +97,37 @@ export class Readout {
     this.set("hash", info.hash ?? "—", info.hash ?? "");
     const res = g("max_position_residual_m");
 
-    const fd = info.fd;
-    const fc = [g("f_c_1_n"), g("f_c_2_n")];
-    this.set("fc1", fmt(fc[0]), fc[0], settled(fc[0] - fd, 1e-3));
-    this.set("fc2", fmt(fc[1]), fc[1], settled(fc[1] - fd, 1e-3));
-    this.set("fd", fmt(fd, 3), fd);
-    this.set("fd2", fmt(fd, 3), fd);
-    const alpha = g("alpha_rad") * DEG;
-    this.set("alpha", fmt(alpha, 5), alpha, settled(alpha, 0.01));
-    this.set("alpha-theory", "0", 0);
+    // The theory column and the marks: sim-core's statements for the law in charge. A law
+    // without a theory (the tactile law with a sensor error) leaves them empty.
+    const list = Array.isArray(checks) ? checks : [];
+    const byStatement = (start) => list.find((c) => c.statement.startsWith(start));
+    const measured = {
+      fc1: g("f_c_1_n"),
+      fc2: g("f_c_2_n"),
+      alpha: g("alpha_rad") * DEG,
+      "line-angle": g("line_angle_rad") * DEG,
+      "phi-diff": g("phi2_minus_phi1_rad") * DEG,
+      "tip-distance": g("tip_distance_m") * 1000,
+    };
+    for (const [label, m, th, , , statement] of ROWS) {
+      if (!statement) continue;
+      const c = byStatement(statement);
+      const digits = m.startsWith("fc") ? 6 : 5;
+      this.set(m, fmt(measured[m], digits), measured[m], c ? c.holds : undefined);
+      this.set(th, c ? fmt(inTableUnit(c, c.predicted), m.startsWith("fc") ? 4 : 5) : "—", c ? inTableUnit(c, c.predicted) : null);
+      const { td } = this.labels.get(m);
+      const unit = m.startsWith("fc") ? "N" : m === "tip-distance" ? "mm" : "deg";
+      td.textContent = c && m.startsWith("fc") ? `${c.statement} (${unit})` : label;
+    }
     const phi0 = g("phi0_rad") * DEG;
     const pf = [g("phi_f_1_rad") * DEG, g("phi_f_2_rad") * DEG];
-    this.set("force-angles", `${fmt(pf[0], 3)}, ${fmt(pf[1], 3)}`, pf, settled(Math.max(Math.abs(pf[0] - phi0), Math.abs(pf[1] + phi0)), 0.01));
+    const alphaHolds = byStatement("α = 0")?.holds;
+    this.set("force-angles", `${fmt(pf[0], 3)}, ${fmt(pf[1], 3)}`, pf, alphaHolds);
     this.set("force-angles-theory", `${fmt(phi0, 3)}, ${fmt(-phi0, 3)}`, [phi0, -phi0]);
-    const la = g("line_angle_rad") * DEG;
-    this.set("line-angle", fmt(la, 5), la, settled(la, 0.01));
-    this.set("line-angle-theory", "0", 0);
     this.set("phi0", fmt(phi0, 5), phi0);
     const gs = g("gamma_s_rad") * DEG;
     this.set("gamma-s", fmt(gs, 3), gs);
-    const diff = g("phi2_minus_phi1_rad") * DEG;
-    const eq27 = phi0 + gs;
-    this.set("phi-diff", fmt(diff, 5), diff, settled(diff - eq27, 0.01));
-    this.set("eq27", fmt(eq27, 5), eq27);
-    const tip = g("tip_distance_m") * 1000;
-    const eq24 = (g("interaction_length_m") + 2 * info.r * Math.cos(g("phi0_rad"))) * 1000;
-    this.set("tip-distance", fmt(tip, 5), tip, settled(tip - eq24, 1e-3));
-    this.set("eq24", fmt(eq24, 5), eq24);
+    const diff = measured["phi-diff"];
     const v = g("v_j");
     this.set("v", fmt(v, 5), v);
 

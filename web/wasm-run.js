@@ -104,6 +104,16 @@ export class WasmRun {
     return typeof this.sim.parameters === "function" ? JSON.parse(this.sim.parameters()) : null;
   }
 
+  /** sim-core's section III-A statements checked at `row` (a row of this scenario's
+   * columns), for the law in charge at its time: an array, or an Error. */
+  checks(row) {
+    try {
+      return JSON.parse(this.sim.equilibriumChecks(row));
+    } catch (e) {
+      return e instanceof Error ? e : new Error(String(e));
+    }
+  }
+
   /** The predicted resting state as a row, or an Error (the law has none, or it failed). */
   predict() {
     try {

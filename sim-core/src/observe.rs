@@ -218,66 +218,134 @@ impl Observables {
     /// Appends this sample's values in the order of [`column_names`] for a hand with
     /// `n_joints` joints per finger (at most [`MAX_LINKS`] each). Allocates only to grow `out`.
     pub fn columns(&self, n_joints: [usize; 2], out: &mut Vec<f64>) {
-        Self::visit_columns(Some(self), n_joints, &mut |_, v| out.push(v));
+        let mut copy = *self;
+        Self::visit_columns(Some(&mut copy), n_joints, &mut |_, v| {
+            out.push(v.map_or(f64::NAN, |v| *v));
+        });
     }
 
-    /// The column table: calls `f` with each column's name and value (NaN without a sample).
-    fn visit_columns(o: Option<&Self>, n_joints: [usize; 2], f: &mut dyn FnMut(ColumnName, f64)) {
+    /// The sample back from a row of [`Observables::columns`] (e.g. a row of the samples CSV
+    /// or of a live frame); the quantities that have no column (`tip_m`, `contact_point_m`)
+    /// are NaN. `None` when the row's length is not that of [`column_names`]`(n_joints)`.
+    pub fn from_columns(n_joints: [usize; 2], row: &[f64]) -> Option<Self> {
+        let nan2 = [f64::NAN; 2];
+        let nan_point = Vec2::new(f64::NAN, f64::NAN);
+        let mut o = Self {
+            t_secs: f64::NAN,
+            q_rad: [[f64::NAN; MAX_LINKS]; 2],
+            qdot_rad_per_s: [[f64::NAN; MAX_LINKS]; 2],
+            object_pose: [f64::NAN; 3],
+            object_velocity: [f64::NAN; 3],
+            normal_force_n: nan2,
+            tangential_force_n: nan2,
+            contact_force_n: nan2,
+            delta_f_n: nan2,
+            delta_lambda_n: nan2,
+            delta_n_n: nan2,
+            s_n_nm: f64::NAN,
+            force_angle_rad: nan2,
+            force_angle_geometric_rad: nan2,
+            alpha_rad: f64::NAN,
+            phi0_rad: f64::NAN,
+            phi_rad: f64::NAN,
+            gamma_s_rad: f64::NAN,
+            finger_angle_diff_rad: f64::NAN,
+            contact_angle_rad: nan2,
+            interaction_length_m: f64::NAN,
+            tip_distance_m: f64::NAN,
+            line_angle_rad: f64::NAN,
+            tip_m: [nan_point; 2],
+            contact_point_m: [nan_point; 2],
+            lyapunov_v_j: f64::NAN,
+            dissipation_w: f64::NAN,
+            dissipated_j: f64::NAN,
+            kinetic_energy_j: f64::NAN,
+            actuator_work_j: f64::NAN,
+            friction_needed: nan2,
+            max_position_residual_m: f64::NAN,
+            max_velocity_residual_m_per_s: f64::NAN,
+        };
+        let mut values = row.iter();
+        let mut complete = true;
+        Self::visit_columns(
+            Some(&mut o),
+            n_joints,
+            &mut |_, place| match (values.next(), place) {
+                (Some(v), Some(place)) => *place = *v,
+                _ => complete = false,
+            },
+        );
+        (complete && values.next().is_none()).then_some(o)
+    }
+
+    /// The column table, the one list of the columns: calls `f` with each column's name and
+    /// its place in `o` (none without a sample), to read or to write.
+    fn visit_columns(
+        o: Option<&mut Self>,
+        n_joints: [usize; 2],
+        f: &mut dyn FnMut(ColumnName, Option<&mut f64>),
+    ) {
         let mut c = ColumnVisitor { o, f };
-        c.single("t", "s", |o| o.t_secs);
+        c.single("t", "s", |o| &mut o.t_secs);
         for (i, &n) in n_joints.iter().enumerate() {
             for k in 0..n.min(MAX_LINKS) {
-                c.emit("q", Some(i + 1), Some(k + 1), "rad", &|o| o.q_rad[i][k]);
+                c.emit("q", Some(i + 1), Some(k + 1), "rad", &|o| {
+                    &mut o.q_rad[i][k]
+                });
             }
         }
         for (i, &n) in n_joints.iter().enumerate() {
             for k in 0..n.min(MAX_LINKS) {
                 c.emit("qdot", Some(i + 1), Some(k + 1), "rad_per_s", &|o| {
-                    o.qdot_rad_per_s[i][k]
+                    &mut o.qdot_rad_per_s[i][k]
                 });
             }
         }
-        c.single("x_o", "m", |o| o.object_pose[0]);
-        c.single("y_o", "m", |o| o.object_pose[1]);
-        c.single("theta_o", "rad", |o| o.object_pose[2]);
-        c.single("xdot_o", "m_per_s", |o| o.object_velocity[0]);
-        c.single("ydot_o", "m_per_s", |o| o.object_velocity[1]);
-        c.single("thetadot_o", "rad_per_s", |o| o.object_velocity[2]);
-        c.pair("f", "n", |o| o.normal_force_n);
-        c.pair("lambda", "n", |o| o.tangential_force_n);
-        c.pair("f_c", "n", |o| o.contact_force_n);
-        c.pair("delta_f", "n", |o| o.delta_f_n);
-        c.pair("delta_lambda", "n", |o| o.delta_lambda_n);
-        c.pair("delta_n", "n", |o| o.delta_n_n);
-        c.single("s_n", "nm", |o| o.s_n_nm);
-        c.pair("phi_f", "rad", |o| o.force_angle_rad);
-        c.pair("phi_f_geometric", "rad", |o| o.force_angle_geometric_rad);
-        c.single("alpha", "rad", |o| o.alpha_rad);
-        c.single("phi0", "rad", |o| o.phi0_rad);
-        c.single("phi", "rad", |o| o.phi_rad);
-        c.single("gamma_s", "rad", |o| o.gamma_s_rad);
-        c.single("phi2_minus_phi1", "rad", |o| o.finger_angle_diff_rad);
-        c.pair("phi_t", "rad", |o| o.contact_angle_rad);
-        c.single("interaction_length", "m", |o| o.interaction_length_m);
-        c.single("tip_distance", "m", |o| o.tip_distance_m);
-        c.single("line_angle", "rad", |o| o.line_angle_rad);
-        c.single("v", "j", |o| o.lyapunov_v_j);
-        c.single("w", "w", |o| o.dissipation_w);
-        c.single("dissipated", "j", |o| o.dissipated_j);
-        c.single("kinetic_energy", "j", |o| o.kinetic_energy_j);
-        c.single("actuator_work", "j", |o| o.actuator_work_j);
-        c.pair("friction_needed", "1", |o| o.friction_needed);
-        c.single("max_position_residual", "m", |o| o.max_position_residual_m);
+        c.single("x_o", "m", |o| &mut o.object_pose[0]);
+        c.single("y_o", "m", |o| &mut o.object_pose[1]);
+        c.single("theta_o", "rad", |o| &mut o.object_pose[2]);
+        c.single("xdot_o", "m_per_s", |o| &mut o.object_velocity[0]);
+        c.single("ydot_o", "m_per_s", |o| &mut o.object_velocity[1]);
+        c.single("thetadot_o", "rad_per_s", |o| &mut o.object_velocity[2]);
+        c.pair("f", "n", |o| &mut o.normal_force_n);
+        c.pair("lambda", "n", |o| &mut o.tangential_force_n);
+        c.pair("f_c", "n", |o| &mut o.contact_force_n);
+        c.pair("delta_f", "n", |o| &mut o.delta_f_n);
+        c.pair("delta_lambda", "n", |o| &mut o.delta_lambda_n);
+        c.pair("delta_n", "n", |o| &mut o.delta_n_n);
+        c.single("s_n", "nm", |o| &mut o.s_n_nm);
+        c.pair("phi_f", "rad", |o| &mut o.force_angle_rad);
+        c.pair("phi_f_geometric", "rad", |o| {
+            &mut o.force_angle_geometric_rad
+        });
+        c.single("alpha", "rad", |o| &mut o.alpha_rad);
+        c.single("phi0", "rad", |o| &mut o.phi0_rad);
+        c.single("phi", "rad", |o| &mut o.phi_rad);
+        c.single("gamma_s", "rad", |o| &mut o.gamma_s_rad);
+        c.single("phi2_minus_phi1", "rad", |o| &mut o.finger_angle_diff_rad);
+        c.pair("phi_t", "rad", |o| &mut o.contact_angle_rad);
+        c.single("interaction_length", "m", |o| &mut o.interaction_length_m);
+        c.single("tip_distance", "m", |o| &mut o.tip_distance_m);
+        c.single("line_angle", "rad", |o| &mut o.line_angle_rad);
+        c.single("v", "j", |o| &mut o.lyapunov_v_j);
+        c.single("w", "w", |o| &mut o.dissipation_w);
+        c.single("dissipated", "j", |o| &mut o.dissipated_j);
+        c.single("kinetic_energy", "j", |o| &mut o.kinetic_energy_j);
+        c.single("actuator_work", "j", |o| &mut o.actuator_work_j);
+        c.pair("friction_needed", "1", |o| &mut o.friction_needed);
+        c.single("max_position_residual", "m", |o| {
+            &mut o.max_position_residual_m
+        });
         c.single("max_velocity_residual", "m_per_s", |o| {
-            o.max_velocity_residual_m_per_s
+            &mut o.max_velocity_residual_m_per_s
         });
     }
 }
 
 /// Walks the column table of [`Observables::visit_columns`].
 struct ColumnVisitor<'a, 'f> {
-    o: Option<&'a Observables>,
-    f: &'f mut dyn FnMut(ColumnName, f64),
+    o: Option<&'a mut Observables>,
+    f: &'f mut dyn FnMut(ColumnName, Option<&mut f64>),
 }
 
 impl ColumnVisitor<'_, '_> {
@@ -287,7 +355,7 @@ impl ColumnVisitor<'_, '_> {
         finger: Option<usize>,
         index: Option<usize>,
         unit: &'static str,
-        get: &dyn Fn(&Observables) -> f64,
+        place: &dyn Fn(&mut Observables) -> &mut f64,
     ) {
         let name = ColumnName {
             stem,
@@ -295,16 +363,26 @@ impl ColumnVisitor<'_, '_> {
             index,
             unit,
         };
-        (self.f)(name, self.o.map_or(f64::NAN, get));
+        (self.f)(name, self.o.as_deref_mut().map(place));
     }
 
-    fn single(&mut self, stem: &'static str, unit: &'static str, get: fn(&Observables) -> f64) {
-        self.emit(stem, None, None, unit, &get);
+    fn single(
+        &mut self,
+        stem: &'static str,
+        unit: &'static str,
+        place: fn(&mut Observables) -> &mut f64,
+    ) {
+        self.emit(stem, None, None, unit, &place);
     }
 
-    fn pair(&mut self, stem: &'static str, unit: &'static str, get: fn(&Observables) -> [f64; 2]) {
+    fn pair(
+        &mut self,
+        stem: &'static str,
+        unit: &'static str,
+        place: fn(&mut Observables) -> &mut [f64; 2],
+    ) {
         for i in 0..2 {
-            self.emit(stem, None, Some(i + 1), unit, &|o| get(o)[i]);
+            self.emit(stem, None, Some(i + 1), unit, &|o| &mut place(o)[i]);
         }
     }
 }
@@ -664,6 +742,19 @@ mod tests {
             at("max_velocity_residual_m_per_s"),
             o.max_velocity_residual_m_per_s
         );
+
+        // And back: a row gives the sample again, bit for bit in every column.
+        let back = Observables::from_columns([3, 3], &values).expect("a whole row");
+        let mut again = Vec::new();
+        back.columns([3, 3], &mut again);
+        assert_eq!(
+            again.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            values.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        );
+        assert_eq!(back.line_angle_rad, o.line_angle_rad);
+        assert!(back.tip_m[0].x.is_nan(), "no column, so unknown");
+        assert!(Observables::from_columns([3, 3], &values[1..]).is_none());
+        assert!(Observables::from_columns([3, 2], &values).is_none());
     }
 
     #[test]

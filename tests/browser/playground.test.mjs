@@ -196,6 +196,10 @@ try {
     await page.click('[data-testid="play"]');
     await waitStatus(page, "finished");
     assertClose(await number(page, "fc1"), 7.7857, 1e-3, "f_c1 at the end (N)");
+    // Section III-A for [23]: the force at rest is f_d/(2r)(l + 2r cos φ0), not f_d; it holds.
+    assertClose(await number(page, "fd"), await number(page, "fc1"), 1e-4, "[23]'s predicted force at rest (N)");
+    assert(await page.isVisible('[data-testid="fc1"].good'), "f_c1 is marked as settled on [23]'s statement");
+    assert(/f_d\/\(2r\)/.test(await page.textContent("#readout table")), "the row names [23]'s statement");
     assert(/needs the shaping controller/.test(await page.textContent('[data-testid="readout-note"]')), "the readout says why there is no ghost");
   });
 

@@ -13,6 +13,7 @@
 //! sim.scene(64);        // what to draw (layout on `Sim::scene`)
 //! sim.set('{"gamma_s_deg": 45, "gamma_s_ramp_secs": 0.5}'); // live change (Remark 1)
 //! sim.sceneAt(k, 64);   // what was drawn at kept sample k (timeline scrub)
+//! sim.equilibriumChecks(sim.observables()); // section III-A's statements, checked
 //! sim.trajectoryHash(); // 16 hex digits, equal to the native hash of the same run
 //! ```
 //!
@@ -22,12 +23,12 @@
 //! The Rust methods return plain values (`Vec<f64>` becomes a `Float64Array`, [`Error`] a JS
 //! `Error`), so the native tests call the very same API.
 
-use sim_core::control::ControlLaw;
+use sim_core::control::{ControlLaw, Controller as _};
 use sim_core::equilibrium::{EquilibriumOptions, EquilibriumPrediction, predict_for_law};
 use sim_core::hash::TrajectoryHash;
 use sim_core::live::{LiveSimulation, ParameterChange};
 use sim_core::model::Model;
-use sim_core::observe::{Observables, Scene, column_names};
+use sim_core::observe::{EquilibriumReport, Observables, Scene, SettleBands, column_names};
 use sim_core::pipeline::{Data, State, forward};
 use sim_core::scenario::{BuiltScenario, Scenario, presets};
 use sim_core::simulation::{SampleView, Status};
@@ -105,8 +106,9 @@ pub struct Sim {
     first_kept: usize,
     /// The state of each kept row (for [`Sim::scene_at`]).
     states: Vec<State>,
-    /// The laws in charge, each with the number of the first sample it produced.
-    laws: Vec<(usize, ControlLaw)>,
+    /// The laws in charge, each with the number of the first sample it produced and the time
+    /// it took over (s).
+    laws: Vec<(usize, f64, ControlLaw)>,
     /// Samples produced so far.
     n_samples: usize,
     history_limit: usize,
@@ -145,7 +147,7 @@ impl Sim {
     fn from_scenario(scenario: &Scenario) -> Result<Sim, Error> {
         let built = scenario.build().map_err(error)?;
         let run = LiveSimulation::start(built.clone()).map_err(error)?;
-        let laws = vec![(0, *run.law())];
+        let laws = vec![(0, f64::NEG_INFINITY, *run.law())];
         let fingers = built.model.fingers();
         let n_joints = [fingers[0].n_joints(), fingers[1].n_joints()];
         Ok(Self {
@@ -170,7 +172,7 @@ impl Sim {
     /// Not in practice: the scenario started once already.
     pub fn reset(&mut self) -> Result<(), Error> {
         self.run = LiveSimulation::start(self.built.clone()).map_err(error)?;
-        self.laws = vec![(0, *self.run.law())];
+        self.laws = vec![(0, f64::NEG_INFINITY, *self.run.law())];
         self.rows.clear();
         self.states.clear();
         self.first_kept = 0;
@@ -232,7 +234,8 @@ impl Sim {
     pub fn set(&mut self, change_json: &str) -> Result<String, Error> {
         let change = ParameterChange::from_json(change_json).map_err(error)?;
         let parameters = self.run.apply(&change).map_err(error)?;
-        self.laws.push((self.n_samples, *self.run.law()));
+        self.laws
+            .push((self.n_samples, self.run.state().t_secs, *self.run.law()));
         serde_json::to_string(&parameters).map_err(error)
     }
 
@@ -392,8 +395,8 @@ impl Sim {
             .laws
             .iter()
             .rev()
-            .find(|(first, _)| *first <= k)
-            .map_or(&self.laws[0].1, |(_, law)| law);
+            .find(|(first, _, _)| *first <= k)
+            .map_or(&self.laws[0].2, |(_, _, law)| law);
         let model = self.run.simulation().model();
         let data = derived(model, law, state).map_err(|e| Error(format!("sample: {e}")))?;
         let view = SampleView {
@@ -403,6 +406,53 @@ impl Sim {
             data: &data,
         };
         Ok(flat_scene(&Scene::from_view(&view, contour_points)))
+    }
+
+    /// The statements of section III-A that the law in charge at the row's time makes about
+    /// the resting state, checked at one row of observables (in the order of
+    /// [`Sim::column_names`]: a kept sample, the current state, or a live frame's row of the
+    /// same scenario), as JSON: `[{"statement", "unit", "measured", "predicted",
+    /// "difference", "tolerance", "holds"}]` in sim-core's units (`N`, `rad`, `m`); `[]` for a
+    /// law without an equilibrium theory (the tactile law with a sensor error).
+    ///
+    /// # Errors
+    /// When the row does not have [`Sim::column_count`] values.
+    #[wasm_bindgen(js_name = equilibriumChecks)]
+    pub fn equilibrium_checks(&self, row: &[f64]) -> Result<String, Error> {
+        let o = Observables::from_columns(self.n_joints, row).ok_or_else(|| {
+            Error(format!(
+                "row: {} values, expected {} (the columns of columnNames())",
+                row.len(),
+                self.n_columns
+            ))
+        })?;
+        let law = self
+            .laws
+            .iter()
+            .rev()
+            .find(|(_, from, _)| *from < o.t_secs)
+            .map_or(&self.laws[0].2, |(_, _, law)| law);
+        let Some(theory) = law.equilibrium_theory() else {
+            return Ok("[]".to_owned());
+        };
+        let tip_radius_m = self.run.simulation().model().tip_radius_m();
+        let report = EquilibriumReport::new(theory, tip_radius_m, &[o], SettleBands::default());
+        let checks: Vec<serde_json::Value> = report
+            .checks
+            .iter()
+            .map(|c| {
+                serde_json::json!({
+                    "statement": c.statement,
+                    "unit": c.unit,
+                    "measured": c.measured,
+                    "predicted": c.predicted,
+                    "difference": c.difference,
+                    "tolerance": c.tolerance,
+                    "holds": c.holds(),
+                })
+            })
+            .collect();
+        serde_json::to_string(&checks).map_err(error)
     }
 
     /// The FNV-1a hash of the samples so far (time, `x`, `ẋ`, `[f1 f2 λ1 λ2]` of each, as

@@ -304,6 +304,63 @@ fn scenes_of_kept_samples_and_of_the_ghost_have_the_scene_layout() {
     );
 }
 
+#[test]
+fn the_checks_of_section_iii_a_are_those_of_the_law_in_charge() {
+    let checks = |s: &Sim, row: &[f64]| -> Vec<serde_json::Value> {
+        serde_json::from_str(&s.equilibrium_checks(row).expect("checks")).expect("JSON")
+    };
+    let find = |checks: &[serde_json::Value], start: &str| {
+        checks
+            .iter()
+            .find(|c| {
+                c["statement"]
+                    .as_str()
+                    .is_some_and(|t| t.starts_with(start))
+            })
+            .unwrap_or_else(|| panic!("no statement {start}: {checks:?}"))
+            .clone()
+    };
+    // The shaping law at rest: every statement holds, eq. 27 among them.
+    let mut s = sim("fig7_shaping_90");
+    s.run_to_end();
+    let end = checks(&s, &s.observables());
+    assert!(end.iter().all(|c| c["holds"] == true), "{end:?}");
+    let eq27 = find(&end, "φ2 − φ1 = φ0 + γs");
+    assert!(eq27["difference"].as_f64().expect("difference").abs() < 1e-6);
+    // At the start it does not hold yet.
+    let start = checks(&s, &s.samples_since(0)[..s.column_count()]);
+    assert_eq!(find(&start, "α = 0")["holds"], false, "{start:?}");
+    // The estimator law [23] predicts its own force (7.78 N in Fig. 16), not f_d.
+    let mut e = sim("fig5_estimator");
+    e.run_to_end();
+    let force = find(&checks(&e, &e.observables()), "f_c1 = f_d/(2r)");
+    assert!(
+        (force["predicted"].as_f64().expect("predicted") - 7.7857).abs() < 1e-3,
+        "{force}"
+    );
+    assert_eq!(force["holds"], true);
+    // After a change of f_d, rows after it are checked against the new f_d, rows before
+    // against the old one.
+    let mut s = sim("fig7_shaping_90");
+    s.advance_to(0.5);
+    let before = s.observables();
+    s.set(r#"{"f_d_n": 3}"#).expect("set");
+    s.advance_to(0.6);
+    let f_d = |row: &[f64]| {
+        find(&checks(&s, row), "f_c1 = f_d")["predicted"]
+            .as_f64()
+            .expect("f_d")
+    };
+    assert_eq!(f_d(&before), 4.0);
+    assert_eq!(f_d(&s.observables()), 3.0);
+    assert!(
+        s.equilibrium_checks(&before[1..])
+            .expect_err("short row")
+            .0
+            .starts_with("row: ")
+    );
+}
+
 /// One line of `parity.mjs`.
 #[derive(Debug)]
 struct WasmRun {
