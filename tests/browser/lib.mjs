@@ -1,6 +1,7 @@
 // Shared helpers of the browser tests (tests/browser/*.test.mjs, run by tests/browser.rs):
 // Debian's chromium through playwright-core with a fresh profile, the environment the runner
 // gives, screenshots, and assertions that say what differed.
+import { execFileSync } from "node:child_process";
 import { mkdtempSync, mkdirSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
@@ -111,4 +112,50 @@ export async function step(name, body) {
     console.log(`FAIL ${name} (${Date.now() - start} ms)`);
     throw e;
   }
+}
+
+/** `grasplab run SCENARIO --json` (the binary under test; a path from the repository root). */
+export function nativeRun(scenario) {
+  return JSON.parse(execFileSync(env().bin, ["run", scenario, "--json"], { encoding: "utf8" }));
+}
+
+/** The full-precision value (`data-value`) of the playground's element `data-testid=id`. */
+export async function value(page, id) {
+  return page.getAttribute(`[data-testid="${id}"]`, "data-value");
+}
+
+/** [`value`] as a number. */
+export async function number(page, id) {
+  return Number(await value(page, id));
+}
+
+/** Opens the playground with `query` (e.g. `?preset=fig7_shaping_90`) and waits until it is
+ * ready (the wasm core loaded, the scenario built). */
+export async function openPlayground(page, query = "") {
+  await page.goto(`${env().url}/${query}`);
+  await page.waitForSelector("body[data-ready=true]", { timeout: 20_000 });
+}
+
+/** Named test steps that go on after a failure: `test(name, body)`, `fail(error)` for a
+ * failure outside a step, and `finish()`, which prints the tally and exits 1 on a failure. */
+export function suite() {
+  let failures = 0;
+  return {
+    async test(name, body) {
+      try {
+        await step(name, body);
+      } catch (e) {
+        failures += 1;
+        console.log(`     ${e.stack ?? e.message}`);
+      }
+    },
+    fail(e) {
+      failures += 1;
+      console.log(e.stack ?? e.message);
+    },
+    finish() {
+      console.log(failures ? `${failures} failed` : "all passed");
+      process.exit(failures ? 1 : 0);
+    },
+  };
 }

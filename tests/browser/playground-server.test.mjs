@@ -1,30 +1,12 @@
 // The playground against the server: server mode runs Fig. 7 over the live WebSocket (frames arrive, the plots fill, the final numbers agree with WASM and grasplab run, a γs change goes over the socket); a batch run job shows its results and links; a 2-point sweep submitted from the sweep editor finishes and its CSV downloads with one row per run.
-import { execFileSync } from "node:child_process";
-import { assert, assertClose, env, launch, shot, step } from "./lib.mjs";
+import { assert, assertClose, launch, nativeRun, number, openPlayground, shot, suite, value } from "./lib.mjs";
 
-const { url, bin } = env();
-const native = JSON.parse(
-  execFileSync(bin, ["run", "scenarios/fig7_shaping_90.json", "--json"], { encoding: "utf8" }),
-);
+const native = nativeRun("scenarios/fig7_shaping_90.json");
 
-const value = async (page, id) => page.getAttribute(`[data-testid="${id}"]`, "data-value");
-const number = async (page, id) => Number(await value(page, id));
-
-async function open(page, query) {
-  await page.goto(`${url}/${query}`);
-  await page.waitForSelector("body[data-ready=true]", { timeout: 20_000 });
-}
+const open = openPlayground;
 
 const browser = await launch({ viewport: { width: 1280, height: 800 } });
-let failures = 0;
-async function test(name, body) {
-  try {
-    await step(name, body);
-  } catch (e) {
-    failures += 1;
-    console.log(`     ${e.stack ?? e.message}`);
-  }
-}
+const { test, fail, finish } = suite();
 
 try {
   const { page, errors } = browser;
@@ -124,11 +106,9 @@ try {
 
   assert(errors.length === 0, `errors in the page: ${errors.join("; ")}`);
 } catch (e) {
-  failures += 1;
-  console.log(e.stack ?? e.message);
+  fail(e);
 } finally {
   await browser.close();
 }
 
-console.log(failures ? `${failures} failed` : "all passed");
-process.exit(failures ? 1 : 0);
+finish();

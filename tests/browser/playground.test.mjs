@@ -1,22 +1,12 @@
 // The playground in the browser (WASM mode), driven through its controls: the Fig. 7 preset played in frames gives the native final numbers and trajectory hash; the viewer draws sim-core's scene; a γs change mid-run reshapes the fingers to eq. 27; a negative tip radius shows sim-core's field-path message and the page goes on; screenshots at 1280×800 and 390×844.
-import { execFileSync } from "node:child_process";
-import { assert, assertClose, env, launch, shot, step } from "./lib.mjs";
+import { assert, assertClose, launch, nativeRun, number, openPlayground, shot, suite, value } from "./lib.mjs";
 
-const { url, bin } = env();
-const native = JSON.parse(
-  execFileSync(bin, ["run", "scenarios/fig7_shaping_90.json", "--json"], { encoding: "utf8" }),
-);
+const native = nativeRun("scenarios/fig7_shaping_90.json");
 
 /** Longest wait for a run of 5 simulated seconds to finish in the page (ms). */
 const RUN_TIMEOUT = 60_000;
 
-const value = async (page, id) => page.getAttribute(`[data-testid="${id}"]`, "data-value");
-const number = async (page, id) => Number(await value(page, id));
-
-async function open(page, query = "?preset=fig7_shaping_90") {
-  await page.goto(`${url}/${query}`);
-  await page.waitForSelector("body[data-ready=true]", { timeout: 20_000 });
-}
+const open = (page, query = "?preset=fig7_shaping_90") => openPlayground(page, query);
 
 async function waitStatus(page, status, timeout = RUN_TIMEOUT) {
   await page.waitForSelector(`body[data-run-status="${status}"]`, { timeout });
@@ -28,16 +18,8 @@ async function waitTime(page, t, timeout = RUN_TIMEOUT) {
 }
 
 const browser = await launch({ viewport: { width: 1280, height: 800 } });
-let failures = 0;
+const { test, fail, finish } = suite();
 let gammaChangedAt = 1;
-async function test(name, body) {
-  try {
-    await step(name, body);
-  } catch (e) {
-    failures += 1;
-    console.log(`     ${e.stack ?? e.message}`);
-  }
-}
 
 try {
   const { page, errors } = browser;
@@ -247,8 +229,7 @@ try {
 
   assert(errors.length === 0, `errors in the page: ${errors.join("; ")}`);
 } catch (e) {
-  failures += 1;
-  console.log(e.stack ?? e.message);
+  fail(e);
 } finally {
   await browser.close();
 }
@@ -281,5 +262,4 @@ try {
   await phone.close();
 }
 
-console.log(failures ? `${failures} failed` : "all passed");
-process.exit(failures ? 1 : 0);
+finish();

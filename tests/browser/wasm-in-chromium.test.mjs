@@ -1,12 +1,9 @@
 // The served WASM package works in chromium: imported by the page's origin, it lists the
 // presets and runs the Fig. 7 preset to its end with the native trajectory hash and final force.
-import { execFileSync } from "node:child_process";
-import { assert, assertClose, env, launch, step } from "./lib.mjs";
+import { assert, assertClose, env, launch, nativeRun, step } from "./lib.mjs";
 
-const { url, bin } = env();
-const native = JSON.parse(
-  execFileSync(bin, ["run", "scenarios/fig7_shaping_90.json", "--json"], { encoding: "utf8" }),
-);
+const { url } = env();
+const native = nativeRun("scenarios/fig7_shaping_90.json");
 const browser = await launch();
 try {
   const { page, errors } = browser;
