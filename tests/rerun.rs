@@ -298,12 +298,29 @@ fn bad_flags_and_paths_are_clear_errors_and_nothing_panics() {
     assert!(!dir.path().join("a.rrd").exists());
 }
 
-/// A `rerun --serve-grpc` that saves what it receives; killed on drop.
+/// A `rerun --serve-grpc` that saves what it receives, in a process group of its own (the
+/// wheel's `rerun` is a Python launcher that starts the real binary as its child); the group is
+/// killed on drop.
 struct Viewer(Child);
+
+impl Viewer {
+    fn start(mut command: Command) -> Self {
+        use std::os::unix::process::CommandExt as _;
+        Self(
+            command
+                .process_group(0)
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .expect("start rerun --serve-grpc"),
+        )
+    }
+}
 
 impl Drop for Viewer {
     fn drop(&mut self) {
-        let _ = self.0.kill();
+        let group = format!("-{}", self.0.id());
+        let _ = Command::new("kill").args(["-KILL", "--", &group]).status();
         let _ = self.0.wait();
     }
 }
@@ -318,22 +335,18 @@ fn run_streams_live_to_a_viewer_over_grpc() {
         .expect("a free port")
         .port();
     let received = dir.path().join("received.rrd");
-    let viewer = Viewer(
-        rerun_command(&cli)
-            .args([
-                "--serve-grpc",
-                "--bind",
-                "127.0.0.1",
-                "--port",
-                &port.to_string(),
-            ])
-            .arg("--save")
-            .arg(&received)
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("start rerun --serve-grpc"),
-    );
+    let mut command = rerun_command(&cli);
+    command
+        .args([
+            "--serve-grpc",
+            "--bind",
+            "127.0.0.1",
+            "--port",
+            &port.to_string(),
+        ])
+        .arg("--save")
+        .arg(&received);
+    let viewer = Viewer::start(command);
     let deadline = Instant::now() + Duration::from_secs(30);
     while TcpStream::connect(("127.0.0.1", port)).is_err() {
         assert!(Instant::now() < deadline, "rerun did not listen on {port}");
