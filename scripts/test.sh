@@ -54,8 +54,8 @@ GRASPLAB_REQUIRE_WASM=1 GRASPLAB_REQUIRE_BROWSER=1 cargo test --workspace --lock
 # Built once, in debug without debug info (the SDK is about 250 more crates; never in release
 # here; clippy keeps the default profile, so it reuses the workspace's check of the rest). The
 # pinned PyPI wheel's `rerun` verifies the recordings and is the live viewer of tests/rerun.rs;
-# the browser tests run again with this binary, so that tests/browser/rerun.test.mjs opens a
-# job's recording in the embedded viewer.
+# tests/browser/rerun.test.mjs runs again with this binary, so that it opens a job's recording
+# in the embedded viewer.
 step "rerun feature: the pinned rerun CLI (pip install rerun-sdk==0.33.0 into target/rerun-venv)"
 if [ ! -x target/rerun-venv/bin/rerun ]; then
   if ! python3 -m venv target/rerun-venv; then
@@ -69,6 +69,6 @@ fi
 
 step "rerun feature: clippy, the recording tests and the browser tests (debug)"
 cargo clippy -p grasplab --features rerun --all-targets --locked -- -D warnings
-GRASPLAB_REQUIRE_RERUN_CLI=1 GRASPLAB_REQUIRE_BROWSER=1 CARGO_PROFILE_DEV_DEBUG=0 \
-  cargo test -p grasplab --features rerun --locked --lib --test rerun --test browser
+GRASPLAB_REQUIRE_RERUN_CLI=1 GRASPLAB_REQUIRE_BROWSER=1 GRASPLAB_BROWSER_TESTS=rerun \
+  CARGO_PROFILE_DEV_DEBUG=0 cargo test -p grasplab --features rerun --locked --lib --test rerun --test browser
 # --- end of the rerun feature ---------------------------------------------------------------

@@ -5,7 +5,8 @@
 //! Needs chromium (`/usr/bin/chromium`, or `CHROMIUM`), node, `node_modules/playwright-core`
 //! (`npm ci`) and the built page (`scripts/build-web.sh`). Without them the tests are skipped
 //! with a note, unless `GRASPLAB_REQUIRE_BROWSER=1` (set by `scripts/test.sh`). Screenshots go
-//! to `target/browser-screenshots/`.
+//! to `target/browser-screenshots/`. `GRASPLAB_BROWSER_TESTS=word,…` runs only the files whose
+//! names contain one of the words.
 #![expect(
     clippy::expect_used,
     reason = "test helpers: a failed expectation is a failed test, with its message"
@@ -57,11 +58,19 @@ fn missing(root: &Path) -> Vec<String> {
     missing
 }
 
+/// The test files, or those whose names contain one of the comma-separated words of
+/// `GRASPLAB_BROWSER_TESTS` (e.g. `rerun`).
 fn test_files(root: &Path) -> Vec<PathBuf> {
+    let only = std::env::var("GRASPLAB_BROWSER_TESTS").unwrap_or_default();
+    let wanted = |name: &str| only.is_empty() || only.split(',').any(|w| name.contains(w.trim()));
     let mut files: Vec<PathBuf> = std::fs::read_dir(root.join("tests/browser"))
         .expect("tests/browser")
         .map(|e| e.expect("entry").path())
-        .filter(|p| p.to_str().is_some_and(|s| s.ends_with(".test.mjs")))
+        .filter(|p| {
+            p.file_name()
+                .and_then(|n| n.to_str())
+                .is_some_and(|n| n.ends_with(".test.mjs") && wanted(n))
+        })
         .collect();
     files.sort();
     files
@@ -123,7 +132,10 @@ fn the_playground_works_in_a_real_browser() {
     let shots = root.join("target/browser-screenshots");
     std::fs::create_dir_all(&shots).expect("screenshot folder");
     let files = test_files(&root);
-    assert!(!files.is_empty(), "no tests/browser/*.test.mjs");
+    assert!(
+        !files.is_empty(),
+        "no tests/browser/*.test.mjs (GRASPLAB_BROWSER_TESTS selects by name)"
+    );
     let mut failed = Vec::new();
     for file in &files {
         let data = TempDir::new("browser");

@@ -168,7 +168,9 @@ pub fn app(state: &AppState, options: &AppOptions) -> Router {
                     .and_then(|v| v.to_str().ok())
                     .unwrap_or("-");
                 tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %id)
-            }),
+            })
+            // Failed requests are logged once, by `ApiError` where it becomes a response.
+            .on_failure(()),
         )
         .layer(SetRequestIdLayer::new(request_id, ids));
     if let Some(cors) = cors {
