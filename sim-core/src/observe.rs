@@ -774,15 +774,7 @@ mod tests {
                     length_m: 1e-9,
                 },
             );
-            for check in &report.checks {
-                assert!(
-                    check.holds(),
-                    "γs = {gamma}°: {} off by {:e} {}",
-                    check.statement,
-                    check.difference,
-                    check.unit
-                );
-            }
+            crate::testing::assert_report_holds(&format!("γs = {gamma}°"), &report);
         }
     }
 
@@ -940,15 +932,7 @@ mod tests {
                     length_m: 1e-9,
                 },
             );
-            for check in &report.checks {
-                assert!(
-                    check.holds(),
-                    "{name}: {} off by {:e} {}",
-                    check.statement,
-                    check.difference,
-                    check.unit
-                );
-            }
+            crate::testing::assert_report_holds(name, &report);
             let v0 = samples[0].lyapunov_v_j;
             for o in &samples {
                 let balance = (o.lyapunov_v_j + o.dissipated_j - v0) / v0;

@@ -5,6 +5,7 @@ use crate::initial::make_consistent;
 use crate::kinematics::tests::paper_finger_spec;
 use crate::math::{Vec2, deg_to_rad};
 use crate::model::{Model, ModelSpec, ObjectSpec, Stabilization};
+use crate::observe::EquilibriumReport;
 use crate::pipeline::State;
 
 /// Table II joint angles (deg): finger 1 then finger 2.
@@ -73,4 +74,18 @@ pub fn trapezoid_between_tips() -> crate::geometry::RoundedPolygon {
         &[0.002; 4],
     )
     .expect("trapezoid")
+}
+
+/// Fails, naming `what` and the first statement off its band, unless every statement of
+/// `report` holds.
+pub fn assert_report_holds(what: &str, report: &EquilibriumReport) {
+    for check in &report.checks {
+        assert!(
+            check.holds(),
+            "{what}: {} off by {:e} {}",
+            check.statement,
+            check.difference,
+            check.unit
+        );
+    }
 }

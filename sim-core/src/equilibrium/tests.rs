@@ -11,7 +11,7 @@ use crate::model::{FingerSpec, LinkSpec, ModelSpec, ObjectSpec, Stabilization};
 use crate::paper;
 use crate::scenario::{BuiltScenario, presets};
 use crate::simulation::{RunOptions, Simulation, Status};
-use crate::testing::{half_gap_m, trapezoid_between_tips};
+use crate::testing::{assert_report_holds, half_gap_m, trapezoid_between_tips};
 use std::sync::Arc;
 
 /// Long enough for every case here to settle far below the tolerances (they settle to 1e-6
@@ -104,15 +104,7 @@ fn check_manifold(name: &str, model: &Model, p: &EquilibriumPrediction) {
         length_m: 1e-11,
     };
     let report = p.report(model, bands).expect("report");
-    for check in &report.checks {
-        assert!(
-            check.holds(),
-            "{name}: {} off by {:e} {}",
-            check.statement,
-            check.difference,
-            check.unit
-        );
-    }
+    assert_report_holds(name, &report);
     // The KKT multipliers are the forces of the constrained dynamics at rest.
     let o = p.observables(model).expect("observables");
     for (k, f) in [
