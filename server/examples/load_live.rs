@@ -46,14 +46,7 @@ fn args() -> Args {
 
 /// `VmHWM` (peak resident set) of this process, in KiB.
 fn peak_rss_kib() -> u64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1).and_then(|v| v.parse().ok()))
-        })
-        .unwrap_or(0)
+    grasplab::metrics::process_memory_kib("VmHWM").unwrap_or(0)
 }
 
 /// What one client saw: frames received and the lateness of each (s).

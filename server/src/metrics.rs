@@ -152,6 +152,18 @@ impl Metrics {
     }
 }
 
+/// A memory field of `/proc/self/status` (`VmRSS`, the resident set now, or `VmHWM`, its peak)
+/// in KiB; `None` where there is no such file (not Linux) or field. For the load tools and
+/// the memory checks of the tests.
+pub fn process_memory_kib(field: &str) -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| {
+        l.strip_prefix(field)
+            .is_some_and(|rest| rest.starts_with(':'))
+    })?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -180,5 +192,15 @@ mod tests {
         assert!(
             text.contains("grasplab_job_run_seconds_bucket{state=\"succeeded\",le=\"0.025\"} 1")
         );
+    }
+
+    #[test]
+    #[cfg(target_os = "linux")]
+    fn the_process_memory_is_read_from_proc() {
+        let rss = process_memory_kib("VmRSS").expect("VmRSS");
+        let peak = process_memory_kib("VmHWM").expect("VmHWM");
+        assert!(rss > 0 && peak >= rss, "VmRSS {rss} KiB, VmHWM {peak} KiB");
+        assert_eq!(process_memory_kib("Vm"), None, "a prefix is no field");
+        assert_eq!(process_memory_kib("NoSuchField"), None);
     }
 }
