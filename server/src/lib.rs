@@ -15,6 +15,7 @@ pub mod record;
 pub mod reproduce;
 #[cfg(feature = "rerun")]
 pub mod rerun;
+pub mod rerun_target;
 pub mod store;
 pub mod summary;
 pub mod sweep;

@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use grasplab::record::record;
+use grasplab::rerun_target::Target;
 use grasplab::summary::Summary;
 use grasplab::{bench, csv, load_scenario, reproduce, sweep};
 
@@ -71,36 +72,16 @@ enum Command {
     Serve(grasplab::config::ServeConfig),
 }
 
-/// Where `run` sends a Rerun recording: `--rrd FILE` or `--rerun-connect URL`.
-enum RerunOut {
-    File(PathBuf),
-    Connect(String),
-}
-
-/// The flag as given, e.g. `--rrd out.rrd`.
-impl std::fmt::Display for RerunOut {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::File(path) => write!(f, "--rrd {}", path.display()),
-            Self::Connect(url) => write!(f, "--rerun-connect {url}"),
-        }
-    }
-}
-
 /// Runs `scenario` and records it to Rerun (the sink is opened first: a bad path or URL fails
 /// before the run); reports what was logged on stderr.
 #[cfg(feature = "rerun")]
 fn record_with_rerun(
     scenario: &sim_core::scenario::Scenario,
-    to: RerunOut,
+    target: &Target,
 ) -> Result<grasplab::record::RunRecord> {
-    use grasplab::rerun::{RerunError, Target, record_to};
-    let flag = to.to_string();
-    let target = match to {
-        RerunOut::File(path) => Target::File(path),
-        RerunOut::Connect(url) => Target::Connect(url),
-    };
-    let (run, written) = record_to(scenario, &target).map_err(|e| match e {
+    use grasplab::rerun::{RerunError, record_to};
+    let flag = target.flag();
+    let (run, written) = record_to(scenario, target).map_err(|e| match e {
         RerunError::Scenario(e) => anyhow::Error::new(e),
         e => anyhow::Error::new(e).context(format!("{flag}: no recording was made")),
     })?;
@@ -115,17 +96,14 @@ fn record_with_rerun(
 
 /// Without the `rerun` feature: the flag's error, before anything runs.
 #[cfg(not(feature = "rerun"))]
-#[expect(
-    clippy::needless_pass_by_value,
-    reason = "the signature of the feature's version, which consumes it"
-)]
 fn record_with_rerun(
     _: &sim_core::scenario::Scenario,
-    to: RerunOut,
+    target: &Target,
 ) -> Result<grasplab::record::RunRecord> {
     anyhow::bail!(
-        "{to} needs Rerun support, and this grasplab was built without it: build with \
-         `cargo build --release -p grasplab --features rerun`"
+        "{} needs Rerun support, and this grasplab was built without it: build with \
+         `cargo build --release -p grasplab --features rerun`",
+        target.flag()
     )
 }
 
@@ -170,8 +148,8 @@ fn run(cli: Cli) -> Result<()> {
         } => {
             let scenario = load_scenario(&scenario)?;
             let rerun = match (rrd, rerun_connect) {
-                (Some(path), _) => Some(RerunOut::File(path)),
-                (None, Some(url)) => Some(RerunOut::Connect(url)),
+                (Some(path), _) => Some(Target::File(path)),
+                (None, Some(url)) => Some(Target::Connect(url)),
                 (None, None) => None,
             };
             let run = match rerun {
@@ -179,7 +157,7 @@ fn run(cli: Cli) -> Result<()> {
                     let sim = scenario.build()?.start()?;
                     record(&scenario.name, sim, &mut |_| ())
                 }
-                Some(to) => record_with_rerun(&scenario, to)?,
+                Some(to) => record_with_rerun(&scenario, &to)?,
             };
             let summary = Summary::of(&run);
             if let Some(dir) = out {

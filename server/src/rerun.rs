@@ -41,6 +41,7 @@ use sim_core::simulation::SampleView;
 
 pub use crate::plots::FORCE_SCALE_M_PER_N;
 use crate::record::{RunRecord, record_observed};
+pub use crate::rerun_target::Target;
 use crate::summary::Summary;
 
 /// The application id of grasplab's recordings (the viewer groups recordings by it).
@@ -238,24 +239,6 @@ pub fn series_name(column: &str) -> (String, f64) {
     match column.strip_suffix("_rad") {
         Some(stem) => (format!("{stem}_deg"), rad_to_deg(1.0)),
         None => (column.to_owned(), 1.0),
-    }
-}
-
-/// Where a recording goes.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum Target {
-    /// An `.rrd` file (created or truncated).
-    File(PathBuf),
-    /// A running viewer's gRPC proxy, e.g. [`EXAMPLE_URL`].
-    Connect(String),
-}
-
-impl std::fmt::Display for Target {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::File(path) => write!(f, "{}", path.display()),
-            Self::Connect(url) => f.write_str(url),
-        }
     }
 }
 
