@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 
 scripts/build-wasm.sh web/pkg
 
-command -v npm >/dev/null || { echo "npm is required (Debian: apt-get install nodejs npm)" >&2; exit 1; }
+command -v npm >/dev/null || scripts/apt-install.sh "the playground's npm packages" nodejs npm
 # npm ci only when the lock file changed since the last install (a copy of it is the stamp).
 stamp=node_modules/.grasplab-package-lock.json
 if ! cmp -s package-lock.json "$stamp" 2>/dev/null; then

@@ -27,17 +27,9 @@ step "sim-core builds for wasm32-unknown-unknown"
 cargo build -p sim-core --target wasm32-unknown-unknown --release --locked
 cargo clippy -p sim-core -p grasplab-wasm --target wasm32-unknown-unknown --locked -- -D warnings
 
-step "system packages for the browser tests (chromium, node)"
-if ! command -v chromium >/dev/null || ! command -v npm >/dev/null; then
-  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-    apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
-      chromium chromium-driver nodejs npm >/dev/null
-  else
-    echo "the browser tests need chromium and npm: apt-get install chromium chromium-driver nodejs npm" >&2
-    exit 1
-  fi
-fi
+step "system packages for the browser tests (chromium; node and npm come with build-web.sh)"
+command -v chromium >/dev/null ||
+  scripts/apt-install.sh "the browser tests" chromium chromium-driver
 
 step "playground files: web/pkg (wasm) and web/vendor (npm ci)"
 scripts/build-web.sh
@@ -60,8 +52,7 @@ step "rerun feature: the pinned rerun CLI (pip install rerun-sdk==0.33.0 into ta
 if [ ! -x target/rerun-venv/bin/rerun ]; then
   if ! python3 -m venv target/rerun-venv; then
     rm -rf target/rerun-venv
-    apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends python3-venv >/dev/null
+    scripts/apt-install.sh "the rerun CLI's venv" python3-venv
     python3 -m venv target/rerun-venv
   fi
   target/rerun-venv/bin/pip install --quiet --disable-pip-version-check rerun-sdk==0.33.0
