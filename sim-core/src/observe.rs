@@ -876,13 +876,8 @@ mod tests {
         gamma_s_deg: f64,
         duration_secs: f64,
     ) -> (Status, Vec<Observables>) {
-        let model = Arc::new(paper::model_with_shape(shape).expect("model"));
-        let (t1, t2) = (paper::table_ii_tip_m(0), paper::table_ii_tip_m(1));
-        let centre = (t1 + t2) * 0.5;
-        let mut initial = paper::table_ii_state();
-        initial.x[6] = centre.x;
-        initial.x[7] = centre.y;
-        initial.x[8] = (t2 - t1).angle();
+        let (model, initial) = crate::testing::between_tips(shape);
+        let model = Arc::new(model);
         let options = RunOptions {
             duration_secs,
             sample_interval_secs: 1e-2,

@@ -89,3 +89,19 @@ pub fn assert_report_holds(what: &str, report: &EquilibriumReport) {
         );
     }
 }
+
+/// The paper's hand at Table II holding `shape`, the object centred between the fingertips and
+/// turned along the line between them (to be projected onto contact).
+pub fn between_tips(shape: Shape) -> (Model, State) {
+    let model = crate::paper::model_with_shape(shape).expect("model");
+    let (t1, t2) = (
+        crate::paper::table_ii_tip_m(0),
+        crate::paper::table_ii_tip_m(1),
+    );
+    let centre = (t1 + t2) * 0.5;
+    let mut initial = crate::paper::table_ii_state();
+    initial.x[6] = centre.x;
+    initial.x[7] = centre.y;
+    initial.x[8] = (t2 - t1).angle();
+    (model, initial)
+}

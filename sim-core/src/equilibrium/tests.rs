@@ -11,7 +11,7 @@ use crate::model::{FingerSpec, LinkSpec, ModelSpec, ObjectSpec, Stabilization};
 use crate::paper;
 use crate::scenario::{BuiltScenario, presets};
 use crate::simulation::{RunOptions, Simulation, Status};
-use crate::testing::{assert_report_holds, half_gap_m, trapezoid_between_tips};
+use crate::testing::{assert_report_holds, between_tips, half_gap_m, trapezoid_between_tips};
 use std::sync::Arc;
 
 /// Long enough for every case here to settle far below the tolerances (they settle to 1e-6
@@ -192,18 +192,6 @@ fn the_papers_shaping_presets_settle_where_predicted() {
             "{name}: {d_predicted} vs {d_run}"
         );
     }
-}
-
-/// An object of `shape` centred between the Table II fingertips (as in the observe tests).
-fn between_tips(shape: Shape) -> (Model, State) {
-    let model = paper::model_with_shape(shape).expect("model");
-    let (t1, t2) = (paper::table_ii_tip_m(0), paper::table_ii_tip_m(1));
-    let centre = (t1 + t2) * 0.5;
-    let mut initial = paper::table_ii_state();
-    initial.x[6] = centre.x;
-    initial.x[7] = centre.y;
-    initial.x[8] = (t2 - t1).angle();
-    (model, initial)
 }
 
 #[test]
