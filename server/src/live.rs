@@ -875,6 +875,11 @@ impl Run {
         let record = RunRecord {
             name: self.name.clone(),
             status: sim_status,
+            events: self
+                .sim
+                .as_ref()
+                .map(|s| s.simulation().events().clone())
+                .unwrap_or_default(),
             adjustment: self.adjustment,
             n_joints: self.n_joints,
             samples: last.into_iter().collect(),

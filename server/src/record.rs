@@ -4,6 +4,7 @@ use std::convert::Infallible;
 use std::ops::ControlFlow;
 
 use sim_core::hash::TrajectoryHash;
+use sim_core::health::EventLog;
 use sim_core::initial::InitialAdjustment;
 use sim_core::observe::{EquilibriumReport, Observables, RunChecks, Scene, SettleBands};
 use sim_core::simulation::{SampleView, Simulation, Status};
@@ -15,6 +16,8 @@ pub struct RunRecord {
     pub name: String,
     /// How the run ended.
     pub status: Status,
+    /// The health events: the recorded ones and the stop.
+    pub events: EventLog,
     /// What the initial projection changed.
     pub adjustment: InitialAdjustment,
     /// Joints per finger (for the CSV columns).
@@ -117,6 +120,7 @@ pub fn record_observed<B>(
     ControlFlow::Continue(RunRecord {
         name: name.to_owned(),
         status,
+        events: sim.events().clone(),
         adjustment: *sim.initial_adjustment(),
         n_joints: [fingers[0].n_joints(), fingers[1].n_joints()],
         checks: RunChecks::from_samples(&samples),

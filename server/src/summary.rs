@@ -1,10 +1,13 @@
 //! The JSON summary of a run (`grasplab run --json`, `summary.json`, the REST API): stable keys, angles in degrees, lengths in metres, forces in newtons.
 
+use std::collections::BTreeMap;
+
 use serde::Serialize;
+use sim_core::health::{EventKind, EventLog, TimedEvent};
 use sim_core::initial::InitialAdjustment;
 use sim_core::math::rad_to_deg;
 use sim_core::observe::{EquilibriumReport, Observables};
-use sim_core::simulation::{Status, StopReason};
+use sim_core::simulation::Status;
 
 use crate::record::RunRecord;
 
@@ -13,11 +16,17 @@ use crate::record::RunRecord;
 pub struct Summary {
     /// The scenario's name.
     pub scenario: String,
-    /// `finished`, `contact_lost`, `slipping`, `left_smooth_region`, `contact_off_fingertip`,
-    /// `fingertips_collide`, `singular` or `diverged`.
+    /// `finished`, or the kind of the event that stopped the run: `contact_lost`, `slipping`,
+    /// `left_smooth_region`, `contact_off_fingertip`, `fingertips_collide`,
+    /// `finger_singular` (when a scenario makes it stop), `singular` or `diverged`.
     pub status: &'static str,
     /// Details of an early stop.
     pub stop: Option<Stop>,
+    /// Every health event in time order: the recorded ones (at most
+    /// `sim_core::health::MAX_RECORDED_PER_KIND` of a kind) and the stop.
+    pub events: Vec<EventEntry>,
+    /// Recorded events of a kind beyond the kept ones, by kind (only kinds with some).
+    pub events_suppressed: BTreeMap<&'static str, u64>,
     /// Simulated time at the end (s).
     pub end_time_secs: f64,
     /// What the initial projection changed.
@@ -47,6 +56,45 @@ pub struct Stop {
     pub corner: Option<usize>,
     /// When (s), located to within the event tolerance.
     pub time_secs: f64,
+}
+
+/// One health event of the run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EventEntry {
+    /// The kind: `finger_singular`, `contact_lost`, … (the status keys).
+    pub kind: &'static str,
+    /// The finger (1 or 2) when one finger is concerned.
+    pub finger: Option<usize>,
+    /// The sharp corner reached, for `left_smooth_region`.
+    pub corner: Option<usize>,
+    /// When (s), located to within the event tolerance.
+    pub time_secs: f64,
+    /// What the run did: `stop` or `record`.
+    pub action: &'static str,
+}
+
+impl EventEntry {
+    /// The entry of one event.
+    pub fn of(e: &TimedEvent) -> Self {
+        Self {
+            kind: e.event.key(),
+            finger: e.event.finger(),
+            corner: e.event.corner(),
+            time_secs: e.time_secs,
+            action: e.action.key(),
+        }
+    }
+
+    /// Every event of a log, and the counts of those it did not keep.
+    pub fn all_of(log: &EventLog) -> (Vec<Self>, BTreeMap<&'static str, u64>) {
+        let suppressed = EventKind::ALL
+            .into_iter()
+            .zip(log.suppressed())
+            .filter(|(_, n)| **n > 0)
+            .map(|(k, n)| (k.key(), *n))
+            .collect();
+        (log.events().iter().map(Self::of).collect(), suppressed)
+    }
 }
 
 /// The initial projection.
@@ -214,18 +262,10 @@ fn stop_of(status: Status) -> Option<Stop> {
     let Status::Stopped { reason, time_secs } = status else {
         return None;
     };
-    let (finger, corner) = match reason {
-        StopReason::ContactLost { finger }
-        | StopReason::Slipping { finger }
-        | StopReason::ContactOffFingertip { finger } => (Some(finger), None),
-        StopReason::LeftSmoothRegion { finger, corner } => (Some(finger), Some(corner)),
-        StopReason::Singular { finger } => (finger, None),
-        StopReason::FingertipsCollide | StopReason::Diverged => (None, None),
-    };
     Some(Stop {
         reason: reason.key(),
-        finger,
-        corner,
+        finger: reason.finger(),
+        corner: reason.corner(),
         time_secs,
     })
 }
@@ -234,10 +274,13 @@ impl Summary {
     /// The summary of a record.
     pub fn of(record: &RunRecord) -> Self {
         let last = record.last();
+        let (events, events_suppressed) = EventEntry::all_of(&record.events);
         Self {
             scenario: record.name.clone(),
             status: record.status.key(),
             stop: stop_of(record.status),
+            events,
+            events_suppressed,
             end_time_secs: last.map_or(f64::NAN, |o| o.t_secs),
             initial_adjustment: Adjustment::of(&record.adjustment),
             final_state: Final::of(last),
@@ -270,6 +313,17 @@ impl Summary {
                 "  stopped: {}{finger} at t = {:.9} s",
                 stop.reason, stop.time_secs
             );
+        }
+        for e in self.events.iter().filter(|e| e.action == "record") {
+            let finger = e.finger.map_or(String::new(), |k| format!(" (finger {k})"));
+            let _ = writeln!(
+                out,
+                "  recorded: {}{finger} at t = {:.9} s",
+                e.kind, e.time_secs
+            );
+        }
+        for (kind, n) in &self.events_suppressed {
+            let _ = writeln!(out, "  recorded: {n} more {kind} not listed");
         }
         let _ = writeln!(
             out,

@@ -21,6 +21,10 @@ pub struct SweepRow {
     pub parameters: Vec<(String, f64)>,
     /// The status key, or `error`.
     pub status: String,
+    /// When the run stopped early (s).
+    pub stop_time_s: Option<f64>,
+    /// Health events recorded without stopping the run (kept or counted).
+    pub warnings: u64,
     /// The error message, for points that could not start.
     pub error: Option<String>,
     /// The last sample.
@@ -35,6 +39,8 @@ pub fn run_point(point: &SweepRun) -> SweepRow {
         index: point.index,
         parameters: point.parameters.clone(),
         status: "error".into(),
+        stop_time_s: None,
+        warnings: 0,
         error: None,
         last: None,
         max_residual_m: f64::NAN,
@@ -54,6 +60,10 @@ pub fn run_point(point: &SweepRun) -> SweepRow {
                 last = Some(o);
             });
             status.key().clone_into(&mut row.status);
+            if let Status::Stopped { time_secs, .. } = status {
+                row.stop_time_s = Some(time_secs);
+            }
+            row.warnings = sim.events().warnings();
             row.last = last;
             row.max_residual_m = max_residual;
         }
@@ -118,7 +128,7 @@ const VALUE_COLUMNS: [&str; 13] = [
 pub fn header_line(params: &[String]) -> String {
     let mut header = vec!["index".to_owned()];
     header.extend(params.iter().cloned());
-    header.extend(["status", "error"].map(str::to_owned));
+    header.extend(["status", "stop_time_s", "warnings", "error"].map(str::to_owned));
     header.extend(VALUE_COLUMNS.map(str::to_owned));
     header.join(",")
 }
@@ -150,6 +160,8 @@ impl SweepRow {
         let mut line = vec![self.index.to_string()];
         line.extend(self.parameters.iter().map(|(_, v)| cell(*v)));
         line.push(self.status.clone());
+        line.push(self.stop_time_s.map_or(String::new(), cell));
+        line.push(self.warnings.to_string());
         line.push(
             self.error
                 .as_deref()
@@ -168,6 +180,12 @@ impl SweepRow {
         }
         map.insert("status".into(), self.status.clone().into());
         map.insert(
+            "stop_time_s".into(),
+            self.stop_time_s
+                .map_or(serde_json::Value::Null, json_number),
+        );
+        map.insert("warnings".into(), self.warnings.into());
+        map.insert(
             "error".into(),
             self.error
                 .clone()
@@ -180,7 +198,8 @@ impl SweepRow {
     }
 }
 
-/// Writes the rows as CSV: index, the parameters, status, error, end time and final values.
+/// Writes the rows as CSV: index, the parameters, status, stop time, warnings, error, end time
+/// and final values.
 ///
 /// # Errors
 /// The writer's I/O error.

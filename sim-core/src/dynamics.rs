@@ -42,12 +42,15 @@ pub enum DynamicsError {
         /// Smallest relative pivot found (0 when a pivot was not positive).
         relative_pivot: f64,
     },
-    /// A finger's mass matrix is not positive definite (non-finite state).
+    /// A finger's mass matrix, finite, is not positive definite.
     #[error("the mass matrix of finger {finger} is not positive definite")]
     MassMatrix {
         /// Finger index (0 = the paper's finger 1).
         finger: usize,
     },
+    /// The state was not finite, so neither was a mass matrix.
+    #[error("the state is not finite")]
+    NonFinite,
 }
 
 /// One finger's share of the Schur complement: its block of `M_s⁻¹` applied to the free
@@ -121,7 +124,14 @@ impl InverseMassColumns {
             let rows = [&contact.rows[i][off..], &contact.rows[2 + i][off..]];
             let block = &mut self.fingers[i];
             if !with_joint_count!(kin.n, finger_block(kin, &torques[i], rows, block)) {
-                return Err(DynamicsError::MassMatrix { finger: i });
+                let finite = kin.mass[..kin.n]
+                    .iter()
+                    .all(|row| row[..kin.n].iter().all(|m| m.is_finite()));
+                return Err(if finite {
+                    DynamicsError::MassMatrix { finger: i }
+                } else {
+                    DynamicsError::NonFinite
+                });
             }
         }
         let o = model.object_offset();

@@ -63,7 +63,7 @@ use crate::observe::{EquilibriumReport, Observables, SettleBands};
 use crate::pipeline::{
     Data, State, control_inputs, forward, joint_sensors, kinematics_and_contact,
 };
-use crate::simulation::{SINGULAR_MANIPULABILITY_FRACTION, SampleView};
+use crate::simulation::SampleView;
 
 /// The largest dimension of the contact manifold: `MAX_DOF − 4`.
 const MAX_REDUCED: usize = MAX_DOF - N_CONSTRAINTS;
@@ -197,16 +197,6 @@ pub enum EquilibriumError {
     SingularConstraints {
         /// The smallest relative pivot.
         relative_pivot: f64,
-    },
-    /// A finger's Jacobian is singular at the minimum.
-    #[error(
-        "finger {finger}: the finger Jacobian is singular (manipulability {manipulability_m2:e} m²)"
-    )]
-    SingularFinger {
-        /// The finger.
-        finger: usize,
-        /// `√det(J Jᵀ)` (m²).
-        manipulability_m2: f64,
     },
     /// The stationary point found is not a minimum.
     #[error(
@@ -471,7 +461,6 @@ pub fn predict_equilibrium(
             });
         }
     }
-    problem.check_fingers(&current.x)?;
     let mut state = *initial;
     state.x = current.x;
     state.xdot = [0.0; MAX_DOF];
@@ -1029,32 +1018,6 @@ impl<'a> Problem<'a> {
                 }
             }
         }
-    }
-
-    /// The finger Jacobians at the resting state must have full rank (section III-A).
-    fn check_fingers(&self, x: &[f64; MAX_DOF]) -> Result<(), EquilibriumError> {
-        let mut data = Data::default();
-        kinematics_and_contact(
-            self.model,
-            x,
-            &[0.0; MAX_DOF],
-            &self.initial.anchors,
-            &mut data,
-        );
-        for i in 0..2 {
-            let finger = &self.model.fingers()[i];
-            if finger.n_joints() >= 3 {
-                let reach = finger.reach_m();
-                let manipulability_m2 = data.fingers[i].manipulability();
-                if !(manipulability_m2 > SINGULAR_MANIPULABILITY_FRACTION * reach * reach) {
-                    return Err(EquilibriumError::SingularFinger {
-                        finger: i + 1,
-                        manipulability_m2,
-                    });
-                }
-            }
-        }
-        Ok(())
     }
 }
 

@@ -17,6 +17,7 @@ pub mod dynamics;
 pub mod equilibrium;
 pub mod geometry;
 pub mod hash;
+pub mod health;
 pub mod initial;
 pub mod integrate;
 pub mod kinematics;

@@ -685,9 +685,10 @@ mod tests {
     use crate::control::{
         ControlLaw, EstimatorController, ShapingController, TactileController, TactileSensor,
     };
+    use crate::health::Event;
     use crate::math::{deg_to_rad, rad_to_deg};
     use crate::paper;
-    use crate::simulation::{RunOptions, Simulation, Status, StopReason};
+    use crate::simulation::{RunOptions, Simulation, Status};
     use std::sync::Arc;
 
     fn run(law: ControlLaw, duration_secs: f64) -> (Status, Vec<Observables>) {
@@ -847,7 +848,7 @@ mod tests {
         for (error, latest_secs) in [(5.0, 3.0), (1.0, 12.0)] {
             let (status, samples) = run(tactile(error, -error), 15.0);
             let Status::Stopped {
-                reason: StopReason::ContactOffFingertip { .. },
+                reason: Event::ContactOffFingertip { .. },
                 time_secs,
             } = status
             else {

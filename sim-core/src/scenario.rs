@@ -48,7 +48,11 @@ mod sweep;
 #[cfg(test)]
 mod tests;
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Deserializer, Serialize};
+
+use crate::health::{Action, EventKind};
 
 pub use build::{
     BuiltScenario, MAX_ANGLE_DEG, MAX_DURATION_SECS, MAX_GAIN, MAX_INERTIA_KG_M2, MAX_LENGTH_M,
@@ -164,6 +168,12 @@ pub struct Scenario {
     /// Optional, default 20 rad/s.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stabilization_omega_rad_per_s: Option<f64>,
+    /// What a health event does, per kind: `"stop"` or `"record"`, e.g.
+    /// `{"finger_singular": "stop", "slipping": "record"}`. Kinds not named keep their
+    /// defaults: every kind stops the run except `finger_singular`, which is recorded;
+    /// `singular` and `diverged` always stop. Optional.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub health: BTreeMap<EventKind, Action>,
 }
 
 /// The hand: two planar fingers with hemispherical tips.

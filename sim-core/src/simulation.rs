@@ -1,15 +1,18 @@
-//! Stage 5 and the run loop: integrates the pipeline with RK4 or DOPRI5, samples it on a uniform grid by dense output, and watches the grasp's health, stopping at the located time of the first event; never panics, always ends with a status.
+//! Stage 5 and the run loop: integrates the pipeline with RK4 or DOPRI5, samples it on a uniform grid by dense output, and watches the grasp's health ([`crate::health`]), recording events or stopping at the located time of the first that stops; never panics, always ends with a status.
 
 use std::sync::Arc;
 
 use crate::control::Controller;
 use crate::dynamics::DynamicsError;
+use crate::health::{
+    Action, Event, EventLog, HEALTH_FUNCTIONS, HealthPolicy, N_HEALTH, TimedEvent, event_of,
+    health_functions,
+};
 use crate::initial::{InitialAdjustment, InitialStateError, make_consistent};
 use crate::integrate::{
     Dopri5, Dopri5Options, IntegrateError, Integrator, OdeSystem, OptionsError, Rk4, Stepper,
     locate_root,
 };
-use crate::math::PI;
 use crate::model::Model;
 use crate::pipeline::{Data, State, control_inputs, forward, kinematics_and_contact};
 
@@ -43,6 +46,9 @@ pub struct RunOptions {
     /// The state counts as diverged when a speed exceeds this (m/s, or rad/s for joints and the
     /// object's rotation). Default 1e3.
     pub max_speed: f64,
+    /// What each kind of health event does. Default: every kind stops the run except
+    /// `finger_singular`, which is recorded.
+    pub health: HealthPolicy,
 }
 
 impl Default for RunOptions {
@@ -59,6 +65,7 @@ impl Default for RunOptions {
             max_initial_gap_m: 2.5e-3,
             event_tolerance_secs: 1e-9,
             max_speed: 1e3,
+            health: HealthPolicy::default(),
         }
     }
 }
@@ -84,58 +91,6 @@ pub enum SimError {
     InitialState(#[from] InitialStateError),
 }
 
-/// Why a run ended before its duration. Fingers are numbered as in the paper (1, 2).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum StopReason {
-    /// A normal force reached zero: the contact would separate.
-    ContactLost {
-        /// The finger.
-        finger: usize,
-    },
-    /// The friction needed, `|λ_i| / f_i`, exceeded μ.
-    Slipping {
-        /// The finger.
-        finger: usize,
-    },
-    /// The contact reached a sharp corner: the end of the shape's smooth region.
-    LeftSmoothRegion {
-        /// The finger.
-        finger: usize,
-        /// The corner's index on the shape.
-        corner: usize,
-    },
-    /// `|φ_ti|` reached 90°: the contact would leave the hemisphere for the side of the link.
-    ContactOffFingertip {
-        /// The finger.
-        finger: usize,
-    },
-    /// The two fingertips touch each other.
-    FingertipsCollide,
-    /// A finger's Jacobian, or the constraint matrix, became singular.
-    Singular {
-        /// The finger, when one finger's Jacobian is the cause.
-        finger: Option<usize>,
-    },
-    /// The state became non-finite, a speed exceeded its bound, or the integrator could not
-    /// keep its tolerance.
-    Diverged,
-}
-
-impl StopReason {
-    /// The stable machine-readable key (`contact_lost`, `slipping`, …).
-    pub fn key(&self) -> &'static str {
-        match self {
-            Self::ContactLost { .. } => "contact_lost",
-            Self::Slipping { .. } => "slipping",
-            Self::LeftSmoothRegion { .. } => "left_smooth_region",
-            Self::ContactOffFingertip { .. } => "contact_off_fingertip",
-            Self::FingertipsCollide => "fingertips_collide",
-            Self::Singular { .. } => "singular",
-            Self::Diverged => "diverged",
-        }
-    }
-}
-
 /// Where a run stands.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Status {
@@ -143,17 +98,17 @@ pub enum Status {
     Running,
     /// Reached its duration.
     Finished,
-    /// Stopped early.
+    /// Stopped early, by an event whose action is [`Action::Stop`].
     Stopped {
         /// Why.
-        reason: StopReason,
+        reason: Event,
         /// When, located to within the event tolerance (s).
         time_secs: f64,
     },
 }
 
 impl Status {
-    /// The stable machine-readable key: `running`, `finished`, or the [`StopReason::key`].
+    /// The stable machine-readable key: `running`, `finished`, or the [`Event::key`].
     pub fn key(&self) -> &'static str {
         match self {
             Self::Running => "running",
@@ -162,10 +117,6 @@ impl Status {
         }
     }
 }
-
-/// Manipulability `√det(J Jᵀ)` below this fraction of the finger's squared reach counts as a
-/// singular finger Jacobian.
-pub const SINGULAR_MANIPULABILITY_FRACTION: f64 = 1e-4;
 
 /// Samples of a run of `duration` at spacing `interval`: `0, Δ, 2Δ, …` and the duration itself
 /// (a grid point within 1e-9 Δ of the duration counts as the duration).
@@ -184,9 +135,6 @@ fn sample_count(duration: f64, interval: f64) -> u64 {
         whole_u + 2
     }
 }
-
-/// Number of health functions watched per step.
-const N_HEALTH: usize = 12;
 
 /// A sample of the run: the state and the data derived from it at one time.
 #[derive(Clone, Copy)]
@@ -297,6 +245,11 @@ pub struct Simulation {
     rhs_last: (f64, Vec<f64>),
     /// Health at `state` (positive = healthy).
     health: [f64; N_HEALTH],
+    /// Whether each health function may fire a recorded event (it has cleared its margin
+    /// since the last one).
+    armed: [bool; N_HEALTH],
+    /// The events so far.
+    events: EventLog,
     /// Interpolation buffer.
     y_buf: Vec<f64>,
     /// Index of the next output sample.
@@ -422,6 +375,8 @@ impl Simulation {
             rhs_data: Box::default(),
             rhs_last: (f64::NAN, y.clone()),
             health: [1.0; N_HEALTH],
+            armed: [false; N_HEALTH],
+            events: EventLog::with_capacity(),
             y_buf: y,
             next_sample: 0,
             n_samples: sample_count(options.duration_secs, options.sample_interval_secs),
@@ -429,6 +384,7 @@ impl Simulation {
             adjustment,
         };
         sim.refresh_current();
+        sim.armed = sim.health.map(|h| h > 0.0);
         Ok(sim)
     }
 
@@ -477,6 +433,11 @@ impl Simulation {
         self.status
     }
 
+    /// The health events so far, in time order: the recorded ones and the stop.
+    pub fn events(&self) -> &EventLog {
+        &self.events
+    }
+
     /// Integrator work counters: accepted steps, rejected steps, right-hand-side evaluations.
     pub fn integrator_stats(&self) -> crate::integrate::StepStats {
         self.integrator.stats()
@@ -503,13 +464,52 @@ impl Simulation {
             &s.memory,
             &mut self.data,
         ) {
-            Ok(()) => self.health = health(&self.model, &self.options, &self.state, &self.data),
-            Err(_) => self.stop(StopReason::Singular { finger: None }, s.t_secs),
+            Ok(()) => self.health = self.health_at(&self.state, &self.data),
+            Err(e) => self.stop(Event::of_dynamics_error(&e), s.t_secs),
         }
     }
 
-    fn stop(&mut self, reason: StopReason, time_secs: f64) {
+    fn health_at(&self, state: &State, data: &Data) -> [f64; N_HEALTH] {
+        let o = &self.options;
+        health_functions(
+            &self.model,
+            o.friction_coefficient,
+            o.max_speed,
+            state,
+            data,
+        )
+    }
+
+    /// What the run does when health function `k` fails (the speed bound always stops).
+    fn action_of(&self, k: usize) -> Action {
+        self.options.health.action(HEALTH_FUNCTIONS[k].0)
+    }
+
+    fn stop(&mut self, reason: Event, time_secs: f64) {
         self.status = Status::Stopped { reason, time_secs };
+        self.events.push(TimedEvent {
+            event: reason,
+            time_secs,
+            action: Action::Stop,
+        });
+    }
+
+    fn record(&mut self, k: usize, time_secs: f64, data: &Data) {
+        self.armed[k] = false;
+        self.events.push(TimedEvent {
+            event: event_of(k, data),
+            time_secs,
+            action: Action::Record,
+        });
+    }
+
+    /// Re-arms every recorded health function that has cleared its margin.
+    fn rearm(&mut self) {
+        for k in 0..N_HEALTH {
+            if !self.armed[k] && self.health[k] > HEALTH_FUNCTIONS[k].0.rearm_margin() {
+                self.armed[k] = true;
+            }
+        }
     }
 
     /// Time of output sample `k`: `k · sample_interval_secs`, the last one at the duration.
@@ -576,7 +576,7 @@ impl Simulation {
             return self.status;
         }
         if self.next_sample == 0 {
-            if let Some(reason) = first_unhealthy(&self.health, &self.data) {
+            if let Some(reason) = self.check_start() {
                 observer(&SampleView {
                     model: &self.model,
                     controller: self.controller.as_ref(),
@@ -598,10 +598,8 @@ impl Simulation {
             };
             if let Err(e) = self.integrator.step(&mut rhs, self.options.duration_secs) {
                 let reason = match e {
-                    IntegrateError::Rhs(DynamicsError::SingularConstraints { .. }) => {
-                        StopReason::Singular { finger: None }
-                    }
-                    _ => StopReason::Diverged,
+                    IntegrateError::Rhs(e) => Event::of_dynamics_error(&e),
+                    _ => Event::Diverged,
                 };
                 self.stop(reason, self.state.t_secs);
                 return self.status;
@@ -616,14 +614,16 @@ impl Simulation {
                 // DOPRI5's last stage (FSAL) was evaluated at the new state: reuse it.
                 core::mem::swap(&mut self.data, &mut self.rhs_data);
                 self.rhs_last.0 = f64::NAN;
-                self.health = health(&self.model, &self.options, &self.state, &self.data);
+                self.health = self.health_at(&self.state, &self.data);
             } else {
                 self.refresh_current();
             }
             if let Status::Stopped { .. } = self.status {
                 return self.status;
             }
-            if let Some((reason, t_event)) = self.locate_event(&health_prev, t_prev, t_new) {
+            let stop = self.step_events(&health_prev, t_prev, t_new);
+            self.rearm();
+            if let Some((reason, t_event)) = stop {
                 self.emit_samples(t_event, observer);
                 self.integrator.interpolate(t_event, &mut self.y_buf);
                 let mut s = self.state;
@@ -647,50 +647,125 @@ impl Simulation {
         self.status
     }
 
-    /// The earliest health function that changed sign over the last step, and when.
-    fn locate_event(
+    /// Health at the start: records the recorded kinds that already fail and returns the
+    /// first failing kind that stops.
+    fn check_start(&mut self) -> Option<Event> {
+        let mut stop = None;
+        for k in 0..N_HEALTH {
+            if self.health[k] > 0.0 {
+                continue;
+            }
+            if self.action_of(k) == Action::Record {
+                let data = *self.data;
+                self.record(k, self.state.t_secs, &data);
+            } else if stop.is_none() {
+                stop = Some(event_of(k, &self.data));
+            }
+        }
+        stop
+    }
+
+    /// The health functions that failed over the last step, each located by root finding on
+    /// the dense output: records the recorded ones (up to the earliest stop) in time order and
+    /// returns the earliest stop, if any, with its time.
+    fn step_events(
         &mut self,
         health_prev: &[f64; N_HEALTH],
         t_prev: f64,
         t_new: f64,
-    ) -> Option<(StopReason, f64)> {
-        let mut earliest: Option<(StopReason, f64)> = None;
+    ) -> Option<(Event, f64)> {
+        let mut failed = [(0_usize, 0.0_f64); N_HEALTH];
+        let mut n_failed = 0;
+        let mut stop: Option<(usize, f64)> = None;
         for k in 0..N_HEALTH {
-            if !(health_prev[k] > 0.0 && self.health[k] <= 0.0 || self.health[k].is_nan()) {
+            let h = self.health[k];
+            let action = self.action_of(k);
+            let fails = match action {
+                Action::Stop => health_prev[k] > 0.0 && h <= 0.0 || h.is_nan(),
+                Action::Record => self.armed[k] && !(h > 0.0),
+            };
+            if !fails {
                 continue;
             }
-            let model = &self.model;
-            let options = &self.options;
-            let integrator = &self.integrator;
-            let controller = self.controller.as_ref();
-            let mut s = self.state;
-            let mut data = *self.data;
-            let mut y = self.y_buf.clone();
-            let g = |t: f64| -> Result<f64, ()> {
-                integrator.interpolate(t, &mut y);
-                unpack(model, t, &y, &mut s);
-                forward(
-                    model, controller, t, &s.x, &s.xdot, &s.anchors, &s.memory, &mut data,
-                )
-                .map_err(|_| ())?;
-                Ok(health(model, options, &s, &data)[k])
-            };
-            let t_event = locate_root(
-                t_prev,
-                t_new,
-                health_prev[k],
-                self.health[k],
-                g,
-                self.options.event_tolerance_secs,
-            )
-            .ok()
-            .flatten()
-            .unwrap_or(t_new);
-            if earliest.is_none_or(|(_, t)| t_event < t) {
-                earliest = Some((reason_of(k, &self.data), t_event));
+            let t_event = self.locate(k, health_prev[k], t_prev, t_new);
+            match action {
+                Action::Stop => {
+                    if stop.is_none_or(|(_, t)| t_event < t) {
+                        stop = Some((k, t_event));
+                    }
+                }
+                Action::Record => {
+                    failed[n_failed] = (k, t_event);
+                    n_failed += 1;
+                }
             }
         }
-        earliest
+        let failed = &mut failed[..n_failed];
+        failed.sort_by(|a, b| a.1.total_cmp(&b.1));
+        for &(k, t_event) in failed.iter() {
+            if stop.is_some_and(|(_, t)| t_event > t) {
+                break;
+            }
+            let data = self.data_at(t_event).unwrap_or(*self.data);
+            self.record(k, t_event, &data);
+        }
+        stop.map(|(k, t)| (event_of(k, &self.data), t))
+    }
+
+    /// The state at `t_secs` within the last step, by dense output, and its stage data.
+    fn data_at(&self, t_secs: f64) -> Option<Data> {
+        let mut y = self.y_buf.clone();
+        self.integrator.interpolate(t_secs, &mut y);
+        let mut s = self.state;
+        unpack(&self.model, t_secs, &y, &mut s);
+        let mut data = *self.data;
+        forward(
+            &self.model,
+            self.controller.as_ref(),
+            t_secs,
+            &s.x,
+            &s.xdot,
+            &s.anchors,
+            &s.memory,
+            &mut data,
+        )
+        .ok()?;
+        Some(data)
+    }
+
+    /// When health function `k` reached zero over the last step (its end, if the root cannot
+    /// be bracketed).
+    fn locate(&self, k: usize, h_prev: f64, t_prev: f64, t_new: f64) -> f64 {
+        let mut s = self.state;
+        let mut data = *self.data;
+        let mut y = self.y_buf.clone();
+        let g = |t: f64| -> Result<f64, ()> {
+            self.integrator.interpolate(t, &mut y);
+            unpack(&self.model, t, &y, &mut s);
+            forward(
+                &self.model,
+                self.controller.as_ref(),
+                t,
+                &s.x,
+                &s.xdot,
+                &s.anchors,
+                &s.memory,
+                &mut data,
+            )
+            .map_err(|_| ())?;
+            Ok(self.health_at(&s, &data)[k])
+        };
+        locate_root(
+            t_prev,
+            t_new,
+            h_prev,
+            self.health[k],
+            g,
+            self.options.event_tolerance_secs,
+        )
+        .ok()
+        .flatten()
+        .unwrap_or(t_new)
     }
 
     /// Runs to the end, collecting every sample with `record`.
@@ -704,69 +779,11 @@ impl Simulation {
     }
 }
 
-/// The health functions (positive = healthy) at a state:
-/// 0–1 normal forces, 2–3 friction margin, 4–5 smooth region, 6–7 contact on the hemisphere,
-/// 8 tip clearance, 9–10 finger manipulability, 11 speed bound.
-fn health(model: &Model, options: &RunOptions, state: &State, data: &Data) -> [f64; N_HEALTH] {
-    let mut h = [1.0; N_HEALTH];
-    let forces = &data.dynamics.multipliers_n;
-    for i in 0..2 {
-        h[i] = forces[i];
-        if let Some(mu) = options.friction_coefficient {
-            h[2 + i] = mu * forces[i] - forces[2 + i].abs();
-        }
-        h[4 + i] = if data.contact.frames[i].corner.is_some() {
-            -1.0
-        } else {
-            1.0
-        };
-        h[6 + i] = 0.5 * PI - data.contact.frames[i].phi_t_rad.abs();
-        let finger = &model.fingers()[i];
-        if finger.n_joints() >= 3 {
-            let reach = finger.reach_m();
-            h[9 + i] =
-                data.fingers[i].manipulability() - SINGULAR_MANIPULABILITY_FRACTION * reach * reach;
-        }
-    }
-    h[8] = (data.fingers[1].tip_m() - data.fingers[0].tip_m()).norm() - 2.0 * model.tip_radius_m();
-    let n = model.n_dof();
-    let speed = state.xdot[..n].iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-    h[11] = if speed.is_finite() {
-        options.max_speed - speed
-    } else {
-        -1.0
-    };
-    h
-}
-
-fn reason_of(k: usize, data: &Data) -> StopReason {
-    let finger = (k % 2) + 1;
-    match k {
-        0 | 1 => StopReason::ContactLost { finger },
-        2 | 3 => StopReason::Slipping { finger },
-        4 | 5 => StopReason::LeftSmoothRegion {
-            finger,
-            corner: data.contact.frames[k - 4].corner.unwrap_or(0),
-        },
-        6 | 7 => StopReason::ContactOffFingertip { finger },
-        8 => StopReason::FingertipsCollide,
-        9 | 10 => StopReason::Singular {
-            finger: Some(finger),
-        },
-        _ => StopReason::Diverged,
-    }
-}
-
-fn first_unhealthy(h: &[f64; N_HEALTH], data: &Data) -> Option<StopReason> {
-    h.iter()
-        .position(|v| v.is_nan() || *v <= 0.0)
-        .map(|k| reason_of(k, data))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::control::ShapingController;
+    use crate::math::PI;
     use crate::math::deg_to_rad;
     use crate::testing::{circle_between_tips, paper_model};
 
@@ -984,7 +1001,7 @@ mod tests {
             tight(1.0),
         );
         let Status::Stopped {
-            reason: StopReason::ContactLost { finger },
+            reason: Event::ContactLost { finger },
             time_secs,
         } = status
         else {
@@ -1006,7 +1023,7 @@ mod tests {
         };
         let (sim, status, _) = paper_run(shaping(-60.0), &initial, options);
         let Status::Stopped {
-            reason: StopReason::LeftSmoothRegion { finger: 2, .. },
+            reason: Event::LeftSmoothRegion { finger: 2, .. },
             time_secs,
         } = status
         else {
@@ -1035,7 +1052,7 @@ mod tests {
         };
         let (sim, status, _) = paper_run(shaping(-30.0), &initial, options);
         let Status::Stopped {
-            reason: StopReason::ContactOffFingertip { finger: 2 },
+            reason: Event::ContactOffFingertip { finger: 2 },
             ..
         } = status
         else {

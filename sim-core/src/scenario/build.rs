@@ -1,5 +1,6 @@
 //! Validation of a parsed scenario into the pieces of a run: every number is checked (finite, in range) and refused with its full path, degrees become radians, and the model, the initial state, the control law and the run options are built.
 
+use std::collections::BTreeMap;
 use std::sync::Arc;
 
 use crate::control::{
@@ -13,6 +14,7 @@ use crate::geometry::{
     Circle, Ellipse, HalfDisk, MAX_EXPONENT, RoundedPolygon, Shape, ShapeError, SmoothCurve,
     Superellipse,
 };
+use crate::health::{Action, EventKind, HealthPolicy};
 use crate::initial::make_consistent;
 use crate::integrate::Dopri5Options;
 use crate::math::{Vec2, deg_to_rad};
@@ -709,10 +711,24 @@ fn build_options(sc: &Scenario) -> Result<RunOptions, ScenarioError> {
             None => defaults.max_initial_gap_m,
             Some(g) => non_negative("max_initial_gap_m", g, MAX_LENGTH_M)?,
         },
+        health: build_health(&sc.health)?,
         ..defaults
     };
     options.validate().map_err(sim_error)?;
     Ok(options)
+}
+
+fn build_health(overrides: &BTreeMap<EventKind, Action>) -> Result<HealthPolicy, ScenarioError> {
+    overrides
+        .iter()
+        .try_fold(HealthPolicy::default(), |policy, (&kind, &action)| {
+            policy.with(kind, action).map_err(|_| {
+                ScenarioError::invalid(
+                    format!("health.{}", kind.key()),
+                    "must be \"stop\": the run has no way to go on after it, got \"record\"",
+                )
+            })
+        })
 }
 
 impl Scenario {

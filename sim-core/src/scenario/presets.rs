@@ -166,5 +166,6 @@ fn paper_scenario(
         friction_coefficient: None,
         max_initial_gap_m: None,
         stabilization_omega_rad_per_s: None,
+        health: std::collections::BTreeMap::new(),
     }
 }
