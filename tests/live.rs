@@ -253,6 +253,79 @@ async fn bad_messages_get_errors_naming_the_field_and_the_session_keeps_working(
     assert_eq!(close_code(&mut ws).await, Some(1009));
 }
 
+/// Every message of a run from `start` to `ended`.
+async fn messages_until_ended(ws: &mut Ws) -> Vec<Value> {
+    let mut out = Vec::new();
+    loop {
+        let v = recv(ws).await;
+        let ended = v["type"] == "ended";
+        out.push(v);
+        if ended {
+            return out;
+        }
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn health_events_are_sent_in_time_before_the_frames_that_pass_them() {
+    let server = server(LiveLimits::default()).await;
+    let mut ws = server.connect().await;
+    // Finger 1's middle joint passes q2 = 0 at t ≈ 0.1212 s: a recorded event; the run goes on.
+    let scenario: Value = serde_json::from_str(include_str!(
+        "../sim-core/tests/data/ellipse_finger1_through_q2_zero.json"
+    ))
+    .expect("fixture");
+    send(
+        &mut ws,
+        &json!({"type": "start", "scenario": scenario, "speed": "max", "rate_hz": 30}),
+    )
+    .await;
+    let messages = messages_until_ended(&mut ws).await;
+    let events: Vec<(usize, &Value)> = messages
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| m["type"] == "event")
+        .collect();
+    assert_eq!(events.len(), 1, "{events:?}");
+    let (at, message) = events[0];
+    let event = &message["event"];
+    assert_eq!(event["kind"], "finger_singular");
+    assert_eq!(event["finger"], 1);
+    assert_eq!(event["action"], "record");
+    let t_event = deg(&event["time_secs"]);
+    assert!((t_event - 0.121_167_61).abs() < 1e-6, "{t_event}");
+    // Sent just before the first frame at or after the event, which carries `t`.
+    let next = &messages[at + 1];
+    assert_eq!(next["type"], "frame", "{next}");
+    assert_eq!(next["t"], message["t"]);
+    assert!(deg(&next["t"]) >= t_event);
+    let before = messages[..at]
+        .iter()
+        .rev()
+        .find(|m| m["type"] == "frame")
+        .expect("a frame before");
+    assert!(deg(&before["t"]) < t_event, "{before}");
+    let ended = messages.last().expect("ended");
+    assert_eq!(ended["status"], "finished");
+    assert_eq!(ended["summary"]["events"].as_array().map(Vec::len), Some(1));
+    assert_eq!(ended["summary"]["events"][0], *event);
+
+    // A stop is an event too, followed by `ended` with its kind.
+    send(
+        &mut ws,
+        &json!({"type": "start", "preset": "fig14_tactile_error_5deg", "speed": "max"}),
+    )
+    .await;
+    let messages = messages_until_ended(&mut ws).await;
+    let stops: Vec<&Value> = messages.iter().filter(|m| m["type"] == "event").collect();
+    assert_eq!(stops.len(), 1, "{stops:?}");
+    assert_eq!(stops[0]["event"]["kind"], "contact_off_fingertip");
+    assert_eq!(stops[0]["event"]["action"], "stop");
+    let ended = messages.last().expect("ended");
+    assert_eq!(ended["status"], "contact_off_fingertip");
+    assert_eq!(ended["summary"]["stop"]["time_secs"], stops[0]["event"]["time_secs"]);
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn pause_resume_step_reset_and_stop_do_what_they_say() {
     let server = server(LiveLimits::default()).await;

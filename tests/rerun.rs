@@ -24,7 +24,7 @@ use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use common::{TempDir, repo};
-use grasplab::rerun::{Contents, TIMELINE, read_contents};
+use grasplab::rerun::{Contents, EVENTS, TIMELINE, TextRow, read_contents};
 use serde_json::Value;
 use server::{BIN, Server};
 
@@ -239,6 +239,83 @@ fn run_rrd_writes_every_sample_and_scene_and_rerun_verifies_it() {
             text(&verify.stderr)
         );
     }
+}
+
+/// `grasplab run <scenario> --rrd <rrd> --json` in `dir`: the summary JSON and the recording's
+/// text events on `events`.
+fn run_with_events(dir: &Path, scenario: &str, rrd: &str) -> (Value, Vec<TextRow>) {
+    let out = grasplab(&["run", scenario, "--rrd", rrd, "--json"], dir);
+    assert!(out.status.success(), "stderr: {}", text(&out.stderr));
+    let summary: Value = serde_json::from_slice(&out.stdout).expect("the summary JSON");
+    let contents = read_file(&dir.join(rrd));
+    let events = contents
+        .entities
+        .get(&format!("/{EVENTS}"))
+        .unwrap_or_else(|| panic!("no /{EVENTS}: {:?}", contents.entities.keys()));
+    assert!(events.other_timelines.is_empty(), "{events:?}");
+    assert!(!events.has_static, "{events:?}");
+    assert_eq!(
+        contents.blueprint_views.get("/events").map(String::as_str),
+        Some("TextLog"),
+        "{:?}",
+        contents.blueprint_views
+    );
+    (summary, events.texts.clone())
+}
+
+/// Seconds of a timeline time (ns).
+#[expect(
+    clippy::cast_precision_loss,
+    reason = "test times are seconds: exact enough in f64"
+)]
+fn secs(ns: Option<i64>) -> f64 {
+    ns.expect("on sim_time") as f64 * 1e-9
+}
+
+#[test]
+fn health_events_are_text_events_at_their_own_times() {
+    let dir = TempDir::new("rerun-events");
+    // Finger 1 passes through q2 = 0: one recorded finger_singular, and the run goes on to 2 s.
+    let fixture = repo().join("sim-core/tests/data/ellipse_finger1_through_q2_zero.json");
+    let (summary, texts) =
+        run_with_events(dir.path(), fixture.to_str().expect("utf-8"), "singular.rrd");
+    assert_eq!(summary["status"], "finished", "{summary}");
+    assert_eq!(texts.len(), 1, "{texts:?}");
+    let e = &texts[0];
+    assert!((secs(e.time) - 0.121_167_610).abs() < 1e-6, "{e:?}");
+    assert!(
+        (secs(e.time) - summary["events"][0]["time_secs"].as_f64().expect("a time")).abs() < 1e-9,
+        "{e:?} against {summary}"
+    );
+    assert_eq!(e.level.as_deref(), Some("WARN"), "{e:?}");
+    assert!(
+        e.text
+            .starts_with("finger_singular (finger 1) at t = 0.1211676")
+            && e.text.ends_with(" s: recorded"),
+        "{e:?}"
+    );
+
+    // The preset stops when the contact leaves fingertip: the stop is the last event.
+    let (summary, texts) = run_with_events(dir.path(), "fig14_tactile_error_5deg", "stop.rrd");
+    assert_eq!(summary["status"], "contact_off_fingertip", "{summary}");
+    let stop = texts.last().expect("the stop event");
+    assert_eq!(stop.level.as_deref(), Some("ERROR"), "{texts:?}");
+    assert!(
+        stop.text.starts_with("contact_off_fingertip")
+            && stop.text.ends_with(" s: stopped the run"),
+        "{stop:?}"
+    );
+    assert!((secs(stop.time) - 1.602).abs() < 1e-3, "{stop:?}");
+    let stop_secs = summary["stop"]["time_secs"].as_f64().expect("a stop time");
+    assert!(
+        (secs(stop.time) - stop_secs).abs() < 1e-9,
+        "{stop:?} against {summary}"
+    );
+    assert_eq!(
+        texts.len(),
+        summary["events"].as_array().expect("events").len(),
+        "{texts:?}"
+    );
 }
 
 #[test]

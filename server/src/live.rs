@@ -25,6 +25,9 @@
 //!   "observables":{…}}`: frame `seq` shows simulated time `t`; `dropped` frames were
 //!   coalesced since the previous frame sent (so `seq` jumps by `dropped + 1`);
 //! - `{"type":"ack","of":"set"|"pause"|"resume"|"step"|"reset"|"stop","t", …}`;
+//! - `{"type":"event","t","event":{"kind","finger","corner","time_secs","action"}}` for each
+//!   health event (`sim_core::health`), recorded (`finger_singular` by default; the run goes
+//!   on) or stopping, sent before the first frame at or after its time;
 //! - `{"type":"ended","status","t","summary"}` when the run reaches its duration, a health stop
 //!   (`contact_lost`, …) or a `stop` (`"stopped"`); the summary has the keys of
 //!   `grasplab run --json`;
@@ -63,7 +66,7 @@ use tokio::time::Instant;
 
 use crate::error::ApiError;
 use crate::record::RunRecord;
-use crate::summary::{Adjustment, Summary};
+use crate::summary::{Adjustment, EventEntry, Summary};
 
 /// Limits of the live sessions.
 #[derive(Clone, Debug, PartialEq)]
@@ -821,6 +824,10 @@ struct Run {
     tracker: Tracker,
     interrupt: Arc<AtomicBool>,
     adjustment: InitialAdjustment,
+    /// Entries of the simulation's event log already turned into `event` messages.
+    events_seen: usize,
+    /// `event` messages to send before the next frame (or `ended`).
+    pending_events: Vec<String>,
 }
 
 impl Run {
@@ -838,9 +845,20 @@ impl Run {
         }
     }
 
-    /// The frame of the current state.
+    /// The frame of the current state; the events new since the last frame wait in
+    /// `pending_events` to go out before it.
     fn frame(&mut self) -> Option<Frame> {
-        let obs = self.sim.as_ref()?.observables();
+        let sim = self.sim.as_ref()?;
+        let obs = sim.observables();
+        let log = sim.simulation().events().events();
+        for e in &log[self.events_seen.min(log.len())..] {
+            self.pending_events.push(to_json(&EventMessage {
+                kind: "event",
+                t: obs.t_secs,
+                event: EventEntry::of(e),
+            }));
+        }
+        self.events_seen = log.len();
         self.tracker.push(&obs);
         let seq = self.next_seq;
         self.next_seq += 1;
@@ -897,6 +915,17 @@ impl Run {
             summary,
         })
     }
+}
+
+/// `{"type":"event","t","event":{"kind","finger","corner","time_secs","action"}}`: a health
+/// event of the run, sent before the first frame at or after its time.
+#[derive(Serialize)]
+struct EventMessage {
+    #[serde(rename = "type")]
+    kind: &'static str,
+    /// The simulated time of the frame it precedes (s).
+    t: f64,
+    event: EventEntry,
 }
 
 /// Why a session ends: the close frame to send, if any.
@@ -989,7 +1018,7 @@ impl Session {
             .as_ref()
             .is_some_and(|s| s.status() != Status::Running);
         if immediate || run.speed == Speed::Max {
-            self.outbox.push_frame(frame);
+            self.deliver(frame);
             if last {
                 self.finish(None);
             }
@@ -1006,14 +1035,30 @@ impl Session {
         let Some((frame, _)) = run.held.take() else {
             return;
         };
-        self.outbox.push_frame(frame);
-        if run.ending {
+        let ending = run.ending;
+        self.deliver(frame);
+        if ending {
             self.finish(None);
         }
     }
 
-    /// Sends `ended` (status `stopped` when given, else the simulation's).
+    /// Sends the pending `event` messages, then queues `frame`.
+    fn deliver(&mut self, frame: Frame) {
+        self.send_pending_events();
+        self.outbox.push_frame(frame);
+    }
+
+    fn send_pending_events(&mut self) {
+        let Some(run) = self.run.as_mut() else { return };
+        for message in std::mem::take(&mut run.pending_events) {
+            self.send(message);
+        }
+    }
+
+    /// Sends `ended` (status `stopped` when given, else the simulation's), after any pending
+    /// `event` messages.
     fn finish(&mut self, status: Option<&str>) {
+        self.send_pending_events();
         let Some(run) = self.run.as_mut() else { return };
         if run.ended {
             return;
@@ -1139,6 +1184,8 @@ impl Session {
                 run.next_seq = 0;
                 run.tracker = Tracker::default();
                 run.anchor = (Instant::now(), 0.0);
+                run.events_seen = 0;
+                run.pending_events.clear();
                 self.send(ack("reset", 0.0, None));
                 self.emit_first_frame();
             }
@@ -1156,7 +1203,7 @@ impl Session {
         if let Some(run) = self.run.as_mut()
             && let Some(frame) = run.frame()
         {
-            self.outbox.push_frame(frame);
+            self.deliver(frame);
         }
     }
 
@@ -1226,6 +1273,8 @@ impl Session {
             tracker: Tracker::default(),
             interrupt: Arc::new(AtomicBool::new(false)),
             adjustment,
+            events_seen: 0,
+            pending_events: Vec::new(),
         });
         self.send(started);
         self.emit_first_frame();

@@ -14,7 +14,10 @@
 //!   does not define) are left out. The groups follow the paper's figures ([`GROUPS`]);
 //!   `plots/grasping_force/f_d_n` is the desired force, the reference line of Fig. 11;
 //! - `info/scenario` and `info/equilibrium`: the scenario (JSON) and the run's summary with the
-//!   equilibrium report (section III-A), as static markdown documents.
+//!   equilibrium report (section III-A), as static markdown documents;
+//! - `events` ([`EVENTS`]): the run's health events as text events ([`event_text`]), each at its
+//!   own located time: `WARN` for a recorded one, `ERROR` for the one that stopped the run
+//!   ([`event_level`]); logged at the end of the run, when the log is known.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::convert::Infallible;
@@ -28,12 +31,18 @@ use rerun::blueprint::{
     Blueprint, BlueprintActivation, BlueprintPanel, ContainerLike, Grid, Horizontal,
     SelectionPanel, Spatial2DView, Tabs, TextDocumentView, TimePanel, TimeSeriesView, Vertical,
 };
+use rerun::external::re_log_types::TimelineName;
+use rerun::external::re_sdk_types::View as _;
+use rerun::external::re_sdk_types::blueprint::archetypes::ViewBlueprint;
+use rerun::external::re_sdk_types::blueprint::views::TextLogView;
 use rerun::log::{Chunk, LogMsg, RowId, TimeColumn};
 use rerun::{
-    Arrows2D, AsComponents, Color, LineStrips2D, Points2D, RecordingStream, RecordingStreamBuilder,
-    Scalars, SerializedComponentBatch, StoreKind, TextDocument, TimeCell, TimePoint, Transform3D,
+    Arrows2D, AsComponents, Color, ComponentIdentifier, EntityPath, LineStrips2D, Points2D,
+    RecordingStream, RecordingStreamBuilder, Scalars, SerializedComponentBatch, StoreKind,
+    TextDocument, TextLog, TextLogLevel, TimeCell, TimePoint, Transform3D,
 };
 use sim_core::control::Controller as _;
+use sim_core::health::MAX_RECORDED_PER_KIND;
 use sim_core::math::{Vec2, rad_to_deg};
 use sim_core::observe::{Observables, Scene, column_names};
 use sim_core::scenario::{Scenario, ScenarioError};
@@ -42,7 +51,7 @@ use sim_core::simulation::SampleView;
 pub use crate::plots::FORCE_SCALE_M_PER_N;
 use crate::record::{RunRecord, record_observed};
 pub use crate::rerun_target::Target;
-use crate::summary::Summary;
+use crate::summary::{EventEntry, Summary};
 
 /// The application id of grasplab's recordings (the viewer groups recordings by it).
 pub const APPLICATION_ID: &str = "grasplab";
@@ -62,6 +71,12 @@ pub const SCENARIO_DOC: &str = "info/scenario";
 
 /// The summary and equilibrium report document.
 pub const REPORT_DOC: &str = "info/equilibrium";
+
+/// The health events of the run, as text events on [`TIMELINE`] at their own times.
+pub const EVENTS: &str = "events";
+
+/// The title of the blueprint's text-log view of [`EVENTS`].
+const EVENTS_VIEW: &str = "health events";
 
 /// The entity under which the scene is logged in world coordinates.
 const WORLD: &str = "scene/world";
@@ -307,6 +322,9 @@ pub struct Written {
     pub samples: usize,
     /// Scenes (times of the `scene/world/…` entities).
     pub scenes: usize,
+    /// Text events on [`EVENTS`]: one per health event of the run's log, and one per kind
+    /// with recorded events beyond the kept ones.
+    pub events: usize,
 }
 
 /// How densely a run is logged.
@@ -502,7 +520,8 @@ pub fn job_recording(
 }
 
 /// Runs `scenario` to its end and logs it to `rec`: the blueprint and the scenario first, the
-/// samples and scenes as the run makes them (sent every 500 samples), the summary at the end.
+/// samples and scenes as the run makes them (sent every 500 samples), the health events (each at
+/// its own time) and the summary at the end.
 ///
 /// # Errors
 /// The scenario cannot be built or started; the SDK refused data.
@@ -516,9 +535,7 @@ pub fn log_run(
     let sim = built.start()?;
     let fingers = sim.model().fingers();
     let n_joints = [fingers[0].n_joints(), fingers[1].n_joints()];
-    blueprint()
-        .send(rec, BlueprintActivation::default())
-        .map_err(RerunError::log)?;
+    send_blueprint(rec)?;
     rec.send_recording_name(scenario.name.as_str())
         .map_err(RerunError::log)?;
     log_static(rec, scenario)?;
@@ -536,17 +553,202 @@ pub fn log_run(
         ControlFlow::Continue(run) => run,
         ControlFlow::Break(never) => match never {},
     };
-    let written = logger.finish(&run)?;
+    let mut written = logger.finish(&run)?;
+    let summary = Summary::of(&run);
+    written.events = log_events(rec, &summary)?;
     rec.log_static(
         REPORT_DOC,
-        &TextDocument::from_markdown(report_markdown(&Summary::of(&run))),
+        &TextDocument::from_markdown(report_markdown(&summary)),
     )
     .map_err(RerunError::log)?;
     Ok((run, written))
 }
 
-/// The layout: the 2-D scene (with the two documents under it) beside tabs of time-series
-/// panels, the paper's Figs. 10–13 first; the time panel on [`TIMELINE`].
+/// The text of a health event on [`EVENTS`], e.g. `finger_singular (finger 1) at t =
+/// 0.121167610 s: recorded`, or `…: stopped the run` for the stop.
+pub fn event_text(e: &EventEntry) -> String {
+    let place = match (e.finger, e.corner) {
+        (Some(k), Some(c)) => format!(" (finger {k}, corner {c})"),
+        (Some(k), None) => format!(" (finger {k})"),
+        (None, Some(c)) => format!(" (corner {c})"),
+        (None, None) => String::new(),
+    };
+    let outcome = if e.action == "stop" {
+        "stopped the run"
+    } else {
+        "recorded"
+    };
+    format!("{}{place} at t = {:.9} s: {outcome}", e.kind, e.time_secs)
+}
+
+/// The level of a health event's text: `ERROR` for the stop, `WARN` for a recorded event.
+pub fn event_level(e: &EventEntry) -> &'static str {
+    if e.action == "stop" {
+        TextLogLevel::ERROR
+    } else {
+        TextLogLevel::WARN
+    }
+}
+
+/// The text, at the end of the run, for `n` recorded events of `kind` beyond the kept ones.
+pub fn suppressed_text(kind: &str, n: u64) -> String {
+    format!(
+        "{n} more {kind} recorded, not listed (at most {MAX_RECORDED_PER_KIND} of a kind are kept)"
+    )
+}
+
+/// Logs the run's health events on [`EVENTS`] as one chunk of text events, each at its own time
+/// (and, at the end of the run, a `WARN` per kind with recorded events beyond the kept ones).
+/// Returns how many were logged.
+fn log_events(rec: &RecordingStream, summary: &Summary) -> Result<usize, RerunError> {
+    let at =
+        |t_secs: f64| TimePoint::from([(TIMELINE, TimeCell::from_duration_nanos(nanos(t_secs)))]);
+    let mut rows: Vec<(TimePoint, TextLog)> = summary
+        .events
+        .iter()
+        .map(|e| {
+            (
+                at(e.time_secs),
+                TextLog::new(event_text(e)).with_level(event_level(e)),
+            )
+        })
+        .collect();
+    if summary.end_time_secs.is_finite() {
+        for (kind, n) in &summary.events_suppressed {
+            rows.push((
+                at(summary.end_time_secs),
+                TextLog::new(suppressed_text(kind, *n)).with_level(TextLogLevel::WARN),
+            ));
+        }
+    }
+    if rows.is_empty() {
+        return Ok(0);
+    }
+    let n = rows.len();
+    let chunk = rows
+        .iter()
+        .fold(Chunk::builder(EVENTS), |b, (time, log)| {
+            b.with_archetype(RowId::new(), time.clone(), log)
+        })
+        .build()
+        .map_err(RerunError::log)?;
+    rec.send_chunk(chunk);
+    Ok(n)
+}
+
+/// Sends [`blueprint`] to `rec`, with its view of [`EVENTS`] made a text-log view. The SDK's
+/// blueprint builder has no text-log view: the blueprint has a text-document view there, and
+/// its `ViewBlueprint` gets a second row (same blueprint time, a newer row id, so the viewer
+/// reads it) with the class `TextLog`.
+fn send_blueprint(rec: &RecordingStream) -> Result<(), RerunError> {
+    let (capture, storage) = RecordingStreamBuilder::new(APPLICATION_ID)
+        .memory()
+        .map_err(RerunError::log)?;
+    blueprint()
+        .send(&capture, BlueprintActivation::default())
+        .map_err(RerunError::log)?;
+    let mut msgs = Vec::new();
+    let mut activation = None;
+    for msg in storage.take() {
+        match msg {
+            LogMsg::BlueprintActivationCommand(cmd) => activation = Some(cmd),
+            msg if msg.store_id().kind() == StoreKind::Blueprint => msgs.push(msg),
+            LogMsg::SetStoreInfo(_) | LogMsg::ArrowMsg(..) => {}
+        }
+    }
+    drop(capture);
+    let activation =
+        activation.ok_or_else(|| RerunError::Log("the blueprint was not activated".into()))?;
+    let origin = EntityPath::from(EVENTS).to_string();
+    let mut placeholder = None;
+    for msg in &msgs {
+        if let LogMsg::ArrowMsg(_, arrow) = msg {
+            let chunk = Chunk::from_arrow_msg(arrow).map_err(RerunError::log)?;
+            let is_it = view_rows(&chunk)
+                .iter()
+                .any(|row| row.origin.as_deref() == Some(origin.as_str()));
+            if is_it {
+                let time = chunk.iter_timepoints().next().unwrap_or_default();
+                placeholder = Some((chunk.entity_path().clone(), time));
+            }
+        }
+    }
+    let (path, time) = placeholder
+        .ok_or_else(|| RerunError::Log(format!("the blueprint has no view of {EVENTS}")))?;
+    let class =
+        ViewBlueprint::update_fields().with_class_identifier(TextLogView::identifier().as_str());
+    let chunk = Chunk::builder(path)
+        .with_archetype(RowId::new(), time, &class)
+        .build()
+        .map_err(RerunError::log)?;
+    let arrow = chunk.to_arrow_msg().map_err(RerunError::log)?;
+    msgs.push(LogMsg::ArrowMsg(activation.blueprint_id.clone(), arrow));
+    rec.send_blueprint(msgs, activation);
+    Ok(())
+}
+
+/// The rows of `chunk` that have the string `component`: the row id, the time on [`TIMELINE`]
+/// (`None` for static data or another timeline) and the strings.
+fn string_rows(
+    chunk: &Chunk,
+    component: ComponentIdentifier,
+) -> Vec<(RowId, Option<i64>, Vec<String>)> {
+    let sim_time = TimelineName::new(TIMELINE);
+    let on_sim_time = !chunk.is_static() && chunk.timelines().contains_key(&sim_time);
+    // Any timeline of the chunk gives every row (the time is ignored unless it is sim_time).
+    let timeline = if on_sim_time || chunk.is_static() {
+        sim_time
+    } else {
+        chunk.timelines().keys().next().copied().unwrap_or(sim_time)
+    };
+    chunk
+        .iter_component_indices(timeline, component)
+        .zip(chunk.iter_slices::<String>(component))
+        .map(|((time, row), values)| {
+            let values = values.iter().map(|v| v.as_str().to_owned()).collect();
+            (row, on_sim_time.then(|| time.as_i64()), values)
+        })
+        .collect()
+}
+
+/// A row of a blueprint's `ViewBlueprint` (`view/<id>` entities): its class and origin.
+#[derive(Clone, Debug, PartialEq, Eq)]
+struct ViewRow {
+    row: RowId,
+    class: Option<String>,
+    origin: Option<String>,
+}
+
+/// The `ViewBlueprint` rows of a blueprint chunk (none for other entities).
+fn view_rows(chunk: &Chunk) -> Vec<ViewRow> {
+    let by_row = |component: ComponentIdentifier| -> BTreeMap<RowId, String> {
+        string_rows(chunk, component)
+            .into_iter()
+            .filter_map(|(row, _, values)| Some((row, values.into_iter().next()?)))
+            .collect()
+    };
+    let classes = by_row(ViewBlueprint::descriptor_class_identifier().component);
+    let mut origins = by_row(ViewBlueprint::descriptor_space_origin().component);
+    let mut rows: Vec<ViewRow> = classes
+        .into_iter()
+        .map(|(row, class)| ViewRow {
+            row,
+            class: Some(class),
+            origin: origins.remove(&row),
+        })
+        .collect();
+    rows.extend(origins.into_iter().map(|(row, origin)| ViewRow {
+        row,
+        class: None,
+        origin: Some(origin),
+    }));
+    rows
+}
+
+/// The layout: the 2-D scene (with the report, the health events and the scenario in tabs under
+/// it) beside tabs of time-series panels, the paper's Figs. 10–13 first; the time panel on
+/// [`TIMELINE`]. The view of [`EVENTS`] is a text-document view here, made a text-log view by
+/// [`log_run`] when it sends the blueprint.
 pub fn blueprint() -> Blueprint {
     let panel = |g: &Group| -> ContainerLike {
         TimeSeriesView::new(g.title)
@@ -561,6 +763,10 @@ pub fn blueprint() -> Blueprint {
         Tabs::new([
             TextDocumentView::new("equilibrium report")
                 .with_origin(REPORT_DOC)
+                .into(),
+            // Made a text-log view when sent (`send_blueprint`): the builder has none.
+            TextDocumentView::new(EVENTS_VIEW)
+                .with_origin(EVENTS)
                 .into(),
             TextDocumentView::new("scenario")
                 .with_origin(SCENARIO_DOC)
@@ -853,6 +1059,7 @@ impl<'a> Logger<'a> {
             written: Written {
                 samples: 0,
                 scenes: 0,
+                events: 0,
             },
             error: None,
         }
@@ -1068,6 +1275,19 @@ pub struct EntityContents {
     pub components: BTreeSet<String>,
     /// Timelines other than [`TIMELINE`] its data is on.
     pub other_timelines: BTreeSet<String>,
+    /// Its `TextLog` rows (the [`EVENTS`]), in the order of the recording.
+    pub texts: Vec<TextRow>,
+}
+
+/// One `TextLog` row, as read back.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TextRow {
+    /// Its time on [`TIMELINE`] (ns); `None` for static data.
+    pub time: Option<i64>,
+    /// The text.
+    pub text: String,
+    /// The level (`WARN`, `ERROR`, …), if it has one.
+    pub level: Option<String>,
 }
 
 /// What a recording holds, read back from `.rrd` bytes: for checks, and for the tests.
@@ -1081,6 +1301,9 @@ pub struct Contents {
     pub entities: BTreeMap<String, EntityContents>,
     /// Whether a blueprint came with it.
     pub has_blueprint: bool,
+    /// The blueprint's views: the class (`TextLog`, `TimeSeries`, …) of the view at each origin
+    /// (`/events`), as the viewer reads it (the newest row of each view).
+    pub blueprint_views: BTreeMap<String, String>,
 }
 
 /// Reads a recording (the bytes of an `.rrd` file).
@@ -1089,6 +1312,7 @@ pub struct Contents {
 /// Not an `.rrd` stream, or a chunk that cannot be decoded.
 pub fn read_contents(reader: impl BufRead) -> Result<Contents, RerunError> {
     let mut out = Contents::default();
+    let mut views: BTreeMap<String, Vec<ViewRow>> = BTreeMap::new();
     for msg in DecoderApp::decode_lazy(reader) {
         let msg = msg.map_err(|e| RerunError::Decode(e.to_string()))?;
         match msg {
@@ -1103,11 +1327,15 @@ pub fn read_contents(reader: impl BufRead) -> Result<Contents, RerunError> {
                 }
             }
             LogMsg::ArrowMsg(store, arrow) => {
-                if store.kind() != StoreKind::Recording {
-                    continue;
-                }
                 let chunk =
                     Chunk::from_arrow_msg(&arrow).map_err(|e| RerunError::Decode(e.to_string()))?;
+                if store.kind() != StoreKind::Recording {
+                    for row in view_rows(&chunk) {
+                        let view = views.entry(chunk.entity_path().to_string()).or_default();
+                        view.push(row);
+                    }
+                    continue;
+                }
                 let entity = out
                     .entities
                     .entry(chunk.entity_path().to_string())
@@ -1123,8 +1351,30 @@ pub fn read_contents(reader: impl BufRead) -> Result<Contents, RerunError> {
                         entity.other_timelines.insert(name.to_string());
                     }
                 }
+                let levels: BTreeMap<RowId, String> =
+                    string_rows(&chunk, TextLog::descriptor_level().component)
+                        .into_iter()
+                        .filter_map(|(row, _, v)| Some((row, v.into_iter().next()?)))
+                        .collect();
+                for (row, time, texts) in string_rows(&chunk, TextLog::descriptor_text().component)
+                {
+                    entity.texts.extend(texts.into_iter().map(|text| TextRow {
+                        time,
+                        text,
+                        level: levels.get(&row).cloned(),
+                    }));
+                }
             }
             LogMsg::BlueprintActivationCommand(_) => {}
+        }
+    }
+    // Each view's class and origin as of its newest rows (a later row overrides).
+    for mut rows in views.into_values() {
+        rows.sort_by_key(|r| r.row);
+        let class = rows.iter().rev().find_map(|r| r.class.clone());
+        let origin = rows.iter().rev().find_map(|r| r.origin.clone());
+        if let (Some(class), Some(origin)) = (class, origin) {
+            out.blueprint_views.insert(origin, class);
         }
     }
     Ok(out)
@@ -1194,7 +1444,8 @@ mod tests {
             written,
             Written {
                 samples: 51,
-                scenes: 26
+                scenes: 26,
+                events: 0
             }
         );
         let contents = read_contents(bytes.as_slice()).expect("readable");
@@ -1283,7 +1534,8 @@ mod tests {
             written,
             Written {
                 samples: 51,
-                scenes: 21
+                scenes: 21,
+                events: 0
             }
         );
         let contents = read_contents(bytes.as_slice()).expect("readable");
@@ -1350,6 +1602,89 @@ mod tests {
             Scenario::from_json(json).expect("the JSON reads back"),
             scenario
         );
+    }
+
+    #[test]
+    fn health_events_are_text_events_at_their_own_times() {
+        let recorded = EventEntry {
+            kind: "finger_singular",
+            finger: Some(1),
+            corner: None,
+            time_secs: 0.121_167_610_4,
+            action: "record",
+        };
+        let stop = EventEntry {
+            kind: "left_smooth_region",
+            finger: Some(2),
+            corner: Some(3),
+            time_secs: 0.25,
+            action: "stop",
+        };
+        assert_eq!(
+            event_text(&recorded),
+            "finger_singular (finger 1) at t = 0.121167610 s: recorded"
+        );
+        assert_eq!(
+            event_text(&stop),
+            "left_smooth_region (finger 2, corner 3) at t = 0.250000000 s: stopped the run"
+        );
+        assert_eq!(
+            (event_level(&recorded), event_level(&stop)),
+            ("WARN", "ERROR")
+        );
+        let mut summary = Summary::of(&crate::record::tests::paper_record(90.0, 0.3));
+        summary.events = vec![recorded.clone(), stop.clone()];
+        summary.events_suppressed.insert("finger_singular", 7);
+        let (rec, storage) = builder(Some("events")).memory().expect("memory");
+        assert_eq!(log_events(&rec, &summary).expect("logged"), 3);
+        let contents =
+            read_contents(storage.drain_as_bytes().expect("bytes").as_slice()).expect("readable");
+        let events = &contents.entities[&format!("/{EVENTS}")];
+        assert!(events.other_timelines.is_empty(), "{events:?}");
+        let row = |time: f64, text: String, level: &str| TextRow {
+            time: Some(nanos(time)),
+            text,
+            level: Some(level.to_owned()),
+        };
+        assert_eq!(
+            events.texts,
+            [
+                row(0.121_167_610_4, event_text(&recorded), "WARN"),
+                row(0.25, event_text(&stop), "ERROR"),
+                row(
+                    summary.end_time_secs,
+                    suppressed_text("finger_singular", 7),
+                    "WARN"
+                ),
+            ]
+        );
+        // Nothing to log: no chunk.
+        summary.events.clear();
+        summary.events_suppressed.clear();
+        let (rec, _) = builder(None).memory().expect("memory");
+        assert_eq!(log_events(&rec, &summary).expect("nothing"), 0);
+    }
+
+    #[test]
+    fn the_blueprint_has_a_text_log_view_of_the_events() {
+        let (bytes, _) =
+            recording_bytes(&short(0.02, 0.01), "views", Decimation::FULL).expect("recording");
+        let contents = read_contents(bytes.as_slice()).expect("readable");
+        let views = &contents.blueprint_views;
+        assert_eq!(views.get("/events").map(String::as_str), Some("TextLog"));
+        assert_eq!(
+            views.get("/info/equilibrium").map(String::as_str),
+            Some("TextDocument")
+        );
+        assert_eq!(
+            views.get("/info/scenario").map(String::as_str),
+            Some("TextDocument")
+        );
+        assert_eq!(views.get("/scene").map(String::as_str), Some("Spatial2D"));
+        let series = views.values().filter(|c| *c == "TimeSeries").count();
+        assert_eq!(series, GROUPS.len(), "{views:?}");
+        // A run without events logs none.
+        assert!(!contents.entities.contains_key(&format!("/{EVENTS}")));
     }
 
     #[test]

@@ -172,8 +172,27 @@ pub struct Scenario {
     /// `{"finger_singular": "stop", "slipping": "record"}`. Kinds not named keep their
     /// defaults: every kind stops the run except `finger_singular`, which is recorded;
     /// `singular` and `diverged` always stop. Optional.
-    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    #[serde(
+        default,
+        skip_serializing_if = "BTreeMap::is_empty",
+        deserialize_with = "health_map"
+    )]
     pub health: BTreeMap<EventKind, Action>,
+}
+
+/// The `health` map: keys are read as text (so that an action's error names its kind in the
+/// field path, `health.slipping`), then as [`EventKind`]s.
+fn health_map<'de, D: Deserializer<'de>>(d: D) -> Result<BTreeMap<EventKind, Action>, D::Error> {
+    BTreeMap::<String, Action>::deserialize(d)?
+        .into_iter()
+        .map(|(key, action)| match EventKind::from_key(&key) {
+            Some(kind) => Ok((kind, action)),
+            None => Err(serde::de::Error::custom(format!(
+                "unknown health event kind `{key}`, expected one of {}",
+                EventKind::ALL.map(EventKind::key).join(", ")
+            ))),
+        })
+        .collect()
 }
 
 /// The hand: two planar fingers with hemispherical tips.

@@ -1,7 +1,12 @@
-// The playground in the browser (WASM mode), driven through its controls: the Fig. 7 preset played in frames gives the native final numbers and trajectory hash; the viewer draws sim-core's scene; a γs change mid-run reshapes the fingers to eq. 27; a negative tip radius shows sim-core's field-path message and the page goes on; screenshots at 1280×800 and 390×844.
+// The playground in the browser (WASM mode), driven through its controls: the Fig. 7 preset played in frames gives the native final numbers and trajectory hash; the viewer draws sim-core's scene; a γs change mid-run reshapes the fingers to eq. 27; a negative tip radius shows sim-core's field-path message and the page goes on; a finger through a kinematic singularity is one recorded event on the timeline; screenshots at 1280×800 and 390×844.
+import { readFileSync } from "node:fs";
 import { assert, assertClose, launch, nativeRun, number, openPlayground, shot, suite, value } from "./lib.mjs";
 
 const native = nativeRun("scenarios/fig7_shaping_90.json");
+
+/** Finger 1's middle joint passes through q2 = 0: one recorded finger_singular event. */
+const SINGULAR = "sim-core/tests/data/ellipse_finger1_through_q2_zero.json";
+const nativeSingular = nativeRun(SINGULAR);
 
 /** Longest wait for a run of 5 simulated seconds to finish in the page (ms). */
 const RUN_TIMEOUT = 60_000;
@@ -225,6 +230,44 @@ try {
     const x = await page.inputValue('[data-testid="object-x"]');
     assert(Number(x) === 0.0176, `the link's scenario has x_o = 0.0176 (got ${x})`);
     assert((await page.inputValue('[data-testid="preset"]')) === "", "and is marked as edited");
+  });
+
+  await test("a finger through q2 = 0 (the scenario in the share link): one recorded finger_singular mark for finger 1 at t ≈ 0.1212 s on the timeline, and the run finishes; screenshot", async () => {
+    const text = JSON.stringify(JSON.parse(readFileSync(SINGULAR, "utf8")));
+    await page.goto("about:blank");
+    await open(page, `#s=${Buffer.from(text).toString("base64url")}`);
+    assert((await page.inputValue('[data-testid="scenario-json"]')).includes("ellipse_finger1_through_q2_zero"), "the link's scenario is loaded");
+    await page.selectOption('[data-testid="speed"]', "max");
+    await page.click('[data-testid="play"]');
+    await waitStatus(page, "finished");
+    assert((await value(page, "status")) === "finished", `the status reads ${await value(page, "status")}`);
+    const marks = await page.$$eval('[data-testid="event-mark"]', (ms) => ms.map((m) => {
+      const r = m.getBoundingClientRect();
+      return { kind: m.dataset.kind, finger: m.dataset.finger, action: m.dataset.action, t: Number(m.dataset.time), label: m.getAttribute("aria-label"), x: r.left + r.width / 2 };
+    }));
+    assert(marks.length === 1, `one mark on the timeline (${JSON.stringify(marks)})`);
+    const [mark] = marks;
+    assert(mark.kind === "finger_singular" && mark.finger === "1" && mark.action === "record", `a recorded finger_singular of finger 1: ${JSON.stringify(mark)}`);
+    assertClose(mark.t, 0.12116761, 1e-6, "the event's time (s)");
+    const [expected] = nativeSingular.events;
+    assert(nativeSingular.events.length === 1 && expected.kind === "finger_singular", `grasplab run --json has the same one event: ${JSON.stringify(nativeSingular.events)}`);
+    assertClose(mark.t, expected.time_secs, 1e-12, "the event's time vs grasplab run (s)");
+    const label = "finger_singular (finger 1) at 0.1212 s — recorded";
+    assert(mark.label === label, `the mark's label: "${mark.label}"`);
+    const listed = await page.$$eval('[data-testid="event"]', (ls) => ls.map((l) => l.textContent));
+    assert(listed.length === 1 && listed[0] === label, `the numbers panel lists it: ${JSON.stringify(listed)}`);
+    // The mark sits at its time along the track (inset by half the thumb at each end).
+    const box = await page.locator('[data-testid="timeline"]').boundingBox();
+    const end = await number(page, "sim-time");
+    assertClose(end, 2, 1e-12, "the run's end (s)");
+    assertClose(mark.x, box.x + 8 + (mark.t / end) * (box.width - 16), 1, "the mark's x on the timeline (px)");
+    // A click on the mark shows the event's time.
+    await page.click('[data-testid="event-mark"]');
+    await page.waitForFunction((t) => Math.abs(Number(document.querySelector('[data-testid="sim-time"]').dataset.value) - t) < 1.5e-3, mark.t, { timeout: 5000 });
+    await page.hover('[data-testid="event-mark"]');
+    await page.waitForTimeout(200);
+    console.log(`     ${label} (native ${expected.time_secs} s); ${await shot(page, "playground-finger-singular-1280x800")}`);
+    await page.keyboard.press("End");
   });
 
   assert(errors.length === 0, `errors in the page: ${errors.join("; ")}`);

@@ -1,0 +1,53 @@
+//! Every preset's status and trajectory hash, pinned. The hash is FNV-1a over every sample's
+//! state (sim-core's `TrajectoryHash`, the `trajectory_hash` of `grasplab run --json`), so a
+//! change of any bit of any preset's trajectory fails here. After an intended change of the
+//! numerics, update the table from the failure message, and say why in the commit.
+
+#![expect(
+    clippy::expect_used,
+    reason = "tests: a failed expectation is a failed test"
+)]
+
+use sim_core::hash::TrajectoryHash;
+use sim_core::scenario::presets;
+
+/// `(preset, status, trajectory hash)`, as `grasplab run PRESET --json` gives them.
+const GOLDEN: [(&str, &str, &str); 7] = [
+    ("fig3_shaping_140", "finished", "2e2a4cd03cb6790c"),
+    ("fig4_tactile", "finished", "cca820514834edc5"),
+    ("fig5_estimator", "finished", "ba1c29cd730fafd6"),
+    ("fig6_shaping_0", "finished", "23ed28abd036c6a4"),
+    ("fig7_shaping_90", "finished", "82292fc6d9a16f3e"),
+    (
+        "fig14_tactile_error_5deg",
+        "contact_off_fingertip",
+        "6df4e6fc5f97106f",
+    ),
+    (
+        "tactile_error_1deg",
+        "contact_off_fingertip",
+        "da769447009c981d",
+    ),
+];
+
+#[test]
+fn every_preset_keeps_its_status_and_trajectory_hash() {
+    let names: Vec<&str> = GOLDEN.iter().map(|g| g.0).collect();
+    assert_eq!(names, presets::names(), "the table lists every preset");
+    let mut got = Vec::new();
+    for (name, _, _) in GOLDEN {
+        let mut sim = presets::get(name)
+            .expect("preset")
+            .build()
+            .and_then(|b| b.start())
+            .expect("start");
+        let mut hash = TrajectoryHash::new();
+        let status = sim.advance(f64::INFINITY, &mut |v| hash.add_sample(v));
+        got.push((name, status.key(), format!("{:016x}", hash.finish())));
+    }
+    let want: Vec<(&str, &str, String)> = GOLDEN
+        .iter()
+        .map(|(n, s, h)| (*n, *s, (*h).to_owned()))
+        .collect();
+    assert_eq!(got, want, "status and hash of every preset");
+}
