@@ -227,6 +227,76 @@ fn sweep_writes_one_csv_row_per_run() {
     assert_eq!(seen.len(), 6, "every grid point once");
 }
 
+/// A scenario whose finger 1 passes through q2 = 0 at t ≈ 0.1212 s (a recorded event).
+fn singular_fixture() -> String {
+    std::fs::read_to_string(repo().join("sim-core/tests/data/ellipse_finger1_through_q2_zero.json"))
+        .expect("fixture")
+}
+
+#[test]
+fn run_lists_recorded_events_in_the_json_and_the_text_summary() {
+    let dir = TempDir::new("run-events");
+    std::fs::write(dir.path().join("singular.json"), singular_fixture()).expect("write");
+    let out = grasplab(&["run", "singular.json", "--json"], dir.path());
+    assert!(out.status.success(), "stderr: {}", stderr(&out));
+    let s: Value = serde_json::from_str(&stdout(&out)).expect("stdout is JSON");
+    assert_eq!(s["status"], "finished");
+    assert_eq!(s["stop"], Value::Null);
+    let events = s["events"].as_array().expect("events");
+    assert_eq!(events.len(), 1, "{events:?}");
+    assert_eq!(events[0]["kind"], "finger_singular");
+    assert_eq!(events[0]["finger"], 1);
+    assert_eq!(events[0]["action"], "record");
+    assert!((num(&events[0], "/time_secs") - 0.121_167_61).abs() < 1e-6);
+    assert_eq!(s["events_suppressed"], serde_json::json!({}));
+    let text = grasplab(&["run", "singular.json"], dir.path());
+    assert!(
+        stdout(&text).contains("recorded: finger_singular (finger 1) at t = 0.1211676"),
+        "{}",
+        stdout(&text)
+    );
+    // A stop is an event too: the last one, and the summary's `stop`.
+    let out = grasplab(&["run", "fig14_tactile_error_5deg", "--json"], dir.path());
+    let s: Value = serde_json::from_str(&stdout(&out)).expect("stdout is JSON");
+    assert_eq!(s["events"].as_array().map(Vec::len), Some(1));
+    assert_eq!(s["events"][0]["kind"], s["status"]);
+    assert_eq!(s["events"][0]["action"], "stop");
+    assert_eq!(s["events"][0]["time_secs"], s["stop"]["time_secs"]);
+}
+
+#[test]
+fn sweep_rows_carry_the_stop_time_and_the_count_of_recorded_events() {
+    let dir = TempDir::new("sweep-events");
+    // μ = 0.05 is exceeded from the start (a slipping stop at t = 0); μ = 10 never is, and the
+    // run finishes with finger 1's singularity recorded.
+    let sweep = format!(
+        r#"{{"base": {}, "parameters": [{{"path": "friction_coefficient", "values": [0.05, 10]}}]}}"#,
+        singular_fixture()
+    );
+    std::fs::write(dir.path().join("sweep.json"), sweep).expect("write sweep");
+    let out = grasplab(&["sweep", "sweep.json", "--out", "table.csv"], dir.path());
+    assert!(out.status.success(), "stderr: {}", stderr(&out));
+    let csv = std::fs::read_to_string(dir.path().join("table.csv")).expect("table.csv");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    assert_eq!(
+        header[..6],
+        [
+            "index",
+            "friction_coefficient",
+            "status",
+            "stop_time_s",
+            "warnings",
+            "error"
+        ]
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 2);
+    assert_eq!((rows[0][2], rows[0][4]), ("slipping", "0"), "{:?}", rows[0]);
+    assert_eq!(rows[0][3].parse::<f64>().ok(), Some(0.0), "{:?}", rows[0]);
+    assert_eq!(rows[1][2..5], ["finished", "", "1"], "{:?}", rows[1]);
+}
+
 #[test]
 fn reproduce_writes_every_figure_and_a_summary_that_matches_the_paper() {
     let dir = TempDir::new("reproduce");

@@ -323,7 +323,10 @@ async fn health_events_are_sent_in_time_before_the_frames_that_pass_them() {
     assert_eq!(stops[0]["event"]["action"], "stop");
     let ended = messages.last().expect("ended");
     assert_eq!(ended["status"], "contact_off_fingertip");
-    assert_eq!(ended["summary"]["stop"]["time_secs"], stops[0]["event"]["time_secs"]);
+    assert_eq!(
+        ended["summary"]["stop"]["time_secs"],
+        stops[0]["event"]["time_secs"]
+    );
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -1680,7 +1680,7 @@ mod tests {
             views.get("/info/scenario").map(String::as_str),
             Some("TextDocument")
         );
-        assert_eq!(views.get("/scene").map(String::as_str), Some("Spatial2D"));
+        assert_eq!(views.get("/scene").map(String::as_str), Some("2D"));
         let series = views.values().filter(|c| *c == "TimeSeries").count();
         assert_eq!(series, GROUPS.len(), "{views:?}");
         // A run without events logs none.

@@ -1,4 +1,5 @@
-// The playground against the server: server mode runs Fig. 7 over the live WebSocket (frames arrive, the plots fill, the final numbers agree with WASM and grasplab run, a γs change goes over the socket); a batch run job shows its results and links; a 2-point sweep submitted from the sweep editor finishes and its CSV downloads with one row per run.
+// The playground against the server: server mode runs Fig. 7 over the live WebSocket (frames arrive, the plots fill, the final numbers agree with WASM and grasplab run, a γs change goes over the socket, a health event arrives as a message and is marked on the timeline as in WASM); a batch run job shows its results and links; a 2-point sweep submitted from the sweep editor finishes and its CSV downloads with one row per run.
+import { readFileSync } from "node:fs";
 import { assert, assertClose, launch, nativeRun, number, openPlayground, shot, suite, value } from "./lib.mjs";
 
 const native = nativeRun("scenarios/fig7_shaping_90.json");
@@ -52,6 +53,32 @@ try {
     assertClose(residual, 0, 0.01, "eq. 27 residual (deg)");
     assertClose(await number(page, "pred-phi-diff"), await number(page, "phi-diff"), 0.05, "the ghost (predicted rest under the new γs) vs the server's last frame, φ2 − φ1 (deg)");
     console.log(`     eq. 27 residual ${residual.toExponential(2)}° after γs → 120° over the socket`);
+  });
+
+  await test("server mode: a finger through q2 = 0 sends one finger_singular event, marked on the timeline as in WASM", async () => {
+    const file = "sim-core/tests/data/ellipse_finger1_through_q2_zero.json";
+    const [expected] = nativeRun(file).events;
+    const text = JSON.stringify(JSON.parse(readFileSync(file, "utf8")));
+    const messages = [];
+    page.on("websocket", (ws) => ws.on("framereceived", ({ payload }) => {
+      const msg = typeof payload === "string" ? JSON.parse(payload) : null;
+      if (msg?.type === "event") messages.push(msg);
+    }));
+    await page.goto("about:blank");
+    await open(page, `?mode=server#s=${Buffer.from(text).toString("base64url")}`);
+    await page.selectOption('[data-testid="speed"]', "max");
+    await page.click('[data-testid="play"]');
+    await page.waitForSelector('body[data-run-status="finished"]', { timeout: 60_000 });
+    assert(messages.length === 1 && messages[0].event.kind === "finger_singular", `one event message: ${JSON.stringify(messages)}`);
+    const marks = await page.$$eval('[data-testid="event-mark"]', (ms) => ms.map((m) => ({ kind: m.dataset.kind, finger: m.dataset.finger, action: m.dataset.action, t: Number(m.dataset.time), label: m.getAttribute("aria-label") })));
+    assert(marks.length === 1, `one mark on the timeline (${JSON.stringify(marks)})`);
+    const [mark] = marks;
+    assert(mark.kind === "finger_singular" && mark.finger === "1" && mark.action === "record", `a recorded finger_singular of finger 1: ${JSON.stringify(mark)}`);
+    assertClose(mark.t, expected.time_secs, 1e-12, "the event's time vs grasplab run (s)");
+    assert(mark.label === "finger_singular (finger 1) at 0.1212 s — recorded", `the mark's label: "${mark.label}"`);
+    const listed = await page.$$eval('[data-testid="event"]', (ls) => ls.map((l) => l.textContent));
+    assert(listed.length === 1 && listed[0] === mark.label, `the numbers panel lists it: ${JSON.stringify(listed)}`);
+    console.log(`     event message at frame t = ${messages[0].t}: ${mark.label}`);
   });
 
   await test("a run job: submitted, followed to succeeded, summary shown, links to CSV, figures and Rerun", async () => {
