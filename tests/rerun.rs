@@ -213,7 +213,8 @@ fn run_rrd_writes_every_sample_and_scene_and_rerun_verifies_it() {
     assert_eq!(summary["status"], "finished");
     assert_eq!(summary["samples"], 501);
     assert!(
-        text(&out.stderr).contains("rerun: 501 samples and 51 scenes on the sim_time timeline"),
+        text(&out.stderr)
+            .contains("rerun: 501 samples, 51 scenes and 0 health events on the sim_time timeline"),
         "{}",
         text(&out.stderr)
     );

@@ -86,9 +86,10 @@ fn record_with_rerun(
         e => anyhow::Error::new(e).context(format!("{flag}: no recording was made")),
     })?;
     eprintln!(
-        "rerun: {} samples and {} scenes on the {} timeline to {target}",
+        "rerun: {} samples, {} scenes and {} health events on the {} timeline to {target}",
         written.samples,
         written.scenes,
+        written.events,
         grasplab::rerun::TIMELINE
     );
     Ok(run)

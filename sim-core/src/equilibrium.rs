@@ -343,7 +343,7 @@ pub fn predict_for_law(
 ///
 /// # Errors
 /// [`EquilibriumError`] with the reason: bad options, a state off its constraints, a minimum
-/// beyond the shape's smooth region, the fingertip or the other tip, a singular Jacobian, a
+/// beyond the shape's smooth region, the fingertip or the other tip, singular constraints, a
 /// separating contact, a stationary point that is no minimum, or no convergence.
 pub fn predict_equilibrium(
     model: &Model,

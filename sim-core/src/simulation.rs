@@ -682,7 +682,7 @@ impl Simulation {
             let action = self.action_of(k);
             let fails = match action {
                 Action::Stop => health_prev[k] > 0.0 && h <= 0.0 || h.is_nan(),
-                Action::Record => self.armed[k] && !(h > 0.0),
+                Action::Record => self.armed[k] && (h <= 0.0 || h.is_nan()),
             };
             if !fails {
                 continue;

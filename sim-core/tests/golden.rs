@@ -3,11 +3,6 @@
 //! change of any bit of any preset's trajectory fails here. After an intended change of the
 //! numerics, update the table from the failure message, and say why in the commit.
 
-#![expect(
-    clippy::expect_used,
-    reason = "tests: a failed expectation is a failed test"
-)]
-
 use sim_core::hash::TrajectoryHash;
 use sim_core::scenario::presets;
 
@@ -39,7 +34,7 @@ fn every_preset_keeps_its_status_and_trajectory_hash() {
         let mut sim = presets::get(name)
             .expect("preset")
             .build()
-            .and_then(|b| b.start())
+            .and_then(sim_core::scenario::BuiltScenario::start)
             .expect("start");
         let mut hash = TrajectoryHash::new();
         let status = sim.advance(f64::INFINITY, &mut |v| hash.add_sample(v));

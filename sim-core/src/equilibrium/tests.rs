@@ -223,6 +223,29 @@ fn other_shapes_settle_where_predicted() {
     }
 }
 
+#[test]
+fn a_grasp_whose_finger_passed_its_singularity_settles_where_predicted() {
+    // Finger 1's middle joint passes q2 = 0 on the way (a recorded event, not a stop).
+    let built = crate::scenario::Scenario::from_json(include_str!(
+        "../../tests/data/ellipse_finger1_through_q2_zero.json"
+    ))
+    .expect("fixture")
+    .build()
+    .expect("build");
+    let p = built
+        .predict_equilibrium(&EquilibriumOptions::default())
+        .expect("prediction");
+    check_manifold("ellipse through q2 = 0", &built.model, &p);
+    let (_, settled) = settle(
+        &built.model,
+        built.law,
+        &built.initial,
+        built.options.max_initial_gap_m,
+    );
+    let predicted = p.observables(&built.model).expect("observables");
+    compare_invariants("ellipse through q2 = 0", &predicted, &settled);
+}
+
 /// A 4-link finger 1 (Table I's last link split in two, the extra joint straight) and a
 /// 2-link finger 2 (Table I's last two links merged into one from joint 2 to the tip): the
 /// same Table II fingertip positions.
