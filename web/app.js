@@ -8,6 +8,7 @@ import { Viewer } from "./viewer.js";
 import { Plots } from "./plots.js";
 import { ScenarioForm } from "./controls.js";
 import { Readout } from "./readout.js";
+import { RunEvents, TimelineMarks } from "./events.js";
 import { Jobs } from "./jobs.js";
 import { LivePanel } from "./live-panel.js";
 import { bindKeys } from "./keys.js";
@@ -33,6 +34,7 @@ const app = {
   run: null, // the WasmRun of the scenario (in server mode: geometry, validation, prediction)
   live: null, // the LiveRun in server mode
   history: null,
+  events: new RunEvents(), // the run's health events, from either source
   hand: null,
   dc: null,
   playing: false,
@@ -50,6 +52,7 @@ let viewer;
 let plots;
 let form;
 let readout;
+let marks;
 let jobs;
 let livePanel;
 
@@ -91,6 +94,7 @@ function loadScenario(scenario, { preset = null, fit = false, fromForm = false }
   app.hand = handOf(object);
   app.dc = drawingColumns(run.columns, run.jointCounts);
   app.history = new History(run.columns.count);
+  app.events.clear();
   app.cursor = null;
   app.fd = [[0, object.controller.f_d_n]];
   plots.setup(run.columns, { fdAt });
@@ -183,7 +187,7 @@ async function step() {
     return;
   }
   app.playing = false;
-  append(app.run.advance(STEP_SECS));
+  advanceWasm(STEP_SECS);
 }
 
 function reset() {
@@ -206,6 +210,7 @@ function reset() {
 
 function clearHistory() {
   app.history.clear();
+  app.events.clear();
   app.fd = [[0, app.scenario.controller.f_d_n]];
   plots.reset();
   app.dirty = true;
@@ -218,11 +223,24 @@ function append(flat) {
   }
 }
 
+/** The health events of the run in charge, `{list, suppressed}` (WasmRun.pullEvents, or the live session's). */
+function showEvents(events) {
+  app.events.replace(events);
+  app.dirty = true;
+}
+
+/** Advances the run in the page by `span` (s): its new rows, its events if they changed. */
+function advanceWasm(span) {
+  append(app.run.advance(span));
+  const events = app.run.pullEvents();
+  if (events) showEvents(events);
+}
+
 function frame(now) {
   if (!isServer() && app.playing && app.run) {
     const dt = Math.min((now - app.lastFrame) / 1000, MAX_FRAME_SECS);
     const span = app.speed === "max" ? Infinity : dt * app.speed;
-    append(app.run.advance(span));
+    advanceWasm(span);
     if (!app.run.running) {
       app.playing = false;
       app.dirty = true;
@@ -268,6 +286,10 @@ async function startLive() {
       }
       if (msg.of === "pause" || msg.of === "step") app.playing = false;
       app.dirty = true;
+    },
+    onEvents: (events) => {
+      if (app.live !== live) return;
+      showEvents(events);
     },
     onEnded: () => {
       if (app.live !== live) return;
@@ -415,6 +437,7 @@ function render(now = performance.now()) {
   tl.max = String(t1);
   if (document.activeElement !== tl || app.cursor === null) tl.value = String(row[0]);
   tl.setAttribute("aria-valuetext", `t = ${row[0].toFixed(3)} s`);
+  marks.show(app.events, t0, t1);
   const duration = app.scenario.duration_secs;
   $("time").textContent = `t = ${row[0].toFixed(3)} s / ${duration} s`;
   const g = (name) => row[app.run.columns.i(name)] * (180 / Math.PI);
@@ -434,6 +457,7 @@ function render(now = performance.now()) {
     // Server frames are rows of the same scenario: the local core checks them too (after a
     // live change of f_d, against the new f_d at every time).
     readout.show(app.run.columns, row, info, app.run.checks(row), app.pred);
+    readout.showEvents(app.events);
     document.body.dataset.runStatus = info.status;
   }
   app.dirty = running || !refreshDue;
@@ -574,17 +598,19 @@ function bind() {
   });
 }
 
+/** Shows the time `t` (s) of the history, or the latest sample from its end on. */
+function scrubTo(t) {
+  const h = app.history;
+  app.cursor = h.length && t < h.cols[0][h.length - 1] ? Math.max(t, h.cols[0][0]) : null;
+  app.dirty = true;
+  render();
+}
+
 async function main() {
   viewer = new Viewer($("viewer-canvas"), { onDrag });
-  plots = new Plots($("plots"), {
-    onScrub: (t) => {
-      const h = app.history;
-      app.cursor = h.length && t < h.cols[0][h.length - 1] ? Math.max(t, h.cols[0][0]) : null;
-      app.dirty = true;
-      render();
-    },
-  });
+  plots = new Plots($("plots"), { onScrub: scrubTo });
   readout = new Readout($("readout"));
+  marks = new TimelineMarks($("event-marks"), scrubTo);
   livePanel = new LivePanel(applyLive);
   form = new ScenarioForm($("scenario-form"), $("scenario-error"), (s) => {
     clearTimeout(app.formTimer);

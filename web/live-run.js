@@ -1,4 +1,4 @@
-// A run on the server: a live session over the /api/v1/live WebSocket (docs/live-protocol.md), its frames turned into rows of the observables' column layout so that the viewer and the plots draw them as they draw WASM samples.
+// A run on the server: a live session over the /api/v1/live WebSocket (docs/live-protocol.md), its frames turned into rows of the observables' column layout so that the viewer and the plots draw them as they draw WASM samples; its health events handed over as the WASM run's are.
 
 const RAD = Math.PI / 180;
 
@@ -64,6 +64,7 @@ export function frameRow(columns, frame) {
 
 /**
  * One live session. `handlers`: `onStarted(msg)`, `onRow(row, frame)`, `onAck(msg)`,
+ * `onEvents({list, suppressed})` (the run's health events so far, as WasmRun's `pullEvents`),
  * `onEnded(msg)`, `onError(error)` (the server's `{code, message, field}`), `onClose(event)`.
  */
 export class LiveRun {
@@ -80,6 +81,7 @@ export class LiveRun {
     this.parameters = null;
     this.summary = null;
     this.endStatus = null;
+    this.events = [];
   }
 
   /** Opens the socket (once) and starts the scenario at `speed` (a number or "max"). */
@@ -89,6 +91,7 @@ export class LiveRun {
     this.dropped = 0;
     this.summary = null;
     this.endStatus = null;
+    this.events = [];
     this.phase = "running";
     this.send({ type: "start", scenario: this.scenario, rate_hz: LIVE_RATE_HZ, speed });
   }
@@ -140,6 +143,10 @@ export class LiveRun {
         this.dropped += msg.dropped;
         this.h.onRow?.(frameRow(this.columns, msg), msg);
         break;
+      case "event":
+        this.events = [...this.events, msg.event];
+        this.h.onEvents?.({ list: this.events, suppressed: {} });
+        break;
       case "ack":
         if (msg.of === "pause") this.phase = "paused";
         if (msg.of === "resume") this.phase = "running";
@@ -147,6 +154,8 @@ export class LiveRun {
           this.frames = 0;
           this.summary = null;
           this.endStatus = null;
+          this.events = [];
+          this.h.onEvents?.({ list: [], suppressed: {} });
           if (this.phase === "ended") this.phase = "paused";
         }
         if (msg.parameters) this.parameters = msg.parameters;
@@ -157,6 +166,11 @@ export class LiveRun {
         this.t = msg.t;
         this.summary = msg.summary;
         this.endStatus = msg.status;
+        // The summary's log is the whole one: with the counts of the events not kept.
+        if (Array.isArray(msg.summary?.events)) {
+          this.events = msg.summary.events;
+          this.h.onEvents?.({ list: this.events, suppressed: msg.summary.events_suppressed ?? {} });
+        }
         this.h.onEnded?.(msg);
         break;
       case "error":

@@ -1,6 +1,7 @@
-// The numbers panel: run status, sim time, trajectory hash, and the equilibrium statements of section III-A at the shown sample as sim-core checks them for the law in charge (Sim.equilibriumChecks: f_ci = f_d, or [23]'s force; t1t2 ∥ c1c2; α = 0; eq. 27; eq. 24), beside the predicted resting state; each key number has a stable data-testid and its full-precision value in data-value.
+// The numbers panel: run status, sim time, trajectory hash, the run's health events (events.js), and the equilibrium statements of section III-A at the shown sample as sim-core checks them for the law in charge (Sim.equilibriumChecks: f_ci = f_d, or [23]'s force; t1t2 ∥ c1c2; α = 0; eq. 27; eq. 24), beside the predicted resting state; each key number has a stable data-testid and its full-precision value in data-value.
 
 import { el } from "./controls.js";
+import { eventLabel, suppressedLabel } from "./events.js";
 
 const DEG = 180 / Math.PI;
 
@@ -24,6 +25,9 @@ const ROWS = [
   ["φ2 − φ1 (deg) → φ0 + γs", "phi-diff", "eq27", "pred-phi-diff", "relative finger orientation; at rest φ0 + γs (eq. 27)", "φ2 − φ1 ="],
   ["‖t1t2‖ (mm) → l + 2r cos φ0", "tip-distance", "eq24", "pred-tip-distance", "fingertip distance; at rest l + 2r cos φ0 (eq. 24)", "‖p_t2 − p_t1‖ ="],
 ];
+
+/** Events listed at most; the timeline marks them all. */
+const MAX_LISTED = 6;
 
 /** A check's value in the table's unit: rad → deg, m → mm, N as it is. */
 const inTableUnit = (c, v) => (c.unit === "rad" ? v * DEG : c.unit === "m" ? v * 1000 : v);
@@ -49,6 +53,8 @@ export class Readout {
 
   build() {
     this.note = el("p", { class: "note", "data-testid": "readout-note" });
+    this.events = el("ul", { class: "events", "data-testid": "event-list", "aria-label": "Health events of the run", hidden: true });
+    this.eventsVersion = null;
     this.labels = new Map();
     const rows = ROWS.map(([label, m, th, pr, title]) => {
       const name = el("td", { title }, label);
@@ -62,6 +68,7 @@ export class Readout {
         el("span", {}, el("strong", {}, this.span("samples")), " samples"),
         el("span", {}, "hash ", el("strong", { class: "mono" }, this.span("hash", "FNV-1a hash of every sample so far (sim-core's trajectory hash): the same natively, in Node and in the browser for the same run"))),
         el("span", {}, "V = ", el("strong", {}, this.span("v", "the Lyapunov function of eq. 30")), " J")),
+      this.events,
       el("div", { class: "table-wrap" }, el("table", {},
         el("thead", {}, el("tr", {},
           el("th", { scope: "col" }, "at the shown time → at rest"),
@@ -71,6 +78,18 @@ export class Readout {
         el("tbody", {}, ...rows))),
       this.note,
     );
+  }
+
+  /** Lists the run's health events (a RunEvents): the first few, then how many more. */
+  showEvents(events) {
+    if (events.version === this.eventsVersion) return;
+    this.eventsVersion = events.version;
+    const items = events.list.slice(0, MAX_LISTED).map((e) =>
+      el("li", { class: e.action, "data-testid": "event", "data-kind": e.kind, "data-action": e.action, "data-time": String(e.time_secs) }, eventLabel(e)));
+    const more = [events.list.length > MAX_LISTED ? `${events.list.length - MAX_LISTED} more on the timeline` : "", suppressedLabel(events.suppressed)].filter(Boolean).join("; ");
+    if (more) items.push(el("li", { class: "more" }, more));
+    this.events.replaceChildren(...items);
+    this.events.hidden = items.length === 0;
   }
 
   set(id, text, value, state) {

@@ -1,4 +1,4 @@
-// A run in the browser: grasplab-wasm's Sim for one scenario, advanced by frames of wall-clock time × speed; hands its new sample rows to the app. All numbers are sim-core's.
+// A run in the browser: grasplab-wasm's Sim for one scenario, advanced by frames of wall-clock time × speed; hands its new sample rows and its health events to the app. All numbers are sim-core's.
 
 import init, { Sim, presets, presetJson } from "./pkg/grasplab_wasm.js";
 import { Columns } from "./columns.js";
@@ -31,6 +31,25 @@ export class WasmRun {
     const n = this.jointCounts[0] + this.jointCounts[1];
     this.contour = contourFromScene(this.sim.scene(CONTOUR_POINTS), [state[1 + n], state[2 + n], state[3 + n]]);
     this.canSet = typeof this.sim.set === "function";
+    this.hasEvents = typeof this.sim.events === "function";
+    this.forgetEvents();
+  }
+
+  forgetEvents() {
+    this.eventsSeen = 0;
+    this.suppressedSeen = "{}";
+  }
+
+  /** sim-core's health events `{list, suppressed}` (as the live session's), when they changed
+   * since the last call; else null. */
+  pullEvents() {
+    if (!this.hasEvents) return null;
+    const n = this.sim.eventCount();
+    const suppressed = this.sim.eventsSuppressed();
+    if (n === this.eventsSeen && suppressed === this.suppressedSeen) return null;
+    this.eventsSeen = n;
+    this.suppressedSeen = suppressed;
+    return { list: JSON.parse(this.sim.events()), suppressed: JSON.parse(suppressed) };
   }
 
   /** The row at the current state (before the first sample, or while paused). */
@@ -91,6 +110,7 @@ export class WasmRun {
   reset() {
     this.sim.reset();
     this.pulled = 0;
+    this.forgetEvents();
   }
 
   /** Changes the law's parameters now (the `set` of the live protocol); returns them. */

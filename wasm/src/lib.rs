@@ -13,6 +13,7 @@
 //! sim.scene(64);        // what to draw (layout on `Sim::scene`)
 //! sim.set('{"gamma_s_deg": 45, "gamma_s_ramp_secs": 0.5}'); // live change (Remark 1)
 //! sim.sceneAt(k, 64);   // what was drawn at kept sample k (timeline scrub)
+//! JSON.parse(sim.events()); // health events: [{kind, finger, corner, time_secs, action}]
 //! sim.equilibriumChecks(sim.observables()); // section III-A's statements, checked
 //! sim.trajectoryHash(); // 16 hex digits, equal to the native hash of the same run
 //! ```
@@ -26,6 +27,7 @@
 use sim_core::control::{ControlLaw, Controller as _};
 use sim_core::equilibrium::{EquilibriumOptions, EquilibriumPrediction, predict_for_law};
 use sim_core::hash::TrajectoryHash;
+use sim_core::health::EventKind;
 use sim_core::live::{LiveSimulation, ParameterChange};
 use sim_core::model::Model;
 use sim_core::observe::{EquilibriumReport, Observables, Scene, SettleBands, column_names};
@@ -270,10 +272,58 @@ impl Sim {
     }
 
     /// `running`, `finished`, or why the run stopped (`contact_lost`, `slipping`,
-    /// `left_smooth_region`, `contact_off_fingertip`, `fingertips_collide`, `singular`,
-    /// `diverged`).
+    /// `left_smooth_region`, `contact_off_fingertip`, `fingertips_collide`, `finger_singular`
+    /// (only when the scenario's `health` makes it stop; by default it is recorded, see
+    /// [`Sim::events`]), `singular`, `diverged`).
     pub fn status(&self) -> String {
         self.run.status().key().to_owned()
+    }
+
+    /// The run's health events so far, in time order, as JSON: `[{"kind", "finger", "corner",
+    /// "time_secs", "action"}]`, the keys of the server's run summary and of the live `event`
+    /// message. Every recorded event (action `record`: the run went on, as after a finger's
+    /// `finger_singular`; at most `sim_core::health::MAX_RECORDED_PER_KIND` of a kind, the rest
+    /// counted in [`Sim::events_suppressed`]) and the stop, if the run stopped (the last
+    /// entry, action `stop`). `finger` (1 or 2) and `corner` are `null` where they do not
+    /// apply. [`Sim::reset`] starts a fresh log.
+    pub fn events(&self) -> String {
+        let events: Vec<serde_json::Value> = self
+            .run
+            .simulation()
+            .events()
+            .events()
+            .iter()
+            .map(|e| {
+                serde_json::json!({
+                    "kind": e.event.key(),
+                    "finger": e.event.finger(),
+                    "corner": e.event.corner(),
+                    "time_secs": e.time_secs,
+                    "action": e.action.key(),
+                })
+            })
+            .collect();
+        serde_json::Value::from(events).to_string()
+    }
+
+    /// The number of entries of [`Sim::events`] (cheap: read the events only when it grows).
+    #[wasm_bindgen(js_name = eventCount)]
+    pub fn event_count(&self) -> usize {
+        self.run.simulation().events().events().len()
+    }
+
+    /// Recorded events of a kind beyond those [`Sim::events`] keeps, as JSON `{kind: count}`
+    /// (only kinds with a count: `{}` unless a kind happened more than
+    /// `sim_core::health::MAX_RECORDED_PER_KIND` times).
+    #[wasm_bindgen(js_name = eventsSuppressed)]
+    pub fn events_suppressed(&self) -> String {
+        let counts: serde_json::Map<String, serde_json::Value> = EventKind::ALL
+            .into_iter()
+            .zip(self.run.simulation().events().suppressed())
+            .filter(|(_, n)| **n > 0)
+            .map(|(kind, n)| (kind.key().to_owned(), (*n).into()))
+            .collect();
+        serde_json::Value::Object(counts).to_string()
     }
 
     /// When the run stopped early (s); `undefined` while running or when finished.
@@ -356,7 +406,7 @@ impl Sim {
     #[wasm_bindgen(js_name = samplesSince)]
     pub fn samples_since(&self, k: usize) -> Vec<f64> {
         let from = k.max(self.first_kept) - self.first_kept;
-        let start = (from * self.n_columns).min(self.rows.len());
+        let start = from.saturating_mul(self.n_columns).min(self.rows.len());
         self.rows[start..].to_vec()
     }
 

@@ -84,6 +84,9 @@ fn readers_have_the_documented_layouts() {
     assert_eq!(names[0], "t_s");
     assert_eq!(s.status(), "running");
     assert_eq!(s.stop_time(), None);
+    assert_eq!(s.events(), "[]");
+    assert_eq!(s.event_count(), 0);
+    assert_eq!(s.events_suppressed(), "{}");
 
     let new = s.advance(0.1);
     // Whole integrator steps: at most one step (well under 10 ms here) past the span.
@@ -359,6 +362,38 @@ fn the_checks_of_section_iii_a_are_those_of_the_law_in_charge() {
             .0
             .starts_with("row: ")
     );
+}
+
+/// Finger 1's middle joint passes through q2 = 0 (sim-core's test scenario).
+const FINGER1_THROUGH_Q2_ZERO: &str =
+    include_str!("../../sim-core/tests/data/ellipse_finger1_through_q2_zero.json");
+
+#[test]
+fn a_finger_passing_a_singularity_is_one_recorded_event_and_the_run_finishes() {
+    let mut s = Sim::new(FINGER1_THROUGH_Q2_ZERO).expect("scenario");
+    s.run_to_end();
+    assert_eq!(s.status(), "finished");
+    assert_eq!(s.stop_time(), None);
+    let events: serde_json::Value = serde_json::from_str(&s.events()).expect("JSON");
+    let list = events.as_array().expect("an array");
+    assert_eq!(list.len(), 1, "{events}");
+    assert_eq!(s.event_count(), 1);
+    let e = &list[0];
+    assert_eq!(e["kind"], "finger_singular", "{e}");
+    assert_eq!(e["finger"], 1, "{e}");
+    assert_eq!(e["corner"], serde_json::Value::Null, "{e}");
+    assert_eq!(e["action"], "record", "{e}");
+    let t = e["time_secs"].as_f64().expect("time_secs");
+    assert!((t - 0.121_167_610).abs() < 1e-6, "t = {t}");
+    assert_eq!(s.events_suppressed(), "{}");
+    // reset() starts a fresh log, and the same run records the same event again.
+    let first = s.events();
+    s.reset().expect("reset");
+    assert_eq!(s.events(), "[]");
+    assert_eq!(s.event_count(), 0);
+    run_in_frames(&mut s);
+    assert_eq!(s.status(), "finished");
+    assert_eq!(s.events(), first, "in frames, after reset");
 }
 
 /// One line of `parity.mjs`.
