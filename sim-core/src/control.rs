@@ -4,6 +4,7 @@ use crate::contact::ContactData;
 use crate::kinematics::FingerKinematics;
 use crate::math::{PI, Vec2, sin_cos, wrap_angle};
 use crate::model::MAX_LINKS;
+use crate::rng::splitmix64;
 
 /// What joint encoders and the hand's own kinematic model give: no contact information.
 #[derive(Clone, Copy, Debug)]
@@ -389,14 +390,6 @@ impl TactileSensor {
 /// `φ0` from eq. 2, `2φ0 + π = φ2 − φ1 + φ_t2 − φ_t1`, reduced to (−π/2, π/2] (rad).
 pub fn phi0_from_angles(fingers: &[FingerKinematics; 2], phi_t_rad: [f64; 2]) -> f64 {
     0.5 * wrap_angle(fingers[1].phi_rad - fingers[0].phi_rad + phi_t_rad[1] - phi_t_rad[0] - PI)
-}
-
-/// `SplitMix64`: a small, fast, well-mixed deterministic generator.
-fn splitmix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
 }
 
 /// A standard normal value determined by `(seed, k, stream)` (Box–Muller on two `SplitMix64` draws).

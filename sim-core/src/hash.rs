@@ -1,8 +1,31 @@
-//! A 64-bit FNV-1a hash over the bit patterns of `f64` values, to compare trajectories across targets (native, wasm) bit for bit.
+//! 64-bit FNV-1a, the one FNV of the project: [`fnv1a64`] over bytes (content hashes), and
+//! [`TrajectoryHash`] over the bit patterns of `f64` values, to compare trajectories across
+//! targets (native, wasm) bit for bit.
 
 use crate::simulation::SampleView;
 
-/// Incremental FNV-1a (64-bit) over `f64` bit patterns.
+/// FNV-1a (64-bit) of `bytes`.
+///
+/// ```
+/// use sim_core::hash::fnv1a64;
+/// assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
+/// assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
+/// ```
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    fnv1a64_continue(OFFSET_BASIS, bytes)
+}
+
+/// FNV-1a (64-bit) continued from the hash `h` of what came before over `bytes`.
+fn fnv1a64_continue(mut h: u64, bytes: &[u8]) -> u64 {
+    for byte in bytes {
+        h ^= u64::from(*byte);
+        h = h.wrapping_mul(PRIME);
+    }
+    h
+}
+
+/// Incremental FNV-1a (64-bit) over `f64` bit patterns: the [`fnv1a64`] of their little-endian
+/// bytes, one value after another.
 ///
 /// ```
 /// use sim_core::hash::TrajectoryHash;
@@ -33,10 +56,7 @@ impl TrajectoryHash {
 
     /// Adds one value (its IEEE-754 bits, little-endian bytes).
     pub fn add(&mut self, value: f64) {
-        for byte in value.to_bits().to_le_bytes() {
-            self.0 ^= u64::from(byte);
-            self.0 = self.0.wrapping_mul(PRIME);
-        }
+        self.0 = fnv1a64_continue(self.0, &value.to_bits().to_le_bytes());
     }
 
     /// Adds every value of a slice in order.
@@ -66,6 +86,26 @@ impl TrajectoryHash {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bytes_match_the_reference_fnv1a_vectors() {
+        // The FNV-1a 64 test vectors of Fowler, Noll and Vo (draft-eastlake-fnv, appendix C).
+        assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(fnv1a64(b"foobar"), 0x8594_4171_f739_67e8);
+    }
+
+    #[test]
+    fn a_trajectory_hash_is_the_fnv1a_of_the_values_bytes() {
+        let values = [0.0, 1.5, -2.25e-300, f64::MAX];
+        let mut bytes = Vec::new();
+        for v in values {
+            bytes.extend_from_slice(&v.to_bits().to_le_bytes());
+        }
+        let mut h = TrajectoryHash::new();
+        h.add_all(&values);
+        assert_eq!(h.finish(), fnv1a64(&bytes));
+    }
 
     #[test]
     fn matches_the_reference_fnv1a_and_sees_single_bits() {

@@ -28,6 +28,7 @@ pub mod model;
 pub mod observe;
 pub mod paper;
 pub mod pipeline;
+pub mod rng;
 pub mod scenario;
 pub mod simulation;
 #[cfg(test)]

@@ -29,7 +29,9 @@ fn scenario(json: &str) -> Scenario {
 }
 
 fn start(sc: &Scenario) -> Simulation {
-    sc.build().and_then(sim_core::scenario::BuiltScenario::start).expect("start")
+    sc.build()
+        .and_then(sim_core::scenario::BuiltScenario::start)
+        .expect("start")
 }
 
 /// What a sample shows of the balances: time, `V + ∫W`, the largest position residual, and

@@ -18,6 +18,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use super::{Scenario, ScenarioError, json, presets};
+use crate::rng::splitmix64;
 
 /// Most runs a sweep may expand to.
 pub const MAX_RUNS: usize = 100_000;
@@ -201,14 +202,6 @@ fn set_number(root: &mut Value, path: &str, v: f64) -> Result<(), String> {
             json::kind(other)
         )),
     }
-}
-
-/// `SplitMix64`.
-fn splitmix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
 }
 
 /// A uniform number in `[0, 1)` determined by `(seed, run, parameter)`.
