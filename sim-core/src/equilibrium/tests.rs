@@ -2,6 +2,7 @@
 //! other shapes, fingers with other link counts), the equilibrium manifold of section III-A,
 //! and errors instead of panics.
 
+use super::trust_region::trust_region_step;
 use super::*;
 use crate::control::{ControlLaw, TactileController, TactileSensor};
 use crate::geometry::{Ellipse, Shape};

@@ -1,0 +1,65 @@
+//! The pipeline as an ODE right-hand side over `y = [x, ẋ, ∫uᵀq̇, ∫W]`, and the packing of a `State` into `y`.
+
+use crate::control::Controller;
+use crate::dynamics::DynamicsError;
+use crate::integrate::OdeSystem;
+use crate::model::Model;
+use crate::pipeline::{Data, State, forward};
+
+/// The ODE of stage 5: `y = [x, ẋ, ∫uᵀq̇ dt, ∫W dt]`.
+pub(super) struct Rhs<'a> {
+    pub(super) model: &'a Model,
+    pub(super) controller: &'a dyn Controller,
+    pub(super) state: &'a State,
+    pub(super) data: &'a mut Data,
+    /// The time and state of the last evaluation, whose stage data `data` holds.
+    pub(super) last: &'a mut (f64, Vec<f64>),
+}
+
+impl OdeSystem for Rhs<'_> {
+    type Error = DynamicsError;
+
+    fn dim(&self) -> usize {
+        2 * self.model.n_dof() + 2
+    }
+
+    fn rhs(&mut self, t_secs: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), DynamicsError> {
+        let n = self.model.n_dof();
+        let (x, rest) = y.split_at(n);
+        let xdot = &rest[..n];
+        forward(
+            self.model,
+            self.controller,
+            t_secs,
+            x,
+            xdot,
+            &self.state.anchors,
+            &self.state.memory,
+            self.data,
+        )?;
+        dydt[..n].copy_from_slice(xdot);
+        dydt[n..2 * n].copy_from_slice(&self.data.dynamics.xddot[..n]);
+        dydt[2 * n] = self.data.actuator_power_w(self.model, xdot);
+        dydt[2 * n + 1] = self.data.control.dissipation_w;
+        self.last.0 = t_secs;
+        self.last.1.copy_from_slice(y);
+        Ok(())
+    }
+}
+
+pub(super) fn pack(model: &Model, state: &State, y: &mut [f64]) {
+    let n = model.n_dof();
+    y[..n].copy_from_slice(&state.x[..n]);
+    y[n..2 * n].copy_from_slice(&state.xdot[..n]);
+    y[2 * n] = state.actuator_work_j;
+    y[2 * n + 1] = state.dissipated_j;
+}
+
+pub(super) fn unpack(model: &Model, t_secs: f64, y: &[f64], state: &mut State) {
+    let n = model.n_dof();
+    state.t_secs = t_secs;
+    state.x[..n].copy_from_slice(&y[..n]);
+    state.xdot[..n].copy_from_slice(&y[n..2 * n]);
+    state.actuator_work_j = y[2 * n];
+    state.dissipated_j = y[2 * n + 1];
+}
