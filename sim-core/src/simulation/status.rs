@@ -32,7 +32,7 @@ pub enum Status {
     Running,
     /// Reached its duration.
     Finished,
-    /// Stopped early, by an event whose action is [`Action::Stop`].
+    /// Stopped early, by an event whose action is [`Action::Stop`](crate::health::Action::Stop).
     Stopped {
         /// Why.
         reason: Event,
