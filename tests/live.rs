@@ -10,7 +10,7 @@ use std::net::SocketAddr;
 use std::time::Duration;
 
 use futures_util::{SinkExt, StreamExt};
-use grasplab::live::{Live, LiveLimits, routes};
+use grasplab::service::live::{Live, LiveLimits, routes};
 use serde_json::{Value, json};
 use sim_core::scenario::presets;
 use tokio::net::{TcpListener, TcpStream};
@@ -419,7 +419,7 @@ async fn a_full_pool_refuses_the_upgrade_with_503_and_retry_after() {
 }
 
 fn rss_kib() -> u64 {
-    grasplab::metrics::process_memory_kib("VmRSS").unwrap_or(0)
+    grasplab::service::metrics::process_memory_kib("VmRSS").unwrap_or(0)
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

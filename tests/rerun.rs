@@ -1,6 +1,6 @@
 //! End-to-end tests of the `rerun` feature: `grasplab run --rrd` and `--rerun-connect` as a user
 //! calls them, and `GET /api/v1/jobs/{id}/recording.rrd` of a real `grasplab serve`. Each
-//! recording is read back (`grasplab::rerun::read_contents`, the SDK's own decoder) and its
+//! recording is read back (`grasplab::outputs::rerun::read_contents`, the SDK's own decoder) and its
 //! entity paths and `sim_time` times compared with the run's samples CSV; when the pinned Python
 //! wheel's `rerun` is there (`GRASPLAB_RERUN_CLI`, or `target/rerun-venv/bin/rerun` as
 //! `scripts/test.sh` installs it) it verifies the file and serves as the live viewer; with
@@ -24,7 +24,7 @@ use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use common::{TempDir, repo};
-use grasplab::rerun::{Contents, EVENTS, TIMELINE, TextRow, read_contents};
+use grasplab::outputs::rerun::{Contents, EVENTS, TIMELINE, TextRow, read_contents};
 use serde_json::Value;
 use server::{BIN, Server};
 

@@ -13,8 +13,8 @@
 use std::time::{Duration, Instant};
 
 use clap::Parser;
-use grasplab::app::Service;
-use grasplab::config::ServeConfig;
+use grasplab::service::config::ServeConfig;
+use grasplab::service::server::Service;
 
 #[derive(Parser)]
 struct Args {
@@ -32,7 +32,8 @@ struct Args {
 }
 
 fn peak_rss_mib() -> f64 {
-    grasplab::metrics::process_memory_kib("VmHWM").map_or(f64::NAN, |kib| kib as f64 / 1024.0)
+    grasplab::service::metrics::process_memory_kib("VmHWM")
+        .map_or(f64::NAN, |kib| kib as f64 / 1024.0)
 }
 
 fn main() -> anyhow::Result<()> {

@@ -11,7 +11,7 @@
 use std::time::{Duration, Instant};
 
 use futures_util::{SinkExt, StreamExt};
-use grasplab::live::{Live, LiveLimits, routes};
+use grasplab::service::live::{Live, LiveLimits, routes};
 use serde_json::{Value, json};
 use sim_core::scenario::presets;
 use tokio_tungstenite::tungstenite::Message;
@@ -46,7 +46,7 @@ fn args() -> Args {
 
 /// `VmHWM` (peak resident set) of this process, in KiB.
 fn peak_rss_kib() -> u64 {
-    grasplab::metrics::process_memory_kib("VmHWM").unwrap_or(0)
+    grasplab::service::metrics::process_memory_kib("VmHWM").unwrap_or(0)
 }
 
 /// What one client saw: frames received and the lateness of each (s).

@@ -7,10 +7,11 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use grasplab::record::record;
-use grasplab::rerun_target::Target;
-use grasplab::summary::Summary;
-use grasplab::{bench, csv, load_scenario, reproduce, sweep};
+use grasplab::cli::{bench, load_scenario, reproduce, sweep};
+use grasplab::outputs::record::{RunRecord, record};
+use grasplab::outputs::rerun_target::Target;
+use grasplab::outputs::summary::Summary;
+use grasplab::outputs::{csv, sweep_rows};
 
 /// grasplab: the two-finger grasp of "A controller for stable grasping and desired finger
 /// shaping without contact sensing", as a tool.
@@ -69,7 +70,7 @@ enum Command {
     /// List the built-in presets.
     Presets,
     /// Run the service: REST API, WebSocket live sessions, batch jobs and the playground.
-    Serve(grasplab::config::ServeConfig),
+    Serve(grasplab::service::config::ServeConfig),
 }
 
 /// Runs `scenario` and records it to Rerun (the sink is opened first: a bad path or URL fails
@@ -78,8 +79,8 @@ enum Command {
 fn record_with_rerun(
     scenario: &sim_core::scenario::Scenario,
     target: &Target,
-) -> Result<grasplab::record::RunRecord> {
-    use grasplab::rerun::{RerunError, record_to};
+) -> Result<RunRecord> {
+    use grasplab::outputs::rerun::{RerunError, record_to};
     let flag = target.flag();
     let (run, written) = record_to(scenario, target).map_err(|e| match e {
         RerunError::Scenario(e) => anyhow::Error::new(e),
@@ -90,17 +91,14 @@ fn record_with_rerun(
         written.samples,
         written.scenes,
         written.events,
-        grasplab::rerun::TIMELINE
+        grasplab::outputs::rerun::TIMELINE
     );
     Ok(run)
 }
 
 /// Without the `rerun` feature: the flag's error, before anything runs.
 #[cfg(not(feature = "rerun"))]
-fn record_with_rerun(
-    _: &sim_core::scenario::Scenario,
-    target: &Target,
-) -> Result<grasplab::record::RunRecord> {
+fn record_with_rerun(_: &sim_core::scenario::Scenario, target: &Target) -> Result<RunRecord> {
     anyhow::bail!(
         "{} needs Rerun support, and this grasplab was built without it: build with \
          `cargo build --release -p grasplab --features rerun`",
@@ -206,10 +204,10 @@ fn run(cli: Cli) -> Result<()> {
                 Some(file) => {
                     let f = fs::File::create(&file)
                         .with_context(|| format!("cannot write {}", file.display()))?;
-                    sweep::write_rows(&mut BufWriter::new(f), &rows)?;
+                    sweep_rows::write_rows(&mut BufWriter::new(f), &rows)?;
                     eprintln!("wrote {} runs to {}", rows.len(), file.display());
                 }
-                None => sweep::write_rows(&mut std::io::stdout().lock(), &rows)?,
+                None => sweep_rows::write_rows(&mut std::io::stdout().lock(), &rows)?,
             }
         }
         Command::Bench { json, repeat } => {
@@ -247,7 +245,7 @@ fn run(cli: Cli) -> Result<()> {
                 .enable_all()
                 .build()
                 .context("cannot start the async runtime")?;
-            runtime.block_on(grasplab::app::serve(config))?;
+            runtime.block_on(grasplab::service::server::serve(config))?;
         }
     }
     Ok(())

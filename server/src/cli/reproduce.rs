@@ -12,9 +12,9 @@ use sim_core::math::rad_to_deg;
 use sim_core::scenario::presets;
 use sim_core::simulation::Status;
 
-use crate::plots;
-use crate::record::{RunRecord, record};
-use crate::summary::Summary;
+use crate::outputs::plots;
+use crate::outputs::record::{RunRecord, record};
+use crate::outputs::summary::Summary;
 
 /// One number the paper reports, beside ours.
 #[derive(Clone, Debug, Serialize)]

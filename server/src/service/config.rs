@@ -5,7 +5,7 @@ use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use crate::jobs::JobLimits;
+use crate::service::jobs::JobLimits;
 
 /// Options of `grasplab serve` (each also a `GRASPLAB_*` environment variable).
 #[derive(Clone, Debug, clap::Args)]

@@ -4,7 +4,7 @@ use grasplab_figures::{LineStyle, Panel, PoseFigure, Series, Shape2d, ShapeKind,
 use sim_core::math::{Vec2, rad_to_deg};
 use sim_core::observe::{Observables, Scene};
 
-use crate::record::RunRecord;
+use crate::outputs::record::RunRecord;
 
 /// Metres of arrow per newton of contact force in pose figures (and Rerun scenes).
 pub const FORCE_SCALE_M_PER_N: f64 = 0.002;

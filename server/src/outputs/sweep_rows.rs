@@ -1,16 +1,14 @@
-//! `grasplab sweep`: runs every point of a sweep in parallel on all cores and writes one CSV row per run — its parameters, its status and its final values.
+//! The rows of a sweep: one run per point ([`run_point`]) and its row as CSV and JSON — the
+//! point's parameters, its status and its final values (`grasplab sweep` and sweep jobs).
 
 use std::io::Write;
 
-use anyhow::Result;
-use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
 use sim_core::math::rad_to_deg;
-
-use crate::csv::{json_number, push_cell};
 use sim_core::observe::Observables;
-use sim_core::scenario::{Sweep, SweepRun};
+use sim_core::scenario::SweepRun;
 use sim_core::simulation::Status;
+
+use crate::outputs::csv::{json_number, push_cell};
 
 /// The outcome of one sweep point.
 #[derive(Clone, Debug)]
@@ -69,36 +67,6 @@ pub fn run_point(point: &SweepRun) -> SweepRow {
         }
     }
     row
-}
-
-/// Runs every point of `sweep` (in parallel, rayon's global pool).
-///
-/// # Errors
-/// A sweep that does not expand (bad path, too many points).
-pub fn run_sweep(sweep: &Sweep, show_progress: bool) -> Result<Vec<SweepRow>> {
-    let points = sweep.expand()?;
-    let bar = if show_progress {
-        ProgressBar::new(points.len() as u64)
-    } else {
-        ProgressBar::hidden()
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "sweep [{bar:40}] {pos}/{len} runs {elapsed_precise} (eta {eta})",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    let rows: Vec<SweepRow> = points
-        .par_iter()
-        .map(|p| {
-            let row = run_point(p);
-            bar.inc(1);
-            row
-        })
-        .collect();
-    bar.finish();
-    Ok(rows)
 }
 
 fn cell(v: f64) -> String {

@@ -8,6 +8,10 @@ use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 use sim_core::scenario::ScenarioError;
 
+use crate::service::jobs::error::JobError;
+use crate::service::live::error::LiveError;
+use crate::service::store::StoreError;
+
 /// Why a request failed. The variant decides the status; the message is safe to show (no
 /// internal detail: storage failures are logged in full and answered with a generic message).
 #[derive(Debug, thiserror::Error)]
@@ -167,5 +171,71 @@ impl IntoResponse for ApiError {
                 .insert(header::RETRY_AFTER, HeaderValue::from(secs));
         }
         response
+    }
+}
+
+/// The one place a live session's refusal becomes a status and a body.
+impl From<LiveError> for ApiError {
+    fn from(e: LiveError) -> Self {
+        match e {
+            LiveError::Malformed { message } => Self::Malformed { message },
+            LiveError::InvalidField { field, reason } => Self::InvalidField { field, reason },
+            LiveError::Scenario(e) => Self::Invalid(e),
+            LiveError::TooLarge { limit_bytes } => Self::TooLarge { limit_bytes },
+            e @ (LiveError::NoRun { .. } | LiveError::Ended | LiveError::NotPaused) => {
+                Self::Conflict(e.to_string())
+            }
+            e @ LiveError::Stepping(_) => Self::internal(e),
+            LiveError::ShuttingDown { retry_after_secs } => Self::Busy {
+                what: "the server (shutting down)".to_owned(),
+                retry_after_secs,
+            },
+            LiveError::PoolFull {
+                max_sessions,
+                retry_after_secs,
+            } => Self::Busy {
+                what: format!("the live-session pool ({max_sessions} sessions)"),
+                retry_after_secs,
+            },
+        }
+    }
+}
+
+/// The one place a job system's refusal becomes a status and a body.
+impl From<JobError> for ApiError {
+    fn from(e: JobError) -> Self {
+        match e {
+            JobError::Invalid(e) => Self::Invalid(e),
+            JobError::Limit { field, reason } => Self::InvalidField { field, reason },
+            JobError::QueueFull {
+                max_queued,
+                retry_after_secs,
+            } => Self::Busy {
+                what: format!("the job queue ({max_queued} jobs)"),
+                retry_after_secs,
+            },
+            e @ (JobError::IdempotencyConflict
+            | JobError::AlreadyFinished { .. }
+            | JobError::NotFinished { .. }
+            | JobError::NotSucceeded { .. }) => Self::Conflict(e.to_string()),
+            JobError::NotFound { id } => Self::not_found(format!("job {id}")),
+            JobError::NoResult { what, id } => Self::not_found(format!("{what} of job {id}")),
+            JobError::NoFigure { name } => Self::not_found(format!("figure {name}")),
+            JobError::Store(e) => e.into(),
+            e @ (JobError::Render { .. }
+            | JobError::NotText { .. }
+            | JobError::Summary(_)
+            | JobError::Task(_)
+            | JobError::Random(_)) => Self::internal(e),
+            #[cfg(feature = "rerun")]
+            e @ JobError::Recording(_) => Self::internal(e),
+        }
+    }
+}
+
+/// The one place a storage failure becomes a response: a 500 whose detail is logged only.
+impl From<StoreError> for ApiError {
+    fn from(e: StoreError) -> Self {
+        Self::internal(e)
     }
 }

@@ -48,10 +48,10 @@ use sim_core::observe::{Observables, Scene, column_names};
 use sim_core::scenario::{Scenario, ScenarioError};
 use sim_core::simulation::SampleView;
 
-pub use crate::plots::FORCE_SCALE_M_PER_N;
-use crate::record::{RunRecord, record_observed};
-pub use crate::rerun_target::Target;
-use crate::summary::{EventEntry, Summary};
+pub use crate::outputs::plots::FORCE_SCALE_M_PER_N;
+use crate::outputs::record::{RunRecord, record_observed};
+pub use crate::outputs::rerun_target::Target;
+use crate::outputs::summary::{EventEntry, Summary};
 
 /// The application id of grasplab's recordings (the viewer groups recordings by it).
 pub const APPLICATION_ID: &str = "grasplab";
@@ -486,37 +486,6 @@ pub fn recording_bytes(
     let (_, written) = log_run(&rec, scenario, decimation)?;
     let bytes = storage.drain_as_bytes().map_err(RerunError::log)?;
     Ok((bytes, written))
-}
-
-/// Most samples a recording of the service holds (longer runs are thinned: [`Decimation`]).
-pub const SERVICE_MAX_SAMPLES: usize = 20_000;
-
-/// Most scenes a recording of the service holds.
-pub const SERVICE_MAX_SCENES: usize = 2_000;
-
-/// The artifact name of a job's recording in the store.
-const JOB_RECORDING: &str = "recording.rrd";
-
-/// The Rerun recording of a succeeded run job (`GET /api/v1/jobs/{id}/recording.rrd`): made on
-/// first request by re-running the job's scenario (the bits of the stored run), named by the
-/// job id, thinned to [`SERVICE_MAX_SAMPLES`] samples and [`SERVICE_MAX_SCENES`] scenes, then
-/// kept in the store like the job's figures.
-///
-/// # Errors
-/// 500 for storage failures or a re-run the SDK refused.
-pub fn job_recording(
-    store: &dyn crate::store::JobStore,
-    job: &crate::store::StoredJob,
-) -> Result<Vec<u8>, crate::error::ApiError> {
-    use crate::error::ApiError;
-    crate::job_figures::cached(store, job, JOB_RECORDING, |scenario| {
-        let decimation = Decimation::at_most(scenario, SERVICE_MAX_SAMPLES, SERVICE_MAX_SCENES);
-        match recording_bytes(scenario, &job.id, decimation) {
-            Ok((bytes, _)) => Ok(bytes),
-            Err(RerunError::Scenario(e)) => Err(ApiError::Invalid(e)),
-            Err(e) => Err(ApiError::internal(e)),
-        }
-    })
 }
 
 /// Runs `scenario` to its end and logs it to `rec`: the blueprint and the scenario first, the
@@ -1579,7 +1548,7 @@ mod tests {
 
     #[test]
     fn the_report_document_has_a_row_per_equilibrium_statement() {
-        let run = crate::record::tests::paper_record(90.0, 0.3);
+        let run = crate::outputs::record::tests::paper_record(90.0, 0.3);
         let summary = Summary::of(&run);
         let md = report_markdown(&summary);
         assert!(md.starts_with("# paper: finished at t = 0.3000 s"), "{md}");
@@ -1632,7 +1601,7 @@ mod tests {
             (event_level(&recorded), event_level(&stop)),
             ("WARN", "ERROR")
         );
-        let mut summary = Summary::of(&crate::record::tests::paper_record(90.0, 0.3));
+        let mut summary = Summary::of(&crate::outputs::record::tests::paper_record(90.0, 0.3));
         summary.events = vec![recorded.clone(), stop.clone()];
         summary.events_suppressed.insert("finger_singular", 7);
         let (rec, storage) = builder(Some("events")).memory().expect("memory");

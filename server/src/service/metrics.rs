@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
-use crate::store::JobState;
+use crate::service::store::JobState;
 
 /// Upper bounds (s) of the latency and duration histograms.
 const BUCKETS_SECS: [f64; 12] = [

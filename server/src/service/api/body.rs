@@ -1,0 +1,112 @@
+//! Request bodies: the body of `POST /jobs` and `POST /equilibrium` (a scenario, a preset or a
+//! sweep), read within the size limit and parsed with the field path of a refusal.
+
+use axum::body::Bytes;
+use axum::extract::rejection::BytesRejection;
+use axum::http::StatusCode;
+use serde::Serialize;
+use sim_core::scenario::{Scenario, Sweep, presets};
+
+use crate::service::error::ApiError;
+use crate::service::jobs::JobInput;
+
+/// The body of `POST /jobs`: exactly one of the three.
+#[derive(Serialize, utoipa::ToSchema)]
+pub struct JobRequest {
+    /// A scenario (see `/api/v1/schema/scenario.json`).
+    #[schema(value_type = Option<Object>)]
+    pub(super) scenario: Option<serde_json::Value>,
+    /// A preset's name.
+    pub(super) preset: Option<String>,
+    /// A sweep (see `/api/v1/schema/sweep.json`).
+    #[schema(value_type = Option<Object>)]
+    pub(super) sweep: Option<serde_json::Value>,
+}
+
+pub(super) fn body_bytes(
+    body: Result<Bytes, BytesRejection>,
+    limit: usize,
+) -> Result<Bytes, ApiError> {
+    body.map_err(|e| {
+        if e.status() == StatusCode::PAYLOAD_TOO_LARGE {
+            ApiError::TooLarge { limit_bytes: limit }
+        } else {
+            ApiError::Malformed {
+                message: e.body_text(),
+            }
+        }
+    })
+}
+
+/// Parses the body of `POST /jobs`: `{"scenario": {...}}`, `{"preset": "name"}` or
+/// `{"sweep": {...}}` — exactly one of them.
+///
+/// # Errors
+/// 400 for a body that is not a JSON object with one of these keys; 422 (with the field path
+/// inside the scenario or sweep) for one that does not validate; 404 for an unknown preset.
+pub fn parse_job_input(body: &[u8]) -> Result<JobInput, ApiError> {
+    let value: serde_json::Value =
+        serde_json::from_slice(body).map_err(|e| ApiError::Malformed {
+            message: format!("the body is not JSON: {e}"),
+        })?;
+    let serde_json::Value::Object(map) = value else {
+        return Err(ApiError::Malformed {
+            message: "the body must be a JSON object with `scenario`, `preset` or `sweep`".into(),
+        });
+    };
+    let keys: Vec<&str> = map.keys().map(String::as_str).collect();
+    match keys.as_slice() {
+        ["scenario"] => {
+            let text = map["scenario"].to_string();
+            let s =
+                Scenario::from_json(&text).map_err(|e| ApiError::Invalid(e.under("scenario")))?;
+            Ok(JobInput::Scenario(Box::new(s)))
+        }
+        ["preset"] => {
+            let name = map["preset"]
+                .as_str()
+                .ok_or_else(|| ApiError::InvalidField {
+                    field: "preset".into(),
+                    reason: "must be a string (see GET /api/v1/presets)".into(),
+                })?;
+            let s =
+                presets::get(name).ok_or_else(|| ApiError::not_found(format!("preset {name}")))?;
+            Ok(JobInput::Scenario(Box::new(s)))
+        }
+        ["sweep"] => {
+            let text = map["sweep"].to_string();
+            let s = Sweep::from_json(&text).map_err(|e| ApiError::Invalid(e.under("sweep")))?;
+            Ok(JobInput::Sweep(Box::new(s)))
+        }
+        _ => Err(ApiError::Malformed {
+            message: format!(
+                "the body must have exactly one of `scenario`, `preset` or `sweep`; it has {keys:?}"
+            ),
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_job_body_needs_exactly_one_of_scenario_preset_sweep() {
+        assert!(matches!(
+            parse_job_input(b"[1]"),
+            Err(ApiError::Malformed { .. })
+        ));
+        assert!(matches!(
+            parse_job_input(b"{\"preset\":\"fig7_shaping_90\",\"sweep\":{}}"),
+            Err(ApiError::Malformed { .. })
+        ));
+        assert!(matches!(
+            parse_job_input(b"{\"preset\":\"nope\"}"),
+            Err(ApiError::NotFound { .. })
+        ));
+        assert!(matches!(
+            parse_job_input(b"{\"preset\":\"fig7_shaping_90\"}"),
+            Ok(JobInput::Scenario(_))
+        ));
+    }
+}

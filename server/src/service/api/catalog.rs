@@ -1,0 +1,68 @@
+//! What the API describes of itself: the presets (the paper's simulated figures) and the JSON
+//! Schemas of scenario and sweep files.
+
+use axum::Json;
+use axum::extract::Path;
+use axum::response::Response;
+use serde::Serialize;
+use sim_core::scenario::{Scenario, Sweep, presets};
+
+use super::json_text;
+use crate::service::error::{ApiError, ErrorBody};
+
+pub(super) fn schema_text<T: schemars::JsonSchema>() -> Response {
+    let schema = schemars::schema_for!(T);
+    json_text(serde_json::to_string_pretty(&schema).unwrap_or_default())
+}
+
+/// JSON Schema (2020-12) of a scenario file.
+#[utoipa::path(get, path = "/api/v1/schema/scenario.json", tag = "schemas",
+    responses((status = 200, description = "JSON Schema of a scenario", body = Object)))]
+pub(super) async fn scenario_schema() -> Response {
+    schema_text::<Scenario>()
+}
+
+/// JSON Schema (2020-12) of a sweep file.
+#[utoipa::path(get, path = "/api/v1/schema/sweep.json", tag = "schemas",
+    responses((status = 200, description = "JSON Schema of a sweep", body = Object)))]
+pub(super) async fn sweep_schema() -> Response {
+    schema_text::<Sweep>()
+}
+
+/// A built-in scenario.
+#[derive(Serialize, utoipa::ToSchema)]
+pub struct PresetInfo {
+    /// Its name, e.g. `fig7_shaping_90`.
+    pub(super) name: String,
+    /// What it shows.
+    pub(super) description: Option<String>,
+    /// Where its scenario is.
+    pub(super) href: String,
+}
+
+/// The built-in scenarios (the paper's simulated figures).
+#[utoipa::path(get, path = "/api/v1/presets", tag = "presets",
+    responses((status = 200, description = "The presets", body = [PresetInfo])))]
+pub(super) async fn list_presets() -> Json<Vec<PresetInfo>> {
+    Json(
+        presets::names()
+            .iter()
+            .filter_map(|name| presets::get(name))
+            .map(|s| PresetInfo {
+                href: format!("/api/v1/presets/{}", s.name),
+                name: s.name,
+                description: s.description,
+            })
+            .collect(),
+    )
+}
+
+/// One preset, as a scenario.
+#[utoipa::path(get, path = "/api/v1/presets/{name}", tag = "presets",
+    params(("name" = String, Path, description = "Preset name")),
+    responses((status = 200, description = "The scenario", body = Object),
+              (status = 404, description = "No such preset", body = ErrorBody)))]
+pub(super) async fn get_preset(Path(name): Path<String>) -> Result<Response, ApiError> {
+    let s = presets::get(&name).ok_or_else(|| ApiError::not_found(format!("preset {name}")))?;
+    Ok(json_text(s.to_json_pretty()))
+}

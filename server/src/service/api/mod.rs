@@ -1,0 +1,75 @@
+//! The REST API under `/api/v1`: presets, schemas, jobs and their results, the equilibrium
+//! predictor, and the job events WebSocket; its OpenAPI 3 document is generated from these
+//! handlers. Invariant: every failure leaves as an [`ApiError`] (one JSON shape, logged once).
+
+mod artifacts;
+mod auth;
+mod body;
+mod catalog;
+mod equilibrium;
+mod events;
+mod jobs;
+mod openapi;
+mod results;
+
+pub use auth::WriteAccess;
+pub use body::parse_job_input;
+pub use openapi::{ApiDoc, openapi_doc};
+
+use axum::http::{HeaderValue, header};
+use axum::response::{IntoResponse, Response};
+use axum::{Router, routing};
+
+use crate::service::error::ApiError;
+use crate::service::state::AppState;
+use artifacts::{get_figure, get_recording, list_figures};
+use catalog::{get_preset, list_presets, scenario_schema, sweep_schema};
+use events::job_events;
+use jobs::{cancel_job, delete_job, get_job, list_jobs, submit_job};
+use openapi::openapi;
+use results::{job_summary, samples_csv, samples_json};
+
+/// The API's routes, to be nested under `/api/v1`.
+pub fn routes() -> Router<AppState> {
+    use routing::{get, post};
+    Router::new()
+        .route("/openapi.json", get(openapi))
+        .route("/schema/scenario.json", get(scenario_schema))
+        .route("/schema/sweep.json", get(sweep_schema))
+        .route("/presets", get(list_presets))
+        .route("/presets/{name}", get(get_preset))
+        .route("/jobs", get(list_jobs).post(submit_job))
+        .route("/jobs/{id}", get(get_job).delete(delete_job))
+        .route("/jobs/{id}/cancel", post(cancel_job))
+        .route("/jobs/{id}/summary", get(job_summary))
+        .route("/jobs/{id}/samples.csv", get(samples_csv))
+        .route("/jobs/{id}/samples.json", get(samples_json))
+        .route("/jobs/{id}/figures", get(list_figures))
+        .route("/jobs/{id}/figures/{file}", get(get_figure))
+        .route("/jobs/{id}/recording.rrd", get(get_recording))
+        .route("/jobs/{id}/events", get(job_events))
+        .route("/equilibrium", post(equilibrium::equilibrium))
+        .fallback(not_found)
+        .method_not_allowed_fallback(method_not_allowed)
+}
+
+async fn not_found() -> ApiError {
+    ApiError::not_found("route")
+}
+
+async fn method_not_allowed() -> ApiError {
+    ApiError::Malformed {
+        message: "this method is not allowed on this route".into(),
+    }
+}
+
+pub(super) fn json_text(text: String) -> Response {
+    (
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("application/json"),
+        )],
+        text,
+    )
+        .into_response()
+}

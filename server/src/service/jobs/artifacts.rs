@@ -1,0 +1,129 @@
+//! A run job's artifacts: its figures (SVG) and (feature `rerun`) its Rerun recording, made on
+//! first request by running the job's scenario again (runs are deterministic, so they show
+//! exactly the stored run), then kept in the store ([`cached`]). Invariant: only succeeded run
+//! jobs have artifacts.
+
+use sim_core::control::Controller as _;
+use sim_core::scenario::Scenario;
+
+use crate::outputs::plots;
+use crate::outputs::record::record;
+use crate::service::jobs::error::JobError;
+use crate::service::store::{JobStore, StoredJob};
+
+/// The figures every run offers (the plots of `grasplab reproduce`).
+pub const NAMES: [&str; 8] = [
+    "poses",
+    "joint_velocities",
+    "object_velocities",
+    "force_errors",
+    "grasping_force",
+    "force_angles",
+    "angles",
+    "object_pose",
+];
+
+/// The SVG of figure `name` of a succeeded run job (cached in the store).
+///
+/// # Errors
+/// 404 for a name not in [`NAMES`] (or a run without poses), 500 for storage or render failures.
+pub fn figure(store: &dyn JobStore, job: &StoredJob, name: &str) -> Result<String, JobError> {
+    let bytes = cached(store, job, &format!("figures/{name}.svg"), |scenario| {
+        let built = scenario.build()?;
+        let f_d_n = built.law.desired_force_n();
+        let run = record(&scenario.name, built.start()?, &mut |_| ());
+        let title = |what: &str| format!("{what} — {}", scenario.name);
+        let failed = |e: grasplab_figures::FigureError| JobError::Render {
+            name: name.to_owned(),
+            reason: e.to_string(),
+        };
+        let render = |fig| grasplab_figures::time_figure_svg(&fig).map_err(failed);
+        let svg = match name {
+            "poses" => {
+                let fig = plots::pose_figure(&title("poses at start and end"), &run).ok_or_else(
+                    || JobError::NoFigure {
+                        name: name.to_owned(),
+                    },
+                )?;
+                grasplab_figures::pose_figure_svg(&fig).map_err(failed)?
+            }
+            "joint_velocities" => {
+                render(plots::joint_velocities(&run, &title("joint velocities")))?
+            }
+            "object_velocities" => {
+                render(plots::object_velocities(&run, &title("object velocities")))?
+            }
+            "force_errors" => render(plots::force_errors(&run, &title("force errors")))?,
+            "grasping_force" => render(plots::grasping_force(
+                &run,
+                &title("grasping force"),
+                (format!("f_d = {f_d_n} N"), f_d_n),
+            ))?,
+            "force_angles" => render(plots::force_angles(&run, &title("force angles")))?,
+            "angles" => render(plots::angles(&run, &title("angles α, φ0 and φ")))?,
+            "object_pose" => render(plots::object_pose(&run, &title("object pose")))?,
+            _ => {
+                return Err(JobError::NoFigure {
+                    name: name.to_owned(),
+                });
+            }
+        };
+        Ok(svg.into_bytes())
+    })?;
+    String::from_utf8(bytes).map_err(|_| JobError::NotText {
+        id: job.id.clone(),
+        file: format!("figures/{name}.svg"),
+    })
+}
+
+/// Artifact `file` of a succeeded run job: from the store, or made by `make` from the job's
+/// scenario (a deterministic re-run: the same bits as the stored run) and then kept. Figures
+/// and Rerun recordings are made this way.
+///
+/// # Errors
+/// What `make` returns; 422 for a stored spec that no longer parses; 500 for storage failures.
+pub fn cached(
+    store: &dyn JobStore,
+    job: &StoredJob,
+    file: &str,
+    make: impl FnOnce(&Scenario) -> Result<Vec<u8>, JobError>,
+) -> Result<Vec<u8>, JobError> {
+    if let Some(bytes) = store.artifact(&job.id, file)? {
+        return Ok(bytes);
+    }
+    let bytes = make(&Scenario::from_json(&job.spec)?)?;
+    store.put_artifact(&job.id, file, &bytes)?;
+    Ok(bytes)
+}
+
+/// Most samples a job's recording holds (longer runs are thinned: `Decimation`).
+#[cfg(feature = "rerun")]
+pub const RECORDING_MAX_SAMPLES: usize = 20_000;
+
+/// Most scenes a job's recording holds.
+#[cfg(feature = "rerun")]
+pub const RECORDING_MAX_SCENES: usize = 2_000;
+
+/// The artifact name of a job's recording in the store.
+#[cfg(feature = "rerun")]
+const RECORDING: &str = "recording.rrd";
+
+/// The Rerun recording of a succeeded run job (`GET /api/v1/jobs/{id}/recording.rrd`): made on
+/// first request by re-running the job's scenario (the bits of the stored run), named by the
+/// job id, thinned to [`RECORDING_MAX_SAMPLES`] samples and [`RECORDING_MAX_SCENES`] scenes,
+/// then kept in the store like the job's figures.
+///
+/// # Errors
+/// Storage failures, or a re-run the SDK refused.
+#[cfg(feature = "rerun")]
+pub fn recording(store: &dyn JobStore, job: &StoredJob) -> Result<Vec<u8>, JobError> {
+    use crate::outputs::rerun::{Decimation, RerunError, recording_bytes};
+    cached(store, job, RECORDING, |scenario| {
+        let decimation = Decimation::at_most(scenario, RECORDING_MAX_SAMPLES, RECORDING_MAX_SCENES);
+        match recording_bytes(scenario, &job.id, decimation) {
+            Ok((bytes, _)) => Ok(bytes),
+            Err(RerunError::Scenario(e)) => Err(JobError::Invalid(e)),
+            Err(e) => Err(JobError::Recording(e)),
+        }
+    })
+}

@@ -1,0 +1,172 @@
+//! Executing a job on a blocking thread: a run (samples streamed to subscribers) or a sweep
+//! (one row per point), checking its cancel and requeue flags as it goes.
+
+use super::error::JobError;
+use super::events::JobEvent;
+
+use std::ops::ControlFlow;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+use sim_core::scenario::{Scenario, Sweep};
+use tokio::sync::broadcast;
+
+use crate::outputs::csv::{SampleColumns, json_number};
+use crate::outputs::record::{RecordProgress, record_until};
+use crate::outputs::summary::Summary;
+use crate::outputs::sweep_rows::{header_line, run_point};
+use crate::service::store::{JobKind, JobResults, StoredJob};
+
+/// A job that a worker may run: its cancel flags, live progress and event channel.
+pub(super) struct Active {
+    /// A client canceled it.
+    pub(super) cancel: AtomicBool,
+    /// The server is shutting down: stop and put it back in the queue.
+    pub(super) requeue: AtomicBool,
+    /// Units done (live; the store has it only at start and end).
+    pub(super) done: AtomicU64,
+    /// Events for `/jobs/{id}/events`.
+    pub(super) events: broadcast::Sender<JobEvent>,
+}
+
+impl Active {
+    pub(super) fn new() -> Arc<Self> {
+        Arc::new(Self {
+            cancel: AtomicBool::new(false),
+            requeue: AtomicBool::new(false),
+            done: AtomicU64::new(0),
+            events: broadcast::channel(EVENT_BUFFER).0,
+        })
+    }
+}
+
+/// Events a slow subscriber may fall behind by before it is told it missed some.
+pub(super) const EVENT_BUFFER: usize = 256;
+
+/// Why a run stopped before its end.
+pub(super) enum Interrupt {
+    Canceled,
+    Requeue,
+}
+
+/// How a job's execution ended.
+pub(super) enum Outcome {
+    Done(JobResults),
+    Failed(JobError),
+    Interrupted(Interrupt),
+}
+
+pub(super) fn interrupt_of(a: &Active) -> ControlFlow<Interrupt> {
+    if a.cancel.load(Ordering::Relaxed) {
+        ControlFlow::Break(Interrupt::Canceled)
+    } else if a.requeue.load(Ordering::Relaxed) {
+        ControlFlow::Break(Interrupt::Requeue)
+    } else {
+        ControlFlow::Continue(())
+    }
+}
+
+pub(super) fn failed(e: impl Into<JobError>) -> Outcome {
+    Outcome::Failed(e.into())
+}
+
+/// Runs a job to its end on the calling (blocking) thread.
+pub(super) fn execute(job: &StoredJob, active: &Active) -> Outcome {
+    match job.kind {
+        JobKind::Run => execute_run(&job.spec, active),
+        JobKind::Sweep => execute_sweep(&job.spec, active),
+    }
+}
+
+pub(super) fn execute_run(spec: &str, active: &Active) -> Outcome {
+    let scenario = match Scenario::from_json(spec) {
+        Ok(s) => s,
+        Err(e) => return failed(e),
+    };
+    let sim = match scenario
+        .build()
+        .and_then(sim_core::scenario::BuiltScenario::start)
+    {
+        Ok(sim) => sim,
+        Err(e) => return failed(e),
+    };
+    let fingers = sim.model().fingers();
+    let columns = SampleColumns::new([fingers[0].n_joints(), fingers[1].n_joints()]);
+    let header = columns.header();
+    let column_names: Vec<&str> = header.split(',').collect();
+    let mut rows = Vec::new();
+    let mut values = Vec::new();
+    let flow = record_until(&scenario.name, sim, &mut |p: RecordProgress<'_>| {
+        let from = rows.len();
+        let streaming = active.events.receiver_count() > 0;
+        let mut batch = Vec::new();
+        for o in p.new_samples {
+            rows.push(columns.line(o, &mut values));
+            if streaming {
+                batch.push(serde_json::Value::Array(
+                    values.iter().map(|v| json_number(*v)).collect(),
+                ));
+            }
+        }
+        active.done.store(p.done as u64, Ordering::Relaxed);
+        if streaming {
+            let event = serde_json::json!({
+                "type": "samples",
+                "from": from,
+                "columns": column_names,
+                "rows": batch,
+                "progress": { "done": p.done, "unit": "samples" },
+            });
+            active.events.send(JobEvent::progress(&event)).ok();
+        }
+        interrupt_of(active)
+    });
+    let run = match flow {
+        ControlFlow::Continue(run) => run,
+        ControlFlow::Break(why) => return Outcome::Interrupted(why),
+    };
+    let summary = Summary::of(&run);
+    match serde_json::to_string(&summary) {
+        Ok(summary) => Outcome::Done(JobResults {
+            summary,
+            header,
+            rows,
+        }),
+        Err(e) => failed(e),
+    }
+}
+
+pub(super) fn execute_sweep(spec: &str, active: &Active) -> Outcome {
+    let points = match Sweep::from_json(spec).and_then(|s| s.expand()) {
+        Ok(p) => p,
+        Err(e) => return failed(e),
+    };
+    let params: Vec<String> = points.first().map_or_else(Vec::new, |p| {
+        p.parameters.iter().map(|(k, _)| k.clone()).collect()
+    });
+    let mut rows = Vec::with_capacity(points.len());
+    let mut table = Vec::with_capacity(points.len());
+    for (k, point) in points.iter().enumerate() {
+        if let ControlFlow::Break(why) = interrupt_of(active) {
+            return Outcome::Interrupted(why);
+        }
+        let row = run_point(point);
+        rows.push(row.csv_line());
+        table.push(row.to_json());
+        active.done.store(k as u64 + 1, Ordering::Relaxed);
+        if active.events.receiver_count() > 0 {
+            let event = serde_json::json!({
+                "type": "progress",
+                "progress": { "done": k + 1, "total": points.len(), "unit": "runs" },
+                "row": table.last(),
+            });
+            active.events.send(JobEvent::progress(&event)).ok();
+        }
+    }
+    let summary = serde_json::json!({ "runs": table, "parameters": params });
+    Outcome::Done(JobResults {
+        summary: summary.to_string(),
+        header: header_line(&params),
+        rows,
+    })
+}

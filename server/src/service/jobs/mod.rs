@@ -1,0 +1,346 @@
+//! Batch jobs: admission (validation and limits), a bounded pool of workers whose CPU work runs
+//! on blocking threads, cooperative cancellation, progress and events, and recovery after a
+//! restart. Invariant: a job's state only moves forward (queued → running → final), except that
+//! a running job interrupted by a shutdown or a crash goes back to queued and runs again from
+//! the start (runs are deterministic, so its results are the same).
+
+mod admission;
+pub mod artifacts;
+pub mod error;
+mod events;
+mod execute;
+mod ids;
+mod view;
+mod worker;
+
+pub use admission::{JobInput, JobLimits};
+pub use error::JobError;
+pub use events::{JobEvent, Subscription};
+pub use ids::{content_hash, now_rfc3339, random_id};
+pub use view::{Job, Progress};
+
+use execute::Active;
+use view::unit_of;
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+
+use tokio::sync::{Notify, mpsc};
+
+use crate::service::metrics::Metrics;
+use crate::service::store::{Inserted, JobState, JobStore, NewJob, StoreError, StoredJob};
+
+/// The job system: the store, the queue, the workers' shared state.
+pub struct Jobs {
+    store: Arc<dyn JobStore>,
+    limits: JobLimits,
+    queue: mpsc::UnboundedSender<String>,
+    receiver: tokio::sync::Mutex<mpsc::UnboundedReceiver<String>>,
+    active: Mutex<HashMap<String, Arc<Active>>>,
+    queued: AtomicUsize,
+    running: AtomicUsize,
+    idle: Notify,
+    metrics: Arc<Metrics>,
+}
+
+impl Jobs {
+    /// A job system over `store`; call [`Jobs::recover`] and [`Jobs::spawn_workers`] next.
+    pub fn new(store: Arc<dyn JobStore>, limits: JobLimits, metrics: Arc<Metrics>) -> Arc<Self> {
+        let (queue, receiver) = mpsc::unbounded_channel();
+        Arc::new(Self {
+            store,
+            limits,
+            queue,
+            receiver: tokio::sync::Mutex::new(receiver),
+            active: Mutex::new(HashMap::new()),
+            queued: AtomicUsize::new(0),
+            running: AtomicUsize::new(0),
+            idle: Notify::new(),
+            metrics,
+        })
+    }
+
+    /// The limits.
+    pub fn limits(&self) -> &JobLimits {
+        &self.limits
+    }
+
+    /// Runs a store operation on a blocking thread.
+    async fn db<T: Send + 'static>(
+        &self,
+        f: impl FnOnce(&dyn JobStore) -> Result<T, StoreError> + Send + 'static,
+    ) -> Result<T, JobError> {
+        let store = Arc::clone(&self.store);
+        Ok(tokio::task::spawn_blocking(move || f(store.as_ref())).await??)
+    }
+
+    fn active(&self, id: &str) -> Option<Arc<Active>> {
+        self.active.lock().ok()?.get(id).cloned()
+    }
+
+    fn activate(&self, id: &str) -> Arc<Active> {
+        let a = Active::new();
+        if let Ok(mut map) = self.active.lock() {
+            map.insert(id.to_owned(), Arc::clone(&a));
+        }
+        a
+    }
+
+    fn deactivate(&self, id: &str) {
+        if let Ok(mut map) = self.active.lock() {
+            map.remove(id);
+        }
+    }
+
+    /// The API view of a stored job, with live progress for a running one.
+    fn view(&self, job: &StoredJob) -> Job {
+        let done = match (job.state, self.active(&job.id)) {
+            (JobState::Running, Some(a)) => a.done.load(Ordering::Relaxed),
+            _ => job.progress.0,
+        };
+        Job {
+            id: job.id.clone(),
+            kind: job.kind,
+            state: job.state,
+            progress: Progress {
+                done,
+                total: job.progress.1,
+                unit: unit_of(job.kind).to_owned(),
+            },
+            created_at: job.created_at.clone(),
+            started_at: job.started_at.clone(),
+            finished_at: job.finished_at.clone(),
+            error: job
+                .error
+                .as_deref()
+                .and_then(|e| serde_json::from_str(e).ok()),
+            content_hash: job.content_hash.clone(),
+        }
+    }
+
+    fn job_event(job: &Job) -> JobEvent {
+        let event = serde_json::json!({ "type": "job", "job": job });
+        JobEvent {
+            text: Arc::from(event.to_string()),
+            is_final: job.state.is_final(),
+        }
+    }
+
+    async fn publish_state(&self, id: &str) {
+        if let (Some(a), Ok(Some(job))) = (self.active(id), self.stored(id).await) {
+            let _ = a.events.send(Self::job_event(&self.view(&job)));
+        }
+    }
+
+    async fn stored(&self, id: &str) -> Result<Option<StoredJob>, JobError> {
+        let id = id.to_owned();
+        self.db(move |s| s.get(&id)).await
+    }
+
+    /// Validates and stores a submission, then queues it. Returns the job and whether it is
+    /// new (false: the idempotency key named an existing job with the same content).
+    ///
+    /// # Errors
+    /// 422 invalid, 409 idempotency key reused with other content, 503 queue full, 500 store.
+    pub async fn submit(
+        &self,
+        input: JobInput,
+        idempotency_key: Option<String>,
+    ) -> Result<(Job, bool), JobError> {
+        let limits = self.limits.clone();
+        let admitted = tokio::task::spawn_blocking(move || limits.admit(&input)).await??;
+        if self.queued.load(Ordering::Relaxed) >= self.limits.max_queued {
+            return Err(JobError::QueueFull {
+                max_queued: self.limits.max_queued,
+                retry_after_secs: 5,
+            });
+        }
+        let new = NewJob {
+            id: random_id()?,
+            kind: admitted.kind,
+            content_hash: content_hash(&admitted.spec),
+            spec: admitted.spec,
+            idempotency_key,
+            total: admitted.total,
+            created_at: now_rfc3339(),
+        };
+        let hash = new.content_hash.clone();
+        match self.db(move |s| s.insert(&new)).await? {
+            Inserted::Existing(job) if job.content_hash != hash => {
+                Err(JobError::IdempotencyConflict)
+            }
+            Inserted::Existing(job) => Ok((self.view(&job), false)),
+            Inserted::New(job) => {
+                self.enqueue(&job.id);
+                self.metrics.job_submitted();
+                Ok((self.view(&job), true))
+            }
+        }
+    }
+
+    fn enqueue(&self, id: &str) {
+        self.activate(id);
+        self.queued.fetch_add(1, Ordering::Relaxed);
+        // The receiver lives as long as `self`; a send cannot fail while we exist.
+        let _ = self.queue.send(id.to_owned());
+    }
+
+    /// After a start: puts interrupted jobs back in the queue, oldest first. Returns how many.
+    ///
+    /// # Errors
+    /// Storage failure.
+    pub async fn recover(&self) -> Result<usize, JobError> {
+        let ids = self.db(|s| s.recover()).await?;
+        for id in &ids {
+            self.enqueue(id);
+        }
+        Ok(ids.len())
+    }
+
+    /// A job by id.
+    ///
+    /// # Errors
+    /// 404 unknown id, 500 store.
+    pub async fn get(&self, id: &str) -> Result<Job, JobError> {
+        let job = self
+            .stored(id)
+            .await?
+            .ok_or_else(|| JobError::NotFound { id: id.to_owned() })?;
+        Ok(self.view(&job))
+    }
+
+    /// A page of jobs after the cursor `after` (a job's `seq`), and the next cursor.
+    ///
+    /// # Errors
+    /// 500 store.
+    pub async fn list(
+        &self,
+        state: Option<JobState>,
+        after: i64,
+        limit: u32,
+    ) -> Result<(Vec<Job>, Option<i64>), JobError> {
+        let jobs = self.db(move |s| s.list(state, after, limit)).await?;
+        let next = if jobs.len() == limit as usize {
+            jobs.last().map(|j| j.seq)
+        } else {
+            None
+        };
+        Ok((jobs.iter().map(|j| self.view(j)).collect(), next))
+    }
+
+    /// Cancels a queued or running job; it stops within one progress step of its run.
+    ///
+    /// # Errors
+    /// 404 unknown, 409 already finished, 500 store.
+    pub async fn cancel(&self, id: &str) -> Result<Job, JobError> {
+        let job = self.get(id).await?;
+        if job.state.is_final() {
+            return Err(JobError::AlreadyFinished {
+                id: id.to_owned(),
+                state: Some(job.state),
+            });
+        }
+        let (key, at) = (id.to_owned(), now_rfc3339());
+        if !self.db(move |s| s.cancel(&key, &at)).await? {
+            return Err(JobError::AlreadyFinished {
+                id: id.to_owned(),
+                state: None,
+            });
+        }
+        if let Some(a) = self.active(id) {
+            a.cancel.store(true, Ordering::Relaxed);
+        }
+        self.publish_state(id).await;
+        self.get(id).await
+    }
+
+    /// Deletes a finished job and its results.
+    ///
+    /// # Errors
+    /// 404 unknown, 409 not finished, 500 store.
+    pub async fn delete(&self, id: &str) -> Result<(), JobError> {
+        let job = self.get(id).await?;
+        if !job.state.is_final() {
+            return Err(JobError::NotFinished {
+                id: id.to_owned(),
+                state: job.state,
+            });
+        }
+        let key = id.to_owned();
+        if self.db(move |s| s.delete(&key)).await? {
+            Ok(())
+        } else {
+            Err(JobError::NotFound { id: id.to_owned() })
+        }
+    }
+
+    /// The job's summary JSON (a run: the `grasplab run --json` summary; a sweep: its rows).
+    ///
+    /// # Errors
+    /// 404 unknown, 409 not succeeded, 500 store.
+    pub async fn summary(&self, id: &str) -> Result<String, JobError> {
+        self.require_succeeded(id).await?;
+        let key = id.to_owned();
+        self.db(move |s| s.summary(&key))
+            .await?
+            .ok_or_else(|| JobError::NoResult {
+                what: "summary",
+                id: id.to_owned(),
+            })
+    }
+
+    /// Checks that a job exists and succeeded; returns it.
+    ///
+    /// # Errors
+    /// 404 unknown, 409 not (yet) succeeded.
+    pub async fn require_succeeded(&self, id: &str) -> Result<StoredJob, JobError> {
+        let job = self
+            .stored(id)
+            .await?
+            .ok_or_else(|| JobError::NotFound { id: id.to_owned() })?;
+        if job.state != JobState::Succeeded {
+            return Err(JobError::NotSucceeded {
+                id: id.to_owned(),
+                state: job.state,
+            });
+        }
+        Ok(job)
+    }
+
+    /// The store (for streaming results).
+    pub fn store(&self) -> Arc<dyn JobStore> {
+        Arc::clone(&self.store)
+    }
+
+    /// Subscribes to a job's events.
+    ///
+    /// # Errors
+    /// 404 unknown.
+    pub async fn subscribe(&self, id: &str) -> Result<Subscription, JobError> {
+        // Subscribe before reading the state, so nothing between the two is missed.
+        let events = self.active(id).map(|a| a.events.subscribe());
+        let job = self.get(id).await?;
+        let events = if job.state.is_final() { None } else { events };
+        Ok(Subscription {
+            current: Self::job_event(&job),
+            events,
+        })
+    }
+
+    /// Number of jobs waiting and running (for metrics and readiness).
+    pub fn load(&self) -> (usize, usize) {
+        (
+            self.queued.load(Ordering::Relaxed),
+            self.running.load(Ordering::Relaxed),
+        )
+    }
+
+    /// Counts by state from the store.
+    ///
+    /// # Errors
+    /// 500 store.
+    pub async fn counts(&self) -> Result<Vec<(JobState, u64)>, JobError> {
+        self.db(|s| s.count_by_state()).await
+    }
+}

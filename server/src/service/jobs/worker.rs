@@ -1,0 +1,126 @@
+//! The worker pool: workers take queued jobs and run them on blocking threads; at shutdown
+//! the running jobs get a grace period, then go back to the queue.
+
+use super::Jobs;
+use super::error::JobError;
+use super::execute::{Interrupt, Outcome, execute};
+use super::ids::now_rfc3339;
+
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+use crate::service::error::ApiError;
+use crate::service::store::JobState;
+
+impl Jobs {
+    /// Starts `n` workers; each stops taking jobs once `shutdown` is true.
+    pub fn spawn_workers(
+        self: &Arc<Self>,
+        n: usize,
+        shutdown: &tokio::sync::watch::Receiver<bool>,
+    ) -> tokio::task::JoinSet<()> {
+        let mut set = tokio::task::JoinSet::new();
+        for _ in 0..n.max(1) {
+            let jobs = Arc::clone(self);
+            let mut shutdown = shutdown.clone();
+            set.spawn(async move {
+                loop {
+                    let next = {
+                        let mut rx = jobs.receiver.lock().await;
+                        tokio::select! {
+                            biased;
+                            _ = shutdown.wait_for(|s| *s) => None,
+                            id = rx.recv() => id,
+                        }
+                    };
+                    let Some(id) = next else { break };
+                    jobs.queued.fetch_sub(1, Ordering::Relaxed);
+                    jobs.run_one(&id).await;
+                }
+            });
+        }
+        set
+    }
+
+    /// After the workers stopped taking jobs: waits up to `grace` for running jobs to finish,
+    /// then stops the rest and puts them back in the queue (they run again at the next start).
+    pub async fn drain(&self, grace: Duration) {
+        let deadline = Instant::now() + grace;
+        while self.running.load(Ordering::Relaxed) > 0 {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                break;
+            }
+            let _ = tokio::time::timeout(left, self.idle.notified()).await;
+        }
+        if let Ok(map) = self.active.lock() {
+            for a in map.values() {
+                a.requeue.store(true, Ordering::Relaxed);
+            }
+        }
+        while self.running.load(Ordering::Relaxed) > 0 {
+            let _ = tokio::time::timeout(Duration::from_millis(50), self.idle.notified()).await;
+        }
+    }
+
+    async fn run_one(&self, id: &str) {
+        let key = id.to_owned();
+        let at = now_rfc3339();
+        let started = match self.db(move |s| s.start(&key, &at)).await {
+            Ok(started) => started,
+            Err(e) => {
+                tracing::error!(job = id, error = %e, "cannot start job");
+                false
+            }
+        };
+        if !started {
+            // Canceled while queued.
+            self.deactivate(id);
+            return;
+        }
+        let Ok(Some(job)) = self.stored(id).await else {
+            self.deactivate(id);
+            return;
+        };
+        let active = self.active(id).unwrap_or_else(|| self.activate(id));
+        self.running.fetch_add(1, Ordering::Relaxed);
+        self.publish_state(id).await;
+        tracing::info!(job = id, kind = ?job.kind, "job started");
+        let clock = Instant::now();
+        let exec_active = Arc::clone(&active);
+        let outcome = tokio::task::spawn_blocking(move || execute(&job, &exec_active))
+            .await
+            .unwrap_or_else(|e| Outcome::Failed(JobError::Task(e)));
+        let key = id.to_owned();
+        let at = now_rfc3339();
+        let stored = match outcome {
+            Outcome::Done(results) => {
+                self.metrics
+                    .job_finished(JobState::Succeeded, clock.elapsed());
+                self.db(move |s| s.succeed(&key, &at, &results)).await
+            }
+            Outcome::Failed(e) => {
+                self.metrics.job_finished(JobState::Failed, clock.elapsed());
+                // A failed job keeps the error body its failure would have as a response.
+                let detail = ApiError::from(e).body().error;
+                let text = serde_json::to_string(&detail).unwrap_or_default();
+                self.db(move |s| s.fail(&key, &at, &text)).await
+            }
+            Outcome::Interrupted(Interrupt::Canceled) => {
+                self.metrics
+                    .job_finished(JobState::Canceled, clock.elapsed());
+                Ok(())
+            }
+            Outcome::Interrupted(Interrupt::Requeue) => self.db(move |s| s.requeue(&key)).await,
+        };
+        if let Err(e) = stored {
+            tracing::error!(job = id, error = %e, "cannot store the job's outcome");
+        }
+        self.publish_state(id).await;
+        tracing::info!(job = id, secs = clock.elapsed().as_secs_f64(), "job ended");
+        self.deactivate(id);
+        self.running.fetch_sub(1, Ordering::Relaxed);
+        self.idle.notify_waiters();
+    }
+}

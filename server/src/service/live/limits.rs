@@ -1,0 +1,37 @@
+//! The limits of the live sessions: how many, how large a message, how long a run, how fast
+//! the frames, when an idle or unresponsive client is closed.
+
+use std::time::Duration;
+
+/// Limits of the live sessions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LiveLimits {
+    /// Most sessions at once; one more is refused with 503 and `Retry-After`. Default 64.
+    pub max_sessions: usize,
+    /// Largest client message (bytes); a larger one gets a `too_large` error, one over four
+    /// times this closes the session with 1009. Default 1 MiB.
+    pub max_message_bytes: usize,
+    /// Longest simulated duration of a live run (s). Default 600.
+    pub max_duration_secs: f64,
+    /// Highest `rate_hz` (frames per wall-clock second). Default 60.
+    pub max_frame_rate_hz: f64,
+    /// A session with no client message and no running simulation for this long is closed
+    /// (1000). Default 60 s.
+    pub idle_timeout: Duration,
+    /// Interval of the server's pings. A client that takes no message for twice this, or
+    /// answers no ping for three times this, is closed (1008). Default 15 s.
+    pub ping_interval: Duration,
+}
+
+impl Default for LiveLimits {
+    fn default() -> Self {
+        Self {
+            max_sessions: 64,
+            max_message_bytes: 1 << 20,
+            max_duration_secs: 600.0,
+            max_frame_rate_hz: 60.0,
+            idle_timeout: Duration::from_secs(60),
+            ping_interval: Duration::from_secs(15),
+        }
+    }
+}

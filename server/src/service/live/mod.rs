@@ -1,0 +1,172 @@
+//! Live WebSocket sessions (`GET /live`): a client starts a scenario, watches it as a stream of frames and changes its parameters while it runs; invariant: stepping runs off the async workers (`spawn_blocking`), and what waits for a slow client is bounded (intermediate frames are coalesced and counted, never queued without bound).
+//!
+//! The protocol (JSON text messages; `docs/live-protocol.md` has the full account):
+//!
+//! Client → server, each an object with a `"type"`:
+//!
+//! - `{"type":"start","preset":"fig7_shaping_90"}` or `{"type":"start","scenario":{…}}` (a
+//!   scenario file's content), with the options `rate_hz` (frames per wall-clock second, > 0,
+//!   at most [`LiveLimits::max_frame_rate_hz`], default 30 or that limit) and `speed`
+//!   (simulated seconds per wall-clock second: a number, default 1, or `"max"`: as fast as
+//!   the client reads). A second `start` replaces the run.
+//! - `{"type":"set", …}` with the fields of [`sim_core::live::ParameterChange`]
+//!   (`gamma_s_deg` | `gamma_s_rad`, `gamma_s_ramp_secs`, `gamma_s_profile`, `f_d_n`, `kv`,
+//!   `sensor_error_deg`): applied at the current simulated time; a γs change ramps from the
+//!   current value (Remark 1).
+//! - `{"type":"pause"}`, `{"type":"resume"}`, `{"type":"step"}` (one frame while paused),
+//!   `{"type":"reset"}` (back to the initial state of the started scenario),
+//!   `{"type":"stop"}` (ends the run; the session stays open).
+//!
+//! Server → client:
+//!
+//! - `{"type":"started","scenario","law","n_joints","duration_secs","rate_hz","speed",
+//!   "frame_period_secs","frame_sim_secs","tip_radius_m","initial_adjustment"}`;
+//! - `{"type":"frame","seq","t","dropped","state":{"q_rad","qdot_rad_per_s","object"},
+//!   "observables":{…}}`: frame `seq` shows simulated time `t`; `dropped` frames were
+//!   coalesced since the previous frame sent (so `seq` jumps by `dropped + 1`);
+//! - `{"type":"ack","of":"set"|"pause"|"resume"|"step"|"reset"|"stop","t", …}`;
+//! - `{"type":"event","t","event":{"kind","finger","corner","time_secs","action"}}` for each
+//!   health event (`sim_core::health`), recorded (`finger_singular` by default; the run goes
+//!   on) or stopping, sent before the first frame at or after its time;
+//! - `{"type":"ended","status","t","summary"}` when the run reaches its duration, a health stop
+//!   (`contact_lost`, …) or a `stop` (`"stopped"`); the summary has the keys of
+//!   `grasplab run --json`;
+//! - `{"type":"error","error":{"code","message","field"}}` (the body of an `ApiError`); a bad message
+//!   never closes the session.
+//!
+//! Close codes: 1000 idle for [`LiveLimits::idle_timeout`], 1001 server shutting down, 1008 the
+//! client does not read (a send blocked for twice the ping interval, or no pong for three),
+//! 1009 a message larger than four times [`LiveLimits::max_message_bytes`] (smaller oversized
+//! messages get a `too_large` error), 1002 a protocol error. A full pool refuses the upgrade
+//! with 503 and `Retry-After`.
+
+pub mod error;
+mod limits;
+mod messages;
+mod outbox;
+mod protocol;
+mod run;
+mod session;
+
+pub use error::LiveError;
+pub use limits::LiveLimits;
+pub use protocol::{Command, DEFAULT_RATE_HZ, MAX_SPEED, Speed, StartRequest, parse_message};
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+
+use axum::Router;
+use axum::extract::State;
+use axum::extract::ws::WebSocketUpgrade;
+use axum::response::Response;
+use axum::routing::get;
+use tokio::sync::watch;
+
+use crate::service::error::ApiError;
+use session::session;
+
+/// The live-session service: limits, the shutdown signal and counters, shared by every session.
+#[derive(Clone)]
+pub struct Live {
+    inner: Arc<Inner>,
+}
+
+struct Inner {
+    limits: LiveLimits,
+    shutdown: watch::Receiver<bool>,
+    active: AtomicUsize,
+    sent: AtomicU64,
+    dropped: AtomicU64,
+}
+
+impl core::fmt::Debug for Live {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Live")
+            .field("limits", &self.inner.limits)
+            .field("active_sessions", &self.active_sessions())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Live {
+    /// The service; every session closes (1001) when `shutdown` becomes true.
+    pub fn new(limits: LiveLimits, shutdown: watch::Receiver<bool>) -> Self {
+        Self {
+            inner: Arc::new(Inner {
+                limits,
+                shutdown,
+                active: AtomicUsize::new(0),
+                sent: AtomicU64::new(0),
+                dropped: AtomicU64::new(0),
+            }),
+        }
+    }
+
+    /// Sessions open now.
+    pub fn active_sessions(&self) -> usize {
+        self.inner.active.load(Ordering::Relaxed)
+    }
+
+    /// Frames sent to clients so far, over all sessions.
+    pub fn frames_sent(&self) -> u64 {
+        self.inner.sent.load(Ordering::Relaxed)
+    }
+
+    /// Frames coalesced away (never sent) because a client was slower than the stream.
+    pub fn frames_dropped(&self) -> u64 {
+        self.inner.dropped.load(Ordering::Relaxed)
+    }
+
+    /// A session slot, if the pool is not full.
+    fn acquire(&self) -> Option<Slot> {
+        let max = self.inner.limits.max_sessions;
+        self.inner
+            .active
+            .fetch_update(Ordering::AcqRel, Ordering::Acquire, |n| {
+                (n < max).then_some(n + 1)
+            })
+            .ok()
+            .map(|_| Slot(self.clone()))
+    }
+}
+
+/// A place in the session pool, given back on drop.
+struct Slot(Live);
+
+impl Drop for Slot {
+    fn drop(&mut self) {
+        self.0.inner.active.fetch_sub(1, Ordering::AcqRel);
+    }
+}
+
+/// The routes of the live service: `GET /live` (a WebSocket upgrade).
+pub fn routes(live: Live) -> Router {
+    Router::new().route("/live", get(upgrade)).with_state(live)
+}
+
+/// Seconds a refused client should wait.
+const RETRY_AFTER_SECS: u32 = 5;
+
+async fn upgrade(State(live): State<Live>, ws: WebSocketUpgrade) -> Result<Response, ApiError> {
+    if *live.inner.shutdown.borrow() {
+        return Err(LiveError::ShuttingDown {
+            retry_after_secs: RETRY_AFTER_SECS,
+        }
+        .into());
+    }
+    let slot = live.acquire().ok_or(LiveError::PoolFull {
+        max_sessions: live.inner.limits.max_sessions,
+        retry_after_secs: RETRY_AFTER_SECS,
+    })?;
+    let hard = hard_message_limit(&live.inner.limits);
+    Ok(ws
+        .max_message_size(hard)
+        .max_frame_size(hard)
+        .on_upgrade(move |socket| session(socket, slot)))
+}
+
+/// Messages above this close the session (1009); between the soft and this limit they get an
+/// error.
+fn hard_message_limit(limits: &LiveLimits) -> usize {
+    limits.max_message_bytes.saturating_mul(4).max(4096)
+}

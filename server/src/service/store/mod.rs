@@ -1,0 +1,274 @@
+//! Durable jobs: the `JobStore` trait and its embedded-SQLite implementation. Invariant: a job
+//! is in the store before it is acknowledged, and its results (summary and samples) land in one
+//! transaction together with its `succeeded` state, so a crash leaves either no result or all.
+
+mod sqlite;
+
+pub use sqlite::SqliteStore;
+
+use serde::{Deserialize, Serialize};
+
+/// What a job does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum JobKind {
+    /// One scenario.
+    Run,
+    /// A sweep: many scenarios, one row each.
+    Sweep,
+}
+
+/// Where a job is in its life.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum JobState {
+    /// Waiting for a worker.
+    Queued,
+    /// A worker runs it.
+    Running,
+    /// Finished; results are available.
+    Succeeded,
+    /// Could not run (the error says why).
+    Failed,
+    /// Canceled by a client.
+    Canceled,
+}
+
+impl JobState {
+    /// The key used in JSON, the database and query strings.
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::Queued => "queued",
+            Self::Running => "running",
+            Self::Succeeded => "succeeded",
+            Self::Failed => "failed",
+            Self::Canceled => "canceled",
+        }
+    }
+
+    /// The state of a key.
+    pub fn from_key(key: &str) -> Option<Self> {
+        [
+            Self::Queued,
+            Self::Running,
+            Self::Succeeded,
+            Self::Failed,
+            Self::Canceled,
+        ]
+        .into_iter()
+        .find(|s| s.key() == key)
+    }
+
+    /// True once the job can no longer change.
+    pub fn is_final(self) -> bool {
+        matches!(self, Self::Succeeded | Self::Failed | Self::Canceled)
+    }
+
+    /// Every state, in life order.
+    pub const ALL: [Self; 5] = [
+        Self::Queued,
+        Self::Running,
+        Self::Succeeded,
+        Self::Failed,
+        Self::Canceled,
+    ];
+}
+
+impl JobKind {
+    pub(super) fn key(self) -> &'static str {
+        match self {
+            Self::Run => "run",
+            Self::Sweep => "sweep",
+        }
+    }
+
+    pub(super) fn from_key(key: &str) -> Option<Self> {
+        match key {
+            "run" => Some(Self::Run),
+            "sweep" => Some(Self::Sweep),
+            _ => None,
+        }
+    }
+}
+
+/// A job as stored (everything but its results).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StoredJob {
+    /// Insertion order (for stable pagination).
+    pub seq: i64,
+    /// The random, unguessable id.
+    pub id: String,
+    /// Run or sweep.
+    pub kind: JobKind,
+    /// Its state.
+    pub state: JobState,
+    /// The canonical JSON of the scenario or sweep.
+    pub spec: String,
+    /// The content hash of `spec`.
+    pub content_hash: String,
+    /// The client's `Idempotency-Key`, if it sent one.
+    pub idempotency_key: Option<String>,
+    /// Progress `(done, total)` as last stored.
+    pub progress: (u64, u64),
+    /// The error (JSON of [`crate::service::error::ErrorDetail`]) of a failed job.
+    pub error: Option<String>,
+    /// RFC 3339 timestamps.
+    pub created_at: String,
+    /// When a worker started it (RFC 3339).
+    pub started_at: Option<String>,
+    /// When it reached a final state (RFC 3339).
+    pub finished_at: Option<String>,
+}
+
+/// A new job to insert.
+#[derive(Clone, Debug)]
+pub struct NewJob {
+    /// The random id.
+    pub id: String,
+    /// Run or sweep.
+    pub kind: JobKind,
+    /// The canonical JSON of the scenario or sweep.
+    pub spec: String,
+    /// Its content hash.
+    pub content_hash: String,
+    /// The client's `Idempotency-Key`.
+    pub idempotency_key: Option<String>,
+    /// Total progress units (samples or runs).
+    pub total: u64,
+    /// RFC 3339.
+    pub created_at: String,
+}
+
+/// What a run produced: the summary JSON and one line per sample (CSV cells).
+#[derive(Clone, Debug, Default)]
+pub struct JobResults {
+    /// The summary (JSON text).
+    pub summary: String,
+    /// The CSV header line.
+    pub header: String,
+    /// One CSV line per sample (run) or per sweep point.
+    pub rows: Vec<String>,
+}
+
+/// Inserting a job: new, or the one already stored under the same idempotency key.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Inserted {
+    /// A new job.
+    New(StoredJob),
+    /// A job with this idempotency key existed.
+    Existing(StoredJob),
+}
+
+/// A storage failure (the detail is logged, never shown to clients).
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    /// SQLite refused an operation.
+    #[error("job store: {0}")]
+    Sqlite(#[from] rusqlite::Error),
+    /// The data folder cannot be created.
+    #[error("job store: cannot create {}: {source}", path.display())]
+    CreateDir {
+        /// The folder.
+        path: std::path::PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
+    /// A thread panicked while it held the database.
+    #[error("job store: a thread panicked while holding the database")]
+    Poisoned,
+    /// A running job's row disappeared before its results were stored.
+    #[error("job store: job {id} vanished while running")]
+    Vanished {
+        /// The job.
+        id: String,
+    },
+}
+
+/// Result of the store's operations.
+pub type StoreResult<T> = Result<T, StoreError>;
+
+/// Where jobs and their results live. Synchronous: call it from blocking threads. A shared
+/// database (several server instances) would implement the same trait.
+pub trait JobStore: Send + Sync {
+    /// Inserts a job, or returns the existing one with the same idempotency key.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn insert(&self, job: &NewJob) -> StoreResult<Inserted>;
+    /// A job by id.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn get(&self, id: &str) -> StoreResult<Option<StoredJob>>;
+    /// Up to `limit` jobs with `seq > after`, oldest first, optionally of one state.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn list(&self, state: Option<JobState>, after: i64, limit: u32) -> StoreResult<Vec<StoredJob>>;
+    /// Number of jobs in each state.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn count_by_state(&self) -> StoreResult<Vec<(JobState, u64)>>;
+    /// Marks a queued job running; false if it was not queued (e.g. canceled meanwhile).
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn start(&self, id: &str, at: &str) -> StoreResult<bool>;
+    /// Stores the results and marks the job succeeded, in one transaction.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn succeed(&self, id: &str, at: &str, results: &JobResults) -> StoreResult<()>;
+    /// Marks the job failed with the error JSON.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn fail(&self, id: &str, at: &str, error_json: &str) -> StoreResult<()>;
+    /// Marks a queued or running job canceled; false if it had already finished.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn cancel(&self, id: &str, at: &str) -> StoreResult<bool>;
+    /// Puts a running job back in the queue (shutdown before it finished).
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn requeue(&self, id: &str) -> StoreResult<()>;
+    /// Deletes a finished job and its results; false if there was no such finished job.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn delete(&self, id: &str) -> StoreResult<bool>;
+    /// After a crash or a restart: every running job goes back to queued; returns the ids of all
+    /// queued jobs, oldest first.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn recover(&self) -> StoreResult<Vec<String>>;
+    /// The summary JSON of a succeeded job.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn summary(&self, id: &str) -> StoreResult<Option<String>>;
+    /// The CSV header of a succeeded job's rows.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn header(&self, id: &str) -> StoreResult<Option<String>>;
+    /// Up to `limit` result rows from index `from`.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn rows(&self, id: &str, from: u64, limit: u32) -> StoreResult<Vec<String>>;
+    /// A cached artifact (e.g. a figure), by name.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn artifact(&self, id: &str, name: &str) -> StoreResult<Option<Vec<u8>>>;
+    /// Caches an artifact.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn put_artifact(&self, id: &str, name: &str, bytes: &[u8]) -> StoreResult<()>;
+}
