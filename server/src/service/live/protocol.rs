@@ -89,7 +89,7 @@ pub(super) fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Li
 /// Parses a client message; `limits` bound `rate_hz` and the scenario's duration.
 ///
 /// # Errors
-/// [`LiveError::Malformed`] for text that is not a JSON object, [`ApiError::InvalidField`]
+/// [`LiveError::Malformed`] for text that is not a JSON object, [`LiveError::InvalidField`]
 /// naming the field (`type`, `rate_hz`, `gamma_s_deg`, …) and [`LiveError::Scenario`] for a
 /// scenario refused by sim-core (its path under `scenario.`).
 pub fn parse_message(text: &str, limits: &LiveLimits) -> Result<Command, LiveError> {
