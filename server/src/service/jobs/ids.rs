@@ -9,14 +9,10 @@ pub fn now_rfc3339() -> String {
     humantime::format_rfc3339_millis(SystemTime::now()).to_string()
 }
 
-/// FNV-1a 64 of `text`, as `fnv1a64:` + 16 hex digits.
+/// FNV-1a 64 of `text` (sim-core's [`fnv1a64`](sim_core::hash::fnv1a64)), as `fnv1a64:` +
+/// 16 hex digits.
 pub fn content_hash(text: &str) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in text.bytes() {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    format!("fnv1a64:{h:016x}")
+    format!("fnv1a64:{:016x}", sim_core::hash::fnv1a64(text.as_bytes()))
 }
 
 /// A random id of 128 bits from the operating system, in hex.
