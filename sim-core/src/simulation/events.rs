@@ -1,12 +1,12 @@
 //! Health events during a run: the health functions watched every step, each failure located by root finding on the dense output, then recorded (and re-armed past its margin) or stopping the run.
 
-use super::rhs::unpack;
+use super::rhs::forward_at;
 use super::{Simulation, Status};
 use crate::health::{
     Action, Event, HEALTH_FUNCTIONS, N_HEALTH, TimedEvent, event_of, health_functions,
 };
-use crate::integrate::{Stepper, locate_root};
-use crate::pipeline::{Data, State, forward};
+use crate::integrate::locate_root;
+use crate::pipeline::{Data, State};
 
 impl Simulation {
     pub(super) fn health_at(&self, state: &State, data: &Data) -> [f64; N_HEALTH] {
@@ -117,21 +117,16 @@ impl Simulation {
         stop.map(|(k, t)| (event_of(k, &self.data), t))
     }
 
-    /// The state at `t_secs` within the last step, by dense output, and its stage data.
+    /// The stage data at `t_secs` within the last step, by dense output.
     pub(super) fn data_at(&self, t_secs: f64) -> Option<Data> {
-        let mut y = self.y_buf.clone();
-        self.integrator.interpolate(t_secs, &mut y);
-        let mut s = self.state;
-        unpack(&self.model, t_secs, &y, &mut s);
-        let mut data = *self.data;
-        forward(
+        let (mut y, mut s, mut data) = (self.y_buf.clone(), self.state, *self.data);
+        forward_at(
             &self.model,
             self.controller.as_ref(),
+            &self.integrator,
             t_secs,
-            &s.x,
-            &s.xdot,
-            &s.anchors,
-            &s.memory,
+            &mut y,
+            &mut s,
             &mut data,
         )
         .ok()?;
@@ -141,20 +136,15 @@ impl Simulation {
     /// When health function `k` reached zero over the last step (its end, if the root cannot
     /// be bracketed).
     pub(super) fn locate(&self, k: usize, h_prev: f64, t_prev: f64, t_new: f64) -> f64 {
-        let mut s = self.state;
-        let mut data = *self.data;
-        let mut y = self.y_buf.clone();
+        let (mut y, mut s, mut data) = (self.y_buf.clone(), self.state, *self.data);
         let g = |t: f64| -> Result<f64, ()> {
-            self.integrator.interpolate(t, &mut y);
-            unpack(&self.model, t, &y, &mut s);
-            forward(
+            forward_at(
                 &self.model,
                 self.controller.as_ref(),
+                &self.integrator,
                 t,
-                &s.x,
-                &s.xdot,
-                &s.anchors,
-                &s.memory,
+                &mut y,
+                &mut s,
                 &mut data,
             )
             .map_err(|_| ())?;

@@ -2,7 +2,7 @@
 
 use crate::control::Controller;
 use crate::dynamics::DynamicsError;
-use crate::integrate::OdeSystem;
+use crate::integrate::{Integrator, OdeSystem, Stepper};
 use crate::model::Model;
 use crate::pipeline::{Data, State, forward};
 
@@ -62,4 +62,29 @@ pub(super) fn unpack(model: &Model, t_secs: f64, y: &[f64], state: &mut State) {
     state.xdot[..n].copy_from_slice(&y[n..2 * n]);
     state.actuator_work_j = y[2 * n];
     state.dissipated_j = y[2 * n + 1];
+}
+
+/// Stages 1–4 at time `t_secs` of the integrator's last step: the state by dense output (into
+/// the buffer `y` and `state`, whose anchors and memory are kept), its stage data into `data`.
+pub(super) fn forward_at(
+    model: &Model,
+    controller: &dyn Controller,
+    integrator: &Integrator,
+    t_secs: f64,
+    y: &mut [f64],
+    state: &mut State,
+    data: &mut Data,
+) -> Result<(), DynamicsError> {
+    integrator.interpolate(t_secs, y);
+    unpack(model, t_secs, y, state);
+    forward(
+        model,
+        controller,
+        t_secs,
+        &state.x,
+        &state.xdot,
+        &state.anchors,
+        &state.memory,
+        data,
+    )
 }

@@ -1,9 +1,7 @@
 //! Output samples on the uniform grid, by dense output.
 
-use super::rhs::unpack;
+use super::rhs::forward_at;
 use super::{SampleView, Simulation};
-use crate::integrate::Stepper;
-use crate::pipeline::forward;
 
 impl Simulation {
     /// Time of output sample `k`: `k · sample_interval_secs`, the last one at the duration.
@@ -26,22 +24,19 @@ impl Simulation {
             if t > up_to_secs {
                 break;
             }
-            self.integrator.interpolate(t, &mut self.y_buf);
             let mut s = self.state;
-            unpack(&self.model, t, &self.y_buf, &mut s);
             // The right-hand side's scratch serves as the sample's: it no longer holds the
             // FSAL stage once the step is accepted. Warm starts come from the current state.
             self.rhs_last.0 = f64::NAN;
             let data = &mut *self.rhs_data;
             data.hints = self.data.hints;
-            let evaluated = forward(
+            let evaluated = forward_at(
                 &self.model,
                 self.controller.as_ref(),
+                &self.integrator,
                 t,
-                &s.x,
-                &s.xdot,
-                &s.anchors,
-                &s.memory,
+                &mut self.y_buf,
+                &mut s,
                 data,
             );
             if evaluated.is_ok() {
