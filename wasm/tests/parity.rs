@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use grasplab_wasm::{Sim, column_names_for, preset_json, presets};
+use grasplab_wasm::{Geometry, Sim, column_names_for, preset_json, presets};
 use sim_core::hash::TrajectoryHash;
 use sim_core::scenario::presets as core_presets;
 
@@ -120,7 +120,8 @@ fn readers_have_the_documented_layouts() {
 
     let scene = s.scene(32);
     assert_eq!(scene[..5], [s.time(), 0.01, 3.0, 3.0, 32.0]);
-    let points = 4 + 4 + 32 + 1 + 2 + 2 + 2;
+    // joints, contour, p_o, contacts, forces, normals, tangents, normal and tangential parts
+    let points = 4 + 4 + 32 + 1 + 2 + 2 + 2 + 2 + 2 + 2;
     assert_eq!(scene.len(), 5 + 2 * points);
     let base2 = &scene[5 + 8..5 + 10];
     assert_eq!(base2, [0.02, 0.0], "finger 2's base (Table I)");
@@ -304,6 +305,100 @@ fn scenes_of_kept_samples_and_of_the_ghost_have_the_scene_layout() {
     assert!(
         (ghost[forces].hypot(ghost[forces + 1]) - 2.0).abs() < 1e-6,
         "f_c = f_d at rest"
+    );
+}
+
+/// The state `x` and the forces `[f1 f2 λ1 λ2]` of an observables row, by column name.
+fn state_and_forces(s: &Sim, row: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let [n1, n2] = [s.joint_counts()[0], s.joint_counts()[1]];
+    let q = (1..=2).flat_map(|i| (1..=[n1, n2][i - 1]).map(move |k| format!("q{i}_{k}_rad")));
+    let pose = ["x_o_m", "y_o_m", "theta_o_rad"].map(str::to_owned);
+    let x = q.chain(pose).map(|name| row[column(s, &name)]).collect();
+    let forces = ["f_1_n", "f_2_n", "lambda_1_n", "lambda_2_n"]
+        .map(|name| row[column(s, name)])
+        .to_vec();
+    (x, forces)
+}
+
+fn max_difference(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len(), "the same layout");
+    a.iter().zip(b).fold(0.0, |m, (x, y)| m.max((x - y).abs()))
+}
+
+#[test]
+fn the_scene_of_a_sampled_state_is_the_scene_at_that_sample() {
+    for name in PARITY_PRESETS {
+        let mut s = sim(name);
+        s.advance_to(0.6);
+        if name == "fig7_shaping_90" {
+            // A second law in charge: the scene of a state does not depend on the law.
+            s.set(r#"{"gamma_s_deg": 45}"#).expect("set");
+        }
+        s.advance_to(1.2);
+        let geometry = Geometry::from_preset(name).expect("preset");
+        assert_eq!(geometry.joint_counts(), s.joint_counts());
+        let n = s.sample_count();
+        let mut worst = 0.0_f64;
+        for k in (0..n).step_by(97).chain([n - 1]) {
+            let row = s.samples_since(k);
+            let row = &row[..s.column_count()];
+            let (x, forces) = state_and_forces(&s, row);
+            let at = s.scene_at(k, 24).expect("kept");
+            let of = s
+                .scene_of(row[0], &x, Some(forces.clone()), 24)
+                .expect("scene of");
+            worst = worst.max(max_difference(&at, &of));
+            // From the scenario alone (a live session's frames), the same numbers.
+            let g = geometry
+                .scene_of(row[0], &x, Some(forces), 24)
+                .expect("geometry");
+            assert_eq!(g, of, "{name}: sample {k}, Geometry vs Sim");
+        }
+        assert!(
+            worst < 1e-12,
+            "{name}: sceneOf differs from sceneAt by {worst}"
+        );
+    }
+}
+
+#[test]
+fn the_scene_of_a_state_checks_its_input() {
+    let s = sim("fig7_shaping_90");
+    let state = s.state();
+    let x = &state[1..10];
+    let now = s.scene(16);
+    // With ẋ, or without the forces (zero at the start: the run has not produced any).
+    assert_eq!(
+        s.scene_of(0.0, &state[1..], None, 16).expect("x, ẋ").len(),
+        now.len()
+    );
+    let zero = s.scene_of(0.0, x, None, 16).expect("x");
+    let geometry = 5..5 + 2 * (4 + 4 + 16 + 1 + 2);
+    assert!(max_difference(&zero[geometry.clone()], &now[geometry]) < 1e-12);
+    let forces = 5 + 2 * (4 + 4 + 16 + 1 + 2);
+    assert!(zero[forces..forces + 4].iter().all(|&f| f == 0.0));
+    let err = |r: Result<Vec<f64>, grasplab_wasm::Error>| r.expect_err("refused").0;
+    assert!(err(s.scene_of(0.0, &x[..8], None, 16)).starts_with("state: 8 values, expected 9"));
+    let mut bad = x.to_vec();
+    bad[4] = f64::NAN;
+    assert_eq!(
+        err(s.scene_of(0.0, &bad, None, 16)),
+        "state: value 4 is NaN, not a finite number"
+    );
+    assert!(err(s.scene_of(0.0, x, Some(vec![1.0]), 16)).starts_with("forces: 1 values"));
+    let text = preset_json("fig7_shaping_90")
+        .expect("preset")
+        .replace("\"tip_radius_m\": 0.01", "\"tip_radius_m\": -0.01");
+    assert_eq!(
+        Geometry::new(&text).expect_err("refused").0,
+        Sim::new(&text).expect_err("refused").0,
+        "sim-core's message"
+    );
+    assert!(
+        Sim::new(&text)
+            .expect_err("refused")
+            .0
+            .starts_with("hand.tip_radius_m:")
     );
 }
 
