@@ -3,7 +3,7 @@
 import { loadCore, WasmRun } from "./wasm-run.js";
 import { LiveRun } from "./live-run.js";
 import { History } from "./history.js";
-import { drawingColumns, handOf, poseOf } from "./geometry.js";
+import { CONTOUR_POINTS, drawingColumns, poseOfRow, poseOfScene, stateOfRow } from "./geometry.js";
 import { Viewer } from "./viewer.js";
 import { Plots } from "./plots.js";
 import { ScenarioForm } from "./controls.js";
@@ -35,8 +35,8 @@ const app = {
   live: null, // the LiveRun in server mode
   history: null,
   events: new RunEvents(), // the run's health events, from either source
-  hand: null,
-  dc: null,
+  dc: null, // which row entries are the state and the forces drawn
+  tips: { version: -1, at: new Map() }, // fingertip centres of history rows, for the trails
   playing: false,
   speed: 1,
   cursor: null, // the time shown, or null to follow the latest sample
@@ -91,7 +91,6 @@ function loadScenario(scenario, { preset = null, fit = false, fromForm = false }
   app.run = run;
   app.scenario = object;
   app.preset = preset ?? (sameAsPreset(object, app.preset) ? app.preset : null);
-  app.hand = handOf(object);
   app.dc = drawingColumns(run.columns, run.jointCounts);
   app.history = new History(run.columns.count);
   app.events.clear();
@@ -118,7 +117,7 @@ function lawParameters(c) {
 
 function refreshPrediction() {
   app.pred = app.run.predict();
-  viewer.ghost = app.pred instanceof Error ? null : poseOf(app.hand, app.run.contour, app.dc, app.pred);
+  viewer.ghost = app.pred instanceof Error ? null : poseOfRow(drawSource(), app.dc, app.pred);
 }
 
 function fdAt(t) {
@@ -132,7 +131,7 @@ function fdAt(t) {
 function stopEverything() {
   app.playing = false;
   if (app.live) {
-    app.live.close();
+    app.live.free();
     app.live = null;
   }
 }
@@ -375,8 +374,29 @@ function shownRow() {
   return { row: app.run.currentRow(), index: -1 };
 }
 
+/**
+ * What draws a row: wasm's scene of the row's state, from the live session's Geometry (built
+ * from the scenario the server echoed) in server mode once it started, else from the page's
+ * Sim of the same scenario. One path for both run sources.
+ */
+function drawSource() {
+  return (isServer() && app.live?.geometry) || app.run;
+}
+
 function poseNow() {
-  return poseOf(app.hand, app.run.contour, app.dc, shownRow().row);
+  return poseOfRow(drawSource(), app.dc, shownRow().row);
+}
+
+/** The fingertip centres of history row `k` (wasm's), kept while the history keeps its rows. */
+function tipsAt(k) {
+  const h = app.history;
+  if (app.tips.version !== h.version) app.tips = { version: h.version, at: new Map() };
+  let tips = app.tips.at.get(k);
+  if (!tips) {
+    tips = poseOfRow(drawSource(), app.dc, h.row(k), 3).tips;
+    app.tips.at.set(k, tips);
+  }
+  return tips;
 }
 
 function trails(index) {
@@ -389,10 +409,10 @@ function trails(index) {
   const tips = [[], []];
   const object = [];
   for (let k = 0; k <= last; k += every) {
-    const p = poseOf(app.hand, [], app.dc, h.row(k));
-    tips[0].push(p.tips[0]);
-    tips[1].push(p.tips[1]);
-    object.push([p.object.x, p.object.y]);
+    const [t1, t2] = tipsAt(k);
+    tips[0].push(t1);
+    tips[1].push(t2);
+    object.push([h.cols[app.dc.x[app.dc.x.length - 3]][k], h.cols[app.dc.x[app.dc.x.length - 2]][k]]);
   }
   return { tips, object };
 }
@@ -428,7 +448,7 @@ function render(now = performance.now()) {
   const { row, index } = shownRow();
   viewer.editable = !app.playing;
   viewer.trails = viewer.layers.trails && app.history.length ? trails(index) : null;
-  viewer.setPose(poseOf(app.hand, app.run.contour, app.dc, row));
+  viewer.setPose(poseOfRow(drawSource(), app.dc, row));
   const h = app.history;
   const t0 = h.length ? h.cols[0][0] : 0;
   const t1 = h.length ? h.cols[0][h.length - 1] : 0;
@@ -478,6 +498,17 @@ function draggedScenario(p) {
   return s;
 }
 
+/** The object's world outline at the dragged pose `p` (wasm's contour there, the fingers as shown). */
+function outlineAt(p) {
+  const s = stateOfRow(app.dc, shownRow().row);
+  s.x.set([p.x, p.y, p.theta], s.x.length - 3);
+  try {
+    return poseOfScene(app.run.sceneOf(s.t, s.x, null, CONTOUR_POINTS)).contour;
+  } catch {
+    return null;
+  }
+}
+
 function onDrag(p, done) {
   if (app.playing) pause();
   if (done) {
@@ -501,7 +532,7 @@ function onDrag(p, done) {
       dragPreview?.free();
       dragPreview = run;
       form.showError(null);
-      viewer.pose = poseOf(app.hand, run.contour, drawingColumns(run.columns, run.jointCounts), run.currentRow());
+      viewer.pose = poseOfRow(run, drawingColumns(run.columns, run.jointCounts), run.currentRow());
       viewer.draw();
     } catch (e) {
       form.showError(e.message ?? String(e));
@@ -607,7 +638,7 @@ function scrubTo(t) {
 }
 
 async function main() {
-  viewer = new Viewer($("viewer-canvas"), { onDrag });
+  viewer = new Viewer($("viewer-canvas"), { onDrag, outlineAt });
   plots = new Plots($("plots"), { onScrub: scrubTo });
   readout = new Readout($("readout"));
   marks = new TimelineMarks($("event-marks"), scrubTo);
@@ -619,8 +650,9 @@ async function main() {
   // Where a new centred shape goes: midway between the fingertips at the start, touching both.
   form.placeHint = () => {
     const row = app.history.length ? app.history.row(0) : app.run.currentRow();
-    const [t1, t2] = poseOf(app.hand, [], app.dc, row).tips;
-    const size = Math.hypot(t2[0] - t1[0], t2[1] - t1[1]) / 2 - app.hand.r;
+    const pose = poseOfRow(drawSource(), app.dc, row, 3);
+    const [t1, t2] = pose.tips;
+    const size = Math.hypot(t2[0] - t1[0], t2[1] - t1[1]) / 2 - pose.r;
     return { x: (t1[0] + t2[0]) / 2, y: (t1[1] + t2[1]) / 2, size };
   };
   try {
@@ -654,7 +686,7 @@ async function main() {
     app.lastFrame = t;
     frame(t);
   });
-  window.grasplab = { app, viewer, plots, play, pause, step, reset, setMode, loadScenario };
+  window.grasplab = { app, viewer, plots, play, pause, step, reset, setMode, loadScenario, scrubTo };
   document.body.dataset.ready = "true";
 }
 

@@ -1,119 +1,85 @@
-// Drawing geometry from an observables row: planar forward kinematics of the scenario's links, contact frames R(φ_i + φ_ti) and force vectors (eqs. 1–2 of the paper). No physics: every number comes from sim-core's row.
+// What the viewer draws, read from wasm's flat scene (sim-core's kinematics and contact stages at a state; layout on grasplab-wasm's `Sim::scene`). No physics here: the state and the contact forces are picked out of an observables row, wasm computes every point and vector, and this module only names them.
 
-/** The hand as drawn: finger bases, link lengths and the tip radius, read from a scenario. */
-export function handOf(scenario) {
+/** Points on the object's contour as drawn. */
+export const CONTOUR_POINTS = 160;
+
+/** Which row entries make the state `x = [q1…, q2…, x_o, y_o, θ_o]`, the contact forces
+ * `[f1 f2 λ1 λ2]` and the angles the viewer annotates, resolved once per run. */
+export function drawingColumns(cols, jointCounts) {
+  const q = jointCounts.flatMap((n, i) => Array.from({ length: n }, (_, k) => cols.i(`q${i + 1}_${k + 1}_rad`)));
   return {
-    fingers: scenario.hand.fingers.map((f) => ({
-      base: [f.base_m[0], f.base_m[1]],
-      lengths: f.links.map((l) => l.length_m),
-    })),
-    r: scenario.hand.tip_radius_m,
+    t: cols.i("t_s"),
+    x: [...q, cols.i("x_o_m"), cols.i("y_o_m"), cols.i("theta_o_rad")],
+    forces: [cols.i("f_1_n"), cols.i("f_2_n"), cols.i("lambda_1_n"), cols.i("lambda_2_n")],
+    alpha: cols.i("alpha_rad"),
+    phi0: cols.i("phi0_rad"),
+  };
+}
+
+/** The state `x` and the forces `[f1 f2 λ1 λ2]` of an observables row (a live frame's too). */
+export function stateOfRow(dc, row) {
+  return {
+    t: row[dc.t],
+    x: Float64Array.from(dc.x, (j) => row[j]),
+    forces: Float64Array.from(dc.forces, (j) => row[j]),
   };
 }
 
 /**
- * The object's contour in its own frame, from a wasm `scene()` (flat layout documented on
- * `Sim::scene`): the world contour moved back by the object pose `[x, y, θ]` of the same instant.
+ * wasm's flat scene of `row`'s state: `source` is a grasplab-wasm `Sim` or `Geometry` of the
+ * row's scenario (both have `sceneOf(t, x, forces, contourPoints)`).
  */
-export function contourFromScene(scene, pose) {
+export function sceneOfRow(source, dc, row, contourPoints = CONTOUR_POINTS) {
+  const s = stateOfRow(dc, row);
+  return source.sceneOf(s.t, s.x, s.forces, contourPoints);
+}
+
+/**
+ * Names the parts of a flat scene: finger joint points (base → tip centre), the tip centres,
+ * contact points, inward normals n_ci and tangents t_ci, the contact forces on the object
+ * (`normal` f_i n_ci, `tangential` λ_i t_ci, `total`), the object position and world contour.
+ * `extra`: the object's orientation θ_o (from the state) and the annotated angles α and φ0
+ * (from the row).
+ */
+export function poseOfScene(scene, { theta = NaN, alpha = NaN, phi0 = NaN } = {}) {
   const n1 = scene[2];
   const n2 = scene[3];
   const m = scene[4];
-  let k = 5 + 2 * (n1 + 1 + n2 + 1);
-  const [x, y, th] = pose;
-  const c = Math.cos(th);
-  const s = Math.sin(th);
-  const out = [];
-  for (let i = 0; i < m; i++, k += 2) {
-    const dx = scene[k] - x;
-    const dy = scene[k + 1] - y;
-    out.push([c * dx + s * dy, -s * dx + c * dy]);
-  }
-  return out;
-}
-
-/** Which row entries the drawing reads, resolved once per run. */
-export function drawingColumns(cols, jointCounts) {
-  const q = jointCounts.map((n, i) => Array.from({ length: n }, (_, k) => cols.i(`q${i + 1}_${k + 1}_rad`)));
-  const pair = (stem, unit) => [1, 2].map((i) => cols.i(`${stem}_${i}_${unit}`));
-  return {
-    t: cols.i("t_s"),
-    q,
-    object: [cols.i("x_o_m"), cols.i("y_o_m"), cols.i("theta_o_rad")],
-    phiT: pair("phi_t", "rad"),
-    f: pair("f", "n"),
-    lambda: pair("lambda", "n"),
-    fc: pair("f_c", "n"),
-    alpha: cols.i("alpha_rad"),
-    phi0: cols.i("phi0_rad"),
-    phi: cols.i("phi_rad"),
-    gammaS: cols.i("gamma_s_rad"),
-    phiDiff: cols.i("phi2_minus_phi1_rad"),
+  let k = 5;
+  const take = (count) => {
+    const out = [];
+    for (let i = 0; i < count; i++, k += 2) out.push([scene[k], scene[k + 1]]);
+    return out;
   };
-}
-
-/**
- * Everything the viewer draws for one row: finger joint points (base → tip centre), the tip
- * frames' angles φ_i, contact points p_ci = p_ti + r n_ci, inward normals n_ci and tangents t_ci,
- * the contact forces on the object f_i n_ci + λ_i t_ci, the object pose and world contour.
- */
-export function poseOf(hand, contour, dc, row) {
-  const fingers = [];
-  const phiSum = [];
-  for (let i = 0; i < 2; i++) {
-    const f = hand.fingers[i];
-    let [x, y] = f.base;
-    let th = 0;
-    const pts = [[x, y]];
-    dc.q[i].forEach((col, k) => {
-      th += row[col];
-      x += f.lengths[k] * Math.cos(th);
-      y += f.lengths[k] * Math.sin(th);
-      pts.push([x, y]);
-    });
-    fingers.push(pts);
-    phiSum.push(th);
-  }
-  const tips = fingers.map((pts) => pts[pts.length - 1]);
-  const normals = [];
-  const tangents = [];
-  const contacts = [];
-  const forces = [];
-  for (let i = 0; i < 2; i++) {
-    const a = phiSum[i] + row[dc.phiT[i]];
-    const n = [Math.cos(a), Math.sin(a)];
-    const t = [-n[1], n[0]];
-    normals.push(n);
-    tangents.push(t);
-    contacts.push([tips[i][0] + hand.r * n[0], tips[i][1] + hand.r * n[1]]);
-    const fn = row[dc.f[i]];
-    const ft = row[dc.lambda[i]];
-    forces.push({ normal: [fn * n[0], fn * n[1]], tangential: [ft * t[0], ft * t[1]], f: fn, lambda: ft });
-  }
-  const [ox, oy, oth] = dc.object.map((j) => row[j]);
-  const c = Math.cos(oth);
-  const s = Math.sin(oth);
-  const world = contour.map(([u, v]) => [ox + c * u - s * v, oy + s * u + c * v]);
-  // The frame {δ}: R_c1δ = R(φ0), so its x axis is at φ1 + φ_t1 + φ0 and the bisector of 2φ0
-  // (its y axis) a right angle further (section II).
-  const phi0 = row[dc.phi0];
-  const deltaAngle = phiSum[0] + row[dc.phiT[0]] + phi0;
+  const fingers = [take(n1 + 1), take(n2 + 1)];
+  const contour = take(m);
+  const [position] = take(1);
+  const contacts = take(2);
+  const totals = take(2);
+  const normals = take(2);
+  const tangents = take(2);
+  const normalParts = take(2);
+  const tangentialParts = take(2);
   return {
-    t: row[dc.t],
+    t: scene[0],
     fingers,
-    phiSum,
-    tips,
+    tips: fingers.map((pts) => pts[pts.length - 1]),
     contacts,
     normals,
     tangents,
-    forces,
-    object: { x: ox, y: oy, theta: oth },
-    contour: world,
-    alpha: row[dc.alpha],
+    forces: [0, 1].map((i) => ({ normal: normalParts[i], tangential: tangentialParts[i], total: totals[i] })),
+    object: { x: position[0], y: position[1], theta },
+    contour,
+    alpha,
     phi0,
-    deltaAngle,
-    r: hand.r,
+    r: scene[1],
   };
+}
+
+/** The pose drawn for `row` (see `sceneOfRow`, `poseOfScene`). */
+export function poseOfRow(source, dc, row, contourPoints = CONTOUR_POINTS) {
+  const theta = row[dc.x[dc.x.length - 1]];
+  return poseOfScene(sceneOfRow(source, dc, row, contourPoints), { theta, alpha: row[dc.alpha], phi0: row[dc.phi0] });
 }
 
 /** The box around a pose (and the finger bases), `[xmin, ymin, xmax, ymax]`. */

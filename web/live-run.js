@@ -1,4 +1,6 @@
-// A run on the server: a live session over the /api/v1/live WebSocket (docs/live-protocol.md), its frames turned into rows of the observables' column layout so that the viewer and the plots draw them as they draw WASM samples; its health events handed over as the WASM run's are.
+// A run on the server: a live session over the /api/v1/live WebSocket (docs/live-protocol.md), its frames turned into rows of the observables' column layout so that the viewer and the plots draw them as they draw WASM samples; its health events handed over as the WASM run's are; its states drawn through a wasm Geometry of the session's scenario (from `started`).
+
+import { Geometry } from "./pkg/grasplab_wasm.js";
 
 const RAD = Math.PI / 180;
 
@@ -82,6 +84,7 @@ export class LiveRun {
     this.summary = null;
     this.endStatus = null;
     this.events = [];
+    this.geometry = null; // the session's grasplab-wasm Geometry, from `started`
   }
 
   /** Opens the socket (once) and starts the scenario at `speed` (a number or "max"). */
@@ -135,6 +138,15 @@ export class LiveRun {
       case "started":
         this.started = msg;
         this.parameters = msg.law;
+        // The session's model in wasm, from the scenario the server echoes: the frames' states
+        // are drawn through its scene, as the page's own samples are through Sim's.
+        this.geometry?.free();
+        this.geometry = null;
+        try {
+          this.geometry = new Geometry(JSON.stringify(msg.scenario));
+        } catch (e) {
+          this.h.onError?.({ code: "geometry", message: `the session's scenario: ${e.message ?? e}`, field: null });
+        }
         this.h.onStarted?.(msg);
         break;
       case "frame":
@@ -203,6 +215,13 @@ export class LiveRun {
 
   set(change) {
     this.send({ type: "set", ...change });
+  }
+
+  /** Closes the session and frees its geometry. */
+  free() {
+    this.close();
+    this.geometry?.free();
+    this.geometry = null;
   }
 
   close() {

@@ -1,8 +1,7 @@
-// A run in the browser: grasplab-wasm's Sim for one scenario, advanced by frames of wall-clock time × speed; hands its new sample rows and its health events to the app. All numbers are sim-core's.
+// A run in the browser: grasplab-wasm's Sim for one scenario, advanced by frames of wall-clock time × speed; hands its new sample rows and its health events to the app, and the scene of any state of the scenario to the drawing. All numbers are sim-core's.
 
 import init, { Sim, presets, presetJson } from "./pkg/grasplab_wasm.js";
 import { Columns } from "./columns.js";
-import { contourFromScene } from "./geometry.js";
 
 let ready = null;
 
@@ -12,9 +11,6 @@ export async function loadCore() {
   await ready;
   return { presets: presets(), presetJson };
 }
-
-/** Points on the object's contour as drawn. */
-const CONTOUR_POINTS = 160;
 
 /** Longest wall-clock time one frame may spend simulating at speed "max" (ms). */
 const MAX_FRAME_BUDGET_MS = 14;
@@ -27,9 +23,6 @@ export class WasmRun {
     this.columns = new Columns(this.sim.columnNames());
     this.jointCounts = Array.from(this.sim.jointCounts());
     this.pulled = 0;
-    const state = this.sim.state();
-    const n = this.jointCounts[0] + this.jointCounts[1];
-    this.contour = contourFromScene(this.sim.scene(CONTOUR_POINTS), [state[1 + n], state[2 + n], state[3 + n]]);
     this.canSet = typeof this.sim.set === "function";
     this.hasEvents = typeof this.sim.events === "function";
     this.forgetEvents();
@@ -50,6 +43,12 @@ export class WasmRun {
     this.eventsSeen = n;
     this.suppressedSeen = suppressed;
     return { list: JSON.parse(this.sim.events()), suppressed: JSON.parse(suppressed) };
+  }
+
+  /** wasm's flat scene of any state of this scenario (`Sim.sceneOf`: the state `x`, the
+   * contact forces `[f1 f2 λ1 λ2]`), for geometry.js. */
+  sceneOf(t, x, forces, contourPoints) {
+    return this.sim.sceneOf(t, x, forces, contourPoints);
   }
 
   /** The row at the current state (before the first sample, or while paused). */

@@ -6,6 +6,9 @@ const native = nativeRun("scenarios/fig7_shaping_90.json");
 
 const open = openPlayground;
 
+/** The live session's `started` and `frame` messages as they arrived (test 1's run). */
+const session = { started: null, frames: [] };
+
 const browser = await launch({ viewport: { width: 1280, height: 800 } });
 const { test, fail, finish } = suite();
 
@@ -17,7 +20,14 @@ try {
     assert(await page.isChecked('[data-testid="mode-server"]'), "the link's mode=server selects server mode");
     await page.selectOption('[data-testid="speed"]', "max");
     const sockets = [];
-    page.on("websocket", (ws) => sockets.push(ws.url()));
+    page.on("websocket", (ws) => {
+      sockets.push(ws.url());
+      ws.on("framereceived", ({ payload }) => {
+        const msg = typeof payload === "string" ? JSON.parse(payload) : null;
+        if (msg?.type === "started") session.started = msg;
+        if (msg?.type === "frame") session.frames.push(msg);
+      });
+    });
     await page.click('[data-testid="play"]');
     await page.waitForSelector('body[data-run-status="finished"]', { timeout: 60_000 });
     assert(sockets.some((u) => u.endsWith("/api/v1/live")), `a live WebSocket was opened (${sockets.join(", ")})`);
@@ -34,6 +44,54 @@ try {
     assertClose(diff, native.final.finger_angle_diff_deg, 1e-9, "φ2 − φ1 (deg) at the last frame", { relative: true });
     assertClose(await number(page, "sim-time"), native.end_time_secs, 1e-9, "the last frame's time");
     console.log(`     ${frames} frames; f_c = ${fc.join(", ")} N, φ2 − φ1 = ${diff}° (native ${native.final.finger_angle_diff_deg}°)`);
+  });
+
+  await test("server mode: the drawn geometry of a frame is wasm's geometry of that frame's state", async () => {
+    assert(session.started && session.frames.length >= 150, `the session's messages were seen (${session.frames.length} frames)`);
+    const { frames } = session;
+    const picked = [0, 1, 40, Math.floor(frames.length / 2), frames.length - 1].map((k) => frames[k]);
+    const result = await page.evaluate(async ({ scenario, picked }) => {
+      const { Geometry } = await import("/pkg/grasplab_wasm.js");
+      const { poseOfScene } = await import("/geometry.js");
+      const { app, viewer, scrubTo } = window.grasplab;
+      // The model built afresh from the scenario the server echoed, and each frame's own state.
+      const geometry = new Geometry(JSON.stringify(scenario));
+      const m = viewer.pose.contour.length;
+      let worst = 0;
+      const d = (a, b) => Math.hypot(a[0] - b[0], a[1] - b[1]);
+      const all = (a, b, scale = 1) => a.forEach((p, i) => { worst = Math.max(worst, d(p, b[i]) * scale); });
+      const times = [];
+      for (const f of picked) {
+        const o = f.state.object;
+        const x = [...f.state.q_rad.flat(), o.x_m, o.y_m, o.theta_rad];
+        const forces = [...f.observables.f_n, ...f.observables.lambda_n];
+        const want = poseOfScene(geometry.sceneOf(f.t, x, forces, m));
+        scrubTo(f.t);
+        const drawn = viewer.pose;
+        times.push([drawn.t, f.t]);
+        want.fingers.forEach((pts, i) => all(pts, drawn.fingers[i]));
+        all(want.contour, drawn.contour);
+        all(want.contacts, drawn.contacts);
+        all(want.normals, drawn.normals);
+        all(want.tangents, drawn.tangents);
+        for (const part of ["total", "normal", "tangential"]) {
+          all(want.forces.map((f) => f[part]), drawn.forces.map((f) => f[part]), 1e-3);
+        }
+        if (drawn.object.theta !== o.theta_rad) worst = Infinity;
+      }
+      geometry.free();
+      scrubTo(Infinity);
+      return { worst, times, source: app.live?.geometry ? "session" : "page" };
+    }, { scenario: session.started.scenario, picked });
+    assert(result.source === "session", "server frames are drawn through the session's Geometry");
+    for (const [drawn, sent] of result.times) assert(drawn === sent, `the frame at t = ${sent} s is the one drawn (${drawn})`);
+    assert(result.worst < 1e-12, `the drawn geometry differs from wasm's geometry of the frames' states by ${result.worst}`);
+    // No kinematics left in the page's geometry module: every point and vector is wasm's.
+    const js = readFileSync("web/geometry.js", "utf8");
+    for (const banned of ["Math.cos", "Math.sin", "Math.atan2", "length_m", "phi_t"]) {
+      assert(!js.includes(banned), `web/geometry.js does not use ${banned}`);
+    }
+    console.log(`     ${picked.length} frames drawn as wasm's Geometry of their states (worst ${result.worst.toExponential(2)})`);
   });
 
   await test("server mode: a γs change goes over the socket and the run settles on eq. 27", async () => {

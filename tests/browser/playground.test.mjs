@@ -54,28 +54,30 @@ try {
     console.log(`     f_c = ${fc.join(", ")} N, φ2 − φ1 = ${diff}°, hash ${hash} = native`);
   });
 
-  await test("the viewer draws sim-core's scene (fingers, contacts, forces) at scrubbed samples", async () => {
+  await test("the viewer draws sim-core's scene (fingers, contour, contacts, normals, forces) at scrubbed samples", async () => {
     const worst = await page.evaluate(async () => {
-      const { poseOf } = await import("/geometry.js");
-      const { app } = window.grasplab;
+      const { poseOfScene } = await import("/geometry.js");
+      const { app, viewer, scrubTo } = window.grasplab;
+      const m = viewer.pose.contour.length;
       let worst = 0;
       for (const k of [0, 250, 1000, 5000]) {
-        const s = app.run.sim.sceneAt(k, 8);
-        const pose = poseOf(app.hand, app.run.contour, app.dc, app.history.row(k));
-        const n1 = s[2];
-        const n2 = s[3];
-        const m = s[4];
-        const pts = [];
-        for (let i = 5; i < s.length; i += 2) pts.push([s[i], s[i + 1]]);
-        const joints = [pts.slice(0, n1 + 1), pts.slice(n1 + 1, n1 + n2 + 2)];
-        const rest = pts.slice(n1 + n2 + 2 + m);
-        const [, c1, c2, f1, f2] = rest;
+        // What the viewer draws once the timeline shows sample k, against wasm's sceneAt(k).
+        scrubTo(app.history.row(k)[0]);
+        const drawn = viewer.pose;
+        const s = poseOfScene(app.run.sim.sceneAt(k, m));
         const d = (a, b) => Math.hypot(a[0] - b[0], a[1] - b[1]);
-        joints.forEach((js, i) => js.forEach((p, j) => { worst = Math.max(worst, d(p, pose.fingers[i][j])); }));
-        worst = Math.max(worst, d(c1, pose.contacts[0]), d(c2, pose.contacts[1]));
-        const force = (f) => [f.normal[0] + f.tangential[0], f.normal[1] + f.tangential[1]];
-        worst = Math.max(worst, d(f1, force(pose.forces[0])) * 1e-3, d(f2, force(pose.forces[1])) * 1e-3);
+        const all = (a, b, scale = 1) => a.forEach((p, i) => { worst = Math.max(worst, d(p, b[i]) * scale); });
+        s.fingers.forEach((pts, i) => all(pts, drawn.fingers[i]));
+        all(s.contour, drawn.contour);
+        all(s.contacts, drawn.contacts);
+        all(s.normals, drawn.normals);
+        all(s.tangents, drawn.tangents);
+        for (const part of ["total", "normal", "tangential"]) {
+          all(s.forces.map((f) => f[part]), drawn.forces.map((f) => f[part]), 1e-3);
+        }
+        if (drawn.t !== s.t || drawn.r !== s.r) worst = Infinity;
       }
+      scrubTo(Infinity);
       return worst;
     });
     assert(worst < 1e-12, `the drawn geometry differs from sceneAt by ${worst}`);
