@@ -1,9 +1,10 @@
-// The playground's wiring: loads the wasm core, holds the scenario and the current run (in the browser or on the server), drives playback frame by frame, and keeps the viewer, plots, timeline, readout, URL and controls in step.
+// The playground's state and playback: loads the wasm core, holds the scenario and the current run (in the browser or on the server), drives playback frame by frame, and keeps the viewer, plots, timeline, readout, URL and controls in step (the controls are bound in wiring.js, the poses drawn come from drawing.js).
 
 import { loadCore, WasmRun } from "./wasm-run.js";
 import { LiveRun } from "./live-run.js";
 import { History } from "./history.js";
-import { CONTOUR_POINTS, drawingColumns, poseOfRow, poseOfScene, stateOfRow } from "./geometry.js";
+import { drawingColumns, poseOfRow } from "./geometry.js";
+import { outlineAt, placeHint, poseAt, shownRow, trailsOf } from "./drawing.js";
 import { Viewer } from "./viewer.js";
 import { Plots } from "./plots.js";
 import { ScenarioForm } from "./controls.js";
@@ -11,8 +12,8 @@ import { Readout } from "./readout.js";
 import { RunEvents, TimelineMarks } from "./events.js";
 import { Jobs } from "./jobs.js";
 import { LivePanel } from "./live-panel.js";
-import { bindKeys } from "./keys.js";
-import { download, linkFor, readUrl, writeUrl } from "./share.js";
+import { readUrl, writeUrl } from "./share.js";
+import { bindControls } from "./wiring.js";
 
 const $ = (id) => document.getElementById(id);
 
@@ -22,8 +23,6 @@ const STEP_SECS = 0.01;
 const MAX_FRAME_SECS = 0.1;
 /** Plots and numbers are refreshed at most this often while playing (ms). */
 const REFRESH_MS = 100;
-/** Trail points drawn at most. */
-const TRAIL_POINTS = 500;
 const DEFAULT_PRESET = "fig7_shaping_90";
 
 const app = {
@@ -102,7 +101,7 @@ function loadScenario(scenario, { preset = null, fit = false, fromForm = false }
   $("scenario-json").value = JSON.stringify(object, null, 2);
   $("preset").value = app.preset ?? "";
   livePanel.sync(run.parameters() ?? lawParameters(object.controller));
-  viewer.setPose(poseNow());
+  viewer.setPose(poseAt(app));
   if (fit) viewer.fit();
   writeUrl({ preset: app.preset, scenario: object, mode: app.mode });
   livePanel.say("");
@@ -117,7 +116,7 @@ function lawParameters(c) {
 
 function refreshPrediction() {
   app.pred = app.run.predict();
-  viewer.ghost = app.pred instanceof Error ? null : poseOfRow(drawSource(), app.dc, app.pred);
+  viewer.ghost = app.pred instanceof Error ? null : poseAt(app, app.pred);
 }
 
 function fdAt(t) {
@@ -363,60 +362,6 @@ function applyLive(change) {
   }
 }
 
-// ---------- drawing ----------
-
-function shownRow() {
-  const h = app.history;
-  if (h && h.length) {
-    const k = app.cursor === null ? h.length - 1 : h.indexAt(app.cursor);
-    return { row: h.row(k), index: k };
-  }
-  return { row: app.run.currentRow(), index: -1 };
-}
-
-/**
- * What draws a row: wasm's scene of the row's state, from the live session's Geometry (built
- * from the scenario the server echoed) in server mode once it started, else from the page's
- * Sim of the same scenario. One path for both run sources.
- */
-function drawSource() {
-  return (isServer() && app.live?.geometry) || app.run;
-}
-
-function poseNow() {
-  return poseOfRow(drawSource(), app.dc, shownRow().row);
-}
-
-/** The fingertip centres of history row `k` (wasm's), kept while the history keeps its rows. */
-function tipsAt(k) {
-  const h = app.history;
-  if (app.tips.version !== h.version) app.tips = { version: h.version, at: new Map() };
-  let tips = app.tips.at.get(k);
-  if (!tips) {
-    tips = poseOfRow(drawSource(), app.dc, h.row(k), 3).tips;
-    app.tips.at.set(k, tips);
-  }
-  return tips;
-}
-
-function trails(index) {
-  const h = app.history;
-  const key = `${h.version}:${index}:${h.length}`;
-  if (key === app.trailsKey) return viewer.trails;
-  app.trailsKey = key;
-  const last = index < 0 ? h.length - 1 : index;
-  const every = Math.max(1, Math.ceil((last + 1) / TRAIL_POINTS));
-  const tips = [[], []];
-  const object = [];
-  for (let k = 0; k <= last; k += every) {
-    const [t1, t2] = tipsAt(k);
-    tips[0].push(t1);
-    tips[1].push(t2);
-    object.push([h.cols[app.dc.x[app.dc.x.length - 3]][k], h.cols[app.dc.x[app.dc.x.length - 2]][k]]);
-  }
-  return { tips, object };
-}
-
 function runInfo(row) {
   const h = app.history;
   const t = row[0];
@@ -445,10 +390,10 @@ function setStatus(state, text) {
 }
 
 function render(now = performance.now()) {
-  const { row, index } = shownRow();
+  const { row, index } = shownRow(app);
   viewer.editable = !app.playing;
-  viewer.trails = viewer.layers.trails && app.history.length ? trails(index) : null;
-  viewer.setPose(poseOfRow(drawSource(), app.dc, row));
+  viewer.trails = viewer.layers.trails && app.history.length ? trailsOf(app, index, viewer.trails) : null;
+  viewer.setPose(poseAt(app, row));
   const h = app.history;
   const t0 = h.length ? h.cols[0][0] : 0;
   const t1 = h.length ? h.cols[0][h.length - 1] : 0;
@@ -498,24 +443,13 @@ function draggedScenario(p) {
   return s;
 }
 
-/** The object's world outline at the dragged pose `p` (wasm's contour there, the fingers as shown). */
-function outlineAt(p) {
-  const s = stateOfRow(app.dc, shownRow().row);
-  s.x.set([p.x, p.y, p.theta], s.x.length - 3);
-  try {
-    return poseOfScene(app.run.sceneOf(s.t, s.x, null, CONTOUR_POINTS)).contour;
-  } catch {
-    return null;
-  }
-}
-
 function onDrag(p, done) {
   if (app.playing) pause();
   if (done) {
     dragPreview?.free();
     dragPreview = null;
     dragPending = null;
-    if (!loadScenario(draggedScenario(p))) viewer.setPose(poseNow());
+    if (!loadScenario(draggedScenario(p))) viewer.setPose(poseAt(app));
     return;
   }
   if (dragPending) {
@@ -540,95 +474,6 @@ function onDrag(p, done) {
   });
 }
 
-// ---------- wiring ----------
-
-function bind() {
-  $("preset").addEventListener("change", (e) => {
-    if (e.target.value) loadScenario(presetScenario(e.target.value), { preset: e.target.value, fit: true });
-  });
-  for (const r of document.querySelectorAll('input[name="mode"]')) r.addEventListener("change", () => r.checked && setMode(r.value));
-  $("play").addEventListener("click", toggle);
-  $("step").addEventListener("click", step);
-  $("reset").addEventListener("click", reset);
-  $("speed").addEventListener("change", (e) => {
-    app.speed = e.target.value === "max" ? "max" : Number(e.target.value);
-    if (isServer() && app.live && app.live.phase !== "closed") livePanel.say("The server run keeps its speed; the new one applies at the next start (Reset or another preset).");
-  });
-  $("timeline").addEventListener("input", (e) => {
-    const t = Number(e.target.value);
-    app.cursor = t >= Number(e.target.max) ? null : t;
-    app.dirty = true;
-    render();
-  });
-  $("follow").addEventListener("click", () => {
-    app.cursor = null;
-    app.dirty = true;
-    render();
-  });
-  $("zoom-in").addEventListener("click", () => viewer.zoom(1.25));
-  $("zoom-out").addEventListener("click", () => viewer.zoom(0.8));
-  $("zoom-fit").addEventListener("click", () => viewer.fit());
-  for (const c of document.querySelectorAll("[data-layer]")) {
-    c.addEventListener("change", () => {
-      viewer.layers[c.dataset.layer] = c.checked;
-      app.trailsKey = "";
-      app.dirty = true;
-      render();
-    });
-  }
-  $("force-scale").addEventListener("input", (e) => {
-    const v = Number(e.target.value);
-    if (v > 0) {
-      viewer.forceScale = v / 1000;
-      viewer.draw();
-    }
-  });
-  // JSON, share, export
-  $("json-apply").addEventListener("click", () => loadScenario($("scenario-json").value, { fit: true }));
-  $("copy-link").addEventListener("click", async () => {
-    const href = linkFor({ preset: app.preset, scenario: app.scenario, mode: app.mode });
-    try {
-      await navigator.clipboard.writeText(href);
-      $("share-message").textContent = "Link copied: it reproduces this scenario.";
-    } catch {
-      $("share-message").textContent = href;
-    }
-  });
-  $("export-csv").addEventListener("click", () => {
-    download(`${app.scenario.name}-samples.csv`, app.history.toCsv(app.run.columns.names), "text/csv");
-  });
-  $("export-json").addEventListener("click", () => {
-    download(`${app.scenario.name}.json`, `${JSON.stringify(app.scenario, null, 2)}\n`, "application/json");
-  });
-  $("import-json").addEventListener("change", async (e) => {
-    const file = e.target.files[0];
-    if (file) loadScenario(await file.text(), { fit: true });
-    e.target.value = "";
-  });
-  const latest = () => app.history.cols[0][app.history.length - 1];
-  bindKeys({
-    toggle,
-    right: () => (app.cursor !== null ? (app.cursor = Math.min(app.cursor + 0.1, latest())) : step()),
-    left: () => {
-      if (app.history.length) app.cursor = Math.max((app.cursor ?? latest()) - 0.1, app.history.cols[0][0]);
-    },
-    home: () => {
-      if (app.history.length) app.cursor = app.history.cols[0][0];
-    },
-    end: () => {
-      app.cursor = null;
-    },
-    reset,
-    fit: () => viewer.fit(),
-    zoomIn: () => viewer.zoom(1.25),
-    zoomOut: () => viewer.zoom(0.8),
-    after: () => {
-      app.dirty = true;
-      render();
-    },
-  });
-}
-
 /** Shows the time `t` (s) of the history, or the latest sample from its end on. */
 function scrubTo(t) {
   const h = app.history;
@@ -638,7 +483,7 @@ function scrubTo(t) {
 }
 
 async function main() {
-  viewer = new Viewer($("viewer-canvas"), { onDrag, outlineAt });
+  viewer = new Viewer($("viewer-canvas"), { onDrag, outlineAt: (p) => outlineAt(app, p) });
   plots = new Plots($("plots"), { onScrub: scrubTo });
   readout = new Readout($("readout"));
   marks = new TimelineMarks($("event-marks"), scrubTo);
@@ -647,14 +492,7 @@ async function main() {
     clearTimeout(app.formTimer);
     app.formTimer = setTimeout(() => loadScenario(s, { fromForm: true }), 120);
   }, $("viewer-message"));
-  // Where a new centred shape goes: midway between the fingertips at the start, touching both.
-  form.placeHint = () => {
-    const row = app.history.length ? app.history.row(0) : app.run.currentRow();
-    const pose = poseOfRow(drawSource(), app.dc, row, 3);
-    const [t1, t2] = pose.tips;
-    const size = Math.hypot(t2[0] - t1[0], t2[1] - t1[1]) / 2 - pose.r;
-    return { x: (t1[0] + t2[0]) / 2, y: (t1[1] + t2[1]) / 2, size };
-  };
+  form.placeHint = () => placeHint(app);
   try {
     app.core = await loadCore();
   } catch (e) {
@@ -668,7 +506,7 @@ async function main() {
     { list: $("jobs"), editor: $("sweep-editor"), error: $("jobs-error"), submitRun: $("submit-run") },
     { getScenario: () => structuredClone(app.scenario), getPreset: () => app.preset },
   );
-  bind();
+  bindControls({ app, viewer, livePanel, loadScenario, presetScenario, setMode, toggle, step, reset, render, isServer });
   const asked = readUrl();
   if (asked.mode) setModeQuiet(asked.mode);
   let loaded = false;
