@@ -253,7 +253,7 @@ function frame(now) {
 
 async function startLive() {
   clearHistory();
-  app.run.reset(); // the local copy (geometry, ghost) back to the scenario's law
+  app.run.reset(); // the local copy (ghost, checks; it draws until the session starts) back to the scenario's law
   refreshPrediction();
   const live = new LiveRun(app.scenario, app.run.columns, {
     onStarted: (msg) => {
@@ -307,6 +307,7 @@ async function startLive() {
       app.dirty = true;
     },
   });
+  if (app.live && app.live !== live) app.live.free(); // a closed session's socket and geometry
   app.live = live;
   try {
     await live.start(app.speed);
