@@ -17,7 +17,7 @@ export function shownRow(app) {
 
 /**
  * What draws a row: wasm's scene of the row's state, from the live session's Geometry (built
- * from the scenario the server echoed) in server mode once it started, else from the page's
+ * from the scenario the server accepted) in server mode once it started, else from the page's
  * Sim of the same scenario. One path for both run sources.
  */
 export function drawSource(app) {

@@ -1,4 +1,4 @@
-// A run on the server: a live session over the /api/v1/live WebSocket (docs/live-protocol.md), its frames turned into rows of the observables' column layout so that the viewer and the plots draw them as they draw WASM samples; its health events handed over as the WASM run's are; its states drawn through a wasm Geometry of the session's scenario (from `started`).
+// A run on the server: a live session over the /api/v1/live WebSocket (docs/live-protocol.md), its frames turned into rows of the observables' column layout so that the viewer and the plots draw them as they draw WASM samples; its health events handed over as the WASM run's are; its states drawn through a wasm Geometry of the session's scenario (built when `started` accepts it).
 
 import { Geometry } from "./pkg/grasplab_wasm.js";
 
@@ -84,7 +84,7 @@ export class LiveRun {
     this.summary = null;
     this.endStatus = null;
     this.events = [];
-    this.geometry = null; // the session's grasplab-wasm Geometry, from `started`
+    this.geometry = null; // the session's grasplab-wasm Geometry, once `started`
   }
 
   /** Opens the socket (once) and starts the scenario at `speed` (a number or "max"). */
@@ -96,6 +96,7 @@ export class LiveRun {
     this.endStatus = null;
     this.events = [];
     this.phase = "running";
+    this.sent = this.scenario;
     this.send({ type: "start", scenario: this.scenario, rate_hz: LIVE_RATE_HZ, speed });
   }
 
@@ -138,12 +139,13 @@ export class LiveRun {
       case "started":
         this.started = msg;
         this.parameters = msg.law;
-        // The session's model in wasm, from the scenario the server echoes: the frames' states
-        // are drawn through its scene, as the page's own samples are through Sim's.
+        // The session's model in wasm, from the scenario the server accepted (the one `start`
+        // sent; `started` names it): the frames' states are drawn through its scene, as the
+        // page's own samples are through Sim's.
         this.geometry?.free();
         this.geometry = null;
         try {
-          this.geometry = new Geometry(JSON.stringify(msg.scenario));
+          this.geometry = new Geometry(JSON.stringify(this.sent));
         } catch (e) {
           this.h.onError?.({ code: "geometry", message: `the session's scenario: ${e.message ?? e}`, field: null });
         }

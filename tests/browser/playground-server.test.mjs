@@ -6,8 +6,8 @@ const native = nativeRun("scenarios/fig7_shaping_90.json");
 
 const open = openPlayground;
 
-/** The live session's `started` and `frame` messages as they arrived (test 1's run). */
-const session = { started: null, frames: [] };
+/** The live session's `start` (sent) and `frame` (received) messages (test 1's run). */
+const session = { start: null, frames: [] };
 
 const browser = await launch({ viewport: { width: 1280, height: 800 } });
 const { test, fail, finish } = suite();
@@ -22,9 +22,13 @@ try {
     const sockets = [];
     page.on("websocket", (ws) => {
       sockets.push(ws.url());
+      const parse = (payload) => (typeof payload === "string" ? JSON.parse(payload) : null);
+      ws.on("framesent", ({ payload }) => {
+        const msg = parse(payload);
+        if (msg?.type === "start") session.start = msg;
+      });
       ws.on("framereceived", ({ payload }) => {
-        const msg = typeof payload === "string" ? JSON.parse(payload) : null;
-        if (msg?.type === "started") session.started = msg;
+        const msg = parse(payload);
         if (msg?.type === "frame") session.frames.push(msg);
       });
     });
@@ -47,14 +51,15 @@ try {
   });
 
   await test("server mode: the drawn geometry of a frame is wasm's geometry of that frame's state", async () => {
-    assert(session.started && session.frames.length >= 150, `the session's messages were seen (${session.frames.length} frames)`);
+    assert(session.start && session.frames.length >= 150, `the session's messages were seen (${session.frames.length} frames)`);
     const { frames } = session;
     const picked = [0, 1, 40, Math.floor(frames.length / 2), frames.length - 1].map((k) => frames[k]);
     const result = await page.evaluate(async ({ scenario, picked }) => {
       const { Geometry } = await import("/pkg/grasplab_wasm.js");
       const { poseOfScene } = await import("/geometry.js");
       const { app, viewer, scrubTo } = window.grasplab;
-      // The model built afresh from the scenario the server echoed, and each frame's own state.
+      // The model built afresh from the scenario the session was started with, and each
+      // frame's own state.
       const geometry = new Geometry(JSON.stringify(scenario));
       const m = viewer.pose.contour.length;
       let worst = 0;
@@ -82,7 +87,7 @@ try {
       geometry.free();
       scrubTo(Infinity);
       return { worst, times, source: app.live?.geometry ? "session" : "page" };
-    }, { scenario: session.started.scenario, picked });
+    }, { scenario: session.start.scenario, picked });
     assert(result.source === "session", "server frames are drawn through the session's Geometry");
     for (const [drawn, sent] of result.times) assert(drawn === sent, `the frame at t = ${sent} s is the one drawn (${drawn})`);
     assert(result.worst < 1e-12, `the drawn geometry differs from wasm's geometry of the frames' states by ${result.worst}`);
