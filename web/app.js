@@ -1,9 +1,10 @@
-// The playground's wiring: loads the wasm core, holds the scenario and the current run (in the browser or on the server), drives playback frame by frame, and keeps the viewer, plots, timeline, readout, URL and controls in step.
+// The playground's state and playback: loads the wasm core, holds the scenario and the current run (in the browser or on the server), drives playback frame by frame, and keeps the viewer, plots, timeline, readout, URL and controls in step (the controls are bound in wiring.js, the poses drawn come from drawing.js).
 
 import { loadCore, WasmRun } from "./wasm-run.js";
 import { LiveRun } from "./live-run.js";
 import { History } from "./history.js";
-import { drawingColumns, handOf, poseOf } from "./geometry.js";
+import { drawingColumns, poseOfRow } from "./geometry.js";
+import { outlineAt, placeHint, poseAt, shownRow, trailsOf } from "./drawing.js";
 import { Viewer } from "./viewer.js";
 import { Plots } from "./plots.js";
 import { ScenarioForm } from "./controls.js";
@@ -11,8 +12,8 @@ import { Readout } from "./readout.js";
 import { RunEvents, TimelineMarks } from "./events.js";
 import { Jobs } from "./jobs.js";
 import { LivePanel } from "./live-panel.js";
-import { bindKeys } from "./keys.js";
-import { download, linkFor, readUrl, writeUrl } from "./share.js";
+import { readUrl, writeUrl } from "./share.js";
+import { bindControls } from "./wiring.js";
 
 const $ = (id) => document.getElementById(id);
 
@@ -22,8 +23,6 @@ const STEP_SECS = 0.01;
 const MAX_FRAME_SECS = 0.1;
 /** Plots and numbers are refreshed at most this often while playing (ms). */
 const REFRESH_MS = 100;
-/** Trail points drawn at most. */
-const TRAIL_POINTS = 500;
 const DEFAULT_PRESET = "fig7_shaping_90";
 
 const app = {
@@ -35,8 +34,8 @@ const app = {
   live: null, // the LiveRun in server mode
   history: null,
   events: new RunEvents(), // the run's health events, from either source
-  hand: null,
-  dc: null,
+  dc: null, // which row entries are the state and the forces drawn
+  tips: { version: -1, at: new Map() }, // fingertip centres of history rows, for the trails
   playing: false,
   speed: 1,
   cursor: null, // the time shown, or null to follow the latest sample
@@ -91,7 +90,6 @@ function loadScenario(scenario, { preset = null, fit = false, fromForm = false }
   app.run = run;
   app.scenario = object;
   app.preset = preset ?? (sameAsPreset(object, app.preset) ? app.preset : null);
-  app.hand = handOf(object);
   app.dc = drawingColumns(run.columns, run.jointCounts);
   app.history = new History(run.columns.count);
   app.events.clear();
@@ -103,7 +101,7 @@ function loadScenario(scenario, { preset = null, fit = false, fromForm = false }
   $("scenario-json").value = JSON.stringify(object, null, 2);
   $("preset").value = app.preset ?? "";
   livePanel.sync(run.parameters() ?? lawParameters(object.controller));
-  viewer.setPose(poseNow());
+  viewer.setPose(poseAt(app));
   if (fit) viewer.fit();
   writeUrl({ preset: app.preset, scenario: object, mode: app.mode });
   livePanel.say("");
@@ -118,7 +116,7 @@ function lawParameters(c) {
 
 function refreshPrediction() {
   app.pred = app.run.predict();
-  viewer.ghost = app.pred instanceof Error ? null : poseOf(app.hand, app.run.contour, app.dc, app.pred);
+  viewer.ghost = app.pred instanceof Error ? null : poseAt(app, app.pred);
 }
 
 function fdAt(t) {
@@ -132,7 +130,7 @@ function fdAt(t) {
 function stopEverything() {
   app.playing = false;
   if (app.live) {
-    app.live.close();
+    app.live.free();
     app.live = null;
   }
 }
@@ -255,7 +253,7 @@ function frame(now) {
 
 async function startLive() {
   clearHistory();
-  app.run.reset(); // the local copy (geometry, ghost) back to the scenario's law
+  app.run.reset(); // the local copy (ghost, checks; it draws until the session starts) back to the scenario's law
   refreshPrediction();
   const live = new LiveRun(app.scenario, app.run.columns, {
     onStarted: (msg) => {
@@ -309,6 +307,7 @@ async function startLive() {
       app.dirty = true;
     },
   });
+  if (app.live && app.live !== live) app.live.free(); // a closed session's socket and geometry
   app.live = live;
   try {
     await live.start(app.speed);
@@ -364,39 +363,6 @@ function applyLive(change) {
   }
 }
 
-// ---------- drawing ----------
-
-function shownRow() {
-  const h = app.history;
-  if (h && h.length) {
-    const k = app.cursor === null ? h.length - 1 : h.indexAt(app.cursor);
-    return { row: h.row(k), index: k };
-  }
-  return { row: app.run.currentRow(), index: -1 };
-}
-
-function poseNow() {
-  return poseOf(app.hand, app.run.contour, app.dc, shownRow().row);
-}
-
-function trails(index) {
-  const h = app.history;
-  const key = `${h.version}:${index}:${h.length}`;
-  if (key === app.trailsKey) return viewer.trails;
-  app.trailsKey = key;
-  const last = index < 0 ? h.length - 1 : index;
-  const every = Math.max(1, Math.ceil((last + 1) / TRAIL_POINTS));
-  const tips = [[], []];
-  const object = [];
-  for (let k = 0; k <= last; k += every) {
-    const p = poseOf(app.hand, [], app.dc, h.row(k));
-    tips[0].push(p.tips[0]);
-    tips[1].push(p.tips[1]);
-    object.push([p.object.x, p.object.y]);
-  }
-  return { tips, object };
-}
-
 function runInfo(row) {
   const h = app.history;
   const t = row[0];
@@ -425,10 +391,10 @@ function setStatus(state, text) {
 }
 
 function render(now = performance.now()) {
-  const { row, index } = shownRow();
+  const { row, index } = shownRow(app);
   viewer.editable = !app.playing;
-  viewer.trails = viewer.layers.trails && app.history.length ? trails(index) : null;
-  viewer.setPose(poseOf(app.hand, app.run.contour, app.dc, row));
+  viewer.trails = viewer.layers.trails && app.history.length ? trailsOf(app, index, viewer.trails) : null;
+  viewer.setPose(poseAt(app, row));
   const h = app.history;
   const t0 = h.length ? h.cols[0][0] : 0;
   const t1 = h.length ? h.cols[0][h.length - 1] : 0;
@@ -484,7 +450,7 @@ function onDrag(p, done) {
     dragPreview?.free();
     dragPreview = null;
     dragPending = null;
-    if (!loadScenario(draggedScenario(p))) viewer.setPose(poseNow());
+    if (!loadScenario(draggedScenario(p))) viewer.setPose(poseAt(app));
     return;
   }
   if (dragPending) {
@@ -501,100 +467,11 @@ function onDrag(p, done) {
       dragPreview?.free();
       dragPreview = run;
       form.showError(null);
-      viewer.pose = poseOf(app.hand, run.contour, drawingColumns(run.columns, run.jointCounts), run.currentRow());
+      viewer.pose = poseOfRow(run, drawingColumns(run.columns, run.jointCounts), run.currentRow());
       viewer.draw();
     } catch (e) {
       form.showError(e.message ?? String(e));
     }
-  });
-}
-
-// ---------- wiring ----------
-
-function bind() {
-  $("preset").addEventListener("change", (e) => {
-    if (e.target.value) loadScenario(presetScenario(e.target.value), { preset: e.target.value, fit: true });
-  });
-  for (const r of document.querySelectorAll('input[name="mode"]')) r.addEventListener("change", () => r.checked && setMode(r.value));
-  $("play").addEventListener("click", toggle);
-  $("step").addEventListener("click", step);
-  $("reset").addEventListener("click", reset);
-  $("speed").addEventListener("change", (e) => {
-    app.speed = e.target.value === "max" ? "max" : Number(e.target.value);
-    if (isServer() && app.live && app.live.phase !== "closed") livePanel.say("The server run keeps its speed; the new one applies at the next start (Reset or another preset).");
-  });
-  $("timeline").addEventListener("input", (e) => {
-    const t = Number(e.target.value);
-    app.cursor = t >= Number(e.target.max) ? null : t;
-    app.dirty = true;
-    render();
-  });
-  $("follow").addEventListener("click", () => {
-    app.cursor = null;
-    app.dirty = true;
-    render();
-  });
-  $("zoom-in").addEventListener("click", () => viewer.zoom(1.25));
-  $("zoom-out").addEventListener("click", () => viewer.zoom(0.8));
-  $("zoom-fit").addEventListener("click", () => viewer.fit());
-  for (const c of document.querySelectorAll("[data-layer]")) {
-    c.addEventListener("change", () => {
-      viewer.layers[c.dataset.layer] = c.checked;
-      app.trailsKey = "";
-      app.dirty = true;
-      render();
-    });
-  }
-  $("force-scale").addEventListener("input", (e) => {
-    const v = Number(e.target.value);
-    if (v > 0) {
-      viewer.forceScale = v / 1000;
-      viewer.draw();
-    }
-  });
-  // JSON, share, export
-  $("json-apply").addEventListener("click", () => loadScenario($("scenario-json").value, { fit: true }));
-  $("copy-link").addEventListener("click", async () => {
-    const href = linkFor({ preset: app.preset, scenario: app.scenario, mode: app.mode });
-    try {
-      await navigator.clipboard.writeText(href);
-      $("share-message").textContent = "Link copied: it reproduces this scenario.";
-    } catch {
-      $("share-message").textContent = href;
-    }
-  });
-  $("export-csv").addEventListener("click", () => {
-    download(`${app.scenario.name}-samples.csv`, app.history.toCsv(app.run.columns.names), "text/csv");
-  });
-  $("export-json").addEventListener("click", () => {
-    download(`${app.scenario.name}.json`, `${JSON.stringify(app.scenario, null, 2)}\n`, "application/json");
-  });
-  $("import-json").addEventListener("change", async (e) => {
-    const file = e.target.files[0];
-    if (file) loadScenario(await file.text(), { fit: true });
-    e.target.value = "";
-  });
-  const latest = () => app.history.cols[0][app.history.length - 1];
-  bindKeys({
-    toggle,
-    right: () => (app.cursor !== null ? (app.cursor = Math.min(app.cursor + 0.1, latest())) : step()),
-    left: () => {
-      if (app.history.length) app.cursor = Math.max((app.cursor ?? latest()) - 0.1, app.history.cols[0][0]);
-    },
-    home: () => {
-      if (app.history.length) app.cursor = app.history.cols[0][0];
-    },
-    end: () => {
-      app.cursor = null;
-    },
-    reset,
-    fit: () => viewer.fit(),
-    zoomIn: () => viewer.zoom(1.25),
-    zoomOut: () => viewer.zoom(0.8),
-    after: () => {
-      app.dirty = true;
-      render();
-    },
   });
 }
 
@@ -607,7 +484,7 @@ function scrubTo(t) {
 }
 
 async function main() {
-  viewer = new Viewer($("viewer-canvas"), { onDrag });
+  viewer = new Viewer($("viewer-canvas"), { onDrag, outlineAt: (p) => outlineAt(app, p) });
   plots = new Plots($("plots"), { onScrub: scrubTo });
   readout = new Readout($("readout"));
   marks = new TimelineMarks($("event-marks"), scrubTo);
@@ -616,13 +493,7 @@ async function main() {
     clearTimeout(app.formTimer);
     app.formTimer = setTimeout(() => loadScenario(s, { fromForm: true }), 120);
   }, $("viewer-message"));
-  // Where a new centred shape goes: midway between the fingertips at the start, touching both.
-  form.placeHint = () => {
-    const row = app.history.length ? app.history.row(0) : app.run.currentRow();
-    const [t1, t2] = poseOf(app.hand, [], app.dc, row).tips;
-    const size = Math.hypot(t2[0] - t1[0], t2[1] - t1[1]) / 2 - app.hand.r;
-    return { x: (t1[0] + t2[0]) / 2, y: (t1[1] + t2[1]) / 2, size };
-  };
+  form.placeHint = () => placeHint(app);
   try {
     app.core = await loadCore();
   } catch (e) {
@@ -636,7 +507,7 @@ async function main() {
     { list: $("jobs"), editor: $("sweep-editor"), error: $("jobs-error"), submitRun: $("submit-run") },
     { getScenario: () => structuredClone(app.scenario), getPreset: () => app.preset },
   );
-  bind();
+  bindControls({ app, viewer, livePanel, loadScenario, presetScenario, setMode, toggle, step, reset, render, isServer });
   const asked = readUrl();
   if (asked.mode) setModeQuiet(asked.mode);
   let loaded = false;
@@ -654,7 +525,7 @@ async function main() {
     app.lastFrame = t;
     frame(t);
   });
-  window.grasplab = { app, viewer, plots, play, pause, step, reset, setMode, loadScenario };
+  window.grasplab = { app, viewer, plots, play, pause, step, reset, setMode, loadScenario, scrubTo };
   document.body.dataset.ready = "true";
 }
 
