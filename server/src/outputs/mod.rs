@@ -1,12 +1,11 @@
-//! What a run leaves behind, shared by the command line and the service: the record of a run,
-//! its JSON summary, the samples CSV, a sweep's rows, the paper's figures and (feature
-//! `rerun`) Rerun recordings. Depends on sim-core and the figures crate only.
+//! What a run leaves behind, shared by the command line and the service. The record of a run,
+//! its JSON summary, the samples CSV and a sweep's rows are the pure `grasplab-outputs` crate's
+//! (re-exported here at their old paths; the wasm bindings use the same code); here are the
+//! paper's figures and (feature `rerun`) Rerun recordings. Depends on sim-core,
+//! `grasplab-outputs` and the figures crate only.
 
-pub mod csv;
+pub use grasplab_outputs::{csv, record, summary, sweep_rows};
 pub mod plots;
-pub mod record;
 #[cfg(feature = "rerun")]
 pub mod rerun;
 pub mod rerun_target;
-pub mod summary;
-pub mod sweep_rows;

@@ -1,15 +1,39 @@
 //! Unit tests of the recordings.
 
 use std::collections::BTreeSet;
+use std::sync::Arc;
 use std::time::Duration;
 
+use sim_core::control::{ControlLaw, ShapingController};
+use sim_core::math::deg_to_rad;
 use sim_core::observe::column_names;
+use sim_core::paper;
 use sim_core::scenario::{Scenario, presets};
+use sim_core::simulation::{RunOptions, Simulation};
 
 use super::events::log_events;
 use super::stream::{CONNECT_TIMEOUT, builder, check_listening};
 use super::*;
 use crate::outputs::summary::{EventEntry, Summary};
+
+/// The paper's grasp with the shaping controller for `duration_secs` (as in
+/// `grasplab-outputs`' own record tests).
+fn paper_record(gamma_s_deg: f64, duration_secs: f64) -> crate::outputs::record::RunRecord {
+    let model = Arc::new(paper::model().expect("paper model"));
+    let law = ControlLaw::Shaping(ShapingController::constant(
+        [paper::KV; 2],
+        paper::F_D_N,
+        deg_to_rad(gamma_s_deg),
+    ));
+    let options = RunOptions {
+        duration_secs,
+        sample_interval_secs: 1e-2,
+        ..RunOptions::default()
+    };
+    let sim =
+        Simulation::new(model, Box::new(law), paper::table_ii_state(), options).expect("start");
+    crate::outputs::record::record("paper", sim, &mut |_| ())
+}
 
 /// The Fig. 7 preset cut to `duration_secs`, sampled every `sample_secs`.
 fn short(duration_secs: f64, sample_secs: f64) -> Scenario {
@@ -204,7 +228,7 @@ fn undefined_quantities_are_left_out_not_logged_as_nan() {
 
 #[test]
 fn the_report_document_has_a_row_per_equilibrium_statement() {
-    let run = crate::outputs::record::tests::paper_record(90.0, 0.3);
+    let run = paper_record(90.0, 0.3);
     let summary = Summary::of(&run);
     let md = report_markdown(&summary);
     assert!(md.starts_with("# paper: finished at t = 0.3000 s"), "{md}");
@@ -257,7 +281,7 @@ fn health_events_are_text_events_at_their_own_times() {
         (event_level(&recorded), event_level(&stop)),
         ("WARN", "ERROR")
     );
-    let mut summary = Summary::of(&crate::outputs::record::tests::paper_record(90.0, 0.3));
+    let mut summary = Summary::of(&paper_record(90.0, 0.3));
     summary.events = vec![recorded.clone(), stop.clone()];
     summary.events_suppressed.insert("finger_singular", 7);
     let (rec, storage) = builder(Some("events")).memory().expect("memory");

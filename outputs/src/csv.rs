@@ -82,7 +82,7 @@ pub fn write_samples(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::outputs::record::tests::paper_record;
+    use crate::record::tests::paper_record;
 
     #[test]
     fn every_row_has_a_cell_per_column_and_the_values_read_back() {

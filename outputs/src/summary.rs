@@ -9,7 +9,7 @@ use sim_core::math::rad_to_deg;
 use sim_core::observe::{EquilibriumReport, Observables};
 use sim_core::simulation::Status;
 
-use crate::outputs::record::RunRecord;
+use crate::record::RunRecord;
 
 /// The summary of one run. Key names are part of the public interface: add, never rename.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -373,7 +373,7 @@ impl Summary {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::outputs::record::tests::paper_record;
+    use crate::record::tests::paper_record;
 
     #[test]
     fn the_json_summary_has_the_stable_keys() {

@@ -8,7 +8,7 @@ use sim_core::observe::Observables;
 use sim_core::scenario::SweepRun;
 use sim_core::simulation::Status;
 
-use crate::outputs::csv::{json_number, push_cell};
+use crate::csv::{json_number, push_cell};
 
 /// The outcome of one sweep point.
 #[derive(Clone, Debug)]
