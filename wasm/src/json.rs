@@ -1,37 +1,22 @@
-//! The JSON texts the bindings hand over: the health events (the keys of the server's run
-//! summary and of the live `event` message) and the checks of section III-A.
+//! The JSON texts the bindings hand over: the health events (`grasplab-outputs`' `EventEntry`,
+//! the very code of the server's run summary and of the live `event` message) and the checks of
+//! section III-A.
 
-use sim_core::health::{EventKind, EventLog};
+use grasplab_outputs::summary::EventEntry;
+use sim_core::health::EventLog;
 use sim_core::observe::EquilibriumReport;
 
 /// The log's events in time order: `[{"kind", "finger", "corner", "time_secs", "action"}]`.
 pub(crate) fn events(log: &EventLog) -> String {
-    let events: Vec<serde_json::Value> = log
-        .events()
-        .iter()
-        .map(|e| {
-            serde_json::json!({
-                "kind": e.event.key(),
-                "finger": e.event.finger(),
-                "corner": e.event.corner(),
-                "time_secs": e.time_secs,
-                "action": e.action.key(),
-            })
-        })
-        .collect();
-    serde_json::Value::from(events).to_string()
+    let events: Vec<EventEntry> = log.events().iter().map(EventEntry::of).collect();
+    serde_json::to_string(&events).unwrap_or_else(|_| "[]".to_owned())
 }
 
 /// The counts of the events of a kind the log did not keep, `{kind: count}` (kinds with a
-/// count only).
+/// count only, by name, as in the run summary's `events_suppressed`).
 pub(crate) fn events_suppressed(log: &EventLog) -> String {
-    let counts: serde_json::Map<String, serde_json::Value> = EventKind::ALL
-        .into_iter()
-        .zip(log.suppressed())
-        .filter(|(_, n)| **n > 0)
-        .map(|(kind, n)| (kind.key().to_owned(), (*n).into()))
-        .collect();
-    serde_json::Value::Object(counts).to_string()
+    let (_, counts) = EventEntry::all_of(log);
+    serde_json::to_string(&counts).unwrap_or_else(|_| "{}".to_owned())
 }
 
 /// The report's checks: `[{"statement", "unit", "measured", "predicted", "difference",
