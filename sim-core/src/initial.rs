@@ -59,9 +59,16 @@ pub enum InitialStateError {
     Dynamics(#[from] DynamicsError),
 }
 
+/// `det(J Jᵀ) / (g₁₁ g₂₂)` at or below which the Newton system counts as singular: a
+/// condition number of `J` above about 1e4. A nearly singular object-only system (the two
+/// normals nearly opposite and through the centre of mass, so that a rotation hardly changes
+/// the gaps) would otherwise take a huge rotation to close nanometre gaps; the joints then join
+/// the projection instead.
+const ILL_CONDITIONED: f64 = 1e-8;
+
 /// Minimum-norm Newton step over the coordinates selected by `columns`, with per-column
 /// scales, for the two normal constraints `d_i − r = 0`. Returns `false` when the 2 × 2 system
-/// is singular.
+/// is singular or ill-conditioned ([`ILL_CONDITIONED`]).
 fn newton_step(
     data: &Data,
     gaps: [f64; 2],
@@ -81,7 +88,7 @@ fn newton_step(
     }
     let det = g[0][0] * g[1][1] - g[0][1] * g[1][0];
     let scale = (g[0][0] * g[1][1]).max(f64::MIN_POSITIVE);
-    if det.is_nan() || det.abs() <= 1e-14 * scale {
+    if det.is_nan() || det.abs() <= ILL_CONDITIONED * scale {
         return false;
     }
     // y = (J Jᵀ)⁻¹ gaps; Δz = −Jᵀ y; Δx = S Δz = S² Dᵀ y.
