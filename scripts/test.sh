@@ -20,7 +20,7 @@ cargo clippy --workspace --all-targets --locked -- -D warnings
 step "cargo doc (-D warnings)"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked
 
-step "dependency rule: sim-core is pure"
+step "dependency rule: sim-core and grasplab-outputs are pure"
 scripts/check-deps.sh
 
 step "sim-core and grasplab-outputs build for wasm32-unknown-unknown"
