@@ -9,6 +9,7 @@ use axum::extract::{Path, State};
 use axum::response::Response;
 
 use crate::service::error::{ApiError, ErrorBody};
+use crate::service::jobs::JobEventMessage;
 use crate::service::state::AppState;
 
 /// Interval of WebSocket pings on event streams.
@@ -76,7 +77,7 @@ pub(super) async fn follow_job(
                     }
                 }
                 Err(tokio::sync::broadcast::error::RecvError::Lagged(missed)) => {
-                    let text = serde_json::json!({ "type": "lagged", "missed": missed }).to_string();
+                    let text = JobEventMessage::Lagged { missed }.to_text();
                     if socket.send(Message::Text(text.into())).await.is_err() {
                         return;
                     }

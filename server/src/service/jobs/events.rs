@@ -1,9 +1,67 @@
-//! A job's events: the JSON text sent to the subscribers of `/jobs/{id}/events`, and a
-//! subscription (the current state first, then what happens).
+//! A job's events: the messages of `/jobs/{id}/events` (one tagged enum, [`JobEventMessage`]),
+//! their JSON text as sent to subscribers, and a subscription (the current state first, then
+//! what happens).
 
 use std::sync::Arc;
 
+use serde::Serialize;
+use serde_json::Value;
 use tokio::sync::broadcast;
+
+use super::view::Job;
+
+/// A message of the job events WebSocket, tagged by `"type"`.
+#[derive(Clone, Debug, Serialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum JobEventMessage<'a> {
+    /// The job's state (first, then on every change).
+    Job {
+        /// The job as the API shows it.
+        job: &'a Job,
+    },
+    /// A run's new samples.
+    Samples {
+        /// Index of the first row.
+        from: usize,
+        /// The column names.
+        columns: &'a [&'a str],
+        /// One array of numbers per sample (`null` for NaN).
+        rows: Vec<Value>,
+        /// Samples done.
+        progress: EventProgress,
+    },
+    /// A sweep's new point.
+    Progress {
+        /// Runs done, of all.
+        progress: EventProgress,
+        /// The point's row (as in the sweep's summary).
+        row: &'a Value,
+    },
+    /// A slow reader missed events.
+    Lagged {
+        /// How many.
+        missed: u64,
+    },
+}
+
+/// How far a job got, as events show it.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct EventProgress {
+    /// Units done.
+    pub done: usize,
+    /// Units in all (sweeps).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub total: Option<usize>,
+    /// `samples` or `runs`.
+    pub unit: &'static str,
+}
+
+impl JobEventMessage<'_> {
+    /// The JSON text of the message.
+    pub fn to_text(&self) -> String {
+        serde_json::to_string(self).unwrap_or_default()
+    }
+}
 
 /// One event of a job, as the JSON text sent to subscribers.
 #[derive(Clone, Debug)]
@@ -16,10 +74,18 @@ pub struct JobEvent {
 
 impl JobEvent {
     /// A progress or samples event.
-    pub(super) fn progress(event: &serde_json::Value) -> Self {
+    pub(super) fn progress(event: &JobEventMessage<'_>) -> Self {
         Self {
-            text: Arc::from(event.to_string()),
+            text: Arc::from(event.to_text()),
             is_final: false,
+        }
+    }
+
+    /// The job's state.
+    pub(super) fn state(job: &Job) -> Self {
+        Self {
+            text: Arc::from(JobEventMessage::Job { job }.to_text()),
+            is_final: job.state.is_final(),
         }
     }
 }

@@ -2,7 +2,7 @@
 //! (one row per point), checking its cancel and requeue flags as it goes.
 
 use super::error::JobError;
-use super::events::JobEvent;
+use super::events::{EventProgress, JobEvent, JobEventMessage};
 
 use std::ops::ControlFlow;
 use std::sync::Arc;
@@ -110,13 +110,16 @@ pub(super) fn execute_run(spec: &str, active: &Active) -> Outcome {
         }
         active.done.store(p.done as u64, Ordering::Relaxed);
         if streaming {
-            let event = serde_json::json!({
-                "type": "samples",
-                "from": from,
-                "columns": column_names,
-                "rows": batch,
-                "progress": { "done": p.done, "unit": "samples" },
-            });
+            let event = JobEventMessage::Samples {
+                from,
+                columns: &column_names,
+                rows: batch,
+                progress: EventProgress {
+                    done: p.done,
+                    total: None,
+                    unit: "samples",
+                },
+            };
             active.events.send(JobEvent::progress(&event)).ok();
         }
         interrupt_of(active)
@@ -152,16 +155,20 @@ pub(super) fn execute_sweep(spec: &str, active: &Active) -> Outcome {
         }
         let row = run_point(point);
         rows.push(row.csv_line());
-        table.push(row.to_json());
+        let row = row.to_json();
         active.done.store(k as u64 + 1, Ordering::Relaxed);
         if active.events.receiver_count() > 0 {
-            let event = serde_json::json!({
-                "type": "progress",
-                "progress": { "done": k + 1, "total": points.len(), "unit": "runs" },
-                "row": table.last(),
-            });
+            let event = JobEventMessage::Progress {
+                progress: EventProgress {
+                    done: k + 1,
+                    total: Some(points.len()),
+                    unit: "runs",
+                },
+                row: &row,
+            };
             active.events.send(JobEvent::progress(&event)).ok();
         }
+        table.push(row);
     }
     let summary = serde_json::json!({ "runs": table, "parameters": params });
     Outcome::Done(JobResults {

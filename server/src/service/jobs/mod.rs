@@ -15,7 +15,7 @@ mod worker;
 
 pub use admission::{JobInput, JobLimits};
 pub use error::JobError;
-pub use events::{JobEvent, Subscription};
+pub use events::{EventProgress, JobEvent, JobEventMessage, Subscription};
 pub use ids::{content_hash, now_rfc3339, random_id};
 pub use view::{Job, Progress};
 
@@ -120,11 +120,7 @@ impl Jobs {
     }
 
     fn job_event(job: &Job) -> JobEvent {
-        let event = serde_json::json!({ "type": "job", "job": job });
-        JobEvent {
-            text: Arc::from(event.to_string()),
-            is_final: job.state.is_final(),
-        }
+        JobEvent::state(job)
     }
 
     async fn publish_state(&self, id: &str) {

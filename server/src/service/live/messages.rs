@@ -1,14 +1,72 @@
-//! The server's messages: frames (state and observables at a simulated time), acks, health
-//! events and errors, as JSON text.
+//! The server's messages (`started`, `frame`, `ack`, `event`, `ended`, `error`): one tagged
+//! enum, [`ServerMessage`], serialized to JSON text in one place ([`ServerMessage::to_text`]).
 
 use serde::Serialize;
-use serde_json::{Map, Value};
 use sim_core::live::LawParameters;
 use sim_core::math::rad_to_deg;
 use sim_core::observe::Observables;
 
-use crate::outputs::summary::EventEntry;
-use crate::service::error::ApiError;
+use super::protocol::Speed;
+use crate::outputs::summary::{Adjustment, EventEntry, Summary};
+use crate::service::error::{ApiError, ErrorBody};
+
+/// A message of the server, tagged by `"type"`.
+#[derive(Serialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub(super) enum ServerMessage<'a> {
+    /// A run started: its scenario, law and pacing.
+    Started(StartedMessage<'a>),
+    /// One frame: state and observables.
+    Frame(FrameMessage<'a>),
+    /// A control message was carried out.
+    Ack(AckMessage),
+    /// A health event of the run.
+    Event(EventMessage),
+    /// The run ended.
+    Ended(EndedMessage<'a>),
+    /// A message was refused (the body of [`ApiError`]).
+    Error(ErrorBody),
+}
+
+impl ServerMessage<'_> {
+    /// The JSON text of the message.
+    pub(super) fn to_text(&self) -> String {
+        serde_json::to_string(self).unwrap_or_default()
+    }
+}
+
+/// `started`: sent once per `start`, before frame 0.
+#[derive(Serialize)]
+pub(super) struct StartedMessage<'a> {
+    pub(super) scenario: &'a str,
+    pub(super) law: LawParameters,
+    pub(super) n_joints: [usize; 2],
+    pub(super) duration_secs: f64,
+    pub(super) rate_hz: f64,
+    pub(super) speed: Speed,
+    /// `null` at speed `max`.
+    pub(super) frame_period_secs: Option<f64>,
+    pub(super) frame_sim_secs: f64,
+    pub(super) tip_radius_m: f64,
+    pub(super) initial_adjustment: Adjustment,
+}
+
+/// `ack`: `of` the command, at simulated time `t`; `set` adds the law's parameters.
+#[derive(Serialize)]
+pub(super) struct AckMessage {
+    pub(super) of: &'static str,
+    pub(super) t: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(super) parameters: Option<LawParameters>,
+}
+
+/// `ended`: the status, the time and the run's summary.
+#[derive(Serialize)]
+pub(super) struct EndedMessage<'a> {
+    pub(super) status: &'a str,
+    pub(super) t: f64,
+    pub(super) summary: Summary,
+}
 
 /// One frame: the observables of a state, with its place in the stream.
 #[derive(Clone, Debug)]
@@ -19,10 +77,9 @@ pub(super) struct Frame {
     pub(super) obs: Observables,
 }
 
+/// `frame`: the state and observables at `t`, with its place in the stream.
 #[derive(Serialize)]
 pub(super) struct FrameMessage<'a> {
-    #[serde(rename = "type")]
-    pub(super) kind: &'static str,
     pub(super) seq: u64,
     pub(super) t: f64,
     pub(super) dropped: u64,
@@ -86,7 +143,6 @@ impl Frame {
         let deg = rad_to_deg;
         let [n0, n1] = self.n_joints;
         let message = FrameMessage {
-            kind: "frame",
             seq: self.seq,
             t: o.t_secs,
             dropped: self.dropped,
@@ -132,49 +188,25 @@ impl Frame {
                 max_position_residual_m: o.max_position_residual_m,
             },
         };
-        serde_json::to_string(&message).unwrap_or_default()
+        ServerMessage::Frame(message).to_text()
     }
 }
 
+/// The `error` message of `e`.
 pub(super) fn error_message(e: &ApiError) -> String {
-    #[derive(Serialize)]
-    struct Msg {
-        #[serde(rename = "type")]
-        kind: &'static str,
-        #[serde(flatten)]
-        body: crate::service::error::ErrorBody,
-    }
     tracing::debug!(code = e.code(), message = %e, "live message refused");
-    to_json(&Msg {
-        kind: "error",
-        body: e.body(),
-    })
+    ServerMessage::Error(e.body()).to_text()
 }
 
-pub(super) fn to_json<T: Serialize>(v: &T) -> String {
-    serde_json::to_string(v).unwrap_or_default()
-}
-
-pub(super) fn ack(of: &str, t: f64, parameters: Option<LawParameters>) -> String {
-    let mut m = Map::new();
-    m.insert("type".into(), "ack".into());
-    m.insert("of".into(), of.into());
-    m.insert("t".into(), t.into());
-    if let Some(p) = parameters {
-        m.insert(
-            "parameters".into(),
-            serde_json::to_value(p).unwrap_or(Value::Null),
-        );
-    }
-    Value::Object(m).to_string()
+/// The `ack` message of the command `of` at `t`.
+pub(super) fn ack(of: &'static str, t: f64, parameters: Option<LawParameters>) -> String {
+    ServerMessage::Ack(AckMessage { of, t, parameters }).to_text()
 }
 
 /// `{"type":"event","t","event":{"kind","finger","corner","time_secs","action"}}`: a health
 /// event of the run, sent before the first frame at or after its time.
 #[derive(Serialize)]
 pub(super) struct EventMessage {
-    #[serde(rename = "type")]
-    pub(super) kind: &'static str,
     /// The simulated time of the frame it precedes (s).
     pub(super) t: f64,
     pub(super) event: EventEntry,
@@ -182,6 +214,7 @@ pub(super) struct EventMessage {
 
 #[cfg(test)]
 mod tests {
+    use serde_json::Value;
     use sim_core::live::LiveSimulation;
     use sim_core::scenario::presets;
 

@@ -6,7 +6,6 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use serde::Serialize;
 use sim_core::initial::InitialAdjustment;
 use sim_core::live::LiveSimulation;
 use sim_core::observe::{EquilibriumReport, Observables, RunChecks, SettleBands};
@@ -15,7 +14,7 @@ use sim_core::simulation::Status;
 use tokio::task::JoinHandle;
 use tokio::time::Instant;
 
-use super::messages::{EventMessage, Frame, to_json};
+use super::messages::{EndedMessage, EventMessage, Frame, ServerMessage};
 use super::protocol::Speed;
 use crate::outputs::record::RunRecord;
 use crate::outputs::summary::{EventEntry, Summary};
@@ -126,11 +125,13 @@ impl Run {
         let obs = sim.observables();
         let log = sim.simulation().events().events();
         for e in &log[self.events_seen.min(log.len())..] {
-            self.pending_events.push(to_json(&EventMessage {
-                kind: "event",
-                t: obs.t_secs,
-                event: EventEntry::of(e),
-            }));
+            self.pending_events.push(
+                ServerMessage::Event(EventMessage {
+                    t: obs.t_secs,
+                    event: EventEntry::of(e),
+                })
+                .to_text(),
+            );
         }
         self.events_seen = log.len();
         self.tracker.push(&obs);
@@ -145,14 +146,6 @@ impl Run {
     }
 
     pub(super) fn ended_message(&self, status: &str) -> String {
-        #[derive(Serialize)]
-        struct Ended<'a> {
-            #[serde(rename = "type")]
-            kind: &'static str,
-            status: &'a str,
-            t: f64,
-            summary: Summary,
-        }
         let sim_status = self
             .sim
             .as_ref()
@@ -182,11 +175,11 @@ impl Run {
         };
         let mut summary = Summary::of(&record);
         summary.samples = self.tracker.frames;
-        to_json(&Ended {
-            kind: "ended",
+        ServerMessage::Ended(EndedMessage {
             status,
             t: self.t(),
             summary,
         })
+        .to_text()
     }
 }

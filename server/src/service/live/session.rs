@@ -7,15 +7,14 @@ use std::time::Duration;
 
 use axum::extract::ws::{Message, WebSocket};
 use futures_util::StreamExt;
-use serde::Serialize;
-use sim_core::live::{LawParameters, LiveSimulation};
+use sim_core::live::LiveSimulation;
 use sim_core::simulation::Status;
 use tokio::task::JoinHandle;
 use tokio::time::Instant;
 
 use super::error::LiveError;
 use super::limits::LiveLimits;
-use super::messages::{Frame, ack, error_message, to_json};
+use super::messages::{Frame, ServerMessage, StartedMessage, ack, error_message};
 use super::outbox::{Out, Outbox, write_loop};
 use super::protocol::{Command, Speed, StartRequest, invalid, parse_message};
 use super::run::{Chunk, Run, Tracker, spawn_chunk};
@@ -300,21 +299,6 @@ impl Session {
     }
 
     pub(super) fn start(&mut self, request: &StartRequest) -> Result<(), LiveError> {
-        #[derive(Serialize)]
-        struct Started<'a> {
-            #[serde(rename = "type")]
-            kind: &'static str,
-            scenario: &'a str,
-            law: LawParameters,
-            n_joints: [usize; 2],
-            duration_secs: f64,
-            rate_hz: f64,
-            speed: Speed,
-            frame_period_secs: Option<f64>,
-            frame_sim_secs: f64,
-            tip_radius_m: f64,
-            initial_adjustment: Adjustment,
-        }
         self.run = None;
         let scenario = &request.scenario;
         let mut built = scenario
@@ -332,8 +316,7 @@ impl Session {
             Speed::Factor(f) => f / request.rate_hz,
             Speed::Max => 1.0 / request.rate_hz,
         };
-        let started = to_json(&Started {
-            kind: "started",
+        let started = ServerMessage::Started(StartedMessage {
             scenario: &scenario.name,
             law: sim.parameters(),
             n_joints,
@@ -347,7 +330,8 @@ impl Session {
             frame_sim_secs,
             tip_radius_m,
             initial_adjustment: Adjustment::of(&adjustment),
-        });
+        })
+        .to_text();
         self.run = Some(Run {
             built,
             name: scenario.name.clone(),
