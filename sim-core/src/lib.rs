@@ -20,6 +20,7 @@ pub mod hash;
 pub mod health;
 pub mod initial;
 pub mod integrate;
+pub mod json;
 pub mod kinematics;
 pub mod linalg;
 pub mod live;

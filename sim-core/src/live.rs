@@ -118,20 +118,11 @@ impl ParameterChange {
     /// # Errors
     /// [`ParameterError`] naming the field of a syntax error, a wrong type or an unknown field.
     pub fn from_json(text: &str) -> Result<Self, ParameterError> {
-        let mut de = serde_json::Deserializer::from_str(text);
-        let change: Self = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-            let path = e.path().to_string();
-            let message = e.inner().to_string();
+        crate::json::parse_with_path(text).map_err(|e| {
             // An unknown field is reported at its parent; name the field itself.
-            let field = message
-                .strip_prefix("unknown field `")
-                .and_then(|rest| rest.split_once('`'))
-                .map_or(path, |(f, _)| f.to_owned());
-            ParameterError::new(field, message)
-        })?;
-        de.end()
-            .map_err(|e| ParameterError::new(".", e.to_string()))?;
-        Ok(change)
+            let field = e.unknown_field().unwrap_or(e.path);
+            ParameterError::new(field, e.message)
+        })
     }
 
     /// Whether the change names no parameter.

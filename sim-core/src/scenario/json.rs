@@ -1,97 +1,35 @@
-//! The JSON edge of scenarios: parsing with full field paths (also through tagged enums and "a number or a list" fields), and the pretty printer of scenario files.
-//!
-//! serde's derived internally tagged enums buffer their content and lose the path inside it;
-//! here a tagged enum reads its fields as a JSON map, takes the tag out, and deserializes the
-//! rest with its own path tracker. An error inside travels out as a message marked with
-//! [`MARK`] that carries the inner path, and the outer tracker joins the two paths.
+//! The JSON edge of scenarios: parsing with full field paths (through [`crate::json`], the
+//! one field-path parser, also for tagged enums and "a number or a list" fields), and the
+//! pretty printer of scenario files.
 
 use core::fmt::Write as _;
 
 use serde::Serialize;
-use serde::de::{self, Deserialize, DeserializeOwned, Deserializer, SeqAccess, Visitor};
+use serde::de::{self, DeserializeOwned, SeqAccess, Visitor};
 use serde_json::{Map, Value};
+
+use crate::json::{PathError, from_value_with_path, parse_with_path};
+pub(crate) use crate::json::{inner, join_path, kind, tagged};
 
 use super::ScenarioError;
 
-/// Marks an error message that carries an inner path: `MARK path MARK message`.
-const MARK: char = '\u{1}';
-
-/// `a` followed by `b` as a path (`.` is the root; indices attach without a dot).
-pub(crate) fn join_path(a: &str, b: &str) -> String {
-    if a.is_empty() || a == "." {
-        b.to_owned()
-    } else if b.is_empty() || b == "." {
-        a.to_owned()
-    } else if b.starts_with('[') {
-        format!("{a}{b}")
-    } else {
-        format!("{a}.{b}")
-    }
-}
-
-/// The full path and message of an error met at `path`: unwraps a marked inner path, and
-/// moves the field of `missing field` messages into the path.
-fn normalize(path: &str, message: &str) -> (String, String) {
-    // serde_path_to_error writes `?` for a key it did not get to read (e.g. at an EOF).
-    let known: Vec<&str> = path.split('.').filter(|p| *p != "?").collect();
-    let path = if known.is_empty() {
-        ".".to_owned()
-    } else {
-        known.join(".")
-    };
-    let path = path.as_str();
-    if let Some(rest) = message.strip_prefix(MARK)
-        && let Some((inner, msg)) = rest.split_once(MARK)
-    {
-        // The parser appends the position where the error left the tagged object (its end),
-        // which would mislead: the path says where it is.
-        return (join_path(path, inner), strip_position(msg).to_owned());
-    }
-    if let Some(rest) = message.strip_prefix("missing field `")
-        && let Some((field, _)) = rest.split_once('`')
-    {
-        return (join_path(path, field), message.to_owned());
-    }
-    (path.to_owned(), message.to_owned())
-}
-
-/// `msg` without `serde_json`'s trailing ` at line L column C`.
-fn strip_position(msg: &str) -> &str {
-    match msg.rsplit_once(" at line ") {
-        Some((head, tail))
-            if tail
-                .split_once(" column ")
-                .is_some_and(|(l, c)| l.parse::<u64>().is_ok() && c.parse::<u64>().is_ok()) =>
-        {
-            head
+impl From<PathError> for ScenarioError {
+    fn from(e: PathError) -> Self {
+        Self::Json {
+            path: e.path,
+            message: e.message,
         }
-        _ => msg,
     }
-}
-
-fn marked<E: de::Error>(path: &str, message: &str) -> E {
-    E::custom(format!("{MARK}{path}{MARK}{message}"))
-}
-
-fn json_error<E: core::fmt::Display>(e: &serde_path_to_error::Error<E>) -> ScenarioError {
-    let (path, message) = normalize(&e.path().to_string(), &e.inner().to_string());
-    ScenarioError::Json { path, message }
 }
 
 /// Parses `text` as a `T`, with errors naming the field path.
 pub(crate) fn parse<T: DeserializeOwned>(text: &str) -> Result<T, ScenarioError> {
-    let mut de = serde_json::Deserializer::from_str(text);
-    let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| json_error(&e))?;
-    de.end().map_err(|e| ScenarioError::Json {
-        path: ".".into(),
-        message: e.to_string(),
-    })?;
-    Ok(value)
+    Ok(parse_with_path(text)?)
 }
 
 /// Deserializes a `T` from a JSON value, with errors naming the field path.
 pub(crate) fn from_value<T: DeserializeOwned>(value: Value) -> Result<T, ScenarioError> {
-    serde_path_to_error::deserialize(value).map_err(|e| json_error(&e))
+    Ok(from_value_with_path(value)?)
 }
 
 /// The JSON value of `v`.
@@ -102,77 +40,6 @@ pub(crate) fn to_value<T: Serialize>(v: &T) -> Value {
                   custom Serialize; the scenario types have neither (NaN becomes null)"
     )]
     serde_json::to_value(v).expect("scenario types serialize to JSON")
-}
-
-/// A short description of a JSON value's kind, for messages.
-pub(crate) fn kind(v: &Value) -> String {
-    match v {
-        Value::Null => "null".into(),
-        Value::Bool(b) => format!("boolean `{b}`"),
-        Value::Number(n) => format!("number {n}"),
-        Value::String(s) => format!("string {s:?}"),
-        Value::Array(_) => "an array".into(),
-        Value::Object(_) => "an object".into(),
-    }
-}
-
-fn name_list(names: &[&str]) -> String {
-    names
-        .iter()
-        .map(|n| format!("`{n}`"))
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-/// Reads an object tagged by the field `tag`: returns the index of the tag's value in `names`
-/// and the remaining fields.
-pub(crate) fn tagged<'de, D: Deserializer<'de>>(
-    d: D,
-    tag: &'static str,
-    what: &'static str,
-    names: &'static [&'static str],
-) -> Result<(usize, Value), D::Error> {
-    let mut map = Map::<String, Value>::deserialize(d)?;
-    let name = match map.remove(tag) {
-        None => {
-            return Err(marked(
-                tag,
-                &format!(
-                    "missing field `{tag}` (the {what}, one of {})",
-                    name_list(names)
-                ),
-            ));
-        }
-        Some(Value::String(s)) => s,
-        Some(other) => {
-            return Err(marked(
-                tag,
-                &format!(
-                    "invalid type: {}, expected the {what} as a string, one of {}",
-                    kind(&other),
-                    name_list(names)
-                ),
-            ));
-        }
-    };
-    match names.iter().position(|n| *n == name) {
-        Some(i) => Ok((i, Value::Object(map))),
-        None => Err(marked(
-            tag,
-            &format!(
-                "unknown {what} `{name}`, expected one of {}",
-                name_list(names)
-            ),
-        )),
-    }
-}
-
-/// Deserializes the fields of a tagged variant; an error carries its inner path out.
-pub(crate) fn inner<T: DeserializeOwned, E: de::Error>(value: Value) -> Result<T, E> {
-    serde_path_to_error::deserialize(value).map_err(|e| {
-        let (path, message) = normalize(&e.path().to_string(), &e.inner().to_string());
-        marked(&path, &message)
-    })
 }
 
 /// What [`NumberOrList`] read.

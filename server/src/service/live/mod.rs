@@ -50,7 +50,10 @@ mod session;
 
 pub use error::LiveError;
 pub use limits::LiveLimits;
-pub use protocol::{Command, DEFAULT_RATE_HZ, MAX_SPEED, Speed, StartRequest, parse_message};
+pub use protocol::{
+    ClientMessage, Command, DEFAULT_RATE_HZ, MAX_SPEED, Speed, StartMessage, StartRequest,
+    parse_message,
+};
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};

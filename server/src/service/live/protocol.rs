@@ -1,15 +1,19 @@
-//! The client's messages (`start`, `set`, `pause`, `resume`, `step`, `reset`, `stop`) and
-//! their parser, which names the offending field of a refused one.
+//! The client's messages (`start`, `set`, `pause`, `resume`, `step`, `reset`, `stop`): one
+//! tagged enum, [`ClientMessage`], read through sim-core's field-path parser
+//! ([`sim_core::json`]) so that a refused message names its field, then checked against the
+//! limits into a [`Command`].
 
-use serde::Serialize;
-use serde_json::{Map, Value};
+use serde::de::{self, Deserialize, Deserializer};
+use serde::{Serialize, Serializer};
+use serde_json::Value;
+use sim_core::json::{PathError, error_at, inner, parse_with_path};
 use sim_core::live::ParameterChange;
-use sim_core::scenario::{Scenario, presets};
+use sim_core::scenario::{Scenario, ScenarioError, presets};
 
 use super::error::LiveError;
 use super::limits::LiveLimits;
 
-/// How fast simulated time runs.
+/// How fast simulated time runs. JSON: a number in (0, [`MAX_SPEED`]] or `"max"`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Speed {
     /// Simulated seconds per wall-clock second.
@@ -19,11 +23,32 @@ pub enum Speed {
 }
 
 impl Serialize for Speed {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         match self {
             Self::Factor(v) => s.serialize_f64(*v),
             Self::Max => s.serialize_str("max"),
         }
+    }
+}
+
+impl<'de> Deserialize<'de> for Speed {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = Value::deserialize(d)?;
+        match &v {
+            Value::String(s) if s == "max" => return Ok(Self::Max),
+            Value::Number(n) => {
+                if let Some(x) = n.as_f64()
+                    && x > 0.0
+                    && x <= MAX_SPEED
+                {
+                    return Ok(Self::Factor(x));
+                }
+            }
+            _ => {}
+        }
+        Err(de::Error::custom(format!(
+            "must be a number > 0 and <= {MAX_SPEED}, or \"max\", got {v}"
+        )))
     }
 }
 
@@ -32,6 +57,122 @@ pub const MAX_SPEED: f64 = 1e4;
 
 /// Default `rate_hz` (capped at the limit).
 pub const DEFAULT_RATE_HZ: f64 = 30.0;
+
+/// The `start` message as sent: a scenario or a preset, and the pacing options.
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartMessage {
+    /// A scenario (the content of a scenario file).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<Box<Scenario>>,
+    /// Or the name of a preset.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "some_string"
+    )]
+    pub preset: Option<String>,
+    /// Frames per wall-clock second (checked against the limits by [`parse_message`]).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "some_number"
+    )]
+    pub rate_hz: Option<f64>,
+    /// Simulated seconds per wall-clock second.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<Speed>,
+}
+
+fn some_string<'de, D: Deserializer<'de>>(d: D) -> Result<Option<String>, D::Error> {
+    match Value::deserialize(d)? {
+        Value::String(s) => Ok(Some(s)),
+        other => Err(de::Error::custom(format!("must be a string, got {other}"))),
+    }
+}
+
+fn some_number<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+    let v = Value::deserialize(d)?;
+    v.as_f64()
+        .map(Some)
+        .ok_or_else(|| de::Error::custom(format!("must be a number > 0, got {v}")))
+}
+
+/// A client message as sent, tagged by `"type"`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum ClientMessage {
+    /// Start (or replace) the run.
+    Start(StartMessage),
+    /// Change parameters.
+    Set(ParameterChange),
+    /// Pause the stream.
+    Pause,
+    /// Resume it.
+    Resume,
+    /// One frame while paused.
+    Step,
+    /// Back to the initial state.
+    Reset,
+    /// End the run.
+    Stop,
+}
+
+/// The message types, for errors.
+const TYPES: &str = "start, set, pause, resume, step, reset, stop";
+
+/// The refusal of a `start` with both a scenario and a preset.
+const BOTH_SOURCES: &str = "give scenario or preset, not both";
+
+/// The fields of a `start` message.
+const START_FIELDS: [&str; 4] = ["scenario", "preset", "rate_hz", "speed"];
+
+impl<'de> Deserialize<'de> for ClientMessage {
+    /// Reads the fields as a map (serde's derived tagged enums lose the path inside the
+    /// content), takes `type` out, refuses unknown fields, and deserializes the rest with its
+    /// own path tracker.
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let Value::Object(mut map) = Value::deserialize(d)? else {
+            return Err(error_at(".", "a message is a JSON object with a \"type\""));
+        };
+        let kind = match map.remove("type") {
+            Some(Value::String(s)) => s,
+            Some(other) => {
+                return Err(error_at("type", &format!("must be a string, got {other}")));
+            }
+            None => return Err(error_at("type", &format!("missing (one of {TYPES})"))),
+        };
+        let unknown = map.keys().find(|k| !START_FIELDS.contains(&k.as_str()));
+        let bare = |command: Self| match map.keys().next() {
+            Some(k) => Err(error_at(k, &format!("unknown field of a `{kind}` message"))),
+            None => Ok(command),
+        };
+        match kind.as_str() {
+            "start" => {
+                if let Some(k) = unknown {
+                    return Err(error_at(
+                        k,
+                        "unknown field of a `start` message (scenario, preset, rate_hz, speed)",
+                    ));
+                }
+                if map.contains_key("scenario") && map.contains_key("preset") {
+                    return Err(error_at("preset", BOTH_SOURCES));
+                }
+                inner(Value::Object(map)).map(Self::Start)
+            }
+            "set" => inner(Value::Object(map)).map(Self::Set),
+            "pause" => bare(Self::Pause),
+            "resume" => bare(Self::Resume),
+            "step" => bare(Self::Step),
+            "reset" => bare(Self::Reset),
+            "stop" => bare(Self::Stop),
+            other => Err(error_at(
+                "type",
+                &format!("unknown message type `{other}` (one of {TYPES})"),
+            )),
+        }
+    }
+}
 
 /// A parsed `start` message.
 #[derive(Clone, Debug, PartialEq)]
@@ -77,12 +218,35 @@ impl Command {
     }
 }
 
-pub(super) const TYPES: &str = "start, set, pause, resume, step, reset, stop";
-
 pub(super) fn invalid(field: impl Into<String>, reason: impl Into<String>) -> LiveError {
     LiveError::InvalidField {
         field: field.into(),
         reason: reason.into(),
+    }
+}
+
+/// The [`LiveError`] of a message that did not parse: a scenario's error under `scenario`,
+/// text that is not a JSON object as malformed, else the field.
+fn refused(e: PathError) -> LiveError {
+    if e.syntax {
+        let message = format!("not valid JSON: {}", e.message);
+        return if e.path == "." {
+            LiveError::Malformed { message }
+        } else {
+            invalid(e.path, message)
+        };
+    }
+    let root = e.path.split(['.', '[']).next().unwrap_or_default();
+    if root == "scenario" {
+        return LiveError::Scenario(ScenarioError::from(e));
+    }
+    if let Some(field) = e.unknown_field() {
+        return invalid(field, e.message);
+    }
+    if e.path == "." {
+        LiveError::Malformed { message: e.message }
+    } else {
+        invalid(e.path, e.message)
     }
 }
 
@@ -93,75 +257,25 @@ pub(super) fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Li
 /// naming the field (`type`, `rate_hz`, `gamma_s_deg`, …) and [`LiveError::Scenario`] for a
 /// scenario refused by sim-core (its path under `scenario.`).
 pub fn parse_message(text: &str, limits: &LiveLimits) -> Result<Command, LiveError> {
-    let mut de = serde_json::Deserializer::from_str(text);
-    let value: Value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-        let path = e.path().to_string();
-        let message = format!("not valid JSON: {}", e.inner());
-        if path == "." || path.is_empty() || path == "?" {
-            LiveError::Malformed { message }
-        } else {
-            invalid(path, message)
-        }
-    })?;
-    de.end().map_err(|e| LiveError::Malformed {
-        message: format!("not valid JSON: {e}"),
-    })?;
-    let Value::Object(mut map) = value else {
-        return Err(LiveError::Malformed {
-            message: "a message is a JSON object with a \"type\"".to_owned(),
-        });
-    };
-    let kind = match map.remove("type") {
-        Some(Value::String(s)) => s,
-        Some(other) => {
-            return Err(invalid("type", format!("must be a string, got {other}")));
-        }
-        None => return Err(invalid("type", format!("missing (one of {TYPES})"))),
-    };
-    let bare = |map: &Map<String, Value>, command: Command| match map.keys().next() {
-        Some(k) => Err(invalid(
-            k.clone(),
-            format!("unknown field of a `{}` message", command.name()),
-        )),
-        None => Ok(command),
-    };
-    match kind.as_str() {
-        "start" => parse_start(map, limits).map(Command::Start),
-        "set" => ParameterChange::from_json(&Value::Object(map).to_string())
-            .map(Command::Set)
-            .map_err(|e| invalid(e.field, e.reason)),
-        "pause" => bare(&map, Command::Pause),
-        "resume" => bare(&map, Command::Resume),
-        "step" => bare(&map, Command::Step),
-        "reset" => bare(&map, Command::Reset),
-        "stop" => bare(&map, Command::Stop),
-        other => Err(invalid(
-            "type",
-            format!("unknown message type `{other}` (one of {TYPES})"),
-        )),
+    match parse_with_path::<ClientMessage>(text).map_err(refused)? {
+        ClientMessage::Start(start) => check_start(start, limits).map(Command::Start),
+        ClientMessage::Set(change) => Ok(Command::Set(change)),
+        ClientMessage::Pause => Ok(Command::Pause),
+        ClientMessage::Resume => Ok(Command::Resume),
+        ClientMessage::Step => Ok(Command::Step),
+        ClientMessage::Reset => Ok(Command::Reset),
+        ClientMessage::Stop => Ok(Command::Stop),
     }
 }
 
-pub(super) fn parse_start(
-    mut map: Map<String, Value>,
-    limits: &LiveLimits,
-) -> Result<StartRequest, LiveError> {
-    let scenario = map.remove("scenario");
-    let preset = map.remove("preset");
-    let rate = map.remove("rate_hz");
-    let speed = map.remove("speed");
-    if let Some(k) = map.keys().next() {
-        return Err(invalid(
-            k.clone(),
-            "unknown field of a `start` message (scenario, preset, rate_hz, speed)",
-        ));
-    }
-    let scenario = match (scenario, preset) {
+/// A `start` message checked against `limits`, with its defaults.
+fn check_start(start: StartMessage, limits: &LiveLimits) -> Result<StartRequest, LiveError> {
+    let scenario = match (start.scenario, start.preset) {
         (Some(_), Some(_)) => {
-            return Err(invalid("preset", "give scenario or preset, not both"));
+            return Err(invalid("preset", BOTH_SOURCES));
         }
         (None, None) => return Err(invalid("scenario", "give scenario or preset")),
-        (None, Some(Value::String(name))) => presets::get(&name).ok_or_else(|| {
+        (None, Some(name)) => Box::new(presets::get(&name).ok_or_else(|| {
             invalid(
                 "preset",
                 format!(
@@ -169,12 +283,8 @@ pub(super) fn parse_start(
                     presets::names().join(", ")
                 ),
             )
-        })?,
-        (None, Some(other)) => {
-            return Err(invalid("preset", format!("must be a string, got {other}")));
-        }
-        (Some(v), None) => Scenario::from_json(&v.to_string())
-            .map_err(|e| LiveError::Scenario(e.under("scenario")))?,
+        })?),
+        (Some(scenario), None) => scenario,
     };
     if scenario.duration_secs > limits.max_duration_secs {
         return Err(invalid(
@@ -186,35 +296,20 @@ pub(super) fn parse_start(
         ));
     }
     let max_rate = limits.max_frame_rate_hz;
-    let rate_hz = match rate {
+    let rate_hz = match start.rate_hz {
         None => DEFAULT_RATE_HZ.min(max_rate),
-        Some(v) => match v.as_f64() {
-            Some(r) if r > 0.0 && r <= max_rate => r,
-            _ => {
-                return Err(invalid(
-                    "rate_hz",
-                    format!("must be a number > 0 and <= {max_rate}, got {v}"),
-                ));
-            }
-        },
-    };
-    let speed = match speed {
-        None => Speed::Factor(1.0),
-        Some(Value::String(s)) if s == "max" => Speed::Max,
-        Some(v) => match v.as_f64() {
-            Some(x) if x > 0.0 && x <= MAX_SPEED => Speed::Factor(x),
-            _ => {
-                return Err(invalid(
-                    "speed",
-                    format!("must be a number > 0 and <= {MAX_SPEED}, or \"max\", got {v}"),
-                ));
-            }
-        },
+        Some(r) if r > 0.0 && r <= max_rate => r,
+        Some(r) => {
+            return Err(invalid(
+                "rate_hz",
+                format!("must be a number > 0 and <= {max_rate}, got {r}"),
+            ));
+        }
     };
     Ok(StartRequest {
-        scenario: Box::new(scenario),
+        scenario,
         rate_hz,
-        speed,
+        speed: start.speed.unwrap_or(Speed::Factor(1.0)),
     })
 }
 
