@@ -66,3 +66,13 @@ pub fn openapi_doc() -> utoipa::openapi::OpenApi {
 pub(super) async fn openapi() -> Response {
     json_text(openapi_doc().to_pretty_json().unwrap_or_default())
 }
+
+#[cfg(test)]
+mod tests {
+    /// The document as served at `/api/v1/openapi.json` (without the `rerun` feature's route).
+    #[cfg(not(feature = "rerun"))]
+    #[test]
+    fn the_openapi_document_is_pinned() {
+        insta::assert_json_snapshot!("openapi", super::openapi_doc());
+    }
+}

@@ -10,6 +10,8 @@ pub mod error;
 mod events;
 mod execute;
 mod ids;
+#[cfg(test)]
+mod snapshot_tests;
 mod view;
 mod worker;
 

@@ -47,6 +47,8 @@ mod outbox;
 mod protocol;
 mod run;
 mod session;
+#[cfg(test)]
+mod snapshot_tests;
 
 pub use error::LiveError;
 pub use limits::LiveLimits;
