@@ -47,10 +47,15 @@ mod outbox;
 mod protocol;
 mod run;
 mod session;
+#[cfg(test)]
+mod snapshot_tests;
 
 pub use error::LiveError;
 pub use limits::LiveLimits;
-pub use protocol::{Command, DEFAULT_RATE_HZ, MAX_SPEED, Speed, StartRequest, parse_message};
+pub use protocol::{
+    ClientMessage, Command, DEFAULT_RATE_HZ, MAX_SPEED, Speed, StartMessage, StartRequest,
+    parse_message,
+};
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
