@@ -11,6 +11,7 @@
 //! Pure: no I/O, no clock, no threads, no allocation in the step; transcendental functions come
 //! from `libm`, so a run gives the same bits on every target (x86-64, wasm32).
 
+pub mod columns;
 pub mod contact;
 pub mod control;
 pub mod dynamics;

@@ -7,12 +7,10 @@ use crate::model::{MAX_LINKS, Model};
 use crate::simulation::SampleView;
 
 mod checks;
-mod columns;
 mod report;
 mod scene;
 
-pub use checks::RunChecks;
-pub use columns::{ColumnName, column_names};
+pub use checks::{ChecksTracker, RunChecks};
 pub use report::{EquilibriumCheck, EquilibriumReport, SettleBands};
 pub use scene::Scene;
 
@@ -36,6 +34,8 @@ pub struct Observables {
     pub tangential_force_n: [f64; 2],
     /// Contact force magnitudes `f_ci = √(f_i² + λ_i²)` (N).
     pub contact_force_n: [f64; 2],
+    /// The law's desired grasping force `f_d` (N).
+    pub desired_force_n: f64,
     /// `Δf_i` (eq. 14, N).
     pub delta_f_n: [f64; 2],
     /// `Δλ_i` (eq. 15, N).
@@ -43,7 +43,7 @@ pub struct Observables {
     /// `ΔN_i` (eq. 16, N); NaN for laws without γs.
     pub delta_n_n: [f64; 2],
     /// `S_N` (eq. 17, N·m).
-    pub s_n_nm: f64,
+    pub s_n_n_m: f64,
     /// Force angles `atan(λ_i / f_i)` (eq. 21, rad).
     pub force_angle_rad: [f64; 2],
     /// Force angles from the geometry, `φ_f1 = α + φ0`, `φ_f2 = α − φ0` (eq. 1, rad).
@@ -58,6 +58,8 @@ pub struct Observables {
     pub gamma_s_rad: f64,
     /// `φ2 − φ1`: the finger shaping (rad).
     pub finger_angle_diff_rad: f64,
+    /// `φ0 + γs`: where eq. 27 drives `φ2 − φ1` (rad); NaN for laws without γs.
+    pub phi0_plus_gamma_s_rad: f64,
     /// Contact angles `φ_ti` (rad).
     pub contact_angle_rad: [f64; 2],
     /// Interaction length `l = ‖p_c2 − p_c1‖` (m).
@@ -129,10 +131,11 @@ impl Observables {
                 libm::hypot(lambda[0], lambda[2]),
                 libm::hypot(lambda[1], lambda[3]),
             ],
+            desired_force_n: f_d,
             delta_f_n: [0.0; 2],
             delta_lambda_n: [0.0; 2],
             delta_n_n: [0.0; 2],
-            s_n_nm: (contact.frames[0].object_to_contact_m.hat()
+            s_n_n_m: (contact.frames[0].object_to_contact_m.hat()
                 - contact.frames[1].object_to_contact_m.hat())
             .dot(e)
                 * f_d,
@@ -146,6 +149,7 @@ impl Observables {
             phi_rad: phi,
             gamma_s_rad: gamma,
             finger_angle_diff_rad: wrap_angle(finger_angle_diff),
+            phi0_plus_gamma_s_rad: phi0 + gamma,
             contact_angle_rad: [contact.frames[0].phi_t_rad, contact.frames[1].phi_t_rad],
             interaction_length_m: c1c2.norm(),
             tip_distance_m,

@@ -30,53 +30,6 @@ fn shaping(gamma_s_deg: f64) -> ControlLaw {
 }
 
 #[test]
-fn the_columns_are_those_of_the_samples_csv_and_carry_the_values() {
-    let names = column_names([3, 3]);
-    // The server's samples CSV header for the paper's hand (server/src/csv.rs).
-    let csv = "t_s,q1_1_rad,q1_2_rad,q1_3_rad,q2_1_rad,q2_2_rad,q2_3_rad,\
-        qdot1_1_rad_per_s,qdot1_2_rad_per_s,qdot1_3_rad_per_s,qdot2_1_rad_per_s,\
-        qdot2_2_rad_per_s,qdot2_3_rad_per_s,x_o_m,y_o_m,theta_o_rad,xdot_o_m_per_s,\
-        ydot_o_m_per_s,thetadot_o_rad_per_s,f_1_n,f_2_n,lambda_1_n,lambda_2_n,f_c_1_n,\
-        f_c_2_n,delta_f_1_n,delta_f_2_n,delta_lambda_1_n,delta_lambda_2_n,delta_n_1_n,\
-        delta_n_2_n,s_n_nm,phi_f_1_rad,phi_f_2_rad,phi_f_geometric_1_rad,\
-        phi_f_geometric_2_rad,alpha_rad,phi0_rad,phi_rad,gamma_s_rad,\
-        phi2_minus_phi1_rad,phi_t_1_rad,phi_t_2_rad,interaction_length_m,\
-        tip_distance_m,line_angle_rad,v_j,w_w,dissipated_j,kinetic_energy_j,\
-        actuator_work_j,friction_needed_1_1,friction_needed_2_1,\
-        max_position_residual_m,max_velocity_residual_m_per_s";
-    assert_eq!(names.join(","), csv);
-    let (_, samples) = run(shaping(90.0), 0.05);
-    let o = samples.last().expect("samples");
-    let mut values = Vec::new();
-    o.columns([3, 3], &mut values);
-    assert_eq!(values.len(), names.len());
-    let at = |name: &str| values[names.iter().position(|n| n == name).expect(name)];
-    assert_eq!(at("t_s"), o.t_secs);
-    assert_eq!(at("q2_3_rad"), o.q_rad[1][2]);
-    assert_eq!(at("qdot1_2_rad_per_s"), o.qdot_rad_per_s[0][1]);
-    assert_eq!(at("theta_o_rad"), o.object_pose[2]);
-    assert_eq!(at("f_c_2_n"), o.contact_force_n[1]);
-    assert_eq!(at("phi0_rad"), o.phi0_rad);
-    assert_eq!(
-        at("max_velocity_residual_m_per_s"),
-        o.max_velocity_residual_m_per_s
-    );
-
-    // And back: a row gives the sample again, bit for bit in every column.
-    let back = Observables::from_columns([3, 3], &values).expect("a whole row");
-    let mut again = Vec::new();
-    back.columns([3, 3], &mut again);
-    assert_eq!(
-        again.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
-        values.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
-    );
-    assert_eq!(back.line_angle_rad, o.line_angle_rad);
-    assert!(back.tip_m[0].x.is_nan(), "no column, so unknown");
-    assert!(Observables::from_columns([3, 3], &values[1..]).is_none());
-    assert!(Observables::from_columns([3, 2], &values).is_none());
-}
-
-#[test]
 fn shaping_settles_on_the_equilibrium_manifold_for_the_papers_three_shapings() {
     for gamma in [140.0, 90.0, 0.0] {
         let (status, samples) = run(shaping(gamma), 8.0);
@@ -135,7 +88,7 @@ fn the_estimator_law_settles_at_the_papers_7_78_newtons() {
     assert!(report.all_hold(), "{report:#?}");
     let checks = RunChecks::from_samples(&samples);
     assert!(checks.energy_balance_rel_err < 1e-6, "{checks:?}");
-    assert!(checks.max_constraint_residual_m < 1e-8, "{checks:?}");
+    assert!(checks.max_position_residual_m < 1e-8, "{checks:?}");
 }
 
 #[test]
