@@ -208,7 +208,7 @@ fn sweep_writes_one_csv_row_per_run() {
         col("controller.gamma_s_deg"),
         col("controller.f_d_n"),
         col("status"),
-        col("f_c1_n"),
+        col("f_c_1_n"),
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert_eq!(rows.len(), 6);

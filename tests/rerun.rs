@@ -83,16 +83,14 @@ fn csv_times(path: &Path) -> Vec<(String, BTreeSet<i64>)> {
     columns
 }
 
-/// Every CSV column (but `t_s`) is one scalar entity whose times are the column's cells
-/// (`…_rad` logged in degrees as `…_deg`); returns the number of samples.
+/// Every CSV column (but `t_s`) is one scalar entity under the same key (both in SI units)
+/// whose times are the column's cells; returns the number of samples.
 fn assert_scalars_match_the_csv(contents: &Contents, csv: &Path) -> usize {
     let columns = csv_times(csv);
     let samples = columns[0].1.len();
     assert!(samples > 1, "{samples} samples");
     for (column, times) in &columns[1..] {
-        let series = column
-            .strip_suffix("_rad")
-            .map_or_else(|| column.clone(), |stem| format!("{stem}_deg"));
+        let series = column;
         let matching: Vec<_> = contents
             .entities
             .iter()

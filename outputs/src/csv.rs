@@ -3,27 +3,32 @@
 use std::fmt::Write as _;
 use std::io::{self, Write};
 
-use sim_core::observe::{Observables, column_names};
+use sim_core::columns::ColumnTable;
+use sim_core::observe::Observables;
 
-/// The columns of a hand's samples (sim-core's [`column_names`] order, shared with the wasm
-/// bindings), to format one sample at a time (e.g. for storage).
+/// The columns of a hand's samples (sim-core's [`ColumnTable`], shared with the wasm bindings),
+/// to format one sample at a time (e.g. for storage).
 pub struct SampleColumns {
-    n_joints: [usize; 2],
-    names: Vec<String>,
+    table: ColumnTable,
 }
 
 impl SampleColumns {
     /// The columns for a hand with `n_joints` joints per finger.
     pub fn new(n_joints: [usize; 2]) -> Self {
         Self {
-            n_joints,
-            names: column_names(n_joints),
+            table: ColumnTable::new(n_joints),
         }
+    }
+
+    /// The column table.
+    pub fn table(&self) -> &ColumnTable {
+        &self.table
     }
 
     /// The header line (no newline).
     pub fn header(&self) -> String {
-        self.names.join(",")
+        let keys: Vec<&str> = self.table.samples().iter().map(|c| c.key.as_str()).collect();
+        keys.join(",")
     }
 
     /// One sample as a CSV line (no newline, cells as [`push_cell`] writes them); `values` is
@@ -36,7 +41,7 @@ impl SampleColumns {
 
     fn push_line(&self, line: &mut String, o: &Observables, values: &mut Vec<f64>) {
         values.clear();
-        o.columns(self.n_joints, values);
+        self.table.sample_values(o, values);
         for (k, v) in values.iter().enumerate() {
             if k > 0 {
                 line.push(',');
@@ -95,7 +100,7 @@ mod tests {
         assert_eq!(header[0], "t_s");
         assert!(
             header.contains(&"f_c_1_n")
-                && header.contains(&"q2_3_rad")
+                && header.contains(&"q_2_3_rad")
                 && header.contains(&"phi0_rad")
         );
         let col = |name: &str| header.iter().position(|h| *h == name).expect(name);

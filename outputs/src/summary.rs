@@ -287,7 +287,7 @@ impl Summary {
             equilibrium: record.report.as_ref().map_or_else(Vec::new, Check::all_of),
             checks: Checks {
                 energy_balance_rel_err: record.checks.energy_balance_rel_err,
-                max_constraint_residual_m: record.checks.max_constraint_residual_m,
+                max_constraint_residual_m: record.checks.max_position_residual_m,
             },
             samples: record.samples.len(),
             trajectory_hash: record.trajectory_hash.map(|h| format!("{h:016x}")),

@@ -1,14 +1,177 @@
-//! The rows of a sweep: one run per point ([`run_point`]) and its row as CSV and JSON — the
-//! point's parameters, its status and its final values (`grasplab sweep` and sweep jobs).
+//! The rows of a sweep ([`SweepColumns`]): one run per point and its row as CSV and JSON — the
+//! point's parameters, its status and its final values under the column table's keys
+//! (`grasplab sweep` and sweep jobs).
 
 use std::io::Write;
 
-use sim_core::math::rad_to_deg;
-use sim_core::observe::Observables;
-use sim_core::scenario::SweepRun;
+use sim_core::columns::ColumnTable;
+use sim_core::observe::{ChecksTracker, Observables, RunChecks};
+use sim_core::scenario::{Scenario, SweepRun};
 use sim_core::simulation::Status;
 
 use crate::csv::{json_number, push_cell};
+
+/// The joints per finger of a scenario's hand.
+pub fn hand_joints(scenario: &Scenario) -> [usize; 2] {
+    scenario.hand.fingers.each_ref().map(|f| f.links.len())
+}
+
+/// The columns of a sweep's rows: `index`, the swept parameters, `status`, `stop_time_s`,
+/// `warnings`, `error`, then the final value of every per-sample column and every run-wide
+/// quantity of the column table, under the table's keys.
+#[derive(Clone, Debug)]
+pub struct SweepColumns {
+    params: Vec<String>,
+    table: ColumnTable,
+}
+
+impl SweepColumns {
+    /// The layout of a sweep with the parameters `params` (dotted paths) over a hand with
+    /// `n_joints` joints per finger.
+    pub fn new(params: Vec<String>, n_joints: [usize; 2]) -> Self {
+        Self {
+            params,
+            table: ColumnTable::new(n_joints),
+        }
+    }
+
+    /// The layout of the expanded sweep `points` (its parameters and the first point's hand).
+    pub fn of(points: &[SweepRun]) -> Self {
+        let first = points.first();
+        Self::new(
+            first.map_or_else(Vec::new, |p| {
+                p.parameters.iter().map(|(k, _)| k.clone()).collect()
+            }),
+            first.map_or([0, 0], |p| hand_joints(&p.scenario)),
+        )
+    }
+
+    /// The swept parameters' paths.
+    pub fn params(&self) -> &[String] {
+        &self.params
+    }
+
+    /// The keys of the value columns: the per-sample columns, then the run-wide quantities.
+    pub fn value_keys(&self) -> impl Iterator<Item = &str> {
+        self.table
+            .samples()
+            .iter()
+            .chain(self.table.run_wide())
+            .map(|c| c.key.as_str())
+    }
+
+    /// Every column's key, in order.
+    pub fn keys(&self) -> Vec<String> {
+        let mut keys = vec!["index".to_owned()];
+        keys.extend(self.params.iter().cloned());
+        keys.extend(["status", "stop_time_s", "warnings", "error"].map(str::to_owned));
+        keys.extend(self.value_keys().map(str::to_owned));
+        keys
+    }
+
+    /// The CSV header line (no newline).
+    pub fn header(&self) -> String {
+        self.keys().join(",")
+    }
+
+    /// Runs one point of the sweep to its end: a point that cannot start, or whose hand has
+    /// other joint counts than the sweep's columns, is a row with its error.
+    pub fn run_point(&self, point: &SweepRun) -> SweepRow {
+        let mut row = SweepRow {
+            index: point.index,
+            parameters: point.parameters.clone(),
+            status: "error".into(),
+            stop_time_s: None,
+            warnings: 0,
+            error: None,
+            last: None,
+            checks: ChecksTracker::default().checks(),
+        };
+        let joints = hand_joints(&point.scenario);
+        if joints != self.table.n_joints() {
+            row.error = Some(format!(
+                "hand: this point's fingers have {joints:?} joints where the sweep's columns have \
+                 {:?}; sweep hands of one size at a time",
+                self.table.n_joints()
+            ));
+            return row;
+        }
+        let started = point
+            .scenario
+            .build()
+            .and_then(sim_core::scenario::BuiltScenario::start);
+        match started {
+            Err(e) => row.error = Some(e.to_string()),
+            Ok(mut sim) => {
+                let mut last = None;
+                let mut tracker = ChecksTracker::default();
+                let status: Status = sim.advance(f64::INFINITY, &mut |v| {
+                    let o = Observables::from_view(v);
+                    tracker.add(&o);
+                    last = Some(o);
+                });
+                status.key().clone_into(&mut row.status);
+                if let Status::Stopped { time_secs, .. } = status {
+                    row.stop_time_s = Some(time_secs);
+                }
+                row.warnings = sim.events().warnings();
+                row.last = last;
+                row.checks = tracker.checks();
+            }
+        }
+        row
+    }
+
+    /// A row's final values, in the order of [`SweepColumns::value_keys`] (NaN when there is none).
+    pub fn values(&self, row: &SweepRow) -> Vec<f64> {
+        let mut values = Vec::new();
+        match &row.last {
+            Some(o) => self.table.sample_values(o, &mut values),
+            None => values.resize(self.table.samples().len(), f64::NAN),
+        }
+        self.table.run_values(&row.checks, &mut values);
+        values
+    }
+
+    /// A row as a CSV line (no newline).
+    pub fn csv_line(&self, row: &SweepRow) -> String {
+        let mut line = vec![row.index.to_string()];
+        line.extend(row.parameters.iter().map(|(_, v)| cell(*v)));
+        line.push(row.status.clone());
+        line.push(row.stop_time_s.map_or(String::new(), cell));
+        line.push(row.warnings.to_string());
+        line.push(
+            row.error
+                .as_deref()
+                .map_or(String::new(), |e| format!("\"{}\"", e.replace('"', "'"))),
+        );
+        line.extend(self.values(row).into_iter().map(cell));
+        line.join(",")
+    }
+
+    /// A row as a JSON object with the keys of the CSV header (null for no value).
+    pub fn to_json(&self, row: &SweepRow) -> serde_json::Value {
+        let mut map = serde_json::Map::new();
+        map.insert("index".into(), row.index.into());
+        for (path, v) in &row.parameters {
+            map.insert(path.clone(), json_number(*v));
+        }
+        map.insert("status".into(), row.status.clone().into());
+        map.insert(
+            "stop_time_s".into(),
+            row.stop_time_s.map_or(serde_json::Value::Null, json_number),
+        );
+        map.insert("warnings".into(), row.warnings.into());
+        map.insert(
+            "error".into(),
+            row.error.clone().map_or(serde_json::Value::Null, Into::into),
+        );
+        for (key, v) in self.value_keys().zip(self.values(row)) {
+            map.insert(key.to_owned(), json_number(v));
+        }
+        serde_json::Value::Object(map)
+    }
+}
 
 /// The outcome of one sweep point.
 #[derive(Clone, Debug)]
@@ -27,46 +190,8 @@ pub struct SweepRow {
     pub error: Option<String>,
     /// The last sample.
     pub last: Option<Observables>,
-    /// The largest constraint residual seen (m).
-    pub max_residual_m: f64,
-}
-
-/// Runs one point of a sweep to its end (a point that cannot start is a row with its error).
-pub fn run_point(point: &SweepRun) -> SweepRow {
-    let mut row = SweepRow {
-        index: point.index,
-        parameters: point.parameters.clone(),
-        status: "error".into(),
-        stop_time_s: None,
-        warnings: 0,
-        error: None,
-        last: None,
-        max_residual_m: f64::NAN,
-    };
-    let started = point
-        .scenario
-        .build()
-        .and_then(sim_core::scenario::BuiltScenario::start);
-    match started {
-        Err(e) => row.error = Some(e.to_string()),
-        Ok(mut sim) => {
-            let mut last = None;
-            let mut max_residual = 0.0_f64;
-            let status: Status = sim.advance(f64::INFINITY, &mut |v| {
-                let o = Observables::from_view(v);
-                max_residual = max_residual.max(o.max_position_residual_m);
-                last = Some(o);
-            });
-            status.key().clone_into(&mut row.status);
-            if let Status::Stopped { time_secs, .. } = status {
-                row.stop_time_s = Some(time_secs);
-            }
-            row.warnings = sim.events().warnings();
-            row.last = last;
-            row.max_residual_m = max_residual;
-        }
-    }
-    row
+    /// The run-wide quantities over its samples.
+    pub checks: RunChecks,
 }
 
 fn cell(v: f64) -> String {
@@ -75,109 +200,18 @@ fn cell(v: f64) -> String {
     s
 }
 
-/// The final values of a sweep row, in CSV order after the parameters, status and error.
-const VALUE_COLUMNS: [&str; 13] = [
-    "end_time_s",
-    "f_c1_n",
-    "f_c2_n",
-    "alpha_deg",
-    "phi0_deg",
-    "phi_deg",
-    "phi2_minus_phi1_deg",
-    "tip_distance_m",
-    "interaction_length_m",
-    "x_o_m",
-    "y_o_m",
-    "theta_o_deg",
-    "max_position_residual_m",
-];
-
-/// The CSV header line of a sweep whose varied parameters are `params` (dotted paths).
-pub fn header_line(params: &[String]) -> String {
-    let mut header = vec!["index".to_owned()];
-    header.extend(params.iter().cloned());
-    header.extend(["status", "stop_time_s", "warnings", "error"].map(str::to_owned));
-    header.extend(VALUE_COLUMNS.map(str::to_owned));
-    header.join(",")
-}
-
-impl SweepRow {
-    /// The final values, in the order of the CSV's value columns (NaN when there is none).
-    fn values(&self) -> [f64; 13] {
-        let o = self.last.as_ref();
-        let g = |f: fn(&Observables) -> f64| o.map_or(f64::NAN, f);
-        [
-            g(|o| o.t_secs),
-            g(|o| o.contact_force_n[0]),
-            g(|o| o.contact_force_n[1]),
-            g(|o| rad_to_deg(o.alpha_rad)),
-            g(|o| rad_to_deg(o.phi0_rad)),
-            g(|o| rad_to_deg(o.phi_rad)),
-            g(|o| rad_to_deg(o.finger_angle_diff_rad)),
-            g(|o| o.tip_distance_m),
-            g(|o| o.interaction_length_m),
-            g(|o| o.object_pose[0]),
-            g(|o| o.object_pose[1]),
-            g(|o| rad_to_deg(o.object_pose[2])),
-            self.max_residual_m,
-        ]
-    }
-
-    /// The row as a CSV line (no newline).
-    pub fn csv_line(&self) -> String {
-        let mut line = vec![self.index.to_string()];
-        line.extend(self.parameters.iter().map(|(_, v)| cell(*v)));
-        line.push(self.status.clone());
-        line.push(self.stop_time_s.map_or(String::new(), cell));
-        line.push(self.warnings.to_string());
-        line.push(
-            self.error
-                .as_deref()
-                .map_or(String::new(), |e| format!("\"{}\"", e.replace('"', "'"))),
-        );
-        line.extend(self.values().map(cell));
-        line.join(",")
-    }
-
-    /// The row as a JSON object with the same keys as the CSV header (null for no value).
-    pub fn to_json(&self) -> serde_json::Value {
-        let mut map = serde_json::Map::new();
-        map.insert("index".into(), self.index.into());
-        for (path, v) in &self.parameters {
-            map.insert(path.clone(), json_number(*v));
-        }
-        map.insert("status".into(), self.status.clone().into());
-        map.insert(
-            "stop_time_s".into(),
-            self.stop_time_s
-                .map_or(serde_json::Value::Null, json_number),
-        );
-        map.insert("warnings".into(), self.warnings.into());
-        map.insert(
-            "error".into(),
-            self.error
-                .clone()
-                .map_or(serde_json::Value::Null, Into::into),
-        );
-        for (name, v) in VALUE_COLUMNS.iter().zip(self.values()) {
-            map.insert((*name).to_owned(), json_number(v));
-        }
-        serde_json::Value::Object(map)
-    }
-}
-
-/// Writes the rows as CSV: index, the parameters, status, stop time, warnings, error, end time
-/// and final values.
+/// Writes the rows as CSV under the header of `columns`.
 ///
 /// # Errors
 /// The writer's I/O error.
-pub fn write_rows(out: &mut impl Write, rows: &[SweepRow]) -> std::io::Result<()> {
-    let params: Vec<String> = rows.first().map_or_else(Vec::new, |r| {
-        r.parameters.iter().map(|(p, _)| p.clone()).collect()
-    });
-    writeln!(out, "{}", header_line(&params))?;
+pub fn write_rows(
+    out: &mut impl Write,
+    columns: &SweepColumns,
+    rows: &[SweepRow],
+) -> std::io::Result<()> {
+    writeln!(out, "{}", columns.header())?;
     for r in rows {
-        writeln!(out, "{}", r.csv_line())?;
+        writeln!(out, "{}", columns.csv_line(r))?;
     }
     Ok(())
 }

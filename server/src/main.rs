@@ -199,15 +199,15 @@ fn run(cli: Cli) -> Result<()> {
                 .with_context(|| format!("cannot read {}", path.display()))?;
             let spec = sim_core::scenario::Sweep::from_json(&text)
                 .with_context(|| format!("{} is not a valid sweep", path.display()))?;
-            let rows = sweep::run_sweep(&spec, tty)?;
+            let (columns, rows) = sweep::run_sweep(&spec, tty)?;
             match out {
                 Some(file) => {
                     let f = fs::File::create(&file)
                         .with_context(|| format!("cannot write {}", file.display()))?;
-                    sweep_rows::write_rows(&mut BufWriter::new(f), &rows)?;
+                    sweep_rows::write_rows(&mut BufWriter::new(f), &columns, &rows)?;
                     eprintln!("wrote {} runs to {}", rows.len(), file.display());
                 }
-                None => sweep_rows::write_rows(&mut std::io::stdout().lock(), &rows)?,
+                None => sweep_rows::write_rows(&mut std::io::stdout().lock(), &columns, &rows)?,
             }
         }
         Command::Bench { json, repeat } => {

@@ -1,10 +1,16 @@
-//! The JSON texts the bindings hand over: the health events (`grasplab-outputs`' `EventEntry`,
+//! The JSON texts the bindings hand over: any document ([`to_text`]), the health events (`grasplab-outputs`' `EventEntry`,
 //! the very code of the server's run summary and of the live `event` message) and the checks of
 //! section III-A.
 
 use grasplab_outputs::summary::EventEntry;
 use sim_core::health::EventLog;
 use sim_core::observe::EquilibriumReport;
+
+/// Any serializable value as JSON text (`null` if it cannot be written, which sim-core's
+/// documents never are: they hold no maps with non-string keys).
+pub(crate) fn to_text(value: &impl serde::Serialize) -> String {
+    serde_json::to_string(value).unwrap_or_else(|_| "null".to_owned())
+}
 
 /// The log's events in time order: `[{"kind", "finger", "corner", "time_secs", "action"}]`.
 pub(crate) fn events(log: &EventLog) -> String {

@@ -36,7 +36,7 @@ mod sim;
 pub use scene::Geometry;
 pub use sim::{DEFAULT_HISTORY_LIMIT, Sim};
 
-use sim_core::observe::column_names;
+use sim_core::columns::ColumnTable;
 use sim_core::scenario::presets;
 use wasm_bindgen::prelude::*;
 
@@ -78,11 +78,18 @@ pub fn preset_json(name: &str) -> Result<String, Error> {
 }
 
 /// The observables' column names for a hand with `joints1` and `joints2` joints per finger
-/// (`t_s`, `q1_1_rad`, …): the order of [`Sim::observables`] and [`Sim::samples_since`] rows,
+/// (`t_s`, `q_1_1_rad`, …): the order of [`Sim::observables`] and [`Sim::samples_since`] rows,
 /// the same as the server's samples CSV.
 #[wasm_bindgen(js_name = columnNames)]
 pub fn column_names_for(joints1: usize, joints2: usize) -> Vec<String> {
-    column_names([joints1, joints2])
+    sim_core::columns::column_names([joints1, joints2])
+}
+
+/// The column table for a hand with `joints1` and `joints2` joints per finger, as JSON (see
+/// [`Sim::column_table`]).
+#[wasm_bindgen(js_name = columnTable)]
+pub fn column_table_for(joints1: usize, joints2: usize) -> String {
+    json::to_text(&ColumnTable::new([joints1, joints2]).document())
 }
 
 fn unknown_preset(name: &str) -> Error {

@@ -5,7 +5,8 @@ use sim_core::control::{ControlLaw, Controller as _};
 use sim_core::equilibrium::{EquilibriumOptions, EquilibriumPrediction, predict_for_law};
 use sim_core::hash::TrajectoryHash;
 use sim_core::live::{LiveSimulation, ParameterChange};
-use sim_core::observe::{EquilibriumReport, Observables, SettleBands, column_names};
+use sim_core::columns::ColumnTable;
+use sim_core::observe::{EquilibriumReport, Observables, SettleBands};
 use sim_core::pipeline::State;
 use sim_core::scenario::{BuiltScenario, Scenario, presets};
 use sim_core::simulation::{SampleView, Status};
@@ -27,8 +28,8 @@ pub struct Sim {
     run: LiveSimulation,
     /// Joints per finger.
     n_joints: [usize; 2],
-    /// Values per sample row (`column_names(n_joints).len()`).
-    n_columns: usize,
+    /// The columns of a sample row.
+    table: ColumnTable,
     /// Kept sample rows, flat; the first is sample number `first_kept`.
     rows: Vec<f64>,
     first_kept: usize,
@@ -83,7 +84,7 @@ impl Sim {
             built,
             run,
             n_joints,
-            n_columns: column_names(n_joints).len(),
+            table: ColumnTable::new(n_joints),
             rows: Vec::new(),
             states: Vec::new(),
             laws,
@@ -134,10 +135,10 @@ impl Sim {
             &mut self.hash,
             &mut self.n_samples,
         );
-        let n_joints = self.n_joints;
+        let table = &self.table;
         self.run.advance(t_secs, &mut |view| {
             hash.add_sample(view);
-            Observables::from_view(view).columns(n_joints, rows);
+            table.sample_values(&Observables::from_view(view), rows);
             states.push(*view.state);
             *count += 1;
         });
@@ -183,7 +184,7 @@ impl Sim {
         let kept = self.n_samples - self.first_kept;
         if kept > self.history_limit {
             let drop = kept - self.history_limit / 2;
-            self.rows.drain(..drop * self.n_columns);
+            self.rows.drain(..drop * self.table.samples().len());
             self.states.drain(..drop);
             self.first_kept += drop;
         }
@@ -263,13 +264,21 @@ impl Sim {
     /// The columns of [`Sim::observables`] and of the rows of [`Sim::samples_since`].
     #[wasm_bindgen(js_name = columnNames)]
     pub fn column_names(&self) -> Vec<String> {
-        column_names(self.n_joints)
+        self.table.samples().iter().map(|c| c.key.clone()).collect()
+    }
+
+    /// The column table of this run's hand as JSON: every column's key, unit, label,
+    /// description and panel, the run-wide quantities, the plot panels and the paper's figures
+    /// (sim-core's `TableDocument`, as `GET /api/v1/schema/columns.json` serves it).
+    #[wasm_bindgen(js_name = columnTable)]
+    pub fn column_table(&self) -> String {
+        crate::json::to_text(&self.table.document())
     }
 
     /// Values per observables row.
     #[wasm_bindgen(js_name = columnCount)]
     pub fn column_count(&self) -> usize {
-        self.n_columns
+        self.table.samples().len()
     }
 
     /// The current state: `[t, x…, ẋ…]` with `x = [q1…, q2…, x_o, y_o, θ_o]` (rad, m) and
@@ -286,8 +295,9 @@ impl Sim {
 
     /// The observables at the current state, in the order of [`Sim::column_names`].
     pub fn observables(&self) -> Vec<f64> {
-        let mut out = Vec::with_capacity(self.n_columns);
-        Observables::from_view(&self.run.simulation().view()).columns(self.n_joints, &mut out);
+        let mut out = Vec::with_capacity(self.table.samples().len());
+        self.table
+            .sample_values(&Observables::from_view(&self.run.simulation().view()), &mut out);
         out
     }
 
@@ -310,7 +320,7 @@ impl Sim {
     #[wasm_bindgen(js_name = samplesSince)]
     pub fn samples_since(&self, k: usize) -> Vec<f64> {
         let from = k.max(self.first_kept) - self.first_kept;
-        let start = from.saturating_mul(self.n_columns).min(self.rows.len());
+        let start = from.saturating_mul(self.table.samples().len()).min(self.rows.len());
         self.rows[start..].to_vec()
     }
 
@@ -403,11 +413,11 @@ impl Sim {
     /// When the row does not have [`Sim::column_count`] values.
     #[wasm_bindgen(js_name = equilibriumChecks)]
     pub fn equilibrium_checks(&self, row: &[f64]) -> Result<String, Error> {
-        let o = Observables::from_columns(self.n_joints, row).ok_or_else(|| {
+        let o = self.table.sample_of(row).ok_or_else(|| {
             Error(format!(
                 "row: {} values, expected {} (the columns of columnNames())",
                 row.len(),
-                self.n_columns
+                self.table.samples().len()
             ))
         })?;
         let law = self
@@ -443,8 +453,8 @@ impl Sim {
         let o = prediction
             .observables(self.run.simulation().model())
             .map_err(|e| Error(format!("equilibrium: {e}")))?;
-        let mut out = Vec::with_capacity(self.n_columns);
-        o.columns(self.n_joints, &mut out);
+        let mut out = Vec::with_capacity(self.table.samples().len());
+        self.table.sample_values(&o, &mut out);
         Ok(out)
     }
 

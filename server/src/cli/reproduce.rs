@@ -8,6 +8,8 @@ use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
+use grasplab_figures::TimeFigure;
+use sim_core::columns::figure_of;
 use sim_core::math::rad_to_deg;
 use sim_core::scenario::presets;
 use sim_core::simulation::Status;
@@ -304,62 +306,67 @@ pub fn reproduce(out_dir: &Path, show_progress: bool) -> Result<Reproduction> {
     let g90 = find("fig7_shaping_90")?;
     let err5 = find("fig14_tactile_error_5deg")?;
     let est = find("fig5_estimator")?;
-    let f_d = sim_core::paper::F_D_N;
     let est_final = final_force(est);
+    let fig = |id: &str, run: &RunRecord, title: &str| -> Result<TimeFigure> {
+        let figure = figure_of(id).with_context(|| format!("no figure {id}"))?;
+        Ok(plots::time_figure(run, figure, title))
+    };
+    let mut fig16 = fig(
+        "grasping_force",
+        est,
+        "Fig. 16: grasping force with controller [23]",
+    )?;
+    if let Some(panel) = fig16.panels.first_mut() {
+        panel
+            .reference_lines
+            .push((format!("final {est_final:.2} N"), est_final));
+    }
     let time_figures = [
         (
             "fig08_joint_velocities",
-            plots::joint_velocities(g90, "Fig. 8: joint angular velocities (γs = 90°)"),
+            fig("joint_velocities", g90, "Fig. 8: joint angular velocities (γs = 90°)")?,
         ),
         (
             "fig09_object_velocities",
-            plots::object_velocities(
+            fig(
+                "object_velocities",
                 g90,
                 "Fig. 9: object translational and angular velocities (γs = 90°)",
-            ),
+            )?,
         ),
         (
             "fig10_force_errors",
-            plots::force_errors(g90, "Fig. 10: force errors (γs = 90°)"),
+            fig("force_errors", g90, "Fig. 10: force errors (γs = 90°)")?,
         ),
         (
             "fig11_grasping_force",
-            plots::grasping_force(
-                g90,
-                "Fig. 11: grasping force (γs = 90°)",
-                (format!("f_d = {f_d} N"), f_d),
-            ),
+            fig("grasping_force", g90, "Fig. 11: grasping force (γs = 90°)")?,
         ),
         (
             "fig12_force_angles",
-            plots::force_angles(g90, "Fig. 12: force angles (γs = 90°)"),
+            fig("force_angles", g90, "Fig. 12: force angles (γs = 90°)")?,
         ),
         (
             "fig13_angles",
-            plots::angles(g90, "Fig. 13: angles α, φ0 and φ (γs = 90°)"),
+            fig("angles", g90, "Fig. 13: angles α, φ0 and φ (γs = 90°)")?,
         ),
         (
             "fig14_tactile_error_force_angles",
-            plots::force_angles_and_phi0(
+            fig(
+                "force_angles_and_phi0",
                 err5,
                 "Fig. 14: force angles and φ0, controller [24] with ±5° contact-direction error",
-            ),
+            )?,
         ),
         (
             "fig15_tactile_error_object",
-            plots::object_pose(
+            fig(
+                "object_pose",
                 err5,
                 "Fig. 15: object position and orientation, controller [24] with ±5° error",
-            ),
+            )?,
         ),
-        (
-            "fig16_estimator_force",
-            plots::grasping_force(
-                est,
-                "Fig. 16: grasping force with controller [23]",
-                (format!("final {est_final:.2} N"), est_final),
-            ),
-        ),
+        ("fig16_estimator_force", fig16),
     ];
     for (file, fig) in &time_figures {
         grasplab_figures::write_time_figure(

@@ -6,14 +6,15 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use sim_core::scenario::Sweep;
 
-use crate::outputs::sweep_rows::{SweepRow, run_point};
+use crate::outputs::sweep_rows::{SweepColumns, SweepRow};
 
-/// Runs every point of `sweep` (in parallel, rayon's global pool).
+/// Runs every point of `sweep` (in parallel, rayon's global pool); its columns and rows.
 ///
 /// # Errors
 /// A sweep that does not expand (bad path, too many points).
-pub fn run_sweep(sweep: &Sweep, show_progress: bool) -> Result<Vec<SweepRow>> {
+pub fn run_sweep(sweep: &Sweep, show_progress: bool) -> Result<(SweepColumns, Vec<SweepRow>)> {
     let points = sweep.expand()?;
+    let columns = SweepColumns::of(&points);
     let bar = if show_progress {
         ProgressBar::new(points.len() as u64)
     } else {
@@ -29,11 +30,11 @@ pub fn run_sweep(sweep: &Sweep, show_progress: bool) -> Result<Vec<SweepRow>> {
     let rows: Vec<SweepRow> = points
         .par_iter()
         .map(|p| {
-            let row = run_point(p);
+            let row = columns.run_point(p);
             bar.inc(1);
             row
         })
         .collect();
     bar.finish();
-    Ok(rows)
+    Ok((columns, rows))
 }

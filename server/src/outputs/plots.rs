@@ -1,8 +1,9 @@
-//! The paper's figures built from run records: poses at the start and end (Figs. 3–7) and the time responses (Figs. 8–16), as plain figure data for `grasplab-figures`.
+//! The paper's figures built from run records: poses at the start and end (Figs. 3–7) and the time responses (Figs. 8–16, sim-core's figure-panel table), as plain figure data for `grasplab-figures`.
 
 use grasplab_figures::{LineStyle, Panel, PoseFigure, Series, Shape2d, ShapeKind, TimeFigure};
-use sim_core::math::{Vec2, rad_to_deg};
-use sim_core::observe::{Observables, Scene};
+use sim_core::columns::{ColumnTable, Figure};
+use sim_core::math::Vec2;
+use sim_core::observe::Scene;
 
 use crate::outputs::record::RunRecord;
 
@@ -102,205 +103,60 @@ pub fn pose_figure(title: &str, record: &RunRecord) -> Option<PoseFigure> {
     })
 }
 
-fn series(
-    label: &str,
-    colour: usize,
-    samples: &[Observables],
-    f: impl Fn(&Observables) -> f64,
-) -> Series {
-    Series {
-        label: label.to_owned(),
-        points: samples.iter().map(|o| (o.t_secs, f(o))).collect(),
-        style: LineStyle::solid(colour),
+/// The panels of `figure` (sim-core's [`FIGURES`](sim_core::columns::FIGURES)) drawn from a
+/// run's samples under `title`: each panel's quantities solid, its reference quantities (such as
+/// `f_d` and `φ0 + γs`) dashed, values as a person reads them (angles in degrees).
+pub fn time_figure(record: &RunRecord, figure: &Figure, title: &str) -> TimeFigure {
+    let table = ColumnTable::new(record.n_joints);
+    let mut rows = Vec::with_capacity(record.samples.len());
+    let mut values = Vec::new();
+    for o in &record.samples {
+        values.clear();
+        table.sample_values(o, &mut values);
+        rows.push(values.clone());
     }
-}
-
-fn panel(title: &str, y_label: &str, series: Vec<Series>) -> Panel {
-    Panel {
-        title: title.to_owned(),
-        x_label: "t (s)".into(),
-        y_label: y_label.to_owned(),
-        series,
-        reference_lines: Vec::new(),
-    }
-}
-
-/// Fig. 8: joint angular velocities.
-pub fn joint_velocities(record: &RunRecord, title: &str) -> TimeFigure {
-    let s = &record.samples;
-    let mut all = Vec::new();
-    for i in 0..2 {
-        for k in 0..record.n_joints[i] {
-            all.push(series(
-                &format!("q̇{}{}", i + 1, k + 1),
-                all.len(),
-                s,
-                move |o| o.qdot_rad_per_s[i][k],
-            ));
-        }
-    }
+    let t = |row: &Vec<f64>| row[0];
+    let panels = figure
+        .panel_list()
+        .map(|p| {
+            let (unit, scale) = p.unit().display();
+            let mut series = Vec::new();
+            let quantities = p
+                .series()
+                .map(|q| (q, false))
+                .chain(p.reference_quantities().map(|q| (q, true)));
+            for (q, reference) in quantities {
+                for (i, c) in table.samples().iter().enumerate() {
+                    if c.quantity.name != q.name {
+                        continue;
+                    }
+                    let colour = series.len();
+                    series.push(Series {
+                        label: c.label(),
+                        points: rows.iter().map(|r| (t(r), r[i] * scale)).collect(),
+                        style: if reference {
+                            LineStyle::dashed(colour)
+                        } else {
+                            LineStyle::solid(colour)
+                        },
+                    });
+                }
+            }
+            Panel {
+                title: p.title.to_owned(),
+                x_label: "t (s)".into(),
+                y_label: if unit.is_empty() {
+                    p.axis.to_owned()
+                } else {
+                    format!("{} ({unit})", p.axis)
+                },
+                series,
+                reference_lines: Vec::new(),
+            }
+        })
+        .collect();
     TimeFigure {
         title: title.to_owned(),
-        panels: vec![panel("", "q̇ (rad/s)", all)],
-    }
-}
-
-/// Fig. 9: object translational and angular velocities.
-pub fn object_velocities(record: &RunRecord, title: &str) -> TimeFigure {
-    let s = &record.samples;
-    TimeFigure {
-        title: title.to_owned(),
-        panels: vec![
-            panel(
-                "translational",
-                "velocity (m/s)",
-                vec![
-                    series("ẋ_o", 0, s, |o| o.object_velocity[0]),
-                    series("ẏ_o", 1, s, |o| o.object_velocity[1]),
-                ],
-            ),
-            panel(
-                "angular",
-                "θ̇_o (rad/s)",
-                vec![series("θ̇_o", 2, s, |o| o.object_velocity[2])],
-            ),
-        ],
-    }
-}
-
-/// Fig. 10: force errors `Δf_i`, `Δλ_i`, `ΔN_i` (eqs. 14–16).
-pub fn force_errors(record: &RunRecord, title: &str) -> TimeFigure {
-    let s = &record.samples;
-    let two = |name: &str, f: fn(&Observables) -> [f64; 2]| {
-        vec![
-            series(&format!("{name}1"), 0, s, move |o| f(o)[0]),
-            series(&format!("{name}2"), 1, s, move |o| f(o)[1]),
-        ]
-    };
-    TimeFigure {
-        title: title.to_owned(),
-        panels: vec![
-            panel(
-                "(a) normal force error",
-                "Δf (N)",
-                two("Δf", |o| o.delta_f_n),
-            ),
-            panel(
-                "(b) tangential force error",
-                "Δλ (N)",
-                two("Δλ", |o| o.delta_lambda_n),
-            ),
-            panel("(c) ΔN", "ΔN (N)", two("ΔN", |o| o.delta_n_n)),
-        ],
-    }
-}
-
-/// Figs. 11 and 16: the grasping forces `f_ci` with a reference value.
-pub fn grasping_force(record: &RunRecord, title: &str, reference: (String, f64)) -> TimeFigure {
-    let s = &record.samples;
-    let mut p = panel(
-        "",
-        "f_c (N)",
-        vec![
-            series("f_c1", 0, s, |o| o.contact_force_n[0]),
-            series("f_c2", 1, s, |o| o.contact_force_n[1]),
-        ],
-    );
-    p.reference_lines.push(reference);
-    TimeFigure {
-        title: title.to_owned(),
-        panels: vec![p],
-    }
-}
-
-/// Fig. 12: the force angles, as the forces give them (`atan(λ_i/f_i)`, eq. 21) and as the
-/// geometry gives them (`φ_f1 = α + φ0`, `φ_f2 = α − φ0`, eq. 1); both converge to `±φ0`.
-pub fn force_angles(record: &RunRecord, title: &str) -> TimeFigure {
-    let s = &record.samples;
-    TimeFigure {
-        title: title.to_owned(),
-        panels: vec![
-            panel(
-                "(a) from the contact forces, atan(λ_i / f_i) (eq. 21)",
-                "angle (deg)",
-                vec![
-                    series("atan(λ1/f1)", 0, s, |o| rad_to_deg(o.force_angle_rad[0])),
-                    series("atan(λ2/f2)", 1, s, |o| rad_to_deg(o.force_angle_rad[1])),
-                ],
-            ),
-            panel(
-                "(b) from the geometry, φ_f1 = α + φ0, φ_f2 = α − φ0 (eq. 1)",
-                "angle (deg)",
-                vec![
-                    series("φ_f1", 0, s, |o| {
-                        rad_to_deg(o.force_angle_geometric_rad[0])
-                    }),
-                    series("φ_f2", 1, s, |o| {
-                        rad_to_deg(o.force_angle_geometric_rad[1])
-                    }),
-                ],
-            ),
-        ],
-    }
-}
-
-/// Fig. 14: the force angles (eq. 1) and φ0 under a contact-direction measurement error.
-pub fn force_angles_and_phi0(record: &RunRecord, title: &str) -> TimeFigure {
-    let s = &record.samples;
-    TimeFigure {
-        title: title.to_owned(),
-        panels: vec![panel(
-            "",
-            "angle (deg)",
-            vec![
-                series("φ_f1", 0, s, |o| {
-                    rad_to_deg(o.force_angle_geometric_rad[0])
-                }),
-                series("φ_f2", 1, s, |o| {
-                    rad_to_deg(o.force_angle_geometric_rad[1])
-                }),
-                series("φ0", 2, s, |o| rad_to_deg(o.phi0_rad)),
-            ],
-        )],
-    }
-}
-
-/// Fig. 13: α, φ0 and φ.
-pub fn angles(record: &RunRecord, title: &str) -> TimeFigure {
-    let s = &record.samples;
-    TimeFigure {
-        title: title.to_owned(),
-        panels: vec![panel(
-            "",
-            "angle (deg)",
-            vec![
-                series("α", 0, s, |o| rad_to_deg(o.alpha_rad)),
-                series("φ0", 1, s, |o| rad_to_deg(o.phi0_rad)),
-                series("φ", 2, s, |o| rad_to_deg(o.phi_rad)),
-            ],
-        )],
-    }
-}
-
-/// Fig. 15: object position and orientation.
-pub fn object_pose(record: &RunRecord, title: &str) -> TimeFigure {
-    let s = &record.samples;
-    TimeFigure {
-        title: title.to_owned(),
-        panels: vec![
-            panel(
-                "position",
-                "position (m)",
-                vec![
-                    series("x_o", 0, s, |o| o.object_pose[0]),
-                    series("y_o", 1, s, |o| o.object_pose[1]),
-                ],
-            ),
-            panel(
-                "orientation",
-                "θ_o (deg)",
-                vec![series("θ_o", 2, s, |o| rad_to_deg(o.object_pose[2]))],
-            ),
-        ],
+        panels,
     }
 }

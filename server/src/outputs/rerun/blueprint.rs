@@ -11,7 +11,7 @@ use rerun::external::re_sdk_types::blueprint::views::TextLogView;
 use rerun::log::{Chunk, LogMsg, RowId};
 use rerun::{EntityPath, RecordingStream, RecordingStreamBuilder, StoreKind};
 
-use super::log::{GROUPS, Group};
+use sim_core::columns::{PANELS, Panel};
 use super::read::view_rows;
 use super::{APPLICATION_ID, EVENTS, EVENTS_VIEW, REPORT_DOC, RerunError, SCENARIO_DOC, TIMELINE};
 
@@ -65,18 +65,69 @@ pub(super) fn send_blueprint(rec: &RecordingStream) -> Result<(), RerunError> {
     rec.send_blueprint(msgs, activation);
     Ok(())
 }
+/// The tabs of time-series panels, by panel id: every panel of sim-core's [`PANELS`] in one.
+pub const TABS: [(&str, &[&str]); 4] = [
+    (
+        "Figs. 10–13",
+        &[
+            "grasping_force",
+            "shaping",
+            "force_angles",
+            "force_angles_geometric",
+            "angles",
+            "normal_force_errors",
+            "tangential_force_errors",
+            "shaping_force_errors",
+        ],
+    ),
+    (
+        "motion (Figs. 8, 9, 15)",
+        &[
+            "joint_velocities",
+            "object_velocity",
+            "object_angular_velocity",
+            "object_position",
+            "object_orientation",
+            "joint_angles",
+        ],
+    ),
+    (
+        "energy and forces",
+        &["energy", "dissipation", "contact_forces", "s_n"],
+    ),
+    (
+        "geometry and checks",
+        &[
+            "contact_angles",
+            "lengths",
+            "friction",
+            "position_residual",
+            "velocity_residual",
+        ],
+    ),
+];
+
 /// The layout: the 2-D scene (with the report, the health events and the scenario in tabs under
 /// it) beside tabs of time-series panels, the paper's Figs. 10–13 first; the time panel on
 /// [`TIMELINE`]. The view of [`EVENTS`] is a text-document view here, made a text-log view by
 /// [`log_run`] when it sends the blueprint.
 pub fn blueprint() -> Blueprint {
-    let panel = |g: &Group| -> ContainerLike {
-        TimeSeriesView::new(g.title)
-            .with_origin(format!("plots/{}", g.path))
+    let panel = |p: &Panel| -> ContainerLike {
+        // The recording carries SI values (radians), so the title names the SI unit.
+        let unit = p.unit().symbol();
+        let title = if unit.is_empty() {
+            p.title.to_owned()
+        } else {
+            format!("{} ({unit})", p.title)
+        };
+        TimeSeriesView::new(title)
+            .with_origin(format!("plots/{}", p.id))
             .into()
     };
-    let grid = |name: &str, groups: &[Group]| -> ContainerLike {
-        Grid::new(groups.iter().map(panel)).with_name(name).into()
+    let grid = |(name, ids): &(&str, &[&str])| -> ContainerLike {
+        Grid::new(PANELS.iter().filter(|p| ids.contains(&p.id)).map(panel))
+            .with_name(*name)
+            .into()
     };
     let left = Vertical::new([
         Spatial2DView::new("scene").with_origin("scene").into(),
@@ -95,12 +146,7 @@ pub fn blueprint() -> Blueprint {
         .into(),
     ])
     .with_row_shares([0.7, 0.3]);
-    let right = Tabs::new([
-        grid("Figs. 10–13", &GROUPS[..4]),
-        grid("motion (Figs. 8, 9, 15)", &GROUPS[4..10]),
-        grid("energy and forces", &GROUPS[10..15]),
-        grid("geometry and checks", &GROUPS[15..]),
-    ]);
+    let right = Tabs::new(TABS.iter().map(grid));
     Blueprint::new(Horizontal::new([left.into(), right.into()]).with_column_shares([0.45, 0.55]))
         .with_blueprint_panel(
             BlueprintPanel::new().with_state(rerun::blueprint::components::PanelState::Collapsed),

@@ -1,4 +1,4 @@
-//! Rerun recordings of a run (an `.rrd` file, bytes for the service, or a live gRPC stream to a viewer): the scene on a `sim_time` timeline, every observable as scalars grouped like the paper's figures, a blueprint, and the scenario and equilibrium report as markdown.
+//! Rerun recordings of a run (an `.rrd` file, bytes for the service, or a live gRPC stream to a viewer): the scene on a `sim_time` timeline, every observable as scalars in the panels of sim-core's figure-panel table, a blueprint, and the scenario and equilibrium report as markdown.
 //!
 //! Entity paths (all data on the one timeline [`TIMELINE`], a duration in seconds; nothing is
 //! logged on Rerun's `log_time` or `log_tick`):
@@ -9,10 +9,11 @@
 //!   `object/centre`, `finger{1,2}/links`, `finger{1,2}/joints`, `finger{1,2}/tip` (radius =
 //!   the tip radius), `contacts`, `forces` (the contact forces on the object, arrows arriving at
 //!   the contacts, [`FORCE_SCALE_M_PER_N`] metres per newton), `lines/t1t2`, `lines/c1c2`;
-//! - `plots/<group>/<column>`: one scalar series per column of the samples CSV (angles in
-//!   degrees, `…_rad` becoming `…_deg`), at every sample; non-finite values (quantities a law
-//!   does not define) are left out. The groups follow the paper's figures ([`GROUPS`]);
-//!   `plots/grasping_force/f_d_n` is the desired force, the reference line of Fig. 11;
+//! - `plots/<panel>/<key>`: one scalar series per column of the samples CSV, under its key and
+//!   panel in sim-core's column table (`sim_core::columns`), in SI units (angles in radians, as
+//!   every data output), at every sample; non-finite values (quantities a law does not define)
+//!   are left out. `plots/grasping_force/f_d_n` is the desired force, the reference line of
+//!   Fig. 11; the blueprint arranges the panels in [`TABS`];
 //! - `info/scenario` and `info/equilibrium`: the scenario (JSON) and the run's summary with the
 //!   equilibrium report (section III-A), as static markdown documents;
 //! - `events` ([`EVENTS`]): the run's health events as text events ([`event_text`]), each at its
@@ -37,10 +38,10 @@ use sim_core::scenario::{Scenario, ScenarioError};
 pub use crate::outputs::plots::FORCE_SCALE_M_PER_N;
 use crate::outputs::record::RunRecord;
 pub use crate::outputs::rerun_target::Target;
-pub use blueprint::blueprint;
+pub use blueprint::{TABS, blueprint};
 pub use documents::{report_markdown, scenario_markdown};
 pub use events::{event_level, event_text, suppressed_text};
-pub use log::{DESIRED_FORCE, GROUPS, Group, group_of, log_run, series_name};
+pub use log::{log_run, series_path};
 pub use read::{Contents, EntityContents, TextRow, read_contents};
 use stream::builder;
 pub use stream::{deliver, open};

@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use sim_core::control::{ControlLaw, ShapingController};
 use sim_core::math::deg_to_rad;
-use sim_core::observe::column_names;
+use sim_core::columns::{ColumnTable, PANELS};
 use sim_core::paper;
 use sim_core::scenario::{Scenario, presets};
 use sim_core::simulation::{RunOptions, Simulation};
@@ -44,44 +44,27 @@ fn short(duration_secs: f64, sample_secs: f64) -> Scenario {
 }
 
 #[test]
-fn every_column_of_every_hand_has_a_group_and_every_group_column_exists() {
+fn every_column_but_time_has_a_series_and_every_panel_one_tab() {
     for n_joints in [[3, 3], [2, 4], [1, 1]] {
-        let columns = column_names(n_joints);
-        for c in &columns[1..] {
-            assert!(group_of(c).is_some(), "{c} ({n_joints:?}) has no group");
+        let table = ColumnTable::new(n_joints);
+        for c in &table.samples()[1..] {
+            let path = series_path(c).unwrap_or_else(|| panic!("{} has no series", c.key));
+            assert!(path.ends_with(&format!("/{}", c.key)), "{path}");
         }
-        assert!(group_of("t_s").is_none());
+        assert!(series_path(&table.samples()[0]).is_none(), "t_s is the timeline");
     }
-    let columns = column_names([3, 3]);
-    for g in GROUPS {
-        for c in g.columns {
-            let present = match *c {
-                "q" => columns.iter().any(|n| n == "q1_1_rad"),
-                "qdot" => columns.iter().any(|n| n == "qdot2_3_rad_per_s"),
-                c => columns.iter().any(|n| n == c),
-            };
-            assert!(present, "group {} names {c}, which is not a column", g.path);
-        }
-    }
+    let table = ColumnTable::new([3, 3]);
+    let path = |key: &str| series_path(table.sample_column(key).expect(key).1);
     assert_eq!(
-        group_of("qdot1_2_rad_per_s").map(|g| g.path),
-        Some("joint_velocities")
+        path("qdot_1_2_rad_per_s").as_deref(),
+        Some("plots/joint_velocities/qdot_1_2_rad_per_s")
     );
-    assert_eq!(group_of("q2_3_rad").map(|g| g.path), Some("joint_angles"));
-    assert_eq!(group_of("q3_1_rad"), None);
-    assert_eq!(group_of("phi0_rad").map(|g| g.path), Some("angles"));
-}
-
-#[test]
-fn angles_become_degrees_and_the_rest_keeps_its_unit() {
-    let (name, factor) = series_name("phi0_rad");
-    assert_eq!(name, "phi0_deg");
-    assert!((factor * std::f64::consts::PI - 180.0).abs() < 1e-12);
-    assert_eq!(
-        series_name("qdot1_1_rad_per_s"),
-        ("qdot1_1_rad_per_s".to_owned(), 1.0)
-    );
-    assert_eq!(series_name("f_c_1_n"), ("f_c_1_n".to_owned(), 1.0));
+    assert_eq!(path("phi0_rad").as_deref(), Some("plots/angles/phi0_rad"));
+    let mut tabbed: Vec<&str> = TABS.iter().flat_map(|(_, ids)| ids.iter().copied()).collect();
+    tabbed.sort_unstable();
+    let mut panels: Vec<&str> = PANELS.iter().map(|p| p.id).collect();
+    panels.sort_unstable();
+    assert_eq!(tabbed, panels, "every panel in exactly one tab");
 }
 
 #[test]
@@ -115,12 +98,12 @@ fn a_recording_reads_back_with_every_sample_scene_and_document() {
     };
     let grid = |n: i64, step_ns: i64| (0..n).map(|k| k * step_ns).collect::<BTreeSet<_>>();
     assert_eq!(times("/plots/grasping_force/f_c_1_n"), grid(51, 5_000_000));
-    assert_eq!(times("/plots/angles/phi0_deg"), grid(51, 5_000_000));
+    assert_eq!(times("/plots/angles/phi0_rad"), grid(51, 5_000_000));
     assert_eq!(
-        times("/plots/joint_velocities/qdot2_3_rad_per_s"),
+        times("/plots/joint_velocities/qdot_2_3_rad_per_s"),
         grid(51, 5_000_000)
     );
-    assert_eq!(times(&format!("/{DESIRED_FORCE}")), grid(51, 5_000_000));
+    assert_eq!(times("/plots/grasping_force/f_d_n"), grid(51, 5_000_000));
     for e in [
         "object/contour",
         "object/centre",
@@ -140,8 +123,8 @@ fn a_recording_reads_back_with_every_sample_scene_and_document() {
         .keys()
         .filter(|p| p.starts_with("/plots/"))
         .count();
-    // Every column but t_s (6 joint angles, 6 rates, …), and f_d.
-    assert_eq!(scalars, column_names([3, 3]).len() - 1 + 1);
+    // Every column but t_s (6 joint angles, 6 rates, …, f_d).
+    assert_eq!(scalars, ColumnTable::new([3, 3]).samples().len() - 1);
     for doc in [SCENARIO_DOC, REPORT_DOC] {
         let e = &contents.entities[&format!("/{doc}")];
         assert!(e.has_static && e.times.is_empty(), "{doc}");
@@ -163,7 +146,7 @@ fn an_end_between_grid_times_gets_its_own_last_scene() {
     let scene_times = &contents.entities[&format!("/{WORLD}/contacts")].times;
     assert_eq!(scene_times.len(), written.scenes);
     assert_eq!(scene_times.last().copied(), Some(nanos(run_end)));
-    let samples = &contents.entities["/plots/angles/alpha_deg"].times;
+    let samples = &contents.entities["/plots/angles/alpha_rad"].times;
     assert_eq!(samples.len(), written.samples);
     assert_eq!(samples.last().copied(), Some(nanos(run_end)));
     // Grid scenes (0 … 120 ms) and the end.
@@ -188,7 +171,7 @@ fn a_thinned_recording_keeps_every_kth_sample_the_last_and_sparser_scenes() {
         }
     );
     let contents = read_contents(bytes.as_slice()).expect("readable");
-    let samples = &contents.entities["/plots/angles/alpha_deg"].times;
+    let samples = &contents.entities["/plots/angles/alpha_rad"].times;
     assert_eq!(*samples, (0..51).map(|k| k * 10_000_000).collect());
     let scenes = &contents.entities[&format!("/{WORLD}/forces")].times;
     // The first 2 ms sample at or after each 25 ms: 0, 26, 50, 76, … ms.
@@ -202,7 +185,7 @@ fn a_thinned_recording_keeps_every_kth_sample_the_last_and_sparser_scenes() {
     let (bytes, written) = recording_bytes(&scenario, "end", decimation).expect("recording");
     assert_eq!(written.samples, 57);
     let contents = read_contents(bytes.as_slice()).expect("readable");
-    let samples = &contents.entities["/plots/angles/alpha_deg"].times;
+    let samples = &contents.entities["/plots/angles/alpha_rad"].times;
     assert_eq!(samples.last().copied(), Some(500_000_000));
     assert_eq!(samples.len(), 57);
     // Runs within the bounds are logged in full.
@@ -221,9 +204,9 @@ fn undefined_quantities_are_left_out_not_logged_as_nan() {
     let (bytes, written) = recording_bytes(&s, "tactile", Decimation::FULL).expect("recording");
     let contents = read_contents(bytes.as_slice()).expect("readable");
     assert_eq!(written.samples, 6);
-    assert!(!contents.entities.contains_key("/plots/angles/phi_deg"));
-    assert!(!contents.entities.contains_key("/plots/shaping/gamma_s_deg"));
-    assert_eq!(contents.entities["/plots/angles/phi0_deg"].times.len(), 6);
+    assert!(!contents.entities.contains_key("/plots/angles/phi_rad"));
+    assert!(!contents.entities.contains_key("/plots/shaping/gamma_s_rad"));
+    assert_eq!(contents.entities["/plots/angles/phi0_rad"].times.len(), 6);
 }
 
 #[test]
@@ -331,7 +314,7 @@ fn the_blueprint_has_a_text_log_view_of_the_events() {
     );
     assert_eq!(views.get("/scene").map(String::as_str), Some("2D"));
     let series = views.values().filter(|c| *c == "TimeSeries").count();
-    assert_eq!(series, GROUPS.len(), "{views:?}");
+    assert_eq!(series, PANELS.len(), "{views:?}");
     // A run without events logs none.
     assert!(!contents.entities.contains_key(&format!("/{EVENTS}")));
 }

@@ -32,11 +32,10 @@ pub(super) async fn list_figures(
 ) -> Result<Json<FigureList>, ApiError> {
     succeeded_run(&state, &id, "figures").await?;
     Ok(Json(FigureList {
-        figures: artifacts::NAMES
-            .iter()
+        figures: artifacts::names()
             .map(|n| {
                 HashMap::from([
-                    ("name", (*n).to_owned()),
+                    ("name", n.to_owned()),
                     ("href", format!("/api/v1/jobs/{id}/figures/{n}.svg")),
                 ])
             })
@@ -57,7 +56,7 @@ pub(super) async fn get_figure(
 ) -> Result<Response, ApiError> {
     let name = file
         .strip_suffix(".svg")
-        .filter(|n| artifacts::NAMES.contains(n))
+        .filter(|n| artifacts::names().any(|known| known == *n))
         .ok_or_else(|| ApiError::not_found(format!("figure {file}")))?
         .to_owned();
     let job = succeeded_run(&state, &id, "figures").await?;

@@ -1,11 +1,17 @@
-//! What the API describes of itself: the presets (the paper's simulated figures) and the JSON
-//! Schemas of scenario and sweep files.
+//! What the API describes of itself: the presets (the paper's simulated figures), the JSON
+//! Schemas of scenario and sweep files, and the column table of every data output.
+
+use std::collections::HashMap;
 
 use axum::Json;
-use axum::extract::Path;
+use axum::extract::rejection::QueryRejection;
+use axum::extract::{Path, Query};
 use axum::response::Response;
 use serde::Serialize;
+use sim_core::columns::ColumnTable;
 use sim_core::scenario::{Scenario, Sweep, presets};
+
+use crate::outputs::sweep_rows::hand_joints;
 
 use super::json_text;
 use crate::service::error::{ApiError, ErrorBody};
@@ -28,6 +34,38 @@ pub(super) async fn scenario_schema() -> Response {
 pub(super) async fn sweep_schema() -> Response {
     schema_text::<Sweep>()
 }
+
+/// The column table (sim-core's `TableDocument`): every per-sample column's key, unit, label,
+/// description and panel, the run-wide quantities, the plot panels and the paper's figures, for
+/// the paper's hand or, with `?preset=NAME`, for that preset's hand.
+#[utoipa::path(get, path = "/api/v1/schema/columns.json", tag = "schemas",
+    params(("preset" = Option<String>, Query, description = "A preset whose hand to describe; default the paper's")),
+    responses((status = 200, description = "The column table", body = Object),
+              (status = 404, description = "No such preset", body = ErrorBody),
+              (status = 422, description = "Unknown query parameter", body = ErrorBody)))]
+pub(super) async fn columns_schema(
+    query: Result<Query<HashMap<String, String>>, QueryRejection>,
+) -> Result<Response, ApiError> {
+    let Query(q) = query.map_err(|e| ApiError::Malformed {
+        message: e.body_text(),
+    })?;
+    if let Some(k) = q.keys().find(|k| k.as_str() != "preset") {
+        return Err(ApiError::InvalidField {
+            field: k.clone(),
+            reason: "unknown query parameter (preset)".into(),
+        });
+    }
+    let name = q.get("preset").map_or(PAPERS_HAND, String::as_str);
+    let scenario =
+        presets::get(name).ok_or_else(|| ApiError::not_found(format!("preset {name}")))?;
+    let doc = ColumnTable::new(hand_joints(&scenario)).document();
+    Ok(json_text(
+        serde_json::to_string_pretty(&doc).map_err(ApiError::internal)?,
+    ))
+}
+
+/// The preset whose hand `columns.json` describes by default: the paper's (Table I).
+const PAPERS_HAND: &str = "fig7_shaping_90";
 
 /// A built-in scenario.
 #[derive(Serialize, utoipa::ToSchema)]

@@ -23,7 +23,7 @@ use axum::{Router, routing};
 use crate::service::error::ApiError;
 use crate::service::state::AppState;
 use artifacts::{get_figure, get_recording, list_figures};
-use catalog::{get_preset, list_presets, scenario_schema, sweep_schema};
+use catalog::{columns_schema, get_preset, list_presets, scenario_schema, sweep_schema};
 use events::job_events;
 use jobs::{cancel_job, delete_job, get_job, list_jobs, submit_job};
 use openapi::openapi;
@@ -36,6 +36,7 @@ pub fn routes() -> Router<AppState> {
         .route("/openapi.json", get(openapi))
         .route("/schema/scenario.json", get(scenario_schema))
         .route("/schema/sweep.json", get(sweep_schema))
+        .route("/schema/columns.json", get(columns_schema))
         .route("/presets", get(list_presets))
         .route("/presets/{name}", get(get_preset))
         .route("/jobs", get(list_jobs).post(submit_job))

@@ -27,6 +27,7 @@ use crate::service::jobs::Job;
         catalog::get_preset,
         catalog::scenario_schema,
         catalog::sweep_schema,
+        catalog::columns_schema,
         jobs::submit_job,
         jobs::list_jobs,
         jobs::get_job,

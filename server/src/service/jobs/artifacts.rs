@@ -3,7 +3,7 @@
 //! exactly the stored run), then kept in the store ([`cached`]). Invariant: only succeeded run
 //! jobs have artifacts.
 
-use sim_core::control::Controller as _;
+use sim_core::columns::{FIGURES, figure_of};
 use sim_core::scenario::Scenario;
 
 use crate::outputs::plots;
@@ -11,62 +11,40 @@ use crate::outputs::record::record;
 use crate::service::jobs::error::JobError;
 use crate::service::store::{JobStore, StoredJob};
 
-/// The figures every run offers (the plots of `grasplab reproduce`).
-pub const NAMES: [&str; 8] = [
-    "poses",
-    "joint_velocities",
-    "object_velocities",
-    "force_errors",
-    "grasping_force",
-    "force_angles",
-    "angles",
-    "object_pose",
-];
+/// The pose figure's name; the time-response figures are named by their ids in sim-core's
+/// figure table ([`FIGURES`]).
+pub const POSES: &str = "poses";
+
+/// The figures every run offers (the plots of `grasplab reproduce`): the poses, then each
+/// figure of [`FIGURES`].
+pub fn names() -> impl Iterator<Item = &'static str> {
+    std::iter::once(POSES).chain(FIGURES.iter().map(|f| f.id))
+}
 
 /// The SVG of figure `name` of a succeeded run job (cached in the store).
 ///
 /// # Errors
-/// 404 for a name not in [`NAMES`] (or a run without poses), 500 for storage or render failures.
+/// 404 for a name not in [`names`] (or a run without poses), 500 for storage or render failures.
 pub fn figure(store: &dyn JobStore, job: &StoredJob, name: &str) -> Result<String, JobError> {
     let bytes = cached(store, job, &format!("figures/{name}.svg"), |scenario| {
         let built = scenario.build()?;
-        let f_d_n = built.law.desired_force_n();
         let run = record(&scenario.name, built.start()?, &mut |_| ());
-        let title = |what: &str| format!("{what} — {}", scenario.name);
         let failed = |e: grasplab_figures::FigureError| JobError::Render {
             name: name.to_owned(),
             reason: e.to_string(),
         };
-        let render = |fig| grasplab_figures::time_figure_svg(&fig).map_err(failed);
-        let svg = match name {
-            "poses" => {
-                let fig = plots::pose_figure(&title("poses at start and end"), &run).ok_or_else(
-                    || JobError::NoFigure {
-                        name: name.to_owned(),
-                    },
-                )?;
-                grasplab_figures::pose_figure_svg(&fig).map_err(failed)?
-            }
-            "joint_velocities" => {
-                render(plots::joint_velocities(&run, &title("joint velocities")))?
-            }
-            "object_velocities" => {
-                render(plots::object_velocities(&run, &title("object velocities")))?
-            }
-            "force_errors" => render(plots::force_errors(&run, &title("force errors")))?,
-            "grasping_force" => render(plots::grasping_force(
-                &run,
-                &title("grasping force"),
-                (format!("f_d = {f_d_n} N"), f_d_n),
-            ))?,
-            "force_angles" => render(plots::force_angles(&run, &title("force angles")))?,
-            "angles" => render(plots::angles(&run, &title("angles α, φ0 and φ")))?,
-            "object_pose" => render(plots::object_pose(&run, &title("object pose")))?,
-            _ => {
-                return Err(JobError::NoFigure {
-                    name: name.to_owned(),
-                });
-            }
+        let no_figure = || JobError::NoFigure {
+            name: name.to_owned(),
+        };
+        let svg = if name == POSES {
+            let title = format!("poses at start and end — {}", scenario.name);
+            let fig = plots::pose_figure(&title, &run).ok_or_else(no_figure)?;
+            grasplab_figures::pose_figure_svg(&fig).map_err(failed)?
+        } else {
+            let figure = figure_of(name).ok_or_else(no_figure)?;
+            let title = format!("{} — {}", figure.title, scenario.name);
+            grasplab_figures::time_figure_svg(&plots::time_figure(&run, figure, &title))
+                .map_err(failed)?
         };
         Ok(svg.into_bytes())
     })?;

@@ -14,7 +14,7 @@ use tokio::sync::broadcast;
 use crate::outputs::csv::{SampleColumns, json_number};
 use crate::outputs::record::{RecordProgress, record_until};
 use crate::outputs::summary::Summary;
-use crate::outputs::sweep_rows::{header_line, run_point};
+use crate::outputs::sweep_rows::SweepColumns;
 use crate::service::store::{JobKind, JobResults, StoredJob};
 
 /// A job that a worker may run: its cancel flags, live progress and event channel.
@@ -144,18 +144,16 @@ pub(super) fn execute_sweep(spec: &str, active: &Active) -> Outcome {
         Ok(p) => p,
         Err(e) => return failed(e),
     };
-    let params: Vec<String> = points.first().map_or_else(Vec::new, |p| {
-        p.parameters.iter().map(|(k, _)| k.clone()).collect()
-    });
+    let columns = SweepColumns::of(&points);
     let mut rows = Vec::with_capacity(points.len());
     let mut table = Vec::with_capacity(points.len());
     for (k, point) in points.iter().enumerate() {
         if let ControlFlow::Break(why) = interrupt_of(active) {
             return Outcome::Interrupted(why);
         }
-        let row = run_point(point);
-        rows.push(row.csv_line());
-        let row = row.to_json();
+        let row = columns.run_point(point);
+        rows.push(columns.csv_line(&row));
+        let row = columns.to_json(&row);
         active.done.store(k as u64 + 1, Ordering::Relaxed);
         if active.events.receiver_count() > 0 {
             let event = JobEventMessage::Progress {
@@ -170,10 +168,10 @@ pub(super) fn execute_sweep(spec: &str, active: &Active) -> Outcome {
         }
         table.push(row);
     }
-    let summary = serde_json::json!({ "runs": table, "parameters": params });
+    let summary = serde_json::json!({ "runs": table, "parameters": columns.params() });
     Outcome::Done(JobResults {
         summary: summary.to_string(),
-        header: header_line(&params),
+        header: columns.header(),
         rows,
     })
 }

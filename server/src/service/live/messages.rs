@@ -165,7 +165,7 @@ impl Frame {
                 delta_f_n: o.delta_f_n,
                 delta_lambda_n: o.delta_lambda_n,
                 delta_n_n: o.delta_n_n,
-                s_n_nm: o.s_n_nm,
+                s_n_nm: o.s_n_n_m,
                 alpha_deg: deg(o.alpha_rad),
                 phi0_deg: deg(o.phi0_rad),
                 phi_deg: deg(o.phi_rad),

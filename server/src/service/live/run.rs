@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use sim_core::initial::InitialAdjustment;
 use sim_core::live::LiveSimulation;
-use sim_core::observe::{EquilibriumReport, Observables, RunChecks, SettleBands};
+use sim_core::observe::{ChecksTracker, EquilibriumReport, Observables, SettleBands};
 use sim_core::scenario::BuiltScenario;
 use sim_core::simulation::Status;
 use tokio::task::JoinHandle;
@@ -49,25 +49,14 @@ pub(super) fn spawn_chunk(
 /// Folds the run checks over the frames, and keeps the last frame's observables.
 #[derive(Clone, Debug, Default)]
 pub(super) struct Tracker {
-    pub(super) first: Option<Observables>,
     pub(super) last: Option<Observables>,
-    pub(super) checks: Option<RunChecks>,
+    pub(super) checks: ChecksTracker,
     pub(super) frames: usize,
 }
 
 impl Tracker {
     pub(super) fn push(&mut self, o: &Observables) {
-        let first = *self.first.get_or_insert(*o);
-        let c = RunChecks::from_samples(&[first, *o]);
-        self.checks = Some(match self.checks {
-            None => c,
-            Some(m) => RunChecks {
-                energy_balance_rel_err: m.energy_balance_rel_err.max(c.energy_balance_rel_err),
-                max_constraint_residual_m: m
-                    .max_constraint_residual_m
-                    .max(c.max_constraint_residual_m),
-            },
-        });
+        self.checks.add(o);
         self.last = Some(*o);
         self.frames += 1;
     }
@@ -169,7 +158,7 @@ impl Run {
             n_joints: self.n_joints,
             samples: last.into_iter().collect(),
             report,
-            checks: self.tracker.checks.unwrap_or(RunChecks::from_samples(&[])),
+            checks: self.tracker.checks.checks(),
             scenes: None,
             trajectory_hash: None,
         };
