@@ -94,8 +94,7 @@ function loadScenario(scenario, { preset = null, fit = false, fromForm = false }
   app.history = new History(run.columns.count);
   app.events.clear();
   app.cursor = null;
-  app.fd = [[0, object.controller.f_d_n]];
-  plots.setup(run.columns, { fdAt });
+  plots.setup(run.columns);
   refreshPrediction();
   if (!fromForm) form.show(object);
   $("scenario-json").value = JSON.stringify(object, null, 2);
@@ -117,12 +116,6 @@ function lawParameters(c) {
 function refreshPrediction() {
   app.pred = app.run.predict();
   viewer.ghost = app.pred instanceof Error ? null : poseAt(app, app.pred);
-}
-
-function fdAt(t) {
-  let v = app.fd[0][1];
-  for (const [from, fd] of app.fd) if (t >= from) v = fd;
-  return v;
 }
 
 // ---------- playback ----------
@@ -209,7 +202,6 @@ function reset() {
 function clearHistory() {
   app.history.clear();
   app.events.clear();
-  app.fd = [[0, app.scenario.controller.f_d_n]];
   plots.reset();
   app.dirty = true;
 }
@@ -269,7 +261,6 @@ async function startLive() {
     onAck: (msg) => {
       if (app.live !== live) return;
       if (msg.of === "set" && msg.parameters) {
-        if (Number.isFinite(msg.parameters.f_d_n)) app.fd.push([msg.t, msg.parameters.f_d_n]);
         livePanel.describe(msg.parameters);
         // The ghost: the local copy of the scenario (at its start) takes the same change and
         // predicts the rest under the new law.
@@ -354,7 +345,6 @@ function applyLive(change) {
     const t = app.run.time();
     const p = app.run.set(change);
     app.lastSet = { t, parameters: p };
-    if (Number.isFinite(p.f_d_n) && p.f_d_n !== fdAt(t)) app.fd.push([t, p.f_d_n]);
     livePanel.describe(p);
     refreshPrediction();
     app.dirty = true;

@@ -6,7 +6,7 @@ export const CONTOUR_POINTS = 160;
 /** Which row entries make the state `x = [q1…, q2…, x_o, y_o, θ_o]`, the contact forces
  * `[f1 f2 λ1 λ2]` and the angles the viewer annotates, resolved once per run. */
 export function drawingColumns(cols, jointCounts) {
-  const q = jointCounts.flatMap((n, i) => Array.from({ length: n }, (_, k) => cols.i(`q${i + 1}_${k + 1}_rad`)));
+  const q = jointCounts.flatMap((n, i) => Array.from({ length: n }, (_, k) => cols.i(cols.key("q", i + 1, k + 1))));
   return {
     t: cols.i("t_s"),
     x: [...q, cols.i("x_o_m"), cols.i("y_o_m"), cols.i("theta_o_rad")],

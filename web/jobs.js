@@ -2,6 +2,8 @@
 
 import { el } from "./controls.js";
 
+const DEG = 180 / Math.PI;
+
 /** Paths offered in the sweep editor (any dotted path of the scenario works). */
 const PATHS = [
   "controller.gamma_s_deg", "controller.f_d_n", "controller.kv", "initial.object.x_m", "initial.object.y_m",
@@ -233,9 +235,12 @@ export class Jobs {
   /** The sweep's per-run table (from its summary). */
   table(summary) {
     const params = summary.parameters ?? [];
-    const cols = ["index", ...params, "status", "f_c1_n", "f_c2_n", "phi0_deg", "phi2_minus_phi1_deg"];
-    const head = el("tr", {}, ...cols.map((c) => el("th", { scope: "col" }, c)));
-    const rows = summary.runs.map((r) => el("tr", { title: r.error ?? "" }, ...cols.map((c) => el("td", {}, String(fmt(r[c]))))));
+    // Rows carry SI values (radians); the table shows angles in degrees.
+    const shown = [["f_c_1_n", "f_c1 (N)", 1], ["f_c_2_n", "f_c2 (N)", 1], ["phi0_rad", "φ0 (deg)", DEG], ["phi2_minus_phi1_rad", "φ2 − φ1 (deg)", DEG]];
+    const cols = [...["index", ...params, "status"].map((c) => [c, c, null]), ...shown];
+    const head = el("tr", {}, ...cols.map(([, label]) => el("th", { scope: "col" }, label)));
+    const cell = (r, [key, , scale]) => String(fmt(scale && Number.isFinite(r[key]) ? r[key] * scale : r[key]));
+    const rows = summary.runs.map((r) => el("tr", { title: r.error ?? "" }, ...cols.map((c) => el("td", { "data-key": c[0] }, cell(r, c)))));
     return el("div", { class: "table-wrap" }, el("table", { "data-testid": "sweep-table" }, el("thead", {}, head), el("tbody", {}, ...rows)));
   }
 }

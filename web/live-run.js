@@ -27,8 +27,8 @@ export function frameRow(columns, frame) {
   };
   const { state: s, observables: o } = frame;
   put("t_s", frame.t);
-  s.q_rad.forEach((q, i) => q.forEach((v, k) => put(`q${i + 1}_${k + 1}_rad`, v)));
-  s.qdot_rad_per_s.forEach((q, i) => q.forEach((v, k) => put(`qdot${i + 1}_${k + 1}_rad_per_s`, v)));
+  s.q_rad.forEach((q, i) => q.forEach((v, k) => put(`q_${i + 1}_${k + 1}_rad`, v)));
+  s.qdot_rad_per_s.forEach((q, i) => q.forEach((v, k) => put(`qdot_${i + 1}_${k + 1}_rad_per_s`, v)));
   put("x_o_m", s.object.x_m);
   put("y_o_m", s.object.y_m);
   put("theta_o_rad", s.object.theta_rad);
@@ -41,7 +41,7 @@ export function frameRow(columns, frame) {
   pair("delta_f", "n", o.delta_f_n);
   pair("delta_lambda", "n", o.delta_lambda_n);
   pair("delta_n", "n", o.delta_n_n);
-  put("s_n_nm", o.s_n_nm);
+  put("s_n_n_m", o.s_n_nm);
   pair("phi_f", "rad", o.force_angle_deg, RAD);
   pair("phi_f_geometric", "rad", o.force_angle_geometric_deg, RAD);
   pair("phi_t", "rad", o.contact_angle_deg, RAD);
@@ -59,8 +59,8 @@ export function frameRow(columns, frame) {
   put("kinetic_energy_j", o.kinetic_j);
   put("dissipated_j", o.dissipated_j);
   put("actuator_work_j", o.actuator_work_j);
-  o.friction_needed?.forEach((v, i) => put(`friction_needed_${i + 1}_1`, v));
-  put("max_position_residual_m", o.max_position_residual_m);
+  o.friction_needed?.forEach((v, i) => put(`friction_needed_${i + 1}`, v));
+  put("position_residual_m", o.max_position_residual_m);
   return row;
 }
 

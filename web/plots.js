@@ -1,73 +1,40 @@
-// Live time plots with uPlot, the panels of the paper's Figs. 8–13 (and eq. 27's shaping): fed incrementally from the run's history, cursors synced with each other and with the timeline.
+// Live time plots with uPlot, sim-core's figure panels (the paper's Figs. 8–13 and eq. 27's shaping, from the column table): fed incrementally from the run's history, cursors synced with each other and with the timeline.
 
 import uPlot from "./vendor/uplot/uPlot.esm.js";
 import { COLORS } from "./viewer.js";
 
-const DEG = 180 / Math.PI;
 const [C1, C2] = COLORS.finger;
+/** Strokes for series that belong to no finger, in order. */
+const PALETTE = ["#3b5b92", "#2d8a6e", "#b8860b", "#8e44ad", "#c0392b", "#555"];
+/** Dashes that tell apart the series of one finger (its joints, or the quantities of a panel). */
+const DASHES = [[], [6, 3], [2, 3], [8, 3, 2, 3]];
 
 /**
- * The panels. A series is a column (`col`, shown in degrees when `deg`), or `derived`: a
- * function of the row getter `g` and time (the law's f_d, φ0 + γs).
+ * The playground's plots: sim-core's figure panels (`columns.panels`, from the column table)
+ * that the table marks for the playground. Each panel's series are columns drawn solid, one
+ * colour per finger; its references (f_d, φ0 + γs, φ0) are columns drawn dashed grey; values are
+ * shown in the panel's display unit (angles in degrees).
  */
-export const PANELS = [
-  {
-    id: "force", title: "Grasping force f_ci and f_d (Fig. 11)", unit: "N", series: [
-      { col: "f_c_1_n", label: "f_c1", stroke: C1 },
-      { col: "f_c_2_n", label: "f_c2", stroke: C2 },
-      { derived: (g, t, ctx) => ctx.fdAt(t), label: "f_d", stroke: "#444", dash: [6, 4] },
-    ],
-  },
-  {
-    id: "shaping", title: "Finger shaping: φ2 − φ1 → φ0 + γs (eq. 27)", unit: "deg", series: [
-      { col: "phi2_minus_phi1_rad", deg: true, label: "φ2 − φ1", stroke: COLORS.tipLine },
-      { derived: (g) => (g("phi0_rad") + g("gamma_s_rad")) * DEG, label: "φ0 + γs", stroke: "#444", dash: [6, 4] },
-      { col: "gamma_s_rad", deg: true, label: "γs", stroke: "#999", dash: [2, 3] },
-    ],
-  },
-  {
-    id: "force-angles", title: "Force angles φ_fi = atan(λi/fi) (Fig. 12)", unit: "deg", series: [
-      { col: "phi_f_1_rad", deg: true, label: "φ_f1", stroke: C1 },
-      { col: "phi_f_2_rad", deg: true, label: "φ_f2", stroke: C2 },
-      { col: "phi0_rad", deg: true, label: "φ0", stroke: "#444", dash: [6, 4] },
-    ],
-  },
-  {
-    id: "angles", title: "α, φ0 and φ (Fig. 13)", unit: "deg", series: [
-      { col: "alpha_rad", deg: true, label: "α", stroke: COLORS.interaction },
-      { col: "phi0_rad", deg: true, label: "φ0", stroke: "#444" },
-      { col: "phi_rad", deg: true, label: "φ", stroke: COLORS.tangential, dash: [6, 4] },
-    ],
-  },
-  {
-    id: "lyapunov", title: "V(t) (eq. 30)", unit: "J", series: [
-      { col: "v_j", label: "V", stroke: "#3b5b92" },
-      { col: "kinetic_energy_j", label: "kinetic", stroke: "#999", dash: [4, 3] },
-    ],
-  },
-  {
-    id: "errors", title: "Force errors Δf, Δλ, ΔN (Fig. 10)", unit: "N", series: [
-      { col: "delta_f_1_n", label: "Δf1", stroke: C1 },
-      { col: "delta_f_2_n", label: "Δf2", stroke: C2 },
-      { col: "delta_lambda_1_n", label: "Δλ1", stroke: C1, dash: [6, 3] },
-      { col: "delta_lambda_2_n", label: "Δλ2", stroke: C2, dash: [6, 3] },
-      { col: "delta_n_1_n", label: "ΔN1", stroke: C1, dash: [2, 3] },
-      { col: "delta_n_2_n", label: "ΔN2", stroke: C2, dash: [2, 3] },
-    ],
-  },
-  {
-    id: "joint-velocities", title: "Joint velocities (Fig. 8)", unit: "rad/s", series: [1, 2].flatMap((i) => [1, 2, 3].map((k) => ({
-      col: `qdot${i}_${k}_rad_per_s`, label: `q̇${i}${k}`, stroke: i === 1 ? C1 : C2, dash: [[], [6, 3], [2, 3]][k - 1],
-    }))),
-  },
-  {
-    id: "object-velocities", title: "Object velocities (Fig. 9)", unit: "m/s, rad/s", series: [
-      { col: "xdot_o_m_per_s", label: "ẋ_o", stroke: "#3b5b92" },
-      { col: "ydot_o_m_per_s", label: "ẏ_o", stroke: "#2d8a6e" },
-      { col: "thetadot_o_rad_per_s", label: "θ̇_o", stroke: "#b8860b", dash: [6, 3] },
-    ],
-  },
-];
+export function playgroundPanels(columns) {
+  return columns.panels.filter((p) => p.playground).map((p) => {
+    const perFinger = [0, 0, 0];
+    let other = 0;
+    const style = (key) => {
+      const c = columns.describe(key);
+      if (c.finger) {
+        const n = perFinger[c.finger]++;
+        return { stroke: c.finger === 1 ? C1 : C2, dash: DASHES[n % DASHES.length] };
+      }
+      return { stroke: PALETTE[other++ % PALETTE.length], dash: [] };
+    };
+    const series = [
+      ...p.series.map((key) => ({ col: key, label: columns.describe(key).label, ...style(key) })),
+      ...p.references.map((key) => ({ col: key, label: columns.describe(key).label, stroke: "#444", dash: [6, 4] })),
+    ];
+    const unit = p.display_unit ? ` (${p.display_unit})` : "";
+    return { id: p.id, title: p.title, unit: `${p.axis}${unit}`, scale: p.display_scale, series };
+  });
+}
 
 /** Most points a plot keeps per series; beyond, every other point is dropped (and new ones are taken at the wider stride). */
 export const MAX_PLOT_POINTS = 20_000;
@@ -83,21 +50,20 @@ export class Plots {
     new ResizeObserver(() => this.resize()).observe(container);
   }
 
-  /** Builds the panels for a run with these columns (the series whose columns exist). */
-  setup(columns, context) {
-    this.context = context;
+  /** Builds the panels for a run with these columns (sim-core's column table). */
+  setup(columns) {
     for (const p of this.plots) p.u.destroy();
     this.empty = document.createElement("p");
     this.empty.className = "plots-empty";
     this.empty.textContent = "The time responses fill in as the run plays (▶ Play or Space). Click a plot to show that time; drag to zoom, double-click to unzoom.";
     this.container.replaceChildren(this.empty);
-    this.plots = PANELS.map((panel) => this.build(panel, columns));
+    this.plots = playgroundPanels(columns).map((panel) => this.build(panel));
     this.columns = columns;
     this.reset();
   }
 
-  build(panel, columns) {
-    const series = panel.series.filter((s) => s.derived || columns.has(s.col));
+  build(panel) {
+    const series = panel.series;
     const figure = document.createElement("figure");
     figure.className = "plot";
     figure.dataset.testid = `plot-${panel.id}`;
@@ -207,12 +173,11 @@ export class Plots {
       const stride = this.stride;
       const cols = this.columns;
       const t = history.column(0);
-      const getter = (k) => (name) => history.cols[cols.i(name)][k];
       for (const p of this.plots) {
+        const scale = p.panel.scale;
         const readers = p.series.map((s) => {
-          if (s.derived) return (k) => s.derived(getter(k), t[k], this.context);
           const c = history.cols[cols.i(s.col)];
-          return s.deg ? (k) => c[k] * DEG : (k) => c[k];
+          return scale === 1 ? (k) => c[k] : (k) => c[k] * scale;
         });
         for (let k = from; k < to; k += stride) {
           p.data[0].push(t[k]);

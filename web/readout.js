@@ -114,7 +114,7 @@ export class Readout {
     this.set("sim-time", fmt(info.t, 4), info.t);
     this.set("samples", String(info.samples), info.samples);
     this.set("hash", info.hash ?? "—", info.hash ?? "");
-    const res = g("max_position_residual_m");
+    const res = g("position_residual_m");
 
     // The theory column and the marks: sim-core's statements for the law in charge. A law
     // without a theory (the tactile law with a sensor error) leaves them empty.

@@ -20,7 +20,7 @@ export class WasmRun {
   constructor(scenarioText) {
     this.sim = new Sim(scenarioText);
     this.kind = "wasm";
-    this.columns = new Columns(this.sim.columnNames());
+    this.columns = new Columns(JSON.parse(this.sim.columnTable()));
     this.jointCounts = Array.from(this.sim.jointCounts());
     this.pulled = 0;
     this.canSet = typeof this.sim.set === "function";

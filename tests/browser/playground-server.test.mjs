@@ -185,11 +185,11 @@ try {
     const header = lines[0].split(",");
     assert(lines.length === 3, `the CSV has a header and 2 rows: ${lines.length} lines`);
     const col = (name) => header.indexOf(name);
-    assert(col("controller.gamma_s_deg") > 0 && col("f_c1_n") > 0 && col("phi2_minus_phi1_deg") > 0, `header: ${lines[0]}`);
+    assert(col("controller.gamma_s_deg") > 0 && col("f_c_1_n") > 0 && col("phi2_minus_phi1_rad") > 0, `header: ${lines[0]}`);
     const cells = lines.slice(1).map((l) => l.split(","));
     assert(cells.map((c) => Number(c[col("controller.gamma_s_deg")])).join() === "45,90", "one row per γs");
     assert(cells.every((c) => c[col("status")] === "finished"), "both runs finished");
-    assertClose(Number(cells[1][col("phi2_minus_phi1_deg")]), native.final.finger_angle_diff_deg, 1e-9, "the γs = 90° row's φ2 − φ1 = Fig. 7's", { relative: true });
+    assertClose(Number(cells[1][col("phi2_minus_phi1_rad")]) * 180 / Math.PI, native.final.finger_angle_diff_deg, 1e-9, "the γs = 90° row's φ2 − φ1 (rad in the CSV) = Fig. 7's (deg in the summary)", { relative: true });
     await shot(page, "playground-jobs-1280x800");
     console.log(`     ${download.suggestedFilename()}: ${lines.length - 1} rows`);
   });
