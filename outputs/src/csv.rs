@@ -27,7 +27,12 @@ impl SampleColumns {
 
     /// The header line (no newline).
     pub fn header(&self) -> String {
-        let keys: Vec<&str> = self.table.samples().iter().map(|c| c.key.as_str()).collect();
+        let keys: Vec<&str> = self
+            .table
+            .samples()
+            .iter()
+            .map(|c| c.key.as_str())
+            .collect();
         keys.join(",")
     }
 

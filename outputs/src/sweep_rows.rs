@@ -164,7 +164,9 @@ impl SweepColumns {
         map.insert("warnings".into(), row.warnings.into());
         map.insert(
             "error".into(),
-            row.error.clone().map_or(serde_json::Value::Null, Into::into),
+            row.error
+                .clone()
+                .map_or(serde_json::Value::Null, Into::into),
         );
         for (key, v) in self.value_keys().zip(self.values(row)) {
             map.insert(key.to_owned(), json_number(v));

@@ -1,11 +1,11 @@
 //! The [`Sim`] class: one run of a scenario in the page, its kept samples and the laws that
 //! were in charge.
 
+use sim_core::columns::ColumnTable;
 use sim_core::control::{ControlLaw, Controller as _};
 use sim_core::equilibrium::{EquilibriumOptions, EquilibriumPrediction, predict_for_law};
 use sim_core::hash::TrajectoryHash;
 use sim_core::live::{LiveSimulation, ParameterChange};
-use sim_core::columns::ColumnTable;
 use sim_core::observe::{EquilibriumReport, Observables, SettleBands};
 use sim_core::pipeline::State;
 use sim_core::scenario::{BuiltScenario, Scenario, presets};
@@ -296,8 +296,10 @@ impl Sim {
     /// The observables at the current state, in the order of [`Sim::column_names`].
     pub fn observables(&self) -> Vec<f64> {
         let mut out = Vec::with_capacity(self.table.samples().len());
-        self.table
-            .sample_values(&Observables::from_view(&self.run.simulation().view()), &mut out);
+        self.table.sample_values(
+            &Observables::from_view(&self.run.simulation().view()),
+            &mut out,
+        );
         out
     }
 
@@ -320,7 +322,9 @@ impl Sim {
     #[wasm_bindgen(js_name = samplesSince)]
     pub fn samples_since(&self, k: usize) -> Vec<f64> {
         let from = k.max(self.first_kept) - self.first_kept;
-        let start = from.saturating_mul(self.table.samples().len()).min(self.rows.len());
+        let start = from
+            .saturating_mul(self.table.samples().len())
+            .min(self.rows.len());
         self.rows[start..].to_vec()
     }
 

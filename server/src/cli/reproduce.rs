@@ -5,10 +5,10 @@ use std::fs;
 use std::path::Path;
 
 use anyhow::{Context, Result};
+use grasplab_figures::TimeFigure;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
-use grasplab_figures::TimeFigure;
 use sim_core::columns::figure_of;
 use sim_core::math::rad_to_deg;
 use sim_core::scenario::presets;
@@ -324,7 +324,11 @@ pub fn reproduce(out_dir: &Path, show_progress: bool) -> Result<Reproduction> {
     let time_figures = [
         (
             "fig08_joint_velocities",
-            fig("joint_velocities", g90, "Fig. 8: joint angular velocities (γs = 90°)")?,
+            fig(
+                "joint_velocities",
+                g90,
+                "Fig. 8: joint angular velocities (γs = 90°)",
+            )?,
         ),
         (
             "fig09_object_velocities",

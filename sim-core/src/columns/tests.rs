@@ -60,7 +60,12 @@ fn every_key_follows_the_scheme_and_is_unique() {
         for c in table.samples().iter().chain(table.run_wide()) {
             assert!(seen.insert(c.key.clone()), "{} twice", c.key);
             let mut parts = vec![c.quantity.name.to_owned()];
-            parts.extend([c.finger, c.joint].into_iter().flatten().map(|i| i.to_string()));
+            parts.extend(
+                [c.finger, c.joint]
+                    .into_iter()
+                    .flatten()
+                    .map(|i| i.to_string()),
+            );
             parts.push(c.quantity.unit.suffix().to_owned());
             let expected = parts.join("_");
             let expected = expected.trim_end_matches('_');

@@ -11,9 +11,9 @@ use rerun::external::re_sdk_types::blueprint::views::TextLogView;
 use rerun::log::{Chunk, LogMsg, RowId};
 use rerun::{EntityPath, RecordingStream, RecordingStreamBuilder, StoreKind};
 
-use sim_core::columns::{PANELS, Panel};
 use super::read::view_rows;
 use super::{APPLICATION_ID, EVENTS, EVENTS_VIEW, REPORT_DOC, RerunError, SCENARIO_DOC, TIMELINE};
+use sim_core::columns::{PANELS, Panel};
 
 /// Sends [`blueprint`] to `rec`, with its view of [`EVENTS`] made a text-log view. The SDK's
 /// blueprint builder has no text-log view: the blueprint has a text-document view there, and

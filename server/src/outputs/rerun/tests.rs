@@ -4,9 +4,9 @@ use std::collections::BTreeSet;
 use std::sync::Arc;
 use std::time::Duration;
 
+use sim_core::columns::{ColumnTable, PANELS};
 use sim_core::control::{ControlLaw, ShapingController};
 use sim_core::math::deg_to_rad;
-use sim_core::columns::{ColumnTable, PANELS};
 use sim_core::paper;
 use sim_core::scenario::{Scenario, presets};
 use sim_core::simulation::{RunOptions, Simulation};
@@ -51,7 +51,10 @@ fn every_column_but_time_has_a_series_and_every_panel_one_tab() {
             let path = series_path(c).unwrap_or_else(|| panic!("{} has no series", c.key));
             assert!(path.ends_with(&format!("/{}", c.key)), "{path}");
         }
-        assert!(series_path(&table.samples()[0]).is_none(), "t_s is the timeline");
+        assert!(
+            series_path(&table.samples()[0]).is_none(),
+            "t_s is the timeline"
+        );
     }
     let table = ColumnTable::new([3, 3]);
     let path = |key: &str| series_path(table.sample_column(key).expect(key).1);
@@ -60,7 +63,10 @@ fn every_column_but_time_has_a_series_and_every_panel_one_tab() {
         Some("plots/joint_velocities/qdot_1_2_rad_per_s")
     );
     assert_eq!(path("phi0_rad").as_deref(), Some("plots/angles/phi0_rad"));
-    let mut tabbed: Vec<&str> = TABS.iter().flat_map(|(_, ids)| ids.iter().copied()).collect();
+    let mut tabbed: Vec<&str> = TABS
+        .iter()
+        .flat_map(|(_, ids)| ids.iter().copied())
+        .collect();
     tabbed.sort_unstable();
     let mut panels: Vec<&str> = PANELS.iter().map(|p| p.id).collect();
     panels.sort_unstable();
