@@ -92,44 +92,6 @@ const fn sample(
     }
 }
 
-const fn scalar(
-    name: &'static str,
-    symbol: &'static str,
-    unit: Unit,
-    panel: &'static str,
-    description: &'static str,
-    place: fn(&mut Observables, usize, usize) -> &mut f64,
-) -> Quantity {
-    sample(
-        name,
-        symbol,
-        unit,
-        Indexing::Scalar,
-        Some(panel),
-        description,
-        place,
-    )
-}
-
-const fn per_finger(
-    name: &'static str,
-    symbol: &'static str,
-    unit: Unit,
-    panel: &'static str,
-    description: &'static str,
-    place: fn(&mut Observables, usize, usize) -> &mut f64,
-) -> Quantity {
-    sample(
-        name,
-        symbol,
-        unit,
-        Indexing::PerFinger,
-        Some(panel),
-        description,
-        place,
-    )
-}
-
 const fn run_wide(
     name: &'static str,
     symbol: &'static str,
@@ -183,275 +145,309 @@ pub const QUANTITIES: &[Quantity] = &[
         "joint rate q̇_ik (Fig. 8)",
         |o, i, k| &mut o.qdot_rad_per_s[i][k],
     ),
-    scalar(
+    sample(
         "x_o",
         "x_o",
         Metre,
-        "object_position",
+        Indexing::Scalar,
+        Some("object_position"),
         "object centre of mass, x (Fig. 15)",
         |o, _, _| &mut o.object_pose[0],
     ),
-    scalar(
+    sample(
         "y_o",
         "y_o",
         Metre,
-        "object_position",
+        Indexing::Scalar,
+        Some("object_position"),
         "object centre of mass, y (Fig. 15)",
         |o, _, _| &mut o.object_pose[1],
     ),
-    scalar(
+    sample(
         "theta_o",
         "θ_o",
         Radian,
-        "object_orientation",
+        Indexing::Scalar,
+        Some("object_orientation"),
         "object orientation (Fig. 15)",
         |o, _, _| &mut o.object_pose[2],
     ),
-    scalar(
+    sample(
         "xdot_o",
         "ẋ_o",
         MetrePerSecond,
-        "object_velocity",
+        Indexing::Scalar,
+        Some("object_velocity"),
         "object velocity, x (Fig. 9)",
         |o, _, _| &mut o.object_velocity[0],
     ),
-    scalar(
+    sample(
         "ydot_o",
         "ẏ_o",
         MetrePerSecond,
-        "object_velocity",
+        Indexing::Scalar,
+        Some("object_velocity"),
         "object velocity, y (Fig. 9)",
         |o, _, _| &mut o.object_velocity[1],
     ),
-    scalar(
+    sample(
         "thetadot_o",
         "θ̇_o",
         RadianPerSecond,
-        "object_angular_velocity",
+        Indexing::Scalar,
+        Some("object_angular_velocity"),
         "object angular velocity (Fig. 9)",
         |o, _, _| &mut o.object_velocity[2],
     ),
-    per_finger(
+    sample(
         "f",
         "f",
         Newton,
-        "contact_forces",
+        Indexing::PerFinger,
+        Some("contact_forces"),
         "normal contact force f_i, positive when pushing into the object",
         |o, i, _| &mut o.normal_force_n[i],
     ),
-    per_finger(
+    sample(
         "lambda",
         "λ",
         Newton,
-        "contact_forces",
+        Indexing::PerFinger,
+        Some("contact_forces"),
         "tangential contact force λ_i",
         |o, i, _| &mut o.tangential_force_n[i],
     ),
-    per_finger(
+    sample(
         "f_c",
         "f_c",
         Newton,
-        "grasping_force",
+        Indexing::PerFinger,
+        Some("grasping_force"),
         "grasping force f_ci = √(f_i² + λ_i²) (Figs. 11, 16)",
         |o, i, _| &mut o.contact_force_n[i],
     ),
-    scalar(
+    sample(
         "f_d",
         "f_d",
         Newton,
-        "grasping_force",
+        Indexing::Scalar,
+        Some("grasping_force"),
         "the law's desired grasping force f_d",
         |o, _, _| &mut o.desired_force_n,
     ),
-    per_finger(
+    sample(
         "delta_f",
         "Δf",
         Newton,
-        "normal_force_errors",
+        Indexing::PerFinger,
+        Some("normal_force_errors"),
         "normal force error Δf_i (eq. 14, Fig. 10a)",
         |o, i, _| &mut o.delta_f_n[i],
     ),
-    per_finger(
+    sample(
         "delta_lambda",
         "Δλ",
         Newton,
-        "tangential_force_errors",
+        Indexing::PerFinger,
+        Some("tangential_force_errors"),
         "tangential force error Δλ_i (eq. 15, Fig. 10b)",
         |o, i, _| &mut o.delta_lambda_n[i],
     ),
-    per_finger(
+    sample(
         "delta_n",
         "ΔN",
         Newton,
-        "shaping_force_errors",
+        Indexing::PerFinger,
+        Some("shaping_force_errors"),
         "ΔN_i (eq. 16, Fig. 10c); NaN for laws without γs",
         |o, i, _| &mut o.delta_n_n[i],
     ),
-    scalar(
+    sample(
         "s_n",
         "S_N",
         NewtonMetre,
-        "s_n",
+        Indexing::Scalar,
+        Some("s_n"),
         "S_N (eq. 17)",
         |o, _, _| &mut o.s_n_n_m,
     ),
-    per_finger(
+    sample(
         "phi_f",
         "φ_f",
         Radian,
-        "force_angles",
+        Indexing::PerFinger,
+        Some("force_angles"),
         "force angle atan(λ_i / f_i) (eq. 21, Fig. 12a)",
         |o, i, _| &mut o.force_angle_rad[i],
     ),
-    per_finger(
+    sample(
         "phi_f_geometric",
         "φ_f (eq. 1)",
         Radian,
-        "force_angles_geometric",
+        Indexing::PerFinger,
+        Some("force_angles_geometric"),
         "force angle from the geometry: φ_f1 = α + φ0, φ_f2 = α − φ0 (eq. 1, Figs. 12b, 14)",
         |o, i, _| &mut o.force_angle_geometric_rad[i],
     ),
-    scalar(
+    sample(
         "alpha",
         "α",
         Radian,
-        "angles",
+        Indexing::Scalar,
+        Some("angles"),
         "orientation α of the interaction line in the bisector frame {δ} (Fig. 13)",
         |o, _, _| &mut o.alpha_rad,
     ),
-    scalar(
+    sample(
         "phi0",
         "φ0",
         Radian,
-        "angles",
+        Indexing::Scalar,
+        Some("angles"),
         "φ0: half the angle between the tangents at the contacts (eq. 2, Fig. 13)",
         |o, _, _| &mut o.phi0_rad,
     ),
-    scalar(
+    sample(
         "phi",
         "φ",
         Radian,
-        "angles",
+        Indexing::Scalar,
+        Some("angles"),
         "φ = φ2 − φ1 − γs (eq. 10, Fig. 13); NaN for laws without γs",
         |o, _, _| &mut o.phi_rad,
     ),
-    scalar(
+    sample(
         "gamma_s",
         "γs",
         Radian,
-        "shaping",
+        Indexing::Scalar,
+        Some("shaping"),
         "the finger shaping angle γs; NaN for laws without it",
         |o, _, _| &mut o.gamma_s_rad,
     ),
-    scalar(
+    sample(
         "phi2_minus_phi1",
         "φ2 − φ1",
         Radian,
-        "shaping",
+        Indexing::Scalar,
+        Some("shaping"),
         "the finger shaping φ2 − φ1",
         |o, _, _| &mut o.finger_angle_diff_rad,
     ),
-    scalar(
+    sample(
         "phi0_plus_gamma_s",
         "φ0 + γs",
         Radian,
-        "shaping",
+        Indexing::Scalar,
+        Some("shaping"),
         "where eq. 27 drives φ2 − φ1: φ0 + γs; NaN for laws without γs",
         |o, _, _| &mut o.phi0_plus_gamma_s_rad,
     ),
-    per_finger(
+    sample(
         "phi_t",
         "φ_t",
         Radian,
-        "contact_angles",
+        Indexing::PerFinger,
+        Some("contact_angles"),
         "contact angle φ_ti on the fingertip",
         |o, i, _| &mut o.contact_angle_rad[i],
     ),
-    scalar(
+    sample(
         "interaction_length",
         "l",
         Metre,
-        "lengths",
+        Indexing::Scalar,
+        Some("lengths"),
         "interaction length l = ‖p_c2 − p_c1‖",
         |o, _, _| &mut o.interaction_length_m,
     ),
-    scalar(
+    sample(
         "tip_distance",
         "‖t1t2‖",
         Metre,
-        "lengths",
+        Indexing::Scalar,
+        Some("lengths"),
         "distance between the fingertip centres",
         |o, _, _| &mut o.tip_distance_m,
     ),
-    scalar(
+    sample(
         "line_angle",
         "∠(t1t2, c1c2)",
         Radian,
-        "contact_angles",
+        Indexing::Scalar,
+        Some("contact_angles"),
         "angle from the fingertip line t1t2 to the interaction line c1c2",
         |o, _, _| &mut o.line_angle_rad,
     ),
-    scalar(
+    sample(
         "v",
         "V",
         Joule,
-        "energy",
+        Indexing::Scalar,
+        Some("energy"),
         "V (eq. 30); NaN for laws without a potential",
         |o, _, _| &mut o.lyapunov_v_j,
     ),
-    scalar(
+    sample(
         "w",
         "W",
         Watt,
-        "dissipation",
+        Indexing::Scalar,
+        Some("dissipation"),
         "W (eq. 31), with Remark 1's γ̇s term while γs moves",
         |o, _, _| &mut o.dissipation_w,
     ),
-    scalar(
+    sample(
         "dissipated",
         "∫W",
         Joule,
-        "energy",
+        Indexing::Scalar,
+        Some("energy"),
         "∫₀ᵗ W dt",
         |o, _, _| &mut o.dissipated_j,
     ),
-    scalar(
+    sample(
         "kinetic_energy",
         "K",
         Joule,
-        "energy",
+        Indexing::Scalar,
+        Some("energy"),
         "kinetic energy ½ ẋᵀ M_s ẋ",
         |o, _, _| &mut o.kinetic_energy_j,
     ),
-    scalar(
+    sample(
         "actuator_work",
         "∫uᵀq̇",
         Joule,
-        "energy",
+        Indexing::Scalar,
+        Some("energy"),
         "work of the joint torques ∫₀ᵗ uᵀq̇ dt",
         |o, _, _| &mut o.actuator_work_j,
     ),
-    per_finger(
+    sample(
         "friction_needed",
         "|λ|/f",
         Dimensionless,
-        "friction",
+        Indexing::PerFinger,
+        Some("friction"),
         "friction coefficient needed at contact i, |λ_i| / f_i",
         |o, i, _| &mut o.friction_needed[i],
     ),
-    scalar(
+    sample(
         "position_residual",
         "position residual",
         Metre,
-        "position_residual",
+        Indexing::Scalar,
+        Some("position_residual"),
         "largest |residual| of the four contact and rolling position constraints",
         |o, _, _| &mut o.max_position_residual_m,
     ),
-    scalar(
+    sample(
         "velocity_residual",
         "velocity residual",
         MetrePerSecond,
-        "velocity_residual",
+        Indexing::Scalar,
+        Some("velocity_residual"),
         "largest |Aᵀẋ|: the constraints' velocity residual",
         |o, _, _| &mut o.max_velocity_residual_m_per_s,
     ),
