@@ -6,7 +6,7 @@ use serde::Serialize;
 use sim_core::health::{EventKind, EventLog, TimedEvent};
 use sim_core::initial::InitialAdjustment;
 use sim_core::math::rad_to_deg;
-use sim_core::observe::{EquilibriumReport, Observables};
+use sim_core::observe::{EquilibriumCheck, EquilibriumReport, Observables};
 use sim_core::simulation::Status;
 
 use crate::record::RunRecord;
@@ -154,25 +154,16 @@ pub struct ObjectPose {
     pub theta_deg: f64,
 }
 
-/// One statement of the equilibrium report.
+/// One statement of the equilibrium report, with whether it holds: in JSON, the keys of
+/// sim-core's `EquilibriumCheck` (`statement`, `unit`, `measured`, `predicted`, `difference`,
+/// `tolerance`, `settled_at_secs`) and `holds`.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Check {
-    /// The statement, e.g. `f_c1 = f_d`.
-    pub statement: String,
-    /// Unit of the three values (`N`, `deg`, `m`).
-    pub unit: &'static str,
-    /// Measured at the end.
-    pub measured: f64,
-    /// Predicted by the theory.
-    pub predicted: f64,
-    /// `measured − predicted`.
-    pub difference: f64,
-    /// The settle band.
-    pub tolerance: f64,
+    /// The statement and its values.
+    #[serde(flatten)]
+    pub check: EquilibriumCheck,
     /// Whether the difference is within the band at the end.
     pub holds: bool,
-    /// From when on the difference stayed within the band (s).
-    pub settled_at_secs: Option<f64>,
 }
 
 /// Numerical health.
@@ -231,23 +222,38 @@ impl Final {
 }
 
 impl Check {
-    /// Every statement of an equilibrium report, angles in degrees.
+    /// Every statement of an equilibrium report, angles in degrees (the run summary's units).
     pub fn all_of(report: &EquilibriumReport) -> Vec<Self> {
-        let deg = rad_to_deg;
+        Self::all_in(report, rad_to_deg(1.0), "deg")
+    }
+
+    /// Every statement of an equilibrium report in sim-core's SI units (`N`, `rad`, `m`).
+    pub fn all_si(report: &EquilibriumReport) -> Vec<Self> {
+        Self::all_in(report, 1.0, "rad")
+    }
+
+    /// Every statement, angles multiplied by `angle_scale` and named `angle_unit`.
+    fn all_in(report: &EquilibriumReport, angle_scale: f64, angle_unit: &'static str) -> Vec<Self> {
         report
             .checks
             .iter()
             .map(|c| {
-                let scale = if c.unit == "rad" { deg(1.0) } else { 1.0 };
+                let (scale, unit) = if c.unit == "rad" {
+                    (angle_scale, angle_unit)
+                } else {
+                    (1.0, c.unit)
+                };
                 Check {
-                    statement: c.statement.clone(),
-                    unit: if c.unit == "rad" { "deg" } else { c.unit },
-                    measured: c.measured * scale,
-                    predicted: c.predicted * scale,
-                    difference: c.difference * scale,
-                    tolerance: c.tolerance * scale,
+                    check: EquilibriumCheck {
+                        statement: c.statement.clone(),
+                        unit,
+                        measured: c.measured * scale,
+                        predicted: c.predicted * scale,
+                        difference: c.difference * scale,
+                        tolerance: c.tolerance * scale,
+                        settled_at_secs: c.settled_at_secs,
+                    },
                     holds: c.holds(),
-                    settled_at_secs: c.settled_at_secs,
                 }
             })
             .collect()
@@ -345,7 +351,7 @@ impl Summary {
         );
         if !self.equilibrium.is_empty() {
             let _ = writeln!(out, "  equilibrium (section III-A):");
-            for c in &self.equilibrium {
+            for Check { check: c, holds } in &self.equilibrium {
                 let settled = c
                     .settled_at_secs
                     .map_or("not settled".to_owned(), |t| format!("settled at {t:.3} s"));
@@ -357,7 +363,7 @@ impl Summary {
                     c.unit,
                     c.predicted,
                     c.difference,
-                    if c.holds { "holds" } else { "OFF" }
+                    if *holds { "holds" } else { "OFF" }
                 );
             }
         }
@@ -426,7 +432,7 @@ mod tests {
         let text = summary.to_text();
         assert!(text.contains("finished"), "{text}");
         for c in &summary.equilibrium {
-            assert!(text.contains(&c.statement), "{text}");
+            assert!(text.contains(&c.check.statement), "{text}");
         }
         assert_eq!(summary.equilibrium.len(), 7);
     }

@@ -2,7 +2,7 @@
 //! the very code of the server's run summary and of the live `event` message) and the checks of
 //! section III-A.
 
-use grasplab_outputs::summary::EventEntry;
+use grasplab_outputs::summary::{Check, EventEntry};
 use sim_core::health::EventLog;
 use sim_core::observe::EquilibriumReport;
 
@@ -25,23 +25,9 @@ pub(crate) fn events_suppressed(log: &EventLog) -> String {
     serde_json::to_string(&counts).unwrap_or_else(|_| "{}".to_owned())
 }
 
-/// The report's checks: `[{"statement", "unit", "measured", "predicted", "difference",
-/// "tolerance", "holds"}]`.
+/// The report's checks in sim-core's units (`N`, `rad`, `m`): `[{"statement", "unit",
+/// "measured", "predicted", "difference", "tolerance", "settled_at_secs", "holds"}]`, the run
+/// summary's `Check` (`grasplab-outputs`) in SI units.
 pub(crate) fn checks(report: &EquilibriumReport) -> String {
-    let checks: Vec<serde_json::Value> = report
-        .checks
-        .iter()
-        .map(|c| {
-            serde_json::json!({
-                "statement": c.statement,
-                "unit": c.unit,
-                "measured": c.measured,
-                "predicted": c.predicted,
-                "difference": c.difference,
-                "tolerance": c.tolerance,
-                "holds": c.holds(),
-            })
-        })
-        .collect();
-    serde_json::Value::from(checks).to_string()
+    to_text(&Check::all_si(report))
 }

@@ -5,7 +5,7 @@ use crate::control::EquilibriumTheory;
 use crate::math::wrap_angle;
 
 /// One statement of the equilibrium manifold (section III-A) checked at the end of a run.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct EquilibriumCheck {
     /// The statement, e.g. `f_c1 = f_d`.
     pub statement: String,

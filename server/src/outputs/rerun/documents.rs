@@ -2,7 +2,7 @@
 
 use sim_core::scenario::Scenario;
 
-use crate::outputs::summary::Summary;
+use crate::outputs::summary::{Check, Summary};
 
 /// The scenario as a markdown document: its name, description and JSON.
 pub fn scenario_markdown(scenario: &Scenario) -> String {
@@ -64,7 +64,7 @@ pub fn report_markdown(s: &Summary) -> String {
              | statement | measured | predicted | difference | unit | holds | settled at |\n\
              | --- | --- | --- | --- | --- | --- | --- |\n",
         );
-        for c in &s.equilibrium {
+        for Check { check: c, holds } in &s.equilibrium {
             let settled = c
                 .settled_at_secs
                 .map_or("not settled".to_owned(), |t| format!("{t:.3} s"));
@@ -76,7 +76,7 @@ pub fn report_markdown(s: &Summary) -> String {
                 c.predicted,
                 c.difference,
                 c.unit,
-                if c.holds { "yes" } else { "no" }
+                if *holds { "yes" } else { "no" }
             );
         }
     }

@@ -223,9 +223,9 @@ fn the_report_document_has_a_row_per_equilibrium_statement() {
     assert!(md.starts_with("# paper: finished at t = 0.3000 s"), "{md}");
     for c in &summary.equilibrium {
         assert!(
-            md.contains(&format!("| {} |", c.statement)),
+            md.contains(&format!("| {} |", c.check.statement)),
             "{}",
-            c.statement
+            c.check.statement
         );
     }
     assert!(!summary.equilibrium.is_empty());
