@@ -457,4 +457,6 @@ fn validate(
 }
 
 #[cfg(test)]
+mod pinned;
+#[cfg(test)]
 mod tests;

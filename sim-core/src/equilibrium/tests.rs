@@ -19,7 +19,7 @@ use std::sync::Arc;
 /// within 8–16 s, exponentially).
 const SETTLE_SECS: f64 = 30.0;
 
-fn shaping(gamma_s_deg: f64) -> ShapingController {
+pub(super) fn shaping(gamma_s_deg: f64) -> ShapingController {
     ShapingController::constant([paper::KV; 2], paper::F_D_N, deg_to_rad(gamma_s_deg))
 }
 
@@ -250,7 +250,7 @@ fn a_grasp_whose_finger_passed_its_singularity_settles_where_predicted() {
 /// A 4-link finger 1 (Table I's last link split in two, the extra joint straight) and a
 /// 2-link finger 2 (Table I's last two links merged into one from joint 2 to the tip): the
 /// same Table II fingertip positions.
-fn four_and_two_links(shape: Shape) -> (Model, State) {
+pub(super) fn four_and_two_links(shape: Shape) -> (Model, State) {
     let link = |length_m: f64, mass_kg: f64, inertia_kg_m2: f64| LinkSpec {
         length_m,
         mass_kg,
