@@ -1,74 +1,15 @@
 //! Local charts of the contact manifold: the frame at a point (Householder QR of the constraint Jacobian), the chart's Newton projection with its exact gradient, and the difference Hessian of that gradient.
 
-use super::linalg::{max_abs, solve4};
+use super::linalg::{max_abs, qr_frame, solve4};
 use super::problem::{Frame, Point, Problem};
-use super::{
-    EquilibriumError, HESSIAN_STEP_REL, MAX_CHART_ITERATIONS, MAX_REDUCED, SINGULAR_PIVOT_REL,
-};
+use super::{EquilibriumError, HESSIAN_STEP_REL, MAX_CHART_ITERATIONS, MAX_REDUCED};
 use crate::model::{MAX_DOF, N_CONSTRAINTS};
 
 impl Problem<'_> {
     /// The bases at `p` by Householder QR of `(∂e/∂z)ᵀ` (n × 4).
     pub(super) fn frame(&self, p: &Point) -> Result<Frame, EquilibriumError> {
-        let n = self.n;
-        let mut a = [[0.0; N_CONSTRAINTS]; MAX_DOF];
-        for j in 0..n {
-            for c in 0..N_CONSTRAINTS {
-                a[j][c] = p.jac[c][j];
-            }
-        }
-        let scale = (0..N_CONSTRAINTS)
-            .map(|c| libm::sqrt((0..n).map(|j| a[j][c] * a[j][c]).sum::<f64>()))
-            .fold(0.0_f64, f64::max);
-        let mut vs = [[0.0; MAX_DOF]; N_CONSTRAINTS];
-        let mut betas = [0.0; N_CONSTRAINTS];
-        let mut r = [[0.0; N_CONSTRAINTS]; N_CONSTRAINTS];
-        let mut min_pivot = f64::INFINITY;
-        for c in 0..N_CONSTRAINTS {
-            let col_norm = libm::sqrt((c..n).map(|j| a[j][c] * a[j][c]).sum::<f64>());
-            let alpha = if a[c][c] > 0.0 { -col_norm } else { col_norm };
-            let v = &mut vs[c];
-            for j in c..n {
-                v[j] = a[j][c];
-            }
-            v[c] -= alpha;
-            let beta = (c..n).map(|j| v[j] * v[j]).sum::<f64>();
-            betas[c] = beta;
-            if beta > 0.0 {
-                for k in c..N_CONSTRAINTS {
-                    let s = 2.0 * (c..n).map(|j| v[j] * a[j][k]).sum::<f64>() / beta;
-                    for j in c..n {
-                        a[j][k] -= s * v[j];
-                    }
-                }
-            }
-            min_pivot = min_pivot.min(alpha.abs());
-            for k in c..N_CONSTRAINTS {
-                r[c][k] = a[c][k];
-            }
-        }
-        let relative_pivot = if scale > 0.0 { min_pivot / scale } else { 0.0 };
-        if !(relative_pivot > SINGULAR_PIVOT_REL) {
-            return Err(EquilibriumError::SingularConstraints { relative_pivot });
-        }
-        // Q = H_0 H_1 H_2 H_3, applied to the identity.
-        let mut q = [[0.0; MAX_DOF]; MAX_DOF];
-        for (j, row) in q.iter_mut().enumerate().take(n) {
-            row[j] = 1.0;
-        }
-        for c in (0..N_CONSTRAINTS).rev() {
-            let (v, beta) = (&vs[c], betas[c]);
-            if beta == 0.0 {
-                continue;
-            }
-            for k in 0..n {
-                let s = 2.0 * (c..n).map(|j| v[j] * q[j][k]).sum::<f64>() / beta;
-                for j in c..n {
-                    q[j][k] -= s * v[j];
-                }
-            }
-        }
-        Ok(Frame { q, r, n })
+        let (q, r) = qr_frame(&p.jac, self.n)?;
+        Ok(Frame { q, r, n: self.n })
     }
 
     /// The chart at `base`: the point `x_b + W⁻¹(Z y + Y w)` with `e = 0`, and the gradient of

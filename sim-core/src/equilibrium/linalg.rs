@@ -1,7 +1,12 @@
-//! Small dense linear algebra of the search: norms, a 4 × 4 solve and the symmetric eigen-decomposition of the reduced Hessian.
+//! Dense linear algebra of the search, by nalgebra (no std, its maths from libm): the QR frame of the constraint Jacobian, 4 × 4 solves (LU) and the symmetric eigen-decomposition of the reduced Hessian; and two norms.
 
 use super::{EquilibriumError, MAX_REDUCED, SINGULAR_PIVOT_REL};
-use crate::model::N_CONSTRAINTS;
+use crate::model::{MAX_DOF, N_CONSTRAINTS};
+use nalgebra::{DMatrix, Dyn, Matrix4, OMatrix, QR, SymmetricEigen, U4, Vector4};
+
+/// Iterations of the eigen-decomposition's implicit QR algorithm before it gives up (it needs
+/// a few per eigenvalue).
+const MAX_EIGEN_ITERATIONS: usize = 1000;
 
 pub(super) fn norm(v: &[f64]) -> f64 {
     libm::sqrt(v.iter().map(|a| a * a).sum())
@@ -16,110 +21,87 @@ pub(super) fn max_abs(v: &[f64]) -> f64 {
     )
 }
 
-/// Solves the 4 × 4 system `a x = b` by Gaussian elimination with partial pivoting.
+/// Refuses a pivot at most [`SINGULAR_PIVOT_REL`] of `scale` (or NaN).
+fn check_pivot(pivot: f64, scale: f64) -> Result<(), EquilibriumError> {
+    let relative_pivot = if scale > 0.0 { pivot / scale } else { 0.0 };
+    if relative_pivot > SINGULAR_PIVOT_REL {
+        Ok(())
+    } else {
+        Err(EquilibriumError::SingularConstraints { relative_pivot })
+    }
+}
+
+/// Solves the 4 × 4 system `a x = b` (LU with partial pivoting). A pivot at most
+/// [`SINGULAR_PIVOT_REL`] of the largest entry of `a` makes it singular.
 pub(super) fn solve4(
-    mut a: [[f64; N_CONSTRAINTS]; N_CONSTRAINTS],
-    mut b: [f64; N_CONSTRAINTS],
+    a: [[f64; N_CONSTRAINTS]; N_CONSTRAINTS],
+    b: [f64; N_CONSTRAINTS],
 ) -> Result<[f64; N_CONSTRAINTS], EquilibriumError> {
-    let scale = a
+    let a = Matrix4::from_fn(|i, j| a[i][j]);
+    let scale = a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let lu = a.lu();
+    for pivot in lu.u().diagonal().iter() {
+        check_pivot(pivot.abs(), scale)?;
+    }
+    let x = lu
+        .solve(&Vector4::from(b))
+        .ok_or(EquilibriumError::SingularConstraints {
+            relative_pivot: 0.0,
+        })?;
+    Ok(x.into())
+}
+
+/// Householder QR `aᵀ = Q R` of the `4 × n` matrix `a` (the first `n` columns): the full
+/// orthogonal `Q` (`q[j][c]`, its first 4 columns a basis of the row space of `a`, the others
+/// of its null space) and the upper triangular `R` (positive diagonal). A diagonal entry of `R`
+/// at most [`SINGULAR_PIVOT_REL`] of the largest row norm of `a` makes it singular.
+pub(super) fn qr_frame(
+    a: &[[f64; MAX_DOF]; N_CONSTRAINTS],
+    n: usize,
+) -> Result<([[f64; MAX_DOF]; MAX_DOF], Matrix4<f64>), EquilibriumError> {
+    let at: OMatrix<f64, Dyn, U4> = OMatrix::from_fn_generic(Dyn(n), U4, |j, c| a[c][j]);
+    let scale = at.column_iter().map(|c| c.norm()).fold(0.0_f64, f64::max);
+    let qr = QR::new(at);
+    // R is min(n, 4) × 4; with fewer than 4 rows its missing diagonal counts as singular.
+    let r_dyn = qr.r();
+    let r = Matrix4::from_fn(|i, j| r_dyn.get((i, j)).copied().unwrap_or(0.0));
+    let min_pivot = r
+        .diagonal()
         .iter()
-        .flat_map(|row| row.iter())
-        .fold(0.0_f64, |m, v| m.max(v.abs()));
-    for c in 0..N_CONSTRAINTS {
-        let mut p = c;
-        for k in (c + 1)..N_CONSTRAINTS {
-            if a[k][c].abs() > a[p][c].abs() {
-                p = k;
-            }
-        }
-        let relative_pivot = if scale > 0.0 {
-            a[p][c].abs() / scale
-        } else {
-            0.0
-        };
-        if !(relative_pivot > SINGULAR_PIVOT_REL) {
-            return Err(EquilibriumError::SingularConstraints { relative_pivot });
-        }
-        a.swap(c, p);
-        b.swap(c, p);
-        for k in (c + 1)..N_CONSTRAINTS {
-            let f = a[k][c] / a[c][c];
-            for l in c..N_CONSTRAINTS {
-                a[k][l] -= f * a[c][l];
-            }
-            b[k] -= f * b[c];
+        .fold(f64::INFINITY, |m, v| m.min(v.abs()));
+    check_pivot(min_pivot, scale)?;
+    let mut qt = DMatrix::<f64>::identity(n, n);
+    qr.q_tr_mul(&mut qt);
+    let mut q = [[0.0; MAX_DOF]; MAX_DOF];
+    for (j, row) in q.iter_mut().enumerate().take(n) {
+        for (c, v) in row.iter_mut().enumerate().take(n) {
+            *v = qt[(c, j)];
         }
     }
-    for c in (0..N_CONSTRAINTS).rev() {
-        let mut s = b[c];
-        for k in (c + 1)..N_CONSTRAINTS {
-            s -= a[c][k] * b[k];
-        }
-        b[c] = s / a[c][c];
-    }
-    Ok(b)
+    Ok((q, r))
 }
 
 /// Eigenvalues and eigenvectors (columns `v[·][k]`) of the symmetric `m × m` matrix `a`
-/// (cyclic Jacobi).
+/// (its lower triangle); all NaN when the decomposition does not converge (a NaN entry).
 pub(super) fn symmetric_eigen(
     a: &[[f64; MAX_REDUCED]; MAX_REDUCED],
     m: usize,
 ) -> ([f64; MAX_REDUCED], [[f64; MAX_REDUCED]; MAX_REDUCED]) {
-    let mut a = *a;
-    let mut v = [[0.0; MAX_REDUCED]; MAX_REDUCED];
-    for (k, row) in v.iter_mut().enumerate().take(m) {
-        row[k] = 1.0;
-    }
-    let total: f64 = (0..m)
-        .flat_map(|p| (0..m).map(move |q| (p, q)))
-        .map(|(p, q)| a[p][q] * a[p][q])
-        .sum();
-    for _sweep in 0..64 {
-        let off: f64 = (0..m)
-            .flat_map(|p| ((p + 1)..m).map(move |q| (p, q)))
-            .map(|(p, q)| a[p][q] * a[p][q])
-            .sum();
-        if !(off > 1e-32 * total) {
-            break;
-        }
-        for p in 0..m {
-            for q in (p + 1)..m {
-                if a[p][q] == 0.0 {
-                    continue;
-                }
-                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
-                let t = if theta.is_finite() {
-                    let sign = if theta >= 0.0 { 1.0 } else { -1.0 };
-                    sign / (theta.abs() + libm::sqrt(theta * theta + 1.0))
-                } else {
-                    0.0
-                };
-                let c = 1.0 / libm::sqrt(t * t + 1.0);
-                let s = t * c;
-                for k in 0..m {
-                    let (akp, akq) = (a[k][p], a[k][q]);
-                    a[k][p] = c * akp - s * akq;
-                    a[k][q] = s * akp + c * akq;
-                }
-                for k in 0..m {
-                    let (apk, aqk) = (a[p][k], a[q][k]);
-                    a[p][k] = c * apk - s * aqk;
-                    a[q][k] = s * apk + c * aqk;
-                }
-                a[p][q] = 0.0;
-                a[q][p] = 0.0;
-                for row in v.iter_mut().take(m) {
-                    let (vp, vq) = (row[p], row[q]);
-                    row[p] = c * vp - s * vq;
-                    row[q] = s * vp + c * vq;
-                }
+    let mut values = [0.0; MAX_REDUCED];
+    let mut vectors = [[0.0; MAX_REDUCED]; MAX_REDUCED];
+    let matrix = DMatrix::from_fn(m, m, |i, j| a[i][j]);
+    if let Some(e) = SymmetricEigen::try_new(matrix, f64::EPSILON, MAX_EIGEN_ITERATIONS) {
+        for k in 0..m {
+            values[k] = e.eigenvalues[k];
+            for (p, row) in vectors.iter_mut().enumerate().take(m) {
+                row[k] = e.eigenvectors[(p, k)];
             }
         }
+    } else {
+        values[..m].fill(f64::NAN);
+        for row in vectors.iter_mut().take(m) {
+            row[..m].fill(f64::NAN);
+        }
     }
-    let mut values = [0.0; MAX_REDUCED];
-    for k in 0..m {
-        values[k] = a[k][k];
-    }
-    (values, v)
+    (values, vectors)
 }

@@ -16,12 +16,13 @@
 //!   `y ↦ x_k + W⁻¹(Z y + Y w(y))` solves `e = 0` for `w` by Newton's method (the normal space is
 //!   fixed, so the chart is smooth); its gradient is exact, from `J_v`, the rows of `Aᵀ`
 //!   (contact stage) and the controller's torques (`∇_q V = −u` at rest), through the implicit
-//!   function theorem;
+//!   function theorem; the QR, the 4 × 4 solves (LU) and the eigen-decomposition are
+//!   nalgebra's (`linalg.rs`);
 //! - the reduced Hessian is the central difference of that analytic gradient (`n − 4` pairs of
 //!   chart evaluations): the exact one would need second derivatives of the closest-point
 //!   geometry of every shape; a difference Hessian only changes the rate of convergence, not
 //!   the point converged to, which is fixed by the analytic gradient;
-//! - the trust-region subproblem is solved exactly on the eigen-decomposition (Jacobi) of the
+//! - the trust-region subproblem is solved exactly on the symmetric eigen-decomposition of the
 //!   reduced Hessian, so indefinite Hessians far from the minimum are handled; steps whose
 //!   chart reaches a sharp corner, the side of a fingertip or the other tip are refused, and
 //!   the region shrinks.
@@ -38,7 +39,10 @@
 //! invariant along the family is (forces, `α`, `φ0`, `φ`, `φ2 − φ1`, `φ_ti`, the contact arc
 //! lengths, `l`, the tip distance, `V`), and that is what agrees with long runs to round-off.
 //! The returned state is the member of the family nearest to the (projected) start in the
-//! scaled metric: Gauss–Newton steps along the neutral modes, each followed by a descent.
+//! scaled metric: Gauss–Newton steps along the neutral modes, each followed by a descent. It is
+//! nearest to round-off of the neutral modes only, which come from the difference Hessian: along
+//! the family the pose is fixed to about 1e-10 of its distance from the start (measured in
+//! `pinned.rs`), everything off the family to round-off.
 //!
 //! A γs schedule is replaced by its final value (the run settles after γs stops changing,
 //! Remark 1). Initial velocities are ignored: the prediction is the minimum reached by descent

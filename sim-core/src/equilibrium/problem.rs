@@ -5,6 +5,7 @@ use crate::control::{ControlOutput, Controller, ShapingController};
 use crate::math::PI;
 use crate::model::{MAX_DOF, Model, N_CONSTRAINTS};
 use crate::pipeline::{Data, State, control_inputs, joint_sensors, kinematics_and_contact};
+use nalgebra::{Matrix4, Vector4};
 
 /// A configuration with what the search needs from it; gradients and Jacobians are in scaled
 /// coordinates `z = W x` (m).
@@ -29,7 +30,7 @@ pub(super) struct Point {
 pub(super) struct Frame {
     /// `q[j][c]`: columns 0..4 are `Y`, columns 4..n are `Z`.
     pub(super) q: [[f64; MAX_DOF]; MAX_DOF],
-    pub(super) r: [[f64; N_CONSTRAINTS]; N_CONSTRAINTS],
+    pub(super) r: Matrix4<f64>,
     pub(super) n: usize,
 }
 
@@ -45,20 +46,14 @@ impl Frame {
         g
     }
 
-    /// Least-squares multipliers of `∂V/∂z = −(∂e/∂z)ᵀ λ`: `R λ = −Yᵀ ∂V/∂z`.
+    /// Least-squares multipliers of `∂V/∂z = −(∂e/∂z)ᵀ λ`: `R λ = −Yᵀ ∂V/∂z` (NaN if `R` is
+    /// singular, which [`Problem::frame`] refuses).
     pub(super) fn multipliers(&self, p: &Point) -> [f64; N_CONSTRAINTS] {
-        let mut b = [0.0; N_CONSTRAINTS];
-        for (c, bc) in b.iter_mut().enumerate() {
-            *bc = -(0..self.n).map(|j| self.q[j][c] * p.grad[j]).sum::<f64>();
-        }
-        for c in (0..N_CONSTRAINTS).rev() {
-            let mut s = b[c];
-            for k in (c + 1)..N_CONSTRAINTS {
-                s -= self.r[c][k] * b[k];
-            }
-            b[c] = s / self.r[c][c];
-        }
-        b
+        let b =
+            Vector4::from_fn(|c, _| -(0..self.n).map(|j| self.q[j][c] * p.grad[j]).sum::<f64>());
+        self.r
+            .solve_upper_triangular(&b)
+            .map_or([f64::NAN; N_CONSTRAINTS], Into::into)
     }
 }
 

@@ -456,7 +456,7 @@ fn the_exact_rolling_rows_match_finite_differences_off_the_manifold() {
 }
 
 #[test]
-fn jacobi_eigen_decomposition_and_trust_region_steps() {
+fn eigen_decomposition_and_trust_region_steps() {
     let mut a = [[0.0; MAX_REDUCED]; MAX_REDUCED];
     let m = 5;
     for p in 0..m {
