@@ -1,5 +1,6 @@
 //! A succeeded job's results: the summary, and the samples (or a sweep's table) streamed as CSV
-//! or JSON, chunk by chunk from the store.
+//! or JSON, chunk by chunk from the store's typed rows (each row formatted by the one code path
+//! of [`Row`]: its cells, as a CSV line or a JSON array).
 
 use std::sync::Arc;
 
@@ -12,7 +13,7 @@ use tokio::sync::mpsc;
 use super::json_text;
 use crate::service::error::{ApiError, ErrorBody};
 use crate::service::state::AppState;
-use crate::service::store::JobStore;
+use crate::service::store::{JobStore, Row};
 
 /// The summary: for a run, what `grasplab run --json` prints; for a sweep, one row per run.
 #[utoipa::path(get, path = "/api/v1/jobs/{id}/summary", tag = "results",
@@ -35,7 +36,7 @@ pub(super) const ROWS_PER_CHUNK: u32 = 500;
 pub(super) fn stream_rows(
     store: Arc<dyn JobStore>,
     id: String,
-    format: fn(&str, bool) -> String,
+    format: fn(Row<'_>, bool) -> String,
     head: String,
     tail: &'static str,
 ) -> Body {
@@ -58,8 +59,8 @@ pub(super) fn stream_rows(
                 break;
             }
             let mut chunk = String::new();
-            for (k, line) in rows.iter().enumerate() {
-                chunk.push_str(&format(line, from == 0 && k == 0));
+            for (k, row) in rows.iter().enumerate() {
+                chunk.push_str(&format(row, from == 0 && k == 0));
             }
             from += rows.len() as u64;
             if tx.blocking_send(Ok(Bytes::from(chunk))).is_err() {
@@ -85,12 +86,12 @@ pub(super) async fn samples_csv(
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
     state.jobs.require_succeeded(&id).await?;
-    let header = result_header(&state, &id).await?;
-    let head = format!("{header}\n");
+    let columns = result_columns(&state, &id).await?;
+    let head = format!("{}\n", columns.join(","));
     let body = stream_rows(
         state.jobs.store(),
         id.clone(),
-        |line, _| format!("{line}\n"),
+        |row, _| format!("{}\n", row.csv_line()),
         head,
         "",
     );
@@ -111,52 +112,20 @@ pub(super) async fn samples_csv(
         .into_response())
 }
 
-pub(super) async fn result_header(state: &AppState, id: &str) -> Result<String, ApiError> {
+/// The column keys of a succeeded job's result table.
+pub(super) async fn result_columns(state: &AppState, id: &str) -> Result<Vec<String>, ApiError> {
     let store = state.jobs.store();
     let key = id.to_owned();
-    tokio::task::spawn_blocking(move || store.header(&key))
+    tokio::task::spawn_blocking(move || store.columns(&key))
         .await
         .map_err(ApiError::internal)??
         .ok_or_else(|| ApiError::not_found(format!("results of job {id}")))
 }
 
-/// Splits one CSV line (cells quoted with `"` may hold commas; `""` is a quote).
-pub(super) fn csv_cells(line: &str) -> Vec<String> {
-    let mut cells = Vec::new();
-    let mut cell = String::new();
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match (c, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                cell.push('"');
-                chars.next();
-            }
-            ('"', _) => quoted = !quoted,
-            (',', false) => cells.push(std::mem::take(&mut cell)),
-            (c, _) => cell.push(c),
-        }
-    }
-    cells.push(cell);
-    cells
-}
-
-/// A CSV line as a JSON array: numbers as numbers, empty cells as null, other text as strings.
-pub(super) fn json_row(line: &str, first: bool) -> String {
-    let values: Vec<serde_json::Value> = csv_cells(line)
-        .into_iter()
-        .map(|c| {
-            if c.is_empty() {
-                serde_json::Value::Null
-            } else if let Some(n) = c.parse::<f64>().ok().and_then(serde_json::Number::from_f64) {
-                serde_json::Value::Number(n)
-            } else {
-                serde_json::Value::String(c)
-            }
-        })
-        .collect();
+/// A row as a line of the JSON array of rows (after a comma but for the first).
+fn json_row(row: Row<'_>, first: bool) -> String {
     let sep = if first { "" } else { "," };
-    format!("{sep}\n{}", serde_json::Value::Array(values))
+    format!("{sep}\n{}", row.json())
 }
 
 /// The same rows as `samples.csv`, as JSON: `{"columns": [...], "rows": [[...], ...]}`.
@@ -171,8 +140,7 @@ pub(super) async fn samples_json(
     Path(id): Path<String>,
 ) -> Result<Response, ApiError> {
     state.jobs.require_succeeded(&id).await?;
-    let header = result_header(&state, &id).await?;
-    let columns = serde_json::Value::from(csv_cells(&header));
+    let columns = serde_json::Value::from(result_columns(&state, &id).await?);
     let head = format!("{{\"columns\":{columns},\"rows\":[");
     let body = stream_rows(state.jobs.store(), id, json_row, head, "\n]}\n");
     Ok((
@@ -190,10 +158,11 @@ mod tests {
     use super::*;
 
     #[test]
-    fn csv_cells_respect_quotes_and_json_rows_type_their_cells() {
-        assert_eq!(csv_cells("1,\"a, b\",,x"), vec!["1", "a, b", "", "x"]);
-        assert_eq!(csv_cells("\"say \"\"hi\"\"\""), vec!["say \"hi\""]);
-        assert_eq!(json_row("1.5,,finished", true), "\n[1.5,null,\"finished\"]");
-        assert_eq!(json_row("2", false), ",\n[2.0]");
+    fn json_rows_are_separated_by_commas() {
+        assert_eq!(
+            json_row(Row::Sample(&[1.5, f64::NAN]), true),
+            "\n[1.5,null]"
+        );
+        assert_eq!(json_row(Row::Sample(&[2.0]), false), ",\n[2.0]");
     }
 }

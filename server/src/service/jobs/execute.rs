@@ -8,14 +8,16 @@ use std::ops::ControlFlow;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
+use sim_core::observe::column_names;
 use sim_core::scenario::{Scenario, Sweep};
 use tokio::sync::broadcast;
 
-use crate::outputs::csv::{SampleColumns, json_number};
+use crate::outputs::csv::json_number;
 use crate::outputs::record::{RecordProgress, record_until};
 use crate::outputs::summary::Summary;
-use crate::outputs::sweep_rows::{header_line, run_point};
-use crate::service::store::{JobKind, JobResults, StoredJob};
+use crate::outputs::sweep_rows::{SweepRow, header_line, run_point};
+use crate::service::store::table::SweepLayout;
+use crate::service::store::{JobKind, JobResults, ResultRows, StoredJob, SweepRecord};
 
 /// A job that a worker may run: its cancel flags, live progress and event channel.
 pub(super) struct Active {
@@ -91,28 +93,30 @@ pub(super) fn execute_run(spec: &str, active: &Active) -> Outcome {
         Err(e) => return failed(e),
     };
     let fingers = sim.model().fingers();
-    let columns = SampleColumns::new([fingers[0].n_joints(), fingers[1].n_joints()]);
-    let header = columns.header();
-    let column_names: Vec<&str> = header.split(',').collect();
-    let mut rows = Vec::new();
-    let mut values = Vec::new();
+    let n_joints = [fingers[0].n_joints(), fingers[1].n_joints()];
+    // The columns of `grasplab run --out`'s samples.csv (sim-core's order).
+    let columns = column_names(n_joints);
+    let column_refs: Vec<&str> = columns.iter().map(String::as_str).collect();
+    let mut rows: Vec<Vec<f64>> = Vec::new();
     let flow = record_until(&scenario.name, sim, &mut |p: RecordProgress<'_>| {
         let from = rows.len();
         let streaming = active.events.receiver_count() > 0;
         let mut batch = Vec::new();
         for o in p.new_samples {
-            rows.push(columns.line(o, &mut values));
+            let mut values = Vec::with_capacity(columns.len());
+            o.columns(n_joints, &mut values);
             if streaming {
                 batch.push(serde_json::Value::Array(
                     values.iter().map(|v| json_number(*v)).collect(),
                 ));
             }
+            rows.push(values);
         }
         active.done.store(p.done as u64, Ordering::Relaxed);
         if streaming {
             let event = JobEventMessage::Samples {
                 from,
-                columns: &column_names,
+                columns: &column_refs,
                 rows: batch,
                 progress: EventProgress {
                     done: p.done,
@@ -132,8 +136,8 @@ pub(super) fn execute_run(spec: &str, active: &Active) -> Outcome {
     match serde_json::to_string(&summary) {
         Ok(summary) => Outcome::Done(JobResults {
             summary,
-            header,
-            rows,
+            columns,
+            rows: ResultRows::Samples(rows),
         }),
         Err(e) => failed(e),
     }
@@ -147,6 +151,9 @@ pub(super) fn execute_sweep(spec: &str, active: &Active) -> Outcome {
     let params: Vec<String> = points.first().map_or_else(Vec::new, |p| {
         p.parameters.iter().map(|(k, _)| k.clone()).collect()
     });
+    // The columns of `grasplab sweep`'s CSV.
+    let columns: Vec<String> = header_line(&params).split(',').map(str::to_owned).collect();
+    let value_keys = SweepLayout::value_keys(&columns, params.len());
     let mut rows = Vec::with_capacity(points.len());
     let mut table = Vec::with_capacity(points.len());
     for (k, point) in points.iter().enumerate() {
@@ -154,8 +161,9 @@ pub(super) fn execute_sweep(spec: &str, active: &Active) -> Outcome {
             return Outcome::Interrupted(why);
         }
         let row = run_point(point);
-        rows.push(row.csv_line());
-        let row = row.to_json();
+        let json = row.to_json();
+        rows.push(sweep_record(&row, &json, value_keys));
+        let row = json;
         active.done.store(k as u64 + 1, Ordering::Relaxed);
         if active.events.receiver_count() > 0 {
             let event = JobEventMessage::Progress {
@@ -173,7 +181,29 @@ pub(super) fn execute_sweep(spec: &str, active: &Active) -> Outcome {
     let summary = serde_json::json!({ "runs": table, "parameters": params });
     Outcome::Done(JobResults {
         summary: summary.to_string(),
-        header: header_line(&params),
-        rows,
+        columns,
+        rows: ResultRows::Sweep(rows),
     })
+}
+
+/// A sweep point's row, typed. The final values are read from the row's JSON by their column
+/// keys (`SweepRow` keeps its value columns to itself), so a value JSON cannot hold (NaN,
+/// infinities: `null` there) is stored as NaN; both answers show it as no value anyway.
+fn sweep_record(row: &SweepRow, json: &serde_json::Value, value_keys: &[String]) -> SweepRecord {
+    SweepRecord {
+        index: row.index as u64,
+        parameters: row.parameters.iter().map(|(_, v)| *v).collect(),
+        status: row.status.clone(),
+        stop_time_s: row.stop_time_s,
+        warnings: row.warnings,
+        error: row.error.clone(),
+        values: value_keys
+            .iter()
+            .map(|k| {
+                json.get(k)
+                    .and_then(serde_json::Value::as_f64)
+                    .unwrap_or(f64::NAN)
+            })
+            .collect(),
+    }
 }

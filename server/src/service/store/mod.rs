@@ -1,10 +1,16 @@
 //! Durable jobs: the `JobStore` trait and its embedded-SQLite implementation. Invariant: a job
-//! is in the store before it is acknowledged, and its results (summary and samples) land in one
-//! transaction together with its `succeeded` state, so a crash leaves either no result or all.
+//! is in the store before it is acknowledged, and its results (summary and result table) land
+//! in one transaction together with its `succeeded` state, so a crash leaves either no result
+//! or all. Results are typed data ([`table`]): the answers, CSV or JSON, are made from them on
+//! the way out; a database of an older schema is converted when it is opened ([`schema`]).
 
+mod schema;
 mod sqlite;
+pub mod table;
 
+pub use schema::{VERSION as SCHEMA_VERSION, current_key};
 pub use sqlite::SqliteStore;
+pub use table::{ResultRows, Row, SweepRecord};
 
 use serde::{Deserialize, Serialize};
 
@@ -139,15 +145,21 @@ pub struct NewJob {
     pub created_at: String,
 }
 
-/// What a run produced: the summary JSON and one line per sample (CSV cells).
-#[derive(Clone, Debug, Default)]
+/// What a job produced: its summary and its result table (the column keys and one typed row
+/// per sample of a run, or per point of a sweep).
+///
+/// The summary is kept as the JSON text the job wrote, served as is: it is a document with its
+/// own schema (`grasplab run --json`'s, documented by [`crate::outputs::summary::Summary`]; a
+/// sweep's `runs` and `parameters`), read whole and never in parts or by field here, so a
+/// typed or re-encoded copy would only add a second serialization that could drift.
+#[derive(Clone, Debug, PartialEq)]
 pub struct JobResults {
     /// The summary (JSON text).
     pub summary: String,
-    /// The CSV header line.
-    pub header: String,
-    /// One CSV line per sample (run) or per sweep point.
-    pub rows: Vec<String>,
+    /// The column keys, in order.
+    pub columns: Vec<String>,
+    /// The rows: samples for a run job, sweep points for a sweep job.
+    pub rows: ResultRows,
 }
 
 /// Inserting a job: new, or the one already stored under the same idempotency key.
@@ -181,6 +193,46 @@ pub enum StoreError {
     Vanished {
         /// The job.
         id: String,
+    },
+    /// The database was written by a newer grasplab (a schema this binary does not know).
+    #[error(
+        "job store: {database} has schema version {found}, and this grasplab knows versions up \
+         to {supported}: open it with a newer grasplab"
+    )]
+    TooNew {
+        /// The database file.
+        database: String,
+        /// Its schema version.
+        found: i64,
+        /// The newest version this binary reads and writes.
+        supported: i64,
+    },
+    /// A job's results of an older schema do not read as that schema's (the database is left
+    /// as it was).
+    #[error("job store: cannot convert the results of job {id} to schema version {to}: {reason}")]
+    Convert {
+        /// The job.
+        id: String,
+        /// The version converted to.
+        to: i64,
+        /// What did not read.
+        reason: String,
+    },
+    /// Results to store do not fit their job (a table of the other kind, rows of another width).
+    #[error("job store: the results of job {id} do not fit it: {reason}")]
+    Mismatch {
+        /// The job.
+        id: String,
+        /// How.
+        reason: String,
+    },
+    /// Stored results do not read back (a damaged database).
+    #[error("job store: the stored results of job {id} are damaged: {reason}")]
+    Damaged {
+        /// The job.
+        id: String,
+        /// What did not read.
+        reason: String,
     },
 }
 
@@ -251,16 +303,17 @@ pub trait JobStore: Send + Sync {
     /// # Errors
     /// Storage failure.
     fn summary(&self, id: &str) -> StoreResult<Option<String>>;
-    /// The CSV header of a succeeded job's rows.
+    /// The column keys of a succeeded job's result table.
     ///
     /// # Errors
     /// Storage failure.
-    fn header(&self, id: &str) -> StoreResult<Option<String>>;
-    /// Up to `limit` result rows from index `from`.
+    fn columns(&self, id: &str) -> StoreResult<Option<Vec<String>>>;
+    /// Up to `limit` rows of a job's result table from index `from` (none for an unknown job or
+    /// one without results).
     ///
     /// # Errors
     /// Storage failure.
-    fn rows(&self, id: &str, from: u64, limit: u32) -> StoreResult<Vec<String>>;
+    fn rows(&self, id: &str, from: u64, limit: u32) -> StoreResult<ResultRows>;
     /// A cached artifact (e.g. a figure), by name.
     ///
     /// # Errors

@@ -1,12 +1,14 @@
 //! The embedded SQLite implementation of [`JobStore`]: one file in WAL mode, foreign keys so
-//! that deleting a job deletes its rows and artifacts, results written in one transaction
-//! with the `succeeded` state.
+//! that deleting a job deletes its results and artifacts, results written in one transaction
+//! with the `succeeded` state. The tables and their versions are in [`super::schema`].
 
 use std::path::Path;
 use std::sync::Mutex;
 
 use rusqlite::{Connection, OptionalExtension, params};
 
+use super::schema::{CHUNK_ROWS, upgrade};
+use super::table::{ResultRows, SweepRecord, decode_f64s, encode_f64s};
 use super::{
     Inserted, JobKind, JobResults, JobState, JobStore, NewJob, StoreError, StoreResult, StoredJob,
 };
@@ -15,39 +17,6 @@ use super::{
 pub struct SqliteStore {
     conn: Mutex<Connection>,
 }
-
-const SCHEMA: &str = "
-CREATE TABLE IF NOT EXISTS jobs (
-    seq INTEGER PRIMARY KEY AUTOINCREMENT,
-    id TEXT NOT NULL UNIQUE,
-    kind TEXT NOT NULL,
-    state TEXT NOT NULL,
-    spec TEXT NOT NULL,
-    content_hash TEXT NOT NULL,
-    idempotency_key TEXT UNIQUE,
-    progress_done INTEGER NOT NULL DEFAULT 0,
-    progress_total INTEGER NOT NULL,
-    error TEXT,
-    created_at TEXT NOT NULL,
-    started_at TEXT,
-    finished_at TEXT,
-    summary TEXT,
-    header TEXT
-);
-CREATE INDEX IF NOT EXISTS jobs_state ON jobs(state, seq);
-CREATE TABLE IF NOT EXISTS rows (
-    job_seq INTEGER NOT NULL REFERENCES jobs(seq) ON DELETE CASCADE,
-    idx INTEGER NOT NULL,
-    line TEXT NOT NULL,
-    PRIMARY KEY (job_seq, idx)
-) WITHOUT ROWID;
-CREATE TABLE IF NOT EXISTS artifacts (
-    job_seq INTEGER NOT NULL REFERENCES jobs(seq) ON DELETE CASCADE,
-    name TEXT NOT NULL,
-    content BLOB NOT NULL,
-    PRIMARY KEY (job_seq, name)
-) WITHOUT ROWID;
-";
 
 const COLUMNS: &str = "seq, id, kind, state, spec, content_hash, idempotency_key, progress_done, \
                        progress_total, error, created_at, started_at, finished_at";
@@ -96,7 +65,8 @@ impl SqliteStore {
             path: data_dir.to_path_buf(),
             source,
         })?;
-        Self::with(Connection::open(data_dir.join("grasplab.sqlite3"))?)
+        let file = data_dir.join("grasplab.sqlite3");
+        Self::with(Connection::open(&file)?, &file.display().to_string())
     }
 
     /// An in-memory store (tests).
@@ -104,17 +74,17 @@ impl SqliteStore {
     /// # Errors
     /// SQLite failure.
     pub fn in_memory() -> StoreResult<Self> {
-        Self::with(Connection::open_in_memory()?)
+        Self::with(Connection::open_in_memory()?, ":memory:")
     }
 
-    fn with(conn: Connection) -> StoreResult<Self> {
+    fn with(mut conn: Connection, database: &str) -> StoreResult<Self> {
         // WAL + NORMAL: a committed transaction survives a killed process; foreign keys make
         // deleting a job delete its rows and artifacts.
         conn.pragma_update(None, "journal_mode", "WAL")?;
         conn.pragma_update(None, "synchronous", "NORMAL")?;
         conn.pragma_update(None, "foreign_keys", "ON")?;
         conn.busy_timeout(std::time::Duration::from_secs(5))?;
-        conn.execute_batch(SCHEMA)?;
+        upgrade(&mut conn, database)?;
         Ok(Self {
             conn: Mutex::new(conn),
         })
@@ -129,6 +99,199 @@ impl SqliteStore {
             .query_row("SELECT seq FROM jobs WHERE id = ?1", [id], |r| r.get(0))
             .optional()?)
     }
+
+    fn seq_kind_of(conn: &Connection, id: &str) -> StoreResult<Option<(i64, JobKind)>> {
+        let found: Option<(i64, String)> = conn
+            .query_row("SELECT seq, kind FROM jobs WHERE id = ?1", [id], |r| {
+                Ok((r.get(0)?, r.get(1)?))
+            })
+            .optional()?;
+        found
+            .map(|(seq, kind)| {
+                JobKind::from_key(&kind)
+                    .map(|k| (seq, k))
+                    .ok_or_else(|| StoreError::Damaged {
+                        id: id.to_owned(),
+                        reason: format!("kind {kind:?}"),
+                    })
+            })
+            .transpose()
+    }
+}
+
+/// Results fit their job: rows of its kind, each with a cell per column.
+fn check_fits(id: &str, kind: JobKind, results: &JobResults) -> StoreResult<()> {
+    let mismatch = |reason: String| StoreError::Mismatch {
+        id: id.to_owned(),
+        reason,
+    };
+    let of_kind = match &results.rows {
+        ResultRows::Samples(_) => JobKind::Run,
+        ResultRows::Sweep(_) => JobKind::Sweep,
+    };
+    if of_kind != kind {
+        return Err(mismatch(format!(
+            "rows of a {} for a {} job",
+            of_kind.key(),
+            kind.key()
+        )));
+    }
+    let width = results.columns.len();
+    match results.rows.iter().position(|r| r.width() != width) {
+        Some(k) => Err(mismatch(format!("row {k} is not {width} cells wide"))),
+        None => Ok(()),
+    }
+}
+
+/// Writes rows `first ..` of a job's result table. A run's samples are written in chunks of
+/// [`CHUNK_ROWS`], so `first` is a multiple of it.
+pub(super) fn insert_rows(
+    conn: &Connection,
+    seq: i64,
+    first: u64,
+    rows: &ResultRows,
+) -> StoreResult<()> {
+    match rows {
+        ResultRows::Samples(rows) => {
+            let chunk_rows = CHUNK_ROWS as u64;
+            debug_assert_eq!(first % chunk_rows, 0, "samples are written in whole chunks");
+            let mut insert = conn.prepare_cached(
+                "INSERT INTO samples (job_seq, chunk, n_rows, vals) VALUES (?1, ?2, ?3, ?4)",
+            )?;
+            for (k, chunk) in rows.chunks(CHUNK_ROWS).enumerate() {
+                let bytes: Vec<u8> = chunk.iter().flat_map(|r| encode_f64s(r)).collect();
+                insert.execute(params![
+                    seq,
+                    to_i64(first / chunk_rows + k as u64),
+                    to_i64(chunk.len() as u64),
+                    bytes
+                ])?;
+            }
+        }
+        ResultRows::Sweep(rows) => {
+            let mut insert = conn.prepare_cached(
+                "INSERT INTO sweep_rows (job_seq, idx, point, parameters, status, stop_time_s, \
+                 warnings, error, final_values) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
+            )?;
+            for (k, r) in rows.iter().enumerate() {
+                insert.execute(params![
+                    seq,
+                    to_i64(first + k as u64),
+                    to_i64(r.index),
+                    encode_f64s(&r.parameters),
+                    r.status,
+                    r.stop_time_s.map(|t| encode_f64s(&[t])),
+                    to_i64(r.warnings),
+                    r.error,
+                    encode_f64s(&r.values),
+                ])?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Rows `from .. from + limit` of a run's samples: the chunks that hold them, cut to the range.
+fn read_samples(
+    conn: &Connection,
+    id: &str,
+    seq: i64,
+    from: u64,
+    limit: u32,
+) -> StoreResult<Vec<Vec<f64>>> {
+    let chunk_rows = CHUNK_ROWS as u64;
+    let end = from.saturating_add(u64::from(limit));
+    if end == from {
+        return Ok(Vec::new());
+    }
+    let mut stmt = conn.prepare_cached(
+        "SELECT chunk, n_rows, vals FROM samples WHERE job_seq = ?1 AND chunk >= ?2 \
+         AND chunk <= ?3 ORDER BY chunk",
+    )?;
+    let chunks = stmt.query_map(
+        params![
+            seq,
+            to_i64(from / chunk_rows),
+            to_i64((end - 1) / chunk_rows)
+        ],
+        |r| {
+            Ok((
+                r.get::<_, i64>(0)?,
+                r.get::<_, i64>(1)?,
+                r.get::<_, Vec<u8>>(2)?,
+            ))
+        },
+    )?;
+    let damaged = |reason: String| StoreError::Damaged {
+        id: id.to_owned(),
+        reason,
+    };
+    let mut rows = Vec::new();
+    for chunk in chunks {
+        let (chunk, n_rows, bytes) = chunk?;
+        let (chunk, n_rows) = (to_u64(chunk), to_u64(n_rows));
+        let values = decode_f64s(&bytes)
+            .filter(|v| n_rows > 0 && v.len() as u64 % n_rows == 0)
+            .ok_or_else(|| damaged(format!("samples chunk {chunk}: {} bytes", bytes.len())))?;
+        let width = values.len() / usize::try_from(n_rows).unwrap_or(usize::MAX);
+        let first = chunk * chunk_rows;
+        for (k, row) in values.chunks_exact(width.max(1)).enumerate() {
+            let index = first + k as u64;
+            if (from..end).contains(&index) {
+                rows.push(row.to_vec());
+            }
+        }
+    }
+    Ok(rows)
+}
+
+/// Rows `from .. from + limit` of a sweep's table.
+fn read_sweep(
+    conn: &Connection,
+    id: &str,
+    seq: i64,
+    from: u64,
+    limit: u32,
+) -> StoreResult<Vec<SweepRecord>> {
+    let mut stmt = conn.prepare_cached(
+        "SELECT idx, point, parameters, status, stop_time_s, warnings, error, final_values \
+         FROM sweep_rows WHERE job_seq = ?1 AND idx >= ?2 ORDER BY idx LIMIT ?3",
+    )?;
+    let rows = stmt.query_map(params![seq, to_i64(from), limit], |r| {
+        Ok((
+            r.get::<_, i64>(0)?,
+            r.get::<_, i64>(1)?,
+            r.get::<_, Vec<u8>>(2)?,
+            r.get::<_, String>(3)?,
+            r.get::<_, Option<Vec<u8>>>(4)?,
+            r.get::<_, i64>(5)?,
+            r.get::<_, Option<String>>(6)?,
+            r.get::<_, Vec<u8>>(7)?,
+        ))
+    })?;
+    let mut out = Vec::new();
+    for row in rows {
+        let (idx, point, parameters, status, stop, warnings, error, values) = row?;
+        let damaged = |what: &str| StoreError::Damaged {
+            id: id.to_owned(),
+            reason: format!("sweep row {idx}: {what}"),
+        };
+        let stop_time_s = match stop.map(|b| decode_f64s(&b)) {
+            None => None,
+            Some(Some(v)) if v.len() == 1 => Some(v[0]),
+            Some(_) => return Err(damaged("stop_time_s")),
+        };
+        out.push(SweepRecord {
+            index: to_u64(point),
+            parameters: decode_f64s(&parameters).ok_or_else(|| damaged("parameters"))?,
+            status,
+            stop_time_s,
+            warnings: to_u64(warnings),
+            error,
+            values: decode_f64s(&values).ok_or_else(|| damaged("final values"))?,
+        });
+    }
+    Ok(out)
 }
 
 impl JobStore for SqliteStore {
@@ -220,19 +383,19 @@ impl JobStore for SqliteStore {
     fn succeed(&self, id: &str, at: &str, results: &JobResults) -> StoreResult<()> {
         let mut conn = self.conn()?;
         let tx = conn.transaction()?;
-        let seq =
-            Self::seq_of(&tx, id)?.ok_or_else(|| StoreError::Vanished { id: id.to_owned() })?;
-        {
-            let mut insert =
-                tx.prepare_cached("INSERT INTO rows (job_seq, idx, line) VALUES (?1, ?2, ?3)")?;
-            for (i, line) in results.rows.iter().enumerate() {
-                insert.execute(params![seq, to_i64(i as u64), line])?;
-            }
-        }
+        let (seq, kind) = Self::seq_kind_of(&tx, id)?
+            .ok_or_else(|| StoreError::Vanished { id: id.to_owned() })?;
+        check_fits(id, kind, results)?;
+        insert_rows(&tx, seq, 0, &results.rows)?;
         tx.execute(
-            "UPDATE jobs SET state = 'succeeded', finished_at = ?2, summary = ?3, header = ?4, \
+            "UPDATE jobs SET state = 'succeeded', finished_at = ?2, summary = ?3, columns = ?4, \
              progress_done = progress_total WHERE seq = ?1",
-            params![seq, at, results.summary, results.header],
+            params![
+                seq,
+                at,
+                results.summary,
+                serde_json::Value::from(results.columns.clone()).to_string()
+            ],
         )?;
         tx.commit()?;
         Ok(())
@@ -297,24 +460,32 @@ impl JobStore for SqliteStore {
             .flatten())
     }
 
-    fn header(&self, id: &str) -> StoreResult<Option<String>> {
-        Ok(self
+    fn columns(&self, id: &str) -> StoreResult<Option<Vec<String>>> {
+        let text: Option<String> = self
             .conn()?
-            .query_row("SELECT header FROM jobs WHERE id = ?1", [id], |r| r.get(0))
+            .query_row("SELECT columns FROM jobs WHERE id = ?1", [id], |r| r.get(0))
             .optional()?
-            .flatten())
+            .flatten();
+        text.map(|t| {
+            serde_json::from_str(&t).map_err(|e| StoreError::Damaged {
+                id: id.to_owned(),
+                reason: format!("column keys: {e}"),
+            })
+        })
+        .transpose()
     }
 
-    fn rows(&self, id: &str, from: u64, limit: u32) -> StoreResult<Vec<String>> {
+    fn rows(&self, id: &str, from: u64, limit: u32) -> StoreResult<ResultRows> {
         let conn = self.conn()?;
-        let Some(seq) = Self::seq_of(&conn, id)? else {
-            return Ok(Vec::new());
-        };
-        let mut stmt = conn.prepare_cached(
-            "SELECT line FROM rows WHERE job_seq = ?1 AND idx >= ?2 ORDER BY idx LIMIT ?3",
-        )?;
-        let lines = stmt.query_map(params![seq, to_i64(from), limit], |r| r.get(0))?;
-        Ok(lines.collect::<Result<_, _>>()?)
+        Ok(match Self::seq_kind_of(&conn, id)? {
+            None => ResultRows::Samples(Vec::new()),
+            Some((seq, JobKind::Run)) => {
+                ResultRows::Samples(read_samples(&conn, id, seq, from, limit)?)
+            }
+            Some((seq, JobKind::Sweep)) => {
+                ResultRows::Sweep(read_sweep(&conn, id, seq, from, limit)?)
+            }
+        })
     }
 
     fn artifact(&self, id: &str, name: &str) -> StoreResult<Option<Vec<u8>>> {
@@ -369,15 +540,21 @@ mod tests {
         assert!(!store.start("a", "t1").unwrap(), "only a queued job starts");
         let results = JobResults {
             summary: "{\"status\":\"finished\"}".into(),
-            header: "t_s,f".into(),
-            rows: (0..5).map(|i| format!("{i},4")).collect(),
+            columns: vec!["t_s".into(), "f".into()],
+            rows: ResultRows::Samples((0..5).map(|i| vec![f64::from(i), 4.0]).collect()),
         };
         store.succeed("a", "t2", &results).unwrap();
         let job = store.get("a").unwrap().unwrap();
         assert_eq!(job.state, JobState::Succeeded);
         assert_eq!(job.progress, (10, 10));
-        assert_eq!(store.rows("a", 3, 10).unwrap(), vec!["3,4", "4,4"]);
-        assert_eq!(store.header("a").unwrap().as_deref(), Some("t_s,f"));
+        assert_eq!(
+            store.rows("a", 3, 10).unwrap(),
+            ResultRows::Samples(vec![vec![3.0, 4.0], vec![4.0, 4.0]])
+        );
+        assert_eq!(
+            store.columns("a").unwrap(),
+            Some(vec!["t_s".to_owned(), "f".to_owned()])
+        );
         assert!(
             !store.cancel("a", "t3").unwrap(),
             "a finished job is not canceled"
@@ -387,6 +564,153 @@ mod tests {
         assert!(store.delete("a").unwrap());
         assert!(store.get("a").unwrap().is_none());
         assert!(store.rows("a", 0, 10).unwrap().is_empty());
+        let left: i64 = store
+            .conn()
+            .unwrap()
+            .query_row("SELECT COUNT(*) FROM samples", [], |r| r.get(0))
+            .unwrap();
+        assert_eq!(left, 0, "deleting a job deletes its samples");
+    }
+
+    fn bits(rows: &ResultRows) -> Vec<Vec<u64>> {
+        match rows {
+            ResultRows::Samples(rows) => rows
+                .iter()
+                .map(|r| r.iter().map(|v| v.to_bits()).collect())
+                .collect(),
+            ResultRows::Sweep(rows) => rows
+                .iter()
+                .map(|r| {
+                    let mut b = vec![r.index, r.warnings];
+                    b.extend(r.parameters.iter().map(|v| v.to_bits()));
+                    b.extend(r.stop_time_s.map(f64::to_bits));
+                    b.extend(r.values.iter().map(|v| v.to_bits()));
+                    b
+                })
+                .collect(),
+        }
+    }
+
+    /// Values that text formats lose or bend: NaN (with its sign and payload), infinities,
+    /// `-0.0`, subnormals, the extremes.
+    const SPECIAL: [f64; 10] = [
+        f64::NAN,
+        -f64::NAN,
+        f64::from_bits(0x7ff8_0000_dead_beef),
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        -0.0,
+        5e-324,
+        f64::MIN_POSITIVE / 3.0,
+        f64::MAX,
+        -0.1,
+    ];
+
+    #[test]
+    fn samples_come_back_bit_for_bit_from_any_range() {
+        let store = SqliteStore::in_memory().unwrap();
+        store.insert(&new_job("a", None)).unwrap();
+        store.start("a", "t").unwrap();
+        // More rows than two chunks, each row a rotation of the special values.
+        let n = 2 * CHUNK_ROWS + 7;
+        let rows: Vec<Vec<f64>> = (0..n)
+            .map(|i| {
+                let mut r = SPECIAL.to_vec();
+                r.rotate_left(i % SPECIAL.len());
+                r.push(i as f64);
+                r
+            })
+            .collect();
+        let columns: Vec<String> = (0..=SPECIAL.len()).map(|k| format!("c{k}")).collect();
+        let results = JobResults {
+            summary: "{}".into(),
+            columns,
+            rows: ResultRows::Samples(rows.clone()),
+        };
+        store.succeed("a", "t", &results).unwrap();
+        let all = ResultRows::Samples(rows.clone());
+        assert_eq!(bits(&store.rows("a", 0, 10_000).unwrap()), bits(&all));
+        for (from, limit) in [(0, 1), (99, 2), (100, 100), (150, 500), (n as u64 - 1, 9)] {
+            let start = usize::try_from(from).unwrap();
+            let end = (start + limit as usize).min(n);
+            let want = ResultRows::Samples(rows[start..end].to_vec());
+            let got = store.rows("a", from, limit).unwrap();
+            assert_eq!(bits(&got), bits(&want), "rows {from} +{limit}");
+        }
+        assert!(store.rows("a", n as u64, 10).unwrap().is_empty());
+        assert!(store.rows("a", 5, 0).unwrap().is_empty());
+    }
+
+    #[test]
+    fn sweep_rows_come_back_bit_for_bit() {
+        let store = SqliteStore::in_memory().unwrap();
+        let mut job = new_job("s", None);
+        job.kind = JobKind::Sweep;
+        store.insert(&job).unwrap();
+        store.start("s", "t").unwrap();
+        let rows: Vec<SweepRecord> = (0..4_usize)
+            .map(|i| SweepRecord {
+                index: i as u64,
+                parameters: vec![SPECIAL[i], -0.0],
+                status: if i == 1 { "error" } else { "stopped" }.into(),
+                stop_time_s: (i != 1).then_some(SPECIAL[i + 4]),
+                warnings: i as u64 * 1000,
+                error: (i == 1).then(|| "cannot \"start\", here".to_owned()),
+                values: SPECIAL.to_vec(),
+            })
+            .collect();
+        let mut columns = vec![
+            "index",
+            "p",
+            "q",
+            "status",
+            "stop_time_s",
+            "warnings",
+            "error",
+        ];
+        columns.extend(["v"; SPECIAL.len()]);
+        let results = JobResults {
+            summary: "{}".into(),
+            columns: columns.iter().map(|c| (*c).to_owned()).collect(),
+            rows: ResultRows::Sweep(rows.clone()),
+        };
+        store.succeed("s", "t", &results).unwrap();
+        let got = store.rows("s", 0, 100).unwrap();
+        assert_eq!(bits(&got), bits(&ResultRows::Sweep(rows.clone())));
+        let ResultRows::Sweep(got) = got else {
+            panic!("sweep rows expected")
+        };
+        assert_eq!(got[1].error, rows[1].error);
+        assert_eq!(got[1].stop_time_s, None);
+        assert_eq!(got[2].status, "stopped");
+        assert_eq!(
+            bits(&store.rows("s", 2, 1).unwrap()),
+            bits(&ResultRows::Sweep(rows[2..3].to_vec()))
+        );
+    }
+
+    #[test]
+    fn results_that_do_not_fit_their_job_are_refused() {
+        let store = SqliteStore::in_memory().unwrap();
+        store.insert(&new_job("a", None)).unwrap();
+        store.start("a", "t").unwrap();
+        let wrong_width = JobResults {
+            summary: "{}".into(),
+            columns: vec!["t_s".into()],
+            rows: ResultRows::Samples(vec![vec![0.0], vec![1.0, 2.0]]),
+        };
+        let e = store.succeed("a", "t", &wrong_width).unwrap_err();
+        assert!(e.to_string().contains("row 1"), "{e}");
+        let wrong_kind = JobResults {
+            summary: "{}".into(),
+            columns: Vec::new(),
+            rows: ResultRows::Sweep(Vec::new()),
+        };
+        assert!(matches!(
+            store.succeed("a", "t", &wrong_kind),
+            Err(StoreError::Mismatch { .. })
+        ));
+        assert_eq!(store.get("a").unwrap().unwrap().state, JobState::Running);
     }
 
     #[test]

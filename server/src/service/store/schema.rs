@@ -1,0 +1,561 @@
+//! The database's schema and its versions (`PRAGMA user_version`), and the conversion of an
+//! older database when it is opened. Invariant: an opened database has the current schema
+//! ([`VERSION`]); a conversion happens in one transaction (a failure leaves the database as it
+//! was), and a database newer than this binary is refused, untouched.
+//!
+//! Versions: 1 is the store of the binaries before typed results (they left `user_version` at 0;
+//! results as CSV text, one line per row in `rows`, the CSV header in `jobs.header`). 2 stores
+//! results as typed data: the column keys once per job (`jobs.columns`, a JSON array), a run's
+//! samples as little-endian `f64` in chunks of [`CHUNK_ROWS`] rows (`samples`), a sweep's points
+//! one row each (`sweep_rows`).
+
+use rusqlite::{Connection, OptionalExtension, TransactionBehavior};
+
+use super::sqlite::insert_rows;
+#[cfg(test)]
+use super::table::Row;
+use super::table::{ResultRows, SweepLayout, SweepRecord};
+use super::{JobKind, StoreError, StoreResult};
+
+/// The schema this binary writes and reads.
+pub const VERSION: i64 = 2;
+
+/// Rows of a run's samples per stored chunk (a range of rows reads a few chunks). Part of
+/// schema version 2: another value needs another version.
+pub const CHUNK_ROWS: usize = 100;
+
+/// The tables of jobs and their artifacts, as every version has them (without results).
+const JOBS: &str = "
+CREATE TABLE jobs (
+    seq INTEGER PRIMARY KEY AUTOINCREMENT,
+    id TEXT NOT NULL UNIQUE,
+    kind TEXT NOT NULL,
+    state TEXT NOT NULL,
+    spec TEXT NOT NULL,
+    content_hash TEXT NOT NULL,
+    idempotency_key TEXT UNIQUE,
+    progress_done INTEGER NOT NULL DEFAULT 0,
+    progress_total INTEGER NOT NULL,
+    error TEXT,
+    created_at TEXT NOT NULL,
+    started_at TEXT,
+    finished_at TEXT,
+    summary TEXT,
+    columns TEXT
+);
+CREATE INDEX jobs_state ON jobs(state, seq);
+CREATE TABLE artifacts (
+    job_seq INTEGER NOT NULL REFERENCES jobs(seq) ON DELETE CASCADE,
+    name TEXT NOT NULL,
+    content BLOB NOT NULL,
+    PRIMARY KEY (job_seq, name)
+) WITHOUT ROWID;
+";
+
+/// The result tables of version 2. `samples.vals`: `n_rows` rows of little-endian `f64`, one
+/// per column, row after row; chunk `k` holds rows `k * CHUNK_ROWS ..`. `sweep_rows`: the
+/// parameters and final values as little-endian `f64`, `stop_time_s` as one (or NULL).
+const RESULTS: &str = "
+CREATE TABLE samples (
+    job_seq INTEGER NOT NULL REFERENCES jobs(seq) ON DELETE CASCADE,
+    chunk INTEGER NOT NULL,
+    n_rows INTEGER NOT NULL,
+    vals BLOB NOT NULL,
+    PRIMARY KEY (job_seq, chunk)
+);
+CREATE TABLE sweep_rows (
+    job_seq INTEGER NOT NULL REFERENCES jobs(seq) ON DELETE CASCADE,
+    idx INTEGER NOT NULL,
+    point INTEGER NOT NULL,
+    parameters BLOB NOT NULL,
+    status TEXT NOT NULL,
+    stop_time_s BLOB,
+    warnings INTEGER NOT NULL,
+    error TEXT,
+    final_values BLOB NOT NULL,
+    PRIMARY KEY (job_seq, idx)
+) WITHOUT ROWID;
+";
+
+/// Old column key → current key. Every column key of a converted database passes through here
+/// once, when its results are converted to typed data. For now the keys are unchanged.
+pub fn current_key(old: &str) -> String {
+    old.to_owned()
+}
+
+/// The schema version of a database: its `user_version`, except that version 1 left it at 0,
+/// so 0 with a `jobs` table is version 1 (and 0 without one is an empty database).
+fn version_of(conn: &Connection) -> StoreResult<i64> {
+    let version: i64 = conn.query_row("PRAGMA user_version", [], |r| r.get(0))?;
+    if version != 0 {
+        return Ok(version);
+    }
+    let has_jobs = conn
+        .query_row(
+            "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'jobs'",
+            [],
+            |_| Ok(()),
+        )
+        .optional()?
+        .is_some();
+    Ok(i64::from(has_jobs))
+}
+
+/// Brings the database to [`VERSION`]: creates an empty one, converts an older one, or refuses
+/// a newer one; in one transaction that holds the write lock from the start (two servers
+/// opening the same folder convert it once). Opening again is a no-op.
+///
+/// # Errors
+/// [`StoreError::TooNew`] for a newer database, [`StoreError::Convert`] for results that do not
+/// read as their version's, or SQLite's failure; the database is then unchanged.
+pub(super) fn upgrade(conn: &mut Connection, database: &str) -> StoreResult<()> {
+    let tx = conn.transaction_with_behavior(TransactionBehavior::Immediate)?;
+    match version_of(&tx)? {
+        VERSION => return Ok(()),
+        0 => {
+            tx.execute_batch(JOBS)?;
+            tx.execute_batch(RESULTS)?;
+        }
+        1 => convert_v1(&tx)?,
+        found => {
+            return Err(StoreError::TooNew {
+                database: database.to_owned(),
+                found,
+                supported: VERSION,
+            });
+        }
+    }
+    tx.pragma_update(None, "user_version", VERSION)?;
+    tx.commit()?;
+    Ok(())
+}
+
+/// Version 1 → 2: each succeeded job's CSV header and lines are read once into typed rows.
+fn convert_v1(tx: &Connection) -> StoreResult<()> {
+    tx.execute_batch("ALTER TABLE jobs ADD COLUMN columns TEXT;")?;
+    tx.execute_batch(RESULTS)?;
+    let jobs: Vec<(i64, String, String, String)> = {
+        let mut stmt =
+            tx.prepare("SELECT seq, id, kind, header FROM jobs WHERE header IS NOT NULL")?;
+        stmt.query_map([], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?)))?
+            .collect::<Result<_, _>>()?
+    };
+    for (seq, id, kind, header) in jobs {
+        let failed = |reason: String| StoreError::Convert {
+            id: id.clone(),
+            to: VERSION,
+            reason,
+        };
+        let kind = JobKind::from_key(&kind).ok_or_else(|| failed(format!("kind {kind:?}")))?;
+        let old_keys = csv_cells(&header);
+        let layout = match kind {
+            JobKind::Run => OldLayout::Samples(old_keys.len()),
+            JobKind::Sweep => OldLayout::Sweep(SweepLayout::of(&old_keys).map_err(failed)?),
+        };
+        convert_rows(tx, seq, &id, layout)?;
+        let keys: Vec<String> = old_keys.iter().map(|k| current_key(k)).collect();
+        tx.execute(
+            "UPDATE jobs SET columns = ?2 WHERE seq = ?1",
+            rusqlite::params![seq, serde_json::Value::from(keys).to_string()],
+        )?;
+    }
+    tx.execute_batch("DROP TABLE rows; ALTER TABLE jobs DROP COLUMN header;")?;
+    Ok(())
+}
+
+/// How a job's lines of version 1 read: a run's samples (of this many columns) or a sweep's.
+#[derive(Clone, Copy)]
+enum OldLayout {
+    Samples(usize),
+    Sweep(SweepLayout),
+}
+
+impl OldLayout {
+    /// Typed rows of lines; `first` is the index of the first line (for the error).
+    fn parse(self, lines: &[(i64, String)], first: u64) -> Result<ResultRows, String> {
+        let at = |k: usize| move |e: String| format!("row {}: {e}", first + k as u64);
+        let lines = lines.iter().enumerate();
+        Ok(match self {
+            Self::Samples(width) => ResultRows::Samples(
+                lines
+                    .map(|(k, (_, line))| sample_of(line, width).map_err(at(k)))
+                    .collect::<Result<_, _>>()?,
+            ),
+            Self::Sweep(layout) => ResultRows::Sweep(
+                lines
+                    .map(|(k, (_, line))| sweep_of(line, layout).map_err(at(k)))
+                    .collect::<Result<_, _>>()?,
+            ),
+        })
+    }
+}
+
+/// Converts one job's lines, a chunk at a time (memory stays bounded by a chunk).
+fn convert_rows(tx: &Connection, seq: i64, id: &str, layout: OldLayout) -> StoreResult<()> {
+    let mut read = tx.prepare(
+        "SELECT idx, line FROM rows WHERE job_seq = ?1 AND idx > ?2 ORDER BY idx LIMIT ?3",
+    )?;
+    let (mut after, mut done) = (-1_i64, 0_u64);
+    loop {
+        let lines: Vec<(i64, String)> = read
+            .query_map(rusqlite::params![seq, after, CHUNK_ROWS], |r| {
+                Ok((r.get(0)?, r.get(1)?))
+            })?
+            .collect::<Result<_, _>>()?;
+        let Some(&(last, _)) = lines.last() else {
+            return Ok(());
+        };
+        let rows = layout
+            .parse(&lines, done)
+            .map_err(|reason| StoreError::Convert {
+                id: id.to_owned(),
+                to: VERSION,
+                reason,
+            })?;
+        insert_rows(tx, seq, done, &rows)?;
+        done += lines.len() as u64;
+        after = last;
+    }
+}
+
+/// A number cell of version 1: the shortest decimal of an `f64`, or empty for NaN and
+/// infinities (which it did not tell apart: they become NaN).
+fn number_of(cell: &str) -> Result<f64, String> {
+    if cell.is_empty() {
+        Ok(f64::NAN)
+    } else {
+        cell.parse()
+            .map_err(|_| format!("{cell:?} is not a number"))
+    }
+}
+
+fn count_of(cell: &str) -> Result<u64, String> {
+    cell.parse().map_err(|_| format!("{cell:?} is not a count"))
+}
+
+/// A run's sample line of version 1.
+fn sample_of(line: &str, width: usize) -> Result<Vec<f64>, String> {
+    let cells = csv_cells(line);
+    if cells.len() != width {
+        return Err(format!("{} cells for {width} columns", cells.len()));
+    }
+    cells.iter().map(|c| number_of(c)).collect()
+}
+
+/// A sweep's line of version 1: `index, <parameters>, status, stop_time_s, warnings, error,
+/// <values>` (the error quoted, its `"` written `'`).
+fn sweep_of(line: &str, layout: SweepLayout) -> Result<SweepRecord, String> {
+    let cells = csv_cells(line);
+    if cells.len() != layout.width() {
+        return Err(format!(
+            "{} cells for {} columns",
+            cells.len(),
+            layout.width()
+        ));
+    }
+    let p = layout.parameters;
+    let optional = |c: &String| (!c.is_empty()).then(|| c.clone());
+    Ok(SweepRecord {
+        index: count_of(&cells[0])?,
+        parameters: cells[1..=p]
+            .iter()
+            .map(|c| number_of(c))
+            .collect::<Result<_, _>>()?,
+        status: cells[p + 1].clone(),
+        stop_time_s: optional(&cells[p + 2]).map(|c| number_of(&c)).transpose()?,
+        warnings: count_of(&cells[p + 3])?,
+        error: optional(&cells[p + 4]),
+        values: cells[p + 5..]
+            .iter()
+            .map(|c| number_of(c))
+            .collect::<Result<_, _>>()?,
+    })
+}
+
+/// Splits one CSV line of version 1 (cells quoted with `"` may hold commas; `""` is a quote).
+fn csv_cells(line: &str) -> Vec<String> {
+    let mut cells = Vec::new();
+    let mut cell = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cell.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => cells.push(std::mem::take(&mut cell)),
+            (c, _) => cell.push(c),
+        }
+    }
+    cells.push(cell);
+    cells
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::{Path, PathBuf};
+
+    use super::*;
+    use crate::service::store::{JobState, JobStore, SqliteStore};
+
+    /// The committed folder of a schema-1 store, and that binary's answers (never modified:
+    /// tests open copies).
+    const FIXTURE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/datadir-v1");
+    const ANSWERS: &str = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/data/datadir-v1-responses"
+    );
+
+    /// A fresh folder, removed on drop.
+    struct Folder(PathBuf);
+
+    impl Folder {
+        fn new(label: &str) -> Self {
+            let dir = std::env::temp_dir()
+                .join(format!("grasplab-schema-{label}-{}", std::process::id()));
+            let _ = std::fs::remove_dir_all(&dir);
+            std::fs::create_dir_all(&dir).unwrap();
+            Self(dir)
+        }
+
+        /// A copy of the fixture's database.
+        fn with_fixture(label: &str) -> Self {
+            let folder = Self::new(label);
+            std::fs::copy(
+                Path::new(FIXTURE).join("grasplab.sqlite3"),
+                folder.0.join("grasplab.sqlite3"),
+            )
+            .unwrap();
+            folder
+        }
+
+        fn connection(&self) -> Connection {
+            Connection::open(self.0.join("grasplab.sqlite3")).unwrap()
+        }
+    }
+
+    impl Drop for Folder {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+
+    fn answer(name: &str) -> String {
+        std::fs::read_to_string(Path::new(ANSWERS).join(name)).unwrap()
+    }
+
+    fn ids() -> serde_json::Value {
+        serde_json::from_str(&answer("ids.json")).unwrap()
+    }
+
+    fn has_table(conn: &Connection, name: &str) -> bool {
+        conn.query_row(
+            "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?1",
+            [name],
+            |_| Ok(()),
+        )
+        .optional()
+        .unwrap()
+        .is_some()
+    }
+
+    /// Every succeeded fixture job answers what the schema-1 binary answered: its summary, its
+    /// column keys (through `current_key`) and each row's CSV line byte for byte, and its JSON
+    /// rows value for value.
+    fn assert_serves_the_saved_answers(store: &SqliteStore) {
+        let ids = ids();
+        for role in ["run", "sweep"] {
+            let id = ids[role].as_str().unwrap();
+            assert_eq!(
+                store.summary(id).unwrap().unwrap(),
+                answer(&format!("{role}.summary.json")),
+                "{role} summary"
+            );
+            let csv = answer(&format!("{role}.samples.csv"));
+            let mut lines = csv.lines();
+            let header: Vec<String> = lines.next().unwrap().split(',').map(current_key).collect();
+            assert_eq!(
+                store.columns(id).unwrap().unwrap(),
+                header,
+                "{role} columns"
+            );
+            let rows = store.rows(id, 0, 100_000).unwrap();
+            let served: Vec<String> = rows.iter().map(Row::csv_line).collect();
+            let saved: Vec<&str> = lines.collect();
+            assert_eq!(served, saved, "{role} rows as CSV");
+            let json: serde_json::Value =
+                serde_json::from_str(&answer(&format!("{role}.samples.json"))).unwrap();
+            let saved = json["rows"].as_array().unwrap();
+            assert_eq!(saved.len(), rows.len());
+            for (k, (row, saved)) in rows.iter().zip(saved).enumerate() {
+                let row = row.json();
+                let (row, saved) = (row.as_array().unwrap(), saved.as_array().unwrap());
+                assert_eq!(row.len(), saved.len(), "{role} row {k}");
+                for (a, b) in row.iter().zip(saved) {
+                    match (a.as_f64(), b.as_f64()) {
+                        (Some(a), Some(b)) => {
+                            assert_eq!(a.to_bits(), b.to_bits(), "{role} row {k}");
+                        }
+                        _ => assert_eq!(a, b, "{role} row {k}"),
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_folder_of_schema_1_is_converted_once_and_serves_what_it_served() {
+        let folder = Folder::with_fixture("convert");
+        {
+            let old = folder.connection();
+            assert_eq!(version_of(&old).unwrap(), 1);
+        }
+        let store = SqliteStore::open(&folder.0).unwrap();
+        let ids = ids();
+        let states: Vec<(String, JobState)> = store
+            .list(None, 0, 100)
+            .unwrap()
+            .into_iter()
+            .map(|j| (j.id, j.state))
+            .collect();
+        assert_eq!(
+            states,
+            [
+                ("run", JobState::Succeeded),
+                ("sweep", JobState::Succeeded),
+                ("canceled", JobState::Canceled)
+            ]
+            .map(|(role, state)| (ids[role].as_str().unwrap().to_owned(), state))
+        );
+        assert_serves_the_saved_answers(&store);
+        let canceled = ids["canceled"].as_str().unwrap();
+        assert_eq!(store.columns(canceled).unwrap(), None);
+        assert!(store.rows(canceled, 0, 10).unwrap().is_empty());
+        drop(store);
+
+        let conn = folder.connection();
+        assert_eq!(version_of(&conn).unwrap(), VERSION);
+        assert!(!has_table(&conn, "rows"), "the CSV text is gone");
+        assert!(
+            conn.prepare("SELECT header FROM jobs").is_err(),
+            "so is the CSV header"
+        );
+        drop(conn);
+        // Opening again changes nothing.
+        let store = SqliteStore::open(&folder.0).unwrap();
+        assert_serves_the_saved_answers(&store);
+        assert_eq!(store.list(None, 0, 100).unwrap().len(), 3);
+    }
+
+    #[test]
+    fn a_database_newer_than_the_binary_is_refused_untouched() {
+        let folder = Folder::new("newer");
+        {
+            let conn = folder.connection();
+            conn.execute_batch("CREATE TABLE jobs (x); PRAGMA user_version = 3;")
+                .unwrap();
+        }
+        let Err(e) = SqliteStore::open(&folder.0) else {
+            panic!("a newer database opened")
+        };
+        assert!(
+            matches!(
+                e,
+                StoreError::TooNew {
+                    found: 3,
+                    supported: VERSION,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        let message = e.to_string();
+        assert!(
+            message.contains("schema version 3") && message.contains("versions up to 2"),
+            "{message}"
+        );
+        assert!(message.contains("grasplab.sqlite3"), "{message}");
+        let conn = folder.connection();
+        assert_eq!(version_of(&conn).unwrap(), 3);
+        assert!(!has_table(&conn, "samples"));
+    }
+
+    #[test]
+    fn a_conversion_that_fails_leaves_the_database_as_it_was() {
+        let folder = Folder::with_fixture("broken");
+        let run = ids()["run"].as_str().unwrap().to_owned();
+        {
+            let conn = folder.connection();
+            conn.execute(
+                "UPDATE rows SET line = 'not,numbers' WHERE idx = 7 AND \
+                 job_seq = (SELECT seq FROM jobs WHERE id = ?1)",
+                [&run],
+            )
+            .unwrap();
+        }
+        let Err(e) = SqliteStore::open(&folder.0) else {
+            panic!("a broken row converted")
+        };
+        let message = e.to_string();
+        assert!(
+            matches!(&e, StoreError::Convert { id, .. } if *id == run),
+            "{e:?}"
+        );
+        assert!(message.contains("row 7"), "{message}");
+        let conn = folder.connection();
+        assert_eq!(version_of(&conn).unwrap(), 1);
+        assert!(has_table(&conn, "rows") && !has_table(&conn, "samples"));
+        assert!(conn.prepare("SELECT header FROM jobs").is_ok());
+    }
+
+    #[test]
+    fn an_empty_database_gets_the_current_schema() {
+        let folder = Folder::new("empty");
+        drop(SqliteStore::open(&folder.0).unwrap());
+        let conn = folder.connection();
+        assert_eq!(version_of(&conn).unwrap(), VERSION);
+        assert!(has_table(&conn, "samples") && has_table(&conn, "sweep_rows"));
+        drop(conn);
+        drop(SqliteStore::open(&folder.0).unwrap());
+    }
+
+    #[test]
+    fn old_csv_cells_respect_quotes() {
+        assert_eq!(csv_cells("1,\"a, b\",,x"), vec!["1", "a, b", "", "x"]);
+        assert_eq!(csv_cells("\"say \"\"hi\"\"\""), vec!["say \"hi\""]);
+    }
+
+    #[test]
+    fn old_lines_read_as_typed_rows() {
+        assert_eq!(
+            sample_of("0.5,,-0.0,1e-310", 4).map(|v| v.iter().map(|x| x.to_bits()).collect()),
+            Ok::<Vec<u64>, String>(
+                [0.5, f64::NAN, -0.0, 1e-310]
+                    .iter()
+                    .map(|x| x.to_bits())
+                    .collect()
+            )
+        );
+        assert!(sample_of("0.5,x", 2).is_err());
+        assert!(sample_of("0.5", 2).is_err());
+        let layout = SweepLayout {
+            parameters: 1,
+            values: 2,
+        };
+        let row = sweep_of("2,90.0,error,,0,\"no, 'start'\",,", layout).unwrap();
+        assert_eq!(row.index, 2);
+        assert_eq!(row.parameters, vec![90.0]);
+        assert_eq!(row.status, "error");
+        assert_eq!(row.stop_time_s, None);
+        assert_eq!(row.error.as_deref(), Some("no, 'start'"));
+        assert!(row.values.iter().all(|v| v.is_nan()));
+        let row = sweep_of("0,0.0,stopped,1.25,3,,0.5,1.0", layout).unwrap();
+        assert_eq!(
+            (row.stop_time_s, row.warnings, row.error),
+            (Some(1.25), 3, None)
+        );
+        assert!(sweep_of("x,0.0,stopped,1.25,3,,0.5,1.0", layout).is_err());
+    }
+}

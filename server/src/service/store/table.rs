@@ -1,0 +1,320 @@
+//! A succeeded job's result table as typed data, and the one way out of it. The column keys are
+//! kept once per job; the rows are [`ResultRows`]: a run's samples (one `f64` per column) or a
+//! sweep's points ([`SweepRecord`]). Every answer, CSV or JSON, is made from a row's
+//! [`Cell`]s ([`Row::cells`], then [`Row::csv_line`] or [`Row::json`]). The `f64` values are
+//! stored as little-endian bytes ([`encode_f64s`]), so they come back bit for bit (NaN and its
+//! payload, infinities, `-0.0`, subnormals).
+
+use serde_json::Value;
+
+use crate::outputs::csv::{json_number, push_cell};
+
+/// One point of a sweep, typed: what `grasplab sweep` writes as one CSV line.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepRecord {
+    /// Index of the point in the sweep.
+    pub index: u64,
+    /// The value of each varied parameter, in column order.
+    pub parameters: Vec<f64>,
+    /// The status key, or `error`.
+    pub status: String,
+    /// When the run stopped early (s).
+    pub stop_time_s: Option<f64>,
+    /// Health events recorded without stopping the run.
+    pub warnings: u64,
+    /// The error message of a point that could not start.
+    pub error: Option<String>,
+    /// The final values, in column order after `error` (NaN where there is none).
+    pub values: Vec<f64>,
+}
+
+/// The rows of a result table (all of one job, or a page of them): of one kind, as the job is.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ResultRows {
+    /// A run's samples: one `f64` per column in each row.
+    Samples(Vec<Vec<f64>>),
+    /// A sweep's points, one row each.
+    Sweep(Vec<SweepRecord>),
+}
+
+/// One row of a result table.
+#[derive(Clone, Copy, Debug)]
+pub enum Row<'a> {
+    /// A sample of a run.
+    Sample(&'a [f64]),
+    /// A point of a sweep.
+    Sweep(&'a SweepRecord),
+}
+
+/// One cell of a row, as the answers show it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Cell<'a> {
+    /// A measured value: CSV as the shortest decimal that reads back to it, JSON as a number;
+    /// empty / `null` for NaN and infinities (which neither can hold).
+    Number(f64),
+    /// A count or an index: an integer.
+    Count(u64),
+    /// A key (a status): as is.
+    Key(&'a str),
+    /// Free text (an error message): in CSV quoted, with `"` written `'`, as `grasplab sweep`
+    /// writes it.
+    Text(&'a str),
+    /// No value: empty / `null`.
+    Empty,
+}
+
+/// Where the parts of a sweep row are among its column keys: `index`, the parameters,
+/// `status`, `stop_time_s`, `warnings`, `error`, then the final values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SweepLayout {
+    /// Number of parameter columns.
+    pub parameters: usize,
+    /// Number of final-value columns.
+    pub values: usize,
+}
+
+/// The columns of a sweep row between its parameters and its final values.
+const SWEEP_MIDDLE: [&str; 4] = ["status", "stop_time_s", "warnings", "error"];
+
+impl SweepLayout {
+    /// The layout of a sweep's column keys.
+    ///
+    /// # Errors
+    /// The keys are not `index, <parameters>, status, stop_time_s, warnings, error, <values>`.
+    pub fn of<S: AsRef<str>>(keys: &[S]) -> Result<Self, String> {
+        let keys: Vec<&str> = keys.iter().map(AsRef::as_ref).collect();
+        let status = keys.iter().position(|k| *k == SWEEP_MIDDLE[0]);
+        match status {
+            Some(s)
+                if keys.first() == Some(&"index") && keys.get(s..s + 4) == Some(&SWEEP_MIDDLE) =>
+            {
+                Ok(Self {
+                    parameters: s - 1,
+                    values: keys.len() - s - 4,
+                })
+            }
+            _ => Err(format!(
+                "a sweep's columns are index, <parameters>, status, stop_time_s, warnings, \
+                 error, <values>; got {}",
+                keys.join(",")
+            )),
+        }
+    }
+
+    /// Number of columns.
+    pub fn width(self) -> usize {
+        1 + self.parameters + SWEEP_MIDDLE.len() + self.values
+    }
+
+    /// The keys of the final values among a sweep's column keys, with this many parameters.
+    pub fn value_keys<S>(keys: &[S], parameters: usize) -> &[S] {
+        keys.get(1 + parameters + SWEEP_MIDDLE.len()..)
+            .unwrap_or_default()
+    }
+}
+
+impl SweepRecord {
+    /// The row's layout.
+    pub fn layout(&self) -> SweepLayout {
+        SweepLayout {
+            parameters: self.parameters.len(),
+            values: self.values.len(),
+        }
+    }
+}
+
+impl ResultRows {
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        match self {
+            Self::Samples(rows) => rows.len(),
+            Self::Sweep(rows) => rows.len(),
+        }
+    }
+
+    /// True when there is no row.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The rows, in order.
+    pub fn iter(&self) -> impl Iterator<Item = Row<'_>> {
+        let (samples, sweep) = match self {
+            Self::Samples(rows) => (rows.as_slice(), [].as_slice()),
+            Self::Sweep(rows) => ([].as_slice(), rows.as_slice()),
+        };
+        samples
+            .iter()
+            .map(|r| Row::Sample(r))
+            .chain(sweep.iter().map(Row::Sweep))
+    }
+}
+
+impl<'a> Row<'a> {
+    /// Number of cells.
+    pub fn width(self) -> usize {
+        match self {
+            Self::Sample(values) => values.len(),
+            Self::Sweep(r) => r.layout().width(),
+        }
+    }
+
+    /// The cells, in column order.
+    pub fn cells(self) -> Vec<Cell<'a>> {
+        match self {
+            Self::Sample(values) => values.iter().map(|v| Cell::Number(*v)).collect(),
+            Self::Sweep(r) => {
+                let mut cells = Vec::with_capacity(r.layout().width());
+                cells.push(Cell::Count(r.index));
+                cells.extend(r.parameters.iter().map(|v| Cell::Number(*v)));
+                cells.push(Cell::Key(&r.status));
+                cells.push(r.stop_time_s.map_or(Cell::Empty, Cell::Number));
+                cells.push(Cell::Count(r.warnings));
+                cells.push(r.error.as_deref().map_or(Cell::Empty, Cell::Text));
+                cells.extend(r.values.iter().map(|v| Cell::Number(*v)));
+                cells
+            }
+        }
+    }
+
+    /// The row as a CSV line (no newline).
+    pub fn csv_line(self) -> String {
+        let mut line = String::new();
+        for (k, cell) in self.cells().into_iter().enumerate() {
+            if k > 0 {
+                line.push(',');
+            }
+            match cell {
+                Cell::Number(v) => push_cell(&mut line, v),
+                Cell::Count(n) => line.push_str(&n.to_string()),
+                Cell::Key(s) => line.push_str(s),
+                Cell::Text(s) => {
+                    line.push('"');
+                    line.push_str(&s.replace('"', "'"));
+                    line.push('"');
+                }
+                Cell::Empty => {}
+            }
+        }
+        line
+    }
+
+    /// The row as a JSON array.
+    pub fn json(self) -> Value {
+        Value::Array(
+            self.cells()
+                .into_iter()
+                .map(|cell| match cell {
+                    Cell::Number(v) => json_number(v),
+                    Cell::Count(n) => Value::from(n),
+                    Cell::Key(s) | Cell::Text(s) => Value::from(s),
+                    Cell::Empty => Value::Null,
+                })
+                .collect(),
+        )
+    }
+}
+
+/// The values as little-endian bytes, 8 per value.
+pub fn encode_f64s(values: &[f64]) -> Vec<u8> {
+    values.iter().flat_map(|v| v.to_le_bytes()).collect()
+}
+
+/// The values of little-endian bytes, 8 per value; `None` if the length is not a multiple of 8.
+pub fn decode_f64s(bytes: &[u8]) -> Option<Vec<f64>> {
+    let chunks = bytes.chunks_exact(8);
+    if !chunks.remainder().is_empty() {
+        return None;
+    }
+    Some(
+        chunks
+            .map(|c| {
+                let mut b = [0; 8];
+                b.copy_from_slice(c);
+                f64::from_le_bytes(b)
+            })
+            .collect(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sweep_row(error: Option<&str>) -> SweepRecord {
+        SweepRecord {
+            index: 3,
+            parameters: vec![90.0, 0.2],
+            status: if error.is_some() { "error" } else { "stopped" }.into(),
+            stop_time_s: error.is_none().then_some(1.5),
+            warnings: 2,
+            error: error.map(str::to_owned),
+            values: vec![0.25, f64::NAN, f64::INFINITY],
+        }
+    }
+
+    #[test]
+    fn a_sweep_row_is_written_as_grasplab_sweep_writes_it() {
+        let row = sweep_row(Some("a \"b\", c"));
+        assert_eq!(
+            Row::Sweep(&row).csv_line(),
+            "3,90.0,0.2,error,,2,\"a 'b', c\",0.25,,"
+        );
+        assert_eq!(
+            Row::Sweep(&row).json().to_string(),
+            "[3,90.0,0.2,\"error\",null,2,\"a \\\"b\\\", c\",0.25,null,null]"
+        );
+        let row = sweep_row(None);
+        assert_eq!(
+            Row::Sweep(&row).csv_line(),
+            "3,90.0,0.2,stopped,1.5,2,,0.25,,"
+        );
+        assert_eq!(Row::Sweep(&row).width(), 10);
+    }
+
+    #[test]
+    fn a_sample_row_has_a_number_per_column() {
+        let values = [0.0, -0.0, 1e-300, f64::NAN, f64::NEG_INFINITY, 2.5];
+        let row = Row::Sample(&values);
+        assert_eq!(row.csv_line(), "0.0,-0.0,1e-300,,,2.5");
+        assert_eq!(row.json().to_string(), "[0.0,-0.0,1e-300,null,null,2.5]");
+    }
+
+    #[test]
+    fn the_sweep_layout_is_read_from_the_keys() {
+        let keys = "index,a.b,c[0],status,stop_time_s,warnings,error,end_time_s,x";
+        let keys: Vec<&str> = keys.split(',').collect();
+        let layout = SweepLayout::of(&keys).unwrap();
+        assert_eq!(
+            layout,
+            SweepLayout {
+                parameters: 2,
+                values: 2
+            }
+        );
+        assert_eq!(layout.width(), keys.len());
+        assert!(SweepLayout::of(&["index", "a", "status", "error", "x"]).is_err());
+        assert!(SweepLayout::of(&["t_s", "x"]).is_err());
+    }
+
+    #[test]
+    fn f64_bytes_round_trip_bit_for_bit() {
+        let values = [
+            f64::NAN,
+            -f64::NAN,
+            f64::from_bits(0x7ff0_0000_0000_0001),
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -0.0,
+            0.0,
+            f64::MIN_POSITIVE / 2.0,
+            5e-324,
+            f64::MAX,
+            0.1,
+        ];
+        let back = decode_f64s(&encode_f64s(&values)).unwrap();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&back), bits(&values));
+        assert!(decode_f64s(&[0; 7]).is_none());
+    }
+}
