@@ -24,7 +24,7 @@ use tokio_tungstenite::tungstenite::Message;
 fn agent() -> ureq::Agent {
     ureq::Agent::config_builder()
         .http_status_as_error(false)
-        .timeout_global(Some(Duration::from_secs(60)))
+        .timeout_global(Some(Duration::from_mins(1)))
         .build()
         .into()
 }
@@ -105,7 +105,7 @@ async fn a_run_and_a_sweep_give_what_the_command_line_gives() {
     let mut sample_rows = 0;
     let mut last_state = String::new();
     let mut closed = false;
-    let deadline = tokio::time::Instant::now() + Duration::from_secs(60);
+    let deadline = tokio::time::Instant::now() + Duration::from_mins(1);
     while let Some(msg) = tokio::time::timeout_at(deadline, ws.next())
         .await
         .expect("events keep coming")
@@ -181,7 +181,7 @@ async fn a_run_and_a_sweep_give_what_the_command_line_gives() {
     assert_eq!(job["kind"], "sweep");
     assert_eq!(job["progress"]["total"], 3);
     let id = job["id"].as_str().expect("id");
-    wait_for_state(&server, id, &["succeeded"], Duration::from_secs(60));
+    wait_for_state(&server, id, &["succeeded"], Duration::from_mins(1));
     let (_, csv) = get(&server.api(&format!("/jobs/{id}/samples.csv")));
     std::fs::write(dir.path().join("sweep.json"), sweep).expect("write sweep");
     let expected = cli(&["sweep", "sweep.json"], dir.path());
@@ -327,7 +327,7 @@ fn jobs_survive_a_crash_and_finish_with_the_same_results() {
 
     let server = Server::start(&data, &["--workers", "2"]);
     for id in &ids {
-        wait_for_state(&server, id, &["succeeded"], Duration::from_secs(120));
+        wait_for_state(&server, id, &["succeeded"], Duration::from_mins(2));
     }
     for (k, id) in ids.iter().enumerate() {
         let mut s = scenario.clone();

@@ -84,7 +84,7 @@ fn header(csv: &str) -> Vec<String> {
 fn get(url: &str) -> (u16, String) {
     let agent: ureq::Agent = ureq::Agent::config_builder()
         .http_status_as_error(false)
-        .timeout_global(Some(Duration::from_secs(60)))
+        .timeout_global(Some(Duration::from_mins(1)))
         .build()
         .into();
     let mut r = agent.get(url).call().expect("request");
@@ -108,7 +108,7 @@ fn post(url: &str, body: &str) -> Value {
 }
 
 fn wait_succeeded(server: &Server, id: &str) {
-    let deadline = Instant::now() + Duration::from_secs(120);
+    let deadline = Instant::now() + Duration::from_mins(2);
     loop {
         let (_, text) = get(&server.api(&format!("/jobs/{id}")));
         let job: Value = serde_json::from_str(&text).expect("JSON");

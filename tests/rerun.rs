@@ -467,7 +467,7 @@ fn run_streams_live_to_a_viewer_over_grpc() {
 fn agent() -> ureq::Agent {
     ureq::Agent::config_builder()
         .http_status_as_error(false)
-        .timeout_global(Some(Duration::from_secs(120)))
+        .timeout_global(Some(Duration::from_mins(2)))
         .build()
         .into()
 }
@@ -503,7 +503,7 @@ fn submit(server: &Server, body: &str) -> String {
 }
 
 fn wait_until_succeeded(server: &Server, id: &str) {
-    let deadline = Instant::now() + Duration::from_secs(60);
+    let deadline = Instant::now() + Duration::from_mins(1);
     loop {
         let (status, _, body) = get(&server.api(&format!("/jobs/{id}")));
         assert_eq!(status, 200);

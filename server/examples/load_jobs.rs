@@ -89,7 +89,7 @@ fn main() -> anyhow::Result<()> {
             .collect()
     });
     let submitted = start.elapsed();
-    let deadline = Instant::now() + Duration::from_secs(600);
+    let deadline = Instant::now() + Duration::from_mins(10);
     loop {
         let mut r = agent
             .get(&format!("{base}/jobs?state=succeeded&limit=1000"))

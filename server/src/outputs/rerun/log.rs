@@ -143,7 +143,7 @@ impl<'a> Logger<'a> {
         if self.error.is_some() {
             return;
         }
-        if self.seen % self.decimation.sample_stride == 0 {
+        if self.seen.is_multiple_of(self.decimation.sample_stride) {
             self.push_scalars(o);
         }
         self.seen += 1;
@@ -189,7 +189,7 @@ impl<'a> Logger<'a> {
             return Err(e);
         }
         if let Some(last) = run.last()
-            && self.seen.saturating_sub(1) % self.decimation.sample_stride != 0
+            && !self.seen.saturating_sub(1).is_multiple_of(self.decimation.sample_stride)
         {
             self.push_scalars(last);
         }

@@ -8,14 +8,15 @@ use std::ops::ControlFlow;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
+use sim_core::columns::ColumnTable;
 use sim_core::scenario::{Scenario, Sweep};
 use tokio::sync::broadcast;
 
-use crate::outputs::csv::{SampleColumns, json_number};
+use crate::outputs::csv::json_number;
 use crate::outputs::record::{RecordProgress, record_until};
 use crate::outputs::summary::Summary;
-use crate::outputs::sweep_rows::SweepColumns;
-use crate::service::store::{JobKind, JobResults, StoredJob};
+use crate::outputs::sweep_rows::{SweepColumns, SweepRow};
+use crate::service::store::{JobKind, JobResults, ResultRows, StoredJob, SweepRecord};
 
 /// A job that a worker may run: its cancel flags, live progress and event channel.
 pub(super) struct Active {
@@ -91,28 +92,31 @@ pub(super) fn execute_run(spec: &str, active: &Active) -> Outcome {
         Err(e) => return failed(e),
     };
     let fingers = sim.model().fingers();
-    let columns = SampleColumns::new([fingers[0].n_joints(), fingers[1].n_joints()]);
-    let header = columns.header();
-    let column_names: Vec<&str> = header.split(',').collect();
-    let mut rows = Vec::new();
-    let mut values = Vec::new();
+    let n_joints = [fingers[0].n_joints(), fingers[1].n_joints()];
+    // The columns of `grasplab run --out`'s samples.csv (sim-core's column table).
+    let table = ColumnTable::new(n_joints);
+    let columns: Vec<String> = table.samples().iter().map(|c| c.key.clone()).collect();
+    let column_refs: Vec<&str> = columns.iter().map(String::as_str).collect();
+    let mut rows: Vec<Vec<f64>> = Vec::new();
     let flow = record_until(&scenario.name, sim, &mut |p: RecordProgress<'_>| {
         let from = rows.len();
         let streaming = active.events.receiver_count() > 0;
         let mut batch = Vec::new();
         for o in p.new_samples {
-            rows.push(columns.line(o, &mut values));
+            let mut values = Vec::with_capacity(columns.len());
+            table.sample_values(o, &mut values);
             if streaming {
                 batch.push(serde_json::Value::Array(
                     values.iter().map(|v| json_number(*v)).collect(),
                 ));
             }
+            rows.push(values);
         }
         active.done.store(p.done as u64, Ordering::Relaxed);
         if streaming {
             let event = JobEventMessage::Samples {
                 from,
-                columns: &column_names,
+                columns: &column_refs,
                 rows: batch,
                 progress: EventProgress {
                     done: p.done,
@@ -132,8 +136,8 @@ pub(super) fn execute_run(spec: &str, active: &Active) -> Outcome {
     match serde_json::to_string(&summary) {
         Ok(summary) => Outcome::Done(JobResults {
             summary,
-            header,
-            rows,
+            columns,
+            rows: ResultRows::Samples(rows),
         }),
         Err(e) => failed(e),
     }
@@ -144,16 +148,17 @@ pub(super) fn execute_sweep(spec: &str, active: &Active) -> Outcome {
         Ok(p) => p,
         Err(e) => return failed(e),
     };
-    let columns = SweepColumns::of(&points);
+    // The columns of `grasplab sweep`'s CSV.
+    let layout = SweepColumns::of(&points);
     let mut rows = Vec::with_capacity(points.len());
     let mut table = Vec::with_capacity(points.len());
     for (k, point) in points.iter().enumerate() {
         if let ControlFlow::Break(why) = interrupt_of(active) {
             return Outcome::Interrupted(why);
         }
-        let row = columns.run_point(point);
-        rows.push(columns.csv_line(&row));
-        let row = columns.to_json(&row);
+        let row = layout.run_point(point);
+        rows.push(sweep_record(&layout, &row));
+        let row = layout.to_json(&row);
         active.done.store(k as u64 + 1, Ordering::Relaxed);
         if active.events.receiver_count() > 0 {
             let event = JobEventMessage::Progress {
@@ -168,10 +173,23 @@ pub(super) fn execute_sweep(spec: &str, active: &Active) -> Outcome {
         }
         table.push(row);
     }
-    let summary = serde_json::json!({ "runs": table, "parameters": columns.params() });
+    let summary = serde_json::json!({ "runs": table, "parameters": layout.params() });
     Outcome::Done(JobResults {
         summary: summary.to_string(),
-        header: columns.header(),
-        rows,
+        columns: layout.keys(),
+        rows: ResultRows::Sweep(rows),
     })
+}
+
+/// A sweep point's row, typed: its final values exactly as the CSV's value columns hold them.
+fn sweep_record(layout: &SweepColumns, row: &SweepRow) -> SweepRecord {
+    SweepRecord {
+        index: row.index as u64,
+        parameters: row.parameters.iter().map(|(_, v)| *v).collect(),
+        status: row.status.clone(),
+        stop_time_s: row.stop_time_s,
+        warnings: row.warnings,
+        error: row.error.clone(),
+        values: layout.values(row),
+    }
 }

@@ -30,7 +30,7 @@ impl Default for LiveLimits {
             max_message_bytes: 1 << 20,
             max_duration_secs: 600.0,
             max_frame_rate_hz: 60.0,
-            idle_timeout: Duration::from_secs(60),
+            idle_timeout: Duration::from_mins(1),
             ping_interval: Duration::from_secs(15),
         }
     }
