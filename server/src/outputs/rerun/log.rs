@@ -189,7 +189,10 @@ impl<'a> Logger<'a> {
             return Err(e);
         }
         if let Some(last) = run.last()
-            && !self.seen.saturating_sub(1).is_multiple_of(self.decimation.sample_stride)
+            && !self
+                .seen
+                .saturating_sub(1)
+                .is_multiple_of(self.decimation.sample_stride)
         {
             self.push_scalars(last);
         }
