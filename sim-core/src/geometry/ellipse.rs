@@ -1,10 +1,8 @@
 //! An axis-aligned ellipse centred at the origin, parameterised by the eccentric angle `t` (point `(a cos t, b sin t)`), with a Gauss–Legendre arc-length table built at construction.
 
+use super::ShapeError;
 use super::circle::positive;
-use super::support::{
-    ArcTable, Samples, SmoothParam, boundary_from, closest_smooth, reduce, unwrap_arc_length,
-};
-use super::{BoundaryPoint, ClosestPoint, ConvexShape, ShapeError};
+use super::support::{ArcTable, Samples, SmoothParam, smooth_convex_shape, uniform_arc_table};
 use crate::math::{PI, Vec2, sin_cos};
 
 /// Number of coarse samples of the global closest-point search.
@@ -19,13 +17,6 @@ struct EllipseCurve {
     b: f64,
 }
 
-impl EllipseCurve {
-    fn speed(&self, t: f64) -> f64 {
-        let (s, c) = sin_cos(t);
-        libm::sqrt(self.a * self.a * s * s + self.b * self.b * c * c)
-    }
-}
-
 impl SmoothParam for EllipseCurve {
     fn period(&self) -> f64 {
         2.0 * PI
@@ -35,6 +26,11 @@ impl SmoothParam for EllipseCurve {
         let (s, c) = sin_cos(t);
         let p = Vec2::new(self.a * c, self.b * s);
         (p, Vec2::new(-self.a * s, self.b * c), -p)
+    }
+
+    fn speed(&self, t: f64) -> f64 {
+        let (s, c) = sin_cos(t);
+        libm::sqrt(self.a * self.a * s * s + self.b * self.b * c * c)
     }
 }
 
@@ -59,10 +55,7 @@ impl Ellipse {
             a: positive("semi_axis_x_m", semi_axis_x_m)?,
             b: positive("semi_axis_y_m", semi_axis_y_m)?,
         };
-        let breaks: Vec<f64> = (0..=ARC_INTERVALS)
-            .map(|i| 2.0 * PI * (i as f64) / (ARC_INTERVALS as f64))
-            .collect();
-        let arc = ArcTable::new(&breaks, &|t| curve.speed(t));
+        let arc = uniform_arc_table(&curve, ARC_INTERVALS);
         let samples = Samples::uniform(&curve, SAMPLES);
         Ok(Self {
             curve,
@@ -82,39 +75,12 @@ impl Ellipse {
     }
 }
 
-impl ConvexShape for Ellipse {
-    fn period(&self) -> f64 {
-        2.0 * PI
-    }
-
-    fn eval(&self, param: f64) -> BoundaryPoint {
-        let (p, d1, d2) = self.curve.derivs(reduce(param, 2.0 * PI));
-        boundary_from(p, d1, d2)
-    }
-
-    fn arc_length(&self, param: f64) -> f64 {
-        let curve = self.curve;
-        unwrap_arc_length(param, 2.0 * PI, self.perimeter_m(), |t| {
-            self.arc.at(t, &|u| curve.speed(u))
-        })
-    }
-
-    fn perimeter_m(&self) -> f64 {
-        self.arc.total_m()
-    }
-
-    fn closest_point(&self, query: Vec2, hint: Option<f64>) -> ClosestPoint {
-        closest_smooth(&self.curve, &self.samples, query, hint)
-    }
-
-    fn bounding_radius_m(&self) -> f64 {
-        self.curve.a.max(self.curve.b)
-    }
-}
+smooth_convex_shape!(Ellipse, |s| s.curve.a.max(s.curve.b));
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::ConvexShape;
     use crate::geometry::tests_common as common;
 
     /// Perimeter by the Gauss–Kummer series `π(a+b) Σ binom(1/2, n)² hⁿ`.

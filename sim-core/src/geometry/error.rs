@@ -1,4 +1,6 @@
-//! Construction errors of the shapes; every variant names the offending field (or point) and says why it was rejected.
+//! Construction errors of the shapes; every variant names the offending field (or point) and says why it was rejected; the checks shared by the shapes built from point lists.
+
+use crate::math::Vec2;
 
 /// Why a shape constructor rejected its input. Each message names the field and the reason.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
@@ -137,4 +139,44 @@ pub enum ShapeError {
         /// The exponent given.
         got: f64,
     },
+}
+
+/// Checks a closed point list `field`: at least `needed` points, every coordinate finite.
+///
+/// # Errors
+/// [`ShapeError::TooFewPoints`], then [`ShapeError::NotFinitePoint`] naming the first bad point.
+pub(crate) fn check_point_list(
+    field: &'static str,
+    points: &[Vec2],
+    needed: usize,
+) -> Result<(), ShapeError> {
+    if points.len() < needed {
+        return Err(ShapeError::TooFewPoints {
+            field,
+            needed,
+            got: points.len(),
+        });
+    }
+    match points.iter().position(|p| !p.is_finite()) {
+        Some(index) => Err(ShapeError::NotFinitePoint { field, index }),
+        None => Ok(()),
+    }
+}
+
+/// Checks that the closed point list `field` runs counter-clockwise (signed area >= 0).
+///
+/// # Errors
+/// [`ShapeError::Clockwise`].
+pub(crate) fn check_counter_clockwise(
+    field: &'static str,
+    points: &[Vec2],
+) -> Result<(), ShapeError> {
+    let n = points.len();
+    let at = |i: usize| points.get(i % n).copied().unwrap_or(Vec2::ZERO);
+    let twice_area: f64 = (0..n).map(|i| at(i).cross(at(i + 1))).sum();
+    if twice_area < 0.0 {
+        Err(ShapeError::Clockwise { field })
+    } else {
+        Ok(())
+    }
 }

@@ -1,9 +1,8 @@
 //! The half disk of the paper's simulations: flat face on the y axis, semicircular arc of radius `radius_m` centred at the origin bulging toward −x, optional tangent fillets at both corners; arc-length parameter from the start of the flat face.
 
+use super::ShapeError;
 use super::circle::positive;
-use super::piecewise::{Piece, Piecewise};
-use super::support::unwrap_arc_length;
-use super::{BoundaryPoint, ClosestPoint, ConvexShape, ShapeError};
+use super::piecewise::{Piece, Piecewise, piecewise_convex_shape};
 use crate::math::{PI, Vec2};
 
 /// A half disk: the flat face lies on the object frame's y axis (`x = 0`, from `(0, −R)` to
@@ -133,53 +132,14 @@ impl HalfDisk {
     pub fn fillet_radius_m(&self) -> f64 {
         self.fillet_radius_m
     }
-
-    #[cfg(test)]
-    pub(crate) fn piecewise(&self) -> &Piecewise {
-        &self.boundary
-    }
 }
 
-impl ConvexShape for HalfDisk {
-    fn period(&self) -> f64 {
-        self.boundary.perimeter_m()
-    }
-
-    fn eval(&self, param: f64) -> BoundaryPoint {
-        self.boundary.eval(param)
-    }
-
-    fn arc_length(&self, param: f64) -> f64 {
-        let p = self.boundary.perimeter_m();
-        unwrap_arc_length(param, p, p, |s| s)
-    }
-
-    fn perimeter_m(&self) -> f64 {
-        self.boundary.perimeter_m()
-    }
-
-    /// Analytic: corner cones, then the nearest point of the face, the arc and the fillets (the
-    /// hint is not needed).
-    fn closest_point(&self, query: Vec2, _hint: Option<f64>) -> ClosestPoint {
-        self.boundary.closest_point(query)
-    }
-
-    fn closest_point_and_normal_angle(
-        &self,
-        query: Vec2,
-        _hint: Option<f64>,
-    ) -> (ClosestPoint, f64) {
-        self.boundary.closest_point_and_normal_angle(query)
-    }
-
-    fn bounding_radius_m(&self) -> f64 {
-        self.boundary.bounding_radius_m()
-    }
-}
+piecewise_convex_shape!(HalfDisk);
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::ConvexShape;
     use crate::geometry::tests_common as common;
 
     #[test]

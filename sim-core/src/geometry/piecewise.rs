@@ -482,3 +482,60 @@ pub(crate) fn nan_boundary() -> BoundaryPoint {
         curvature_per_m: f64::NAN,
     }
 }
+
+/// Implements [`ConvexShape`](super::ConvexShape) for a shape whose boundary is the
+/// [`Piecewise`] in its field `boundary`: the parameter is arc length (period = perimeter), and
+/// the closest point is analytic (corners' normal cones, then the nearest point of every line
+/// and arc), so the hint is not needed. Tests reach the boundary through `piecewise()`.
+macro_rules! piecewise_convex_shape {
+    ($shape:ty) => {
+        const _: () = {
+            use $crate::geometry::support::unwrap_arc_length;
+            use $crate::geometry::{BoundaryPoint, ClosestPoint, ConvexShape};
+            use $crate::math::Vec2;
+
+            impl $shape {
+                #[cfg(test)]
+                pub(crate) fn piecewise(&self) -> &$crate::geometry::piecewise::Piecewise {
+                    &self.boundary
+                }
+            }
+
+            impl ConvexShape for $shape {
+                fn period(&self) -> f64 {
+                    self.boundary.perimeter_m()
+                }
+
+                fn eval(&self, param: f64) -> BoundaryPoint {
+                    self.boundary.eval(param)
+                }
+
+                fn arc_length(&self, param: f64) -> f64 {
+                    let p = self.boundary.perimeter_m();
+                    unwrap_arc_length(param, p, p, |s| s)
+                }
+
+                fn perimeter_m(&self) -> f64 {
+                    self.boundary.perimeter_m()
+                }
+
+                fn closest_point(&self, query: Vec2, _hint: Option<f64>) -> ClosestPoint {
+                    self.boundary.closest_point(query)
+                }
+
+                fn closest_point_and_normal_angle(
+                    &self,
+                    query: Vec2,
+                    _hint: Option<f64>,
+                ) -> (ClosestPoint, f64) {
+                    self.boundary.closest_point_and_normal_angle(query)
+                }
+
+                fn bounding_radius_m(&self) -> f64 {
+                    self.boundary.bounding_radius_m()
+                }
+            }
+        };
+    };
+}
+pub(crate) use piecewise_convex_shape;

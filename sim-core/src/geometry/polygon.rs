@@ -1,8 +1,8 @@
 //! A strictly convex polygon whose vertices may be rounded by tangent circular fillets, parameterised by arc length from the end of vertex 0's fillet (the start of edge 0).
 
-use super::piecewise::{Piece, Piecewise};
-use super::support::unwrap_arc_length;
-use super::{BoundaryPoint, ClosestPoint, ConvexShape, ShapeError};
+use super::ShapeError;
+use super::error::{check_counter_clockwise, check_point_list};
+use super::piecewise::{Piece, Piecewise, piecewise_convex_shape};
 use crate::math::Vec2;
 
 /// A convex polygon (vertices counter-clockwise, every vertex a strict left turn) with a fillet
@@ -32,20 +32,8 @@ impl RoundedPolygon {
     /// [`ShapeError::InvalidFillet`], [`ShapeError::FilletTooLarge`] (for `fillet_radii_m`).
     pub fn new(vertices: &[Vec2], fillet_radii_m: &[f64]) -> Result<Self, ShapeError> {
         const FIELD: &str = "vertices";
+        check_point_list(FIELD, vertices, 3)?;
         let n = vertices.len();
-        if n < 3 {
-            return Err(ShapeError::TooFewPoints {
-                field: FIELD,
-                needed: 3,
-                got: n,
-            });
-        }
-        if let Some(index) = vertices.iter().position(|v| !v.is_finite()) {
-            return Err(ShapeError::NotFinitePoint {
-                field: FIELD,
-                index,
-            });
-        }
         let vert = |i: usize| vertices.get(i % n).copied().unwrap_or(Vec2::ZERO);
         for i in 0..n {
             if vert(i) == vert(i + 1) {
@@ -55,10 +43,7 @@ impl RoundedPolygon {
                 });
             }
         }
-        let twice_area: f64 = (0..n).map(|i| vert(i).cross(vert(i + 1))).sum();
-        if twice_area < 0.0 {
-            return Err(ShapeError::Clockwise { field: FIELD });
-        }
+        check_counter_clockwise(FIELD, vertices)?;
         // Unit edge directions and lengths: edge i goes from vertex i to vertex i + 1.
         let edge = |i: usize| {
             let e = vert(i + 1) - vert(i);
@@ -168,52 +153,14 @@ impl RoundedPolygon {
     pub fn fillet_radii_m(&self) -> &[f64] {
         &self.fillet_radii_m
     }
-
-    #[cfg(test)]
-    pub(crate) fn piecewise(&self) -> &Piecewise {
-        &self.boundary
-    }
 }
 
-impl ConvexShape for RoundedPolygon {
-    fn period(&self) -> f64 {
-        self.boundary.perimeter_m()
-    }
-
-    fn eval(&self, param: f64) -> BoundaryPoint {
-        self.boundary.eval(param)
-    }
-
-    fn arc_length(&self, param: f64) -> f64 {
-        let p = self.boundary.perimeter_m();
-        unwrap_arc_length(param, p, p, |s| s)
-    }
-
-    fn perimeter_m(&self) -> f64 {
-        self.boundary.perimeter_m()
-    }
-
-    /// Analytic over the edges and fillets (the hint is not needed).
-    fn closest_point(&self, query: Vec2, _hint: Option<f64>) -> ClosestPoint {
-        self.boundary.closest_point(query)
-    }
-
-    fn closest_point_and_normal_angle(
-        &self,
-        query: Vec2,
-        _hint: Option<f64>,
-    ) -> (ClosestPoint, f64) {
-        self.boundary.closest_point_and_normal_angle(query)
-    }
-
-    fn bounding_radius_m(&self) -> f64 {
-        self.boundary.bounding_radius_m()
-    }
-}
+piecewise_convex_shape!(RoundedPolygon);
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::ConvexShape;
     use crate::geometry::tests_common as common;
     use crate::math::PI;
 
@@ -282,83 +229,6 @@ mod tests {
     #[test]
     fn constructor_errors() {
         let v = trapezoid();
-        let e = RoundedPolygon::new(&v[..2], &[0.0; 2]).unwrap_err();
-        assert_eq!(
-            e,
-            ShapeError::TooFewPoints {
-                field: "vertices",
-                needed: 3,
-                got: 2
-            }
-        );
-        assert_eq!(e.to_string(), "vertices: needs at least 3 points, got 2");
-        let mut bad = v.clone();
-        bad[2].x = f64::NAN;
-        let e = RoundedPolygon::new(&bad, &[0.0; 4]).unwrap_err();
-        assert_eq!(
-            e,
-            ShapeError::NotFinitePoint {
-                field: "vertices",
-                index: 2
-            }
-        );
-        assert!(e.to_string().contains("vertices[2]"));
-        let mut rep = v.clone();
-        rep[2] = rep[1];
-        let e = RoundedPolygon::new(&rep, &[0.0; 4]).unwrap_err();
-        assert_eq!(
-            e,
-            ShapeError::RepeatedPoint {
-                field: "vertices",
-                index: 1
-            }
-        );
-        assert!(e.to_string().contains("vertices[1]"));
-        let cw: Vec<Vec2> = v.iter().rev().copied().collect();
-        let e = RoundedPolygon::new(&cw, &[0.0; 4]).unwrap_err();
-        assert_eq!(e, ShapeError::Clockwise { field: "vertices" });
-        assert!(e.to_string().contains("clockwise"));
-        let dent = [
-            Vec2::new(0.0, 0.0),
-            Vec2::new(1.0, 0.0),
-            Vec2::new(0.5, 0.2),
-            Vec2::new(1.0, 1.0),
-            Vec2::new(0.0, 1.0),
-        ];
-        let e = RoundedPolygon::new(&dent, &[0.0; 5]).unwrap_err();
-        assert_eq!(
-            e,
-            ShapeError::NonConvex {
-                field: "vertices",
-                vertex: 2
-            }
-        );
-        assert!(e.to_string().contains("vertices[2]"));
-        let star: Vec<Vec2> = (0..5)
-            .map(|k| Vec2::from_angle(f64::from(k) * 4.0 * PI / 5.0))
-            .collect();
-        let e = RoundedPolygon::new(&star, &[0.0; 5]).unwrap_err();
-        assert!(
-            matches!(
-                e,
-                ShapeError::SelfIntersecting {
-                    field: "vertices",
-                    ..
-                }
-            ),
-            "{e:?}"
-        );
-        assert!(e.to_string().contains("self-intersecting"));
-        let e = RoundedPolygon::new(&v, &[0.0; 3]).unwrap_err();
-        assert_eq!(
-            e,
-            ShapeError::LengthMismatch {
-                field: "fillet_radii_m",
-                expected: 4,
-                got: 3
-            }
-        );
-        assert!(e.to_string().contains("fillet_radii_m"));
         let e = RoundedPolygon::new(&v, &[0.0, -1e-3, 0.0, 0.0]).unwrap_err();
         assert_eq!(
             e,
@@ -368,9 +238,68 @@ mod tests {
                 value: -1e-3
             }
         );
-        assert!(e.to_string().contains("fillet_radii_m[1]"));
-        let e = RoundedPolygon::new(&v, &[0.0, 0.0, f64::NAN, 0.0]).unwrap_err();
-        assert!(matches!(e, ShapeError::InvalidFillet { vertex: 2, .. }));
+        let edited = |edit: fn(&mut Vec<Vec2>)| {
+            let mut p = v.clone();
+            edit(&mut p);
+            p
+        };
+        let dent = [[0.0, 0.0], [1.0, 0.0], [0.5, 0.2], [1.0, 1.0], [0.0, 1.0]];
+        let star: Vec<Vec2> = (0..5)
+            .map(|k| Vec2::from_angle(f64::from(k) * 4.0 * PI / 5.0))
+            .collect();
+        // Each message names the field (and the vertex) first, then the reason.
+        let cases: [(Vec<Vec2>, &[f64], &str); 10] = [
+            (
+                v[..2].to_vec(),
+                &[0.0; 2],
+                "vertices: needs at least 3 points, got 2",
+            ),
+            (
+                edited(|p| p[2].x = f64::NAN),
+                &[0.0; 4],
+                "vertices[2]: coordinates must be",
+            ),
+            (
+                edited(|p| p[2] = p[1]),
+                &[0.0; 4],
+                "vertices[1]: repeats the next point",
+            ),
+            (
+                v.iter().rev().copied().collect(),
+                &[0.0; 4],
+                "vertices: points are in clockwise",
+            ),
+            (
+                dent.map(|[x, y]| Vec2::new(x, y)).to_vec(),
+                &[0.0; 5],
+                "vertices[2]: the polygon is not strictly convex",
+            ),
+            (star, &[0.0; 5], "vertices: the boundary turns by"),
+            (
+                v.clone(),
+                &[0.0; 3],
+                "fillet_radii_m: needs one entry per vertex (4), got 3",
+            ),
+            (
+                v.clone(),
+                &[0.0, -1e-3, 0.0, 0.0],
+                "fillet_radii_m[1]: must be finite and >= 0",
+            ),
+            (
+                v.clone(),
+                &[0.0, 0.0, f64::NAN, 0.0],
+                "fillet_radii_m[2]: must be finite and >= 0",
+            ),
+            (
+                v.clone(),
+                &[0.0, 0.0, 0.5, 0.0],
+                "fillet_radii_m[2]: 0.5 m does not fit",
+            ),
+        ];
+        for (vertices, fillets, says) in cases {
+            let e = RoundedPolygon::new(&vertices, fillets).unwrap_err();
+            assert!(e.to_string().starts_with(says), "{e}");
+        }
         let e = RoundedPolygon::new(&v, &[0.0, 0.0, 0.5, 0.0]).unwrap_err();
         let ShapeError::FilletTooLarge {
             vertex,
@@ -382,10 +311,6 @@ mod tests {
         };
         assert_eq!((vertex, fillet_radius_m), (2, 0.5));
         assert!(max_m > 0.0 && max_m < 0.5);
-        assert!(
-            e.to_string()
-                .starts_with("fillet_radii_m[2]: 0.5 m does not fit")
-        );
         // Just below the bound is accepted.
         assert!(RoundedPolygon::new(&v, &[0.0, 0.0, 0.999 * max_m, 0.0]).is_ok());
     }

@@ -1,10 +1,10 @@
 //! A closed periodic C² cubic spline through user points (counter-clockwise, chord-length parameter), validated convex (curvature ≥ 0 checked exactly per span) and simple (total turning 2π).
 
+use super::ShapeError;
+use super::error::{check_counter_clockwise, check_point_list};
 use super::support::{
-    ArcTable, Samples, SmoothParam, boundary_from, closest_smooth, interval_index, max_radius,
-    reduce, unwrap_arc_length,
+    ArcTable, Samples, SmoothParam, interval_index, max_radius, smooth_convex_shape,
 };
-use super::{BoundaryPoint, ClosestPoint, ConvexShape, ShapeError};
 use crate::math::{PI, Vec2};
 
 /// The field name used in errors.
@@ -38,12 +38,6 @@ impl Span {
 struct SplineCurve {
     knots: Vec<f64>,
     spans: Vec<Span>,
-}
-
-impl SplineCurve {
-    fn speed(&self, u: f64) -> f64 {
-        self.derivs(u).1.norm()
-    }
 }
 
 impl SmoothParam for SplineCurve {
@@ -88,20 +82,8 @@ impl SmoothCurve {
     /// [`ShapeError::NegativeCurvature`] (the spline is not convex somewhere) and
     /// [`ShapeError::SelfIntersecting`] (it turns by more than 2π), all for `points`.
     pub fn new(points: &[Vec2]) -> Result<Self, ShapeError> {
+        check_point_list(FIELD, points, MIN_POINTS)?;
         let m = points.len();
-        if m < MIN_POINTS {
-            return Err(ShapeError::TooFewPoints {
-                field: FIELD,
-                needed: MIN_POINTS,
-                got: m,
-            });
-        }
-        if let Some(index) = points.iter().position(|p| !p.is_finite()) {
-            return Err(ShapeError::NotFinitePoint {
-                field: FIELD,
-                index,
-            });
-        }
         let pt = |i: usize| points.get(i % m).copied().unwrap_or(Vec2::ZERO);
         let chords: Vec<f64> = (0..m).map(|i| (pt(i + 1) - pt(i)).norm()).collect();
         let total: f64 = chords.iter().sum();
@@ -114,10 +96,7 @@ impl SmoothCurve {
                 index,
             });
         }
-        let twice_area: f64 = (0..m).map(|i| pt(i).cross(pt(i + 1))).sum();
-        if twice_area < 0.0 {
-            return Err(ShapeError::Clockwise { field: FIELD });
-        }
+        check_counter_clockwise(FIELD, points)?;
         let h = |i: usize| chords.get(i % m).copied().unwrap_or(1.0);
         // Second derivatives M_i from the cyclic tridiagonal system
         // h_{i-1} M_{i-1} + 2 (h_{i-1} + h_i) M_i + h_i M_{i+1} = 6 (Δ_i / h_i − Δ_{i-1} / h_{i-1}).
@@ -298,38 +277,13 @@ fn thomas(sub: &[f64], diag: &[f64], sup: &[f64], rhs: &[Vec2]) -> Vec<Vec2> {
     x
 }
 
-impl ConvexShape for SmoothCurve {
-    fn period(&self) -> f64 {
-        self.curve.period()
-    }
-
-    fn eval(&self, param: f64) -> BoundaryPoint {
-        let (p, d1, d2) = self.curve.derivs(reduce(param, self.curve.period()));
-        boundary_from(p, d1, d2)
-    }
-
-    fn arc_length(&self, param: f64) -> f64 {
-        unwrap_arc_length(param, self.curve.period(), self.perimeter_m(), |t| {
-            self.arc.at(t, &|u| self.curve.speed(u))
-        })
-    }
-
-    fn perimeter_m(&self) -> f64 {
-        self.arc.total_m()
-    }
-
-    fn closest_point(&self, query: Vec2, hint: Option<f64>) -> ClosestPoint {
-        closest_smooth(&self.curve, &self.samples, query, hint)
-    }
-
-    fn bounding_radius_m(&self) -> f64 {
-        self.bounding_radius_m
-    }
-}
+smooth_convex_shape!(SmoothCurve, |s| s.bounding_radius_m);
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::ConvexShape;
+    use crate::geometry::support::reduce;
     use crate::geometry::tests_common as common;
 
     fn ring(n: u32, a: f64, b: f64) -> Vec<Vec2> {
@@ -406,88 +360,64 @@ mod tests {
                 got: 4
             }
         );
-        assert_eq!(e.to_string(), "points: needs at least 5 points, got 4");
-        let mut bad = pts.clone();
-        bad[3].y = f64::INFINITY;
-        let e = SmoothCurve::new(&bad).unwrap_err();
-        assert_eq!(
-            e,
-            ShapeError::NotFinitePoint {
-                field: "points",
-                index: 3
-            }
-        );
-        assert!(e.to_string().contains("points[3]"));
-        let mut rep = pts.clone();
-        rep.insert(2, rep[2]);
-        let e = SmoothCurve::new(&rep).unwrap_err();
-        assert_eq!(
-            e,
-            ShapeError::RepeatedPoint {
-                field: "points",
-                index: 2
-            }
-        );
-        assert!(e.to_string().contains("points[2]"));
-        let mut closed = pts.clone();
-        closed.push(pts[0]);
-        let e = SmoothCurve::new(&closed).unwrap_err();
-        assert_eq!(
-            e,
-            ShapeError::RepeatedPoint {
-                field: "points",
-                index: 6
-            }
-        );
-        let cw: Vec<Vec2> = pts.iter().rev().copied().collect();
-        let e = SmoothCurve::new(&cw).unwrap_err();
-        assert_eq!(e, ShapeError::Clockwise { field: "points" });
-        assert!(e.to_string().contains("clockwise"));
+        let edited = |edit: fn(&mut Vec<Vec2>)| {
+            let mut p = pts.clone();
+            edit(&mut p);
+            p
+        };
         // A dent: one point pushed inward.
         let mut dent = ring(8, 0.05, 0.05);
         dent[2] = dent[2] * 0.6;
-        let e = SmoothCurve::new(&dent).unwrap_err();
-        assert!(
-            matches!(
-                e,
-                ShapeError::NegativeCurvature {
-                    field: "points",
-                    ..
-                }
-            ),
-            "{e:?}"
-        );
-        assert!(e.to_string().contains("not convex"));
         // A square's corners and edge midpoints: the spline overshoots and is not convex.
         let square = [
-            Vec2::new(-1.0, -1.0),
-            Vec2::new(0.0, -1.0),
-            Vec2::new(1.0, -1.0),
-            Vec2::new(1.0, 0.0),
-            Vec2::new(1.0, 1.0),
-            Vec2::new(0.0, 1.0),
-            Vec2::new(-1.0, 1.0),
-            Vec2::new(-1.0, 0.0),
-        ];
-        assert!(matches!(
-            SmoothCurve::new(&square).unwrap_err(),
-            ShapeError::NegativeCurvature { .. }
-        ));
+            [-1.0, -1.0],
+            [0.0, -1.0],
+            [1.0, -1.0],
+            [1.0, 0.0],
+            [1.0, 1.0],
+            [0.0, 1.0],
+            [-1.0, 1.0],
+            [-1.0, 0.0],
+        ]
+        .map(|[x, y]| Vec2::new(x, y));
         // Twice round a circle (a double loop): every turn is a left turn, total 4π.
         let double: Vec<Vec2> = (0..11)
             .map(|k| Vec2::from_angle(4.0 * PI * f64::from(k) / 11.0) * 0.05)
             .collect();
         let e = SmoothCurve::new(&double).unwrap_err();
-        assert!(
-            matches!(
-                e,
-                ShapeError::SelfIntersecting {
-                    field: "points",
-                    ..
-                }
+        assert!(e.to_string().ends_with("it is self-intersecting"), "{e}");
+        // Each message names the field (and the point) first, then the reason.
+        let cases: [(Vec<Vec2>, &str); 8] = [
+            (pts[..4].to_vec(), "points: needs at least 5 points, got 4"),
+            (
+                edited(|p| p[3].y = f64::INFINITY),
+                "points[3]: coordinates must be finite",
             ),
-            "{e:?}"
-        );
-        assert!(e.to_string().contains("self-intersecting"));
+            (
+                edited(|p| p.insert(2, p[2])),
+                "points[2]: repeats the next point",
+            ),
+            (
+                edited(|p| p.push(p[0])),
+                "points[6]: repeats the next point",
+            ),
+            (
+                pts.iter().rev().copied().collect(),
+                "points: points are in clockwise order",
+            ),
+            (
+                dent,
+                "points: the spline's curvature becomes negative in span",
+            ),
+            (
+                square.to_vec(),
+                "points: the spline's curvature becomes negative",
+            ),
+            (double, "points: the boundary turns by"),
+        ];
+        for (points, says) in cases {
+            let e = SmoothCurve::new(&points).unwrap_err();
+            assert!(e.to_string().starts_with(says), "{e}");
+        }
     }
 }

@@ -1,11 +1,10 @@
 //! The superellipse `|x/a|ⁿ + |y/b|ⁿ = 1` (n ≥ 2) in the polar parameterisation `c(θ) = r(θ)(cos θ, sin θ)` with analytic `r'`, `r''`, evaluated with scaled powers so no term overflows.
 
+use super::ShapeError;
 use super::circle::positive;
 use super::support::{
-    ArcTable, Samples, SmoothParam, boundary_from, closest_smooth, max_radius, reduce,
-    unwrap_arc_length,
+    ArcTable, Samples, SmoothParam, max_radius, smooth_convex_shape, uniform_arc_table,
 };
-use super::{BoundaryPoint, ClosestPoint, ConvexShape, ShapeError};
 use crate::math::{PI, Vec2, sin_cos};
 
 /// Number of coarse samples of the global closest-point search.
@@ -52,11 +51,6 @@ impl SuperCurve {
         let r2 = -(r / n) * ((-1.0 / n - 1.0) * g1 * g1 + g2);
         (r, r1, r2)
     }
-
-    fn speed(&self, theta: f64) -> f64 {
-        let (r, r1, _) = self.radius(theta);
-        libm::sqrt(r * r + r1 * r1)
-    }
 }
 
 impl SmoothParam for SuperCurve {
@@ -69,6 +63,11 @@ impl SmoothParam for SuperCurve {
         let u = Vec2::from_angle(theta);
         let w = u.perp();
         (u * r, u * r1 + w * r, u * (r2 - r) + w * (2.0 * r1))
+    }
+
+    fn speed(&self, theta: f64) -> f64 {
+        let (r, r1, _) = self.radius(theta);
+        libm::sqrt(r * r + r1 * r1)
     }
 }
 
@@ -112,10 +111,7 @@ impl Superellipse {
             });
         }
         let curve = SuperCurve { a, b, n: exponent };
-        let breaks: Vec<f64> = (0..=ARC_INTERVALS)
-            .map(|i| 2.0 * PI * (i as f64) / (ARC_INTERVALS as f64))
-            .collect();
-        let arc = ArcTable::new(&breaks, &|t| curve.speed(t));
+        let arc = uniform_arc_table(&curve, ARC_INTERVALS);
         let samples = Samples::uniform(&curve, SAMPLES);
         let bounding_radius_m = max_radius(&curve, &samples);
         Ok(Self {
@@ -142,35 +138,7 @@ impl Superellipse {
     }
 }
 
-impl ConvexShape for Superellipse {
-    fn period(&self) -> f64 {
-        2.0 * PI
-    }
-
-    fn eval(&self, param: f64) -> BoundaryPoint {
-        let (p, d1, d2) = self.curve.derivs(reduce(param, 2.0 * PI));
-        boundary_from(p, d1, d2)
-    }
-
-    fn arc_length(&self, param: f64) -> f64 {
-        let curve = self.curve;
-        unwrap_arc_length(param, 2.0 * PI, self.perimeter_m(), |t| {
-            self.arc.at(t, &|u| curve.speed(u))
-        })
-    }
-
-    fn perimeter_m(&self) -> f64 {
-        self.arc.total_m()
-    }
-
-    fn closest_point(&self, query: Vec2, hint: Option<f64>) -> ClosestPoint {
-        closest_smooth(&self.curve, &self.samples, query, hint)
-    }
-
-    fn bounding_radius_m(&self) -> f64 {
-        self.bounding_radius_m
-    }
-}
+smooth_convex_shape!(Superellipse, |s| s.bounding_radius_m);
 
 #[cfg(test)]
 mod tests {

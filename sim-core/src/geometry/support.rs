@@ -164,7 +164,68 @@ pub(crate) trait SmoothParam {
     fn period(&self) -> f64;
     /// `(c(u), c'(u), c''(u))` for `u` in `[0, period)`.
     fn derivs(&self, u: f64) -> (Vec2, Vec2, Vec2);
+    /// The speed `|c'(u)|` for `u` in `[0, period)`, the integrand of the arc length; curves
+    /// with a cheaper closed form override it.
+    fn speed(&self, u: f64) -> f64 {
+        self.derivs(u).1.norm()
+    }
 }
+
+/// The arc-length table of `curve` from `intervals` equal initial parameter intervals.
+pub(crate) fn uniform_arc_table(curve: &impl SmoothParam, intervals: usize) -> ArcTable {
+    let period = curve.period();
+    let breaks: Vec<f64> = (0..=intervals)
+        .map(|i| period * (i as f64) / (intervals as f64))
+        .collect();
+    ArcTable::new(&breaks, &|t| curve.speed(t))
+}
+
+/// Implements [`ConvexShape`](super::ConvexShape) for a shape built on a smooth parametric
+/// curve, from its fields `curve` (a [`SmoothParam`]), `arc` (the curve's [`ArcTable`]) and
+/// `samples` (the coarse [`Samples`] of the global search): the curve's parameter, its
+/// arc-length table, and the safeguarded-Newton closest point ([`closest_smooth`]).
+/// `|s| radius` gives the bounding radius of the shape `s`.
+macro_rules! smooth_convex_shape {
+    ($shape:ty, |$s:ident| $radius:expr) => {
+        const _: () = {
+            use $crate::geometry::support::{
+                SmoothParam, boundary_from, closest_smooth, reduce, unwrap_arc_length,
+            };
+            use $crate::geometry::{BoundaryPoint, ClosestPoint, ConvexShape};
+            use $crate::math::Vec2;
+
+            impl ConvexShape for $shape {
+                fn period(&self) -> f64 {
+                    self.curve.period()
+                }
+
+                fn eval(&self, param: f64) -> BoundaryPoint {
+                    let (p, d1, d2) = self.curve.derivs(reduce(param, self.curve.period()));
+                    boundary_from(p, d1, d2)
+                }
+
+                fn arc_length(&self, param: f64) -> f64 {
+                    let within = |t| self.arc.at(t, &|u| self.curve.speed(u));
+                    unwrap_arc_length(param, self.curve.period(), self.perimeter_m(), within)
+                }
+
+                fn perimeter_m(&self) -> f64 {
+                    self.arc.total_m()
+                }
+
+                fn closest_point(&self, query: Vec2, hint: Option<f64>) -> ClosestPoint {
+                    closest_smooth(&self.curve, &self.samples, query, hint)
+                }
+
+                fn bounding_radius_m(&self) -> f64 {
+                    let $s = self;
+                    $radius
+                }
+            }
+        };
+    };
+}
+pub(crate) use smooth_convex_shape;
 
 /// The boundary geometry from the point and its first two parameter derivatives.
 #[inline]
@@ -283,6 +344,25 @@ fn refine_local(curve: &impl SmoothParam, u_lo: f64, u_mid: f64, u_hi: f64, q: V
     bracketed_newton(curve, lo, hi, u_mid, q)
 }
 
+/// The parameters of sample `i` and of its two neighbours, unwrapped around it
+/// (`u_lo < u_mid < u_hi`): the neighbour before sample 0 is the last sample one period back,
+/// the one after the last sample is the period itself (sample 0 one period on).
+fn neighbourhood(samples: &[(f64, Vec2)], i: usize, period: f64) -> (f64, f64, f64) {
+    let n = samples.len();
+    let u_mid = samples.get(i).map_or(0.0, |s| s.0);
+    let u_lo = if i == 0 {
+        samples.get(n - 1).map_or(0.0, |s| s.0) - period
+    } else {
+        samples.get(i - 1).map_or(0.0, |s| s.0)
+    };
+    let u_hi = if i + 1 == n {
+        period
+    } else {
+        samples.get(i + 1).map_or(period, |s| s.0)
+    };
+    (u_lo, u_mid, u_hi)
+}
+
 /// How many local minima of the sampled distance the global search refines.
 const GLOBAL_CANDIDATES: usize = 3;
 
@@ -328,17 +408,7 @@ fn global_search(curve: &impl SmoothParam, samples: &[(f64, Vec2)], gap_m: f64, 
         if !d.is_finite() || d > reach * reach {
             continue;
         }
-        let u_mid = samples.get(i).map_or(0.0, |s| s.0);
-        let u_lo = if i == 0 {
-            samples.get(n - 1).map_or(0.0, |s| s.0) - period
-        } else {
-            samples.get(i - 1).map_or(0.0, |s| s.0)
-        };
-        let u_hi = if i + 1 == n {
-            period
-        } else {
-            samples.get(i + 1).map_or(period, |s| s.0)
-        };
+        let (u_lo, u_mid, u_hi) = neighbourhood(samples, i, period);
         let u = refine_local(curve, u_lo, u_mid, u_hi, q);
         let (c, _, _) = curve.derivs(reduce(u, period));
         let dd = (c - q).norm_squared();
@@ -428,7 +498,6 @@ impl Samples {
 pub(crate) fn max_radius(curve: &impl SmoothParam, samples: &Samples) -> f64 {
     let samples = samples.points.as_slice();
     let period = curve.period();
-    let n = samples.len();
     let Some((i, _)) = samples
         .iter()
         .enumerate()
@@ -436,17 +505,7 @@ pub(crate) fn max_radius(curve: &impl SmoothParam, samples: &Samples) -> f64 {
     else {
         return 0.0;
     };
-    let u_mid = samples.get(i).map_or(0.0, |s| s.0);
-    let lo_u = if i == 0 {
-        samples.get(n - 1).map_or(0.0, |s| s.0) - period
-    } else {
-        samples.get(i - 1).map_or(0.0, |s| s.0)
-    };
-    let hi_u = if i + 1 == n {
-        period
-    } else {
-        samples.get(i + 1).map_or(period, |s| s.0)
-    };
+    let (lo_u, u_mid, hi_u) = neighbourhood(samples, i, period);
     let r = |u: f64| curve.derivs(reduce(u, period)).0.norm();
     let golden = 0.5 * (libm::sqrt(5.0) - 1.0);
     let (mut a, mut b) = (lo_u, hi_u);
