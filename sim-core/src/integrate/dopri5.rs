@@ -1,7 +1,8 @@
 //! Adaptive Dormand–Prince 5(4) after Hairer's `DOPRI5`, with its 4th-order dense output.
 
 use super::{
-    IntegrateError, OdeSystem, OptionsError, StepStats, Stepper, all_finite, check_step_args,
+    Core, IntegrateError, OdeSystem, OptionsError, StepResult, StepStats, Stepper, all_finite,
+    axpy, eval_rhs, stepper_accessors,
 };
 
 // Butcher tableau of Dormand & Prince (1980), as in Hairer's dopri5.f.
@@ -166,20 +167,17 @@ impl Dopri5Options {
 #[derive(Debug, Clone)]
 pub struct Dopri5 {
     opts: Dopri5Options,
-    t_secs: f64,
-    t_prev_secs: f64,
-    y: Vec<f64>,
-    /// Stage derivatives; `k[0]` is `f(t, y)` (valid iff `f_valid`), `k[6]` the FSAL stage of the
-    /// current trial.
+    /// `(t, y)`, `t_prev`, the counters.
+    core: Core,
+    /// Stage derivatives; `k[0]` is `f(t, y)` (valid iff `core.f_valid`), `k[6]` the FSAL stage
+    /// of the current trial.
     k: [Vec<f64>; 7],
     /// Stage input, then the trial solution `y_new`.
     y_stage: Vec<f64>,
     y_new: Vec<f64>,
-    /// Dense-output coefficients `rcont1..rcont5` of the last accepted step.
+    /// Dense-output coefficients `rcont1..rcont5` of the last accepted step `[t_prev, t]`
+    /// (valid iff `core.has_step`).
     cont: [Vec<f64>; 5],
-    f_valid: bool,
-    /// `true` when `cont` describes the step `[t_prev, t]`.
-    has_step: bool,
     /// Step size to try next, seconds; 0 means "select on the next step".
     h_next_secs: f64,
     /// Natural logarithm of the error norm of the last accepted step (for the PI controller;
@@ -190,7 +188,6 @@ pub struct Dopri5 {
     reject: bool,
     /// Step attempts since construction or reset (for `max_steps`).
     attempts: u64,
-    stats: StepStats,
 }
 
 impl Dopri5 {
@@ -202,31 +199,20 @@ impl Dopri5 {
     /// finite.
     pub fn new(opts: Dopri5Options, t0_secs: f64, y0: &[f64]) -> Result<Self, OptionsError> {
         opts.validate()?;
-        if !t0_secs.is_finite() {
-            return Err(OptionsError {
-                field: "t0_secs",
-                requirement: "must be finite",
-                value: t0_secs,
-            });
-        }
+        let core = Core::new(t0_secs, y0)?;
         let n = y0.len();
         let zeros = || vec![0.0; n];
         Ok(Self {
             opts,
-            t_secs: t0_secs,
-            t_prev_secs: t0_secs,
-            y: y0.to_vec(),
+            core,
             k: core::array::from_fn(|_| zeros()),
             y_stage: zeros(),
             y_new: zeros(),
             cont: core::array::from_fn(|_| zeros()),
-            f_valid: false,
-            has_step: false,
             h_next_secs: 0.0,
             ln_facold: LN_FACOLD_MIN,
             reject: false,
             attempts: 0,
-            stats: StepStats::default(),
         })
     }
 
@@ -241,18 +227,6 @@ impl Dopri5 {
         (self.h_next_secs > 0.0).then_some(self.h_next_secs)
     }
 
-    /// Evaluates the right-hand side, counting the call.
-    fn eval<S: OdeSystem>(
-        sys: &mut S,
-        stats: &mut StepStats,
-        t_secs: f64,
-        y: &[f64],
-        dydt: &mut [f64],
-    ) -> Result<(), IntegrateError<S::Error>> {
-        stats.rhs_evals += 1;
-        sys.rhs(t_secs, y, dydt).map_err(IntegrateError::Rhs)
-    }
-
     /// Hairer's `hinit`: initial step size from `‖f0‖`, `‖y0‖` and a finite-difference estimate
     /// of the second derivative (one right-hand-side evaluation). Needs `k[0] = f(t, y)`.
     fn hinit<S: OdeSystem>(&mut self, sys: &mut S) -> Result<f64, IntegrateError<S::Error>> {
@@ -261,7 +235,7 @@ impl Dopri5 {
         let h_max = self.opts.h_max_secs;
         let mut dnf = 0.0;
         let mut dny = 0.0;
-        for (y, f0) in self.y.iter().zip(&self.k[0]) {
+        for (y, f0) in self.core.y.iter().zip(&self.k[0]) {
             let sk = atol + rtol * y.abs();
             let a = f0 / sk;
             let b = y / sk;
@@ -275,19 +249,17 @@ impl Dopri5 {
         };
         h = h.min(h_max);
         // Explicit Euler step, then f there.
-        for ((ys, y), f0) in self.y_stage.iter_mut().zip(&self.y).zip(&self.k[0]) {
-            *ys = y + h * f0;
-        }
+        axpy(&mut self.y_stage, &self.core.y, h, &self.k[0]);
         let (k0, rest) = self.k.split_at_mut(1);
-        Self::eval(
+        eval_rhs(
             sys,
-            &mut self.stats,
-            self.t_secs + h,
+            &mut self.core.stats,
+            self.core.t_secs + h,
             &self.y_stage,
             &mut rest[0],
         )?;
         let mut der2 = 0.0;
-        for ((y, f0), f1) in self.y.iter().zip(&k0[0]).zip(&rest[0]) {
+        for ((y, f0), f1) in self.core.y.iter().zip(&k0[0]).zip(&rest[0]) {
             let sk = atol + rtol * y.abs();
             let d = (f1 - f0) / sk;
             der2 += d * d;
@@ -316,10 +288,10 @@ impl Dopri5 {
         h: f64,
         t_new: f64,
     ) -> Result<f64, IntegrateError<S::Error>> {
-        let t = self.t_secs;
-        let n = self.y.len();
+        let t = self.core.t_secs;
+        let n = self.core.y.len();
         // Every buffer re-sliced to `n`, so that the loops below carry no bounds checks.
-        let y = &self.y[..n];
+        let y = &self.core.y[..n];
         let ys = &mut self.y_stage[..n];
         let [k1, k2, k3, k4, k5, k6, k7] = &mut self.k;
         let (k1, k2, k3, k4, k5, k6, k7) = (
@@ -331,36 +303,36 @@ impl Dopri5 {
             &mut k6[..n],
             &mut k7[..n],
         );
-        let stats = &mut self.stats;
+        let stats = &mut self.core.stats;
 
         for i in 0..n {
             ys[i] = y[i] + h * (A21 * k1[i]);
         }
-        Self::eval(sys, stats, t + C2 * h, ys, k2)?;
+        eval_rhs(sys, stats, t + C2 * h, ys, k2)?;
         for i in 0..n {
             ys[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
         }
-        Self::eval(sys, stats, t + C3 * h, ys, k3)?;
+        eval_rhs(sys, stats, t + C3 * h, ys, k3)?;
         for i in 0..n {
             ys[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
         }
-        Self::eval(sys, stats, t + C4 * h, ys, k4)?;
+        eval_rhs(sys, stats, t + C4 * h, ys, k4)?;
         for i in 0..n {
             ys[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
         }
-        Self::eval(sys, stats, t + C5 * h, ys, k5)?;
+        eval_rhs(sys, stats, t + C5 * h, ys, k5)?;
         for i in 0..n {
             ys[i] =
                 y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
         }
         // Stages 6 and 7 sit at t + h; use the exact landing time.
-        Self::eval(sys, stats, t_new, ys, k6)?;
+        eval_rhs(sys, stats, t_new, ys, k6)?;
         let yn = &mut self.y_new[..n];
         for i in 0..n {
             yn[i] =
                 y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
         }
-        Self::eval(sys, stats, t_new, yn, k7)?;
+        eval_rhs(sys, stats, t_new, yn, k7)?;
 
         if !all_finite(yn) || !all_finite(k7) {
             return Ok(f64::NAN);
@@ -379,7 +351,7 @@ impl Dopri5 {
 
     /// Stores the dense-output coefficients of the accepted trial step `[t, t + h]`.
     fn store_dense(&mut self, h: f64) {
-        let n = self.y.len();
+        let n = self.core.y.len();
         let [k1, _, k3, k4, k5, k6, k7] = &self.k;
         let (k1, k3, k4, k5, k6, k7) = (&k1[..n], &k3[..n], &k4[..n], &k5[..n], &k6[..n], &k7[..n]);
         let [c1, c2, c3, c4, c5] = &mut self.cont;
@@ -390,7 +362,7 @@ impl Dopri5 {
             &mut c4[..n],
             &mut c5[..n],
         );
-        let (y, y_new) = (&self.y[..n], &self.y_new[..n]);
+        let (y, y_new) = (&self.core.y[..n], &self.y_new[..n]);
         for i in 0..n {
             let y0 = y[i];
             let y1 = y_new[i];
@@ -407,20 +379,9 @@ impl Dopri5 {
 }
 
 impl Stepper for Dopri5 {
-    fn step<S: OdeSystem>(
-        &mut self,
-        sys: &mut S,
-        t_end_secs: f64,
-    ) -> Result<(), IntegrateError<S::Error>> {
-        check_step_args(self.y.len(), sys.dim(), self.t_secs, t_end_secs)?;
-        let t = self.t_secs;
-        if !self.f_valid {
-            Self::eval(sys, &mut self.stats, t, &self.y, &mut self.k[0])?;
-            if !all_finite(&self.k[0]) {
-                return Err(IntegrateError::NonFinite { t_secs: t });
-            }
-            self.f_valid = true;
-        }
+    fn step<S: OdeSystem>(&mut self, sys: &mut S, t_end_secs: f64) -> StepResult<S::Error> {
+        self.core.begin_step(sys, t_end_secs, &mut self.k[0])?;
+        let t = self.core.t_secs;
         if self.h_next_secs <= 0.0 {
             let h = match self.opts.h_init_secs {
                 Some(h) => h,
@@ -462,7 +423,7 @@ impl Stepper for Dopri5 {
             if !err.is_finite() {
                 // Overflow/NaN in the trial: shrink as much as the controller allows and retry.
                 nonfinite_trials += 1;
-                self.stats.rejected_steps += 1;
+                self.core.stats.rejected_steps += 1;
                 if nonfinite_trials >= MAX_NONFINITE_TRIALS {
                     return Err(IntegrateError::NonFinite { t_secs: t });
                 }
@@ -491,49 +452,32 @@ impl Stepper for Dopri5 {
                     LN_FACOLD_MIN
                 };
                 self.store_dense(h);
-                core::mem::swap(&mut self.y, &mut self.y_new);
+                core::mem::swap(&mut self.core.y, &mut self.y_new);
                 // FSAL: f(t_new, y_new) becomes the first stage of the next step.
                 self.k.swap(0, 6);
-                self.t_prev_secs = t;
-                self.t_secs = t_new;
+                self.core.accept(t_new);
                 self.reject = false;
-                self.has_step = true;
                 self.h_next_secs = h_new;
-                self.stats.accepted_steps += 1;
                 return Ok(());
             }
             // Rejected.
             h /= (1.0 / FAC_MIN).min(libm::exp(EXPO1 * ln_err) / SAFE);
             nonfinite_trials = 0;
             self.reject = true;
-            self.stats.rejected_steps += 1;
+            self.core.stats.rejected_steps += 1;
         }
     }
 
-    fn t_secs(&self) -> f64 {
-        self.t_secs
-    }
-
-    fn t_prev_secs(&self) -> f64 {
-        self.t_prev_secs
-    }
-
-    fn y(&self) -> &[f64] {
-        &self.y
-    }
+    stepper_accessors!();
 
     fn interpolate(&self, t_secs: f64, out: &mut [f64]) {
-        assert_eq!(out.len(), self.y.len(), "interpolate: output length");
-        if !self.has_step || t_secs == self.t_secs {
-            out.copy_from_slice(&self.y);
-            return;
-        }
+        // `c1` is the state at the start of the step.
         let [c1, c2, c3, c4, c5] = &self.cont;
-        if t_secs == self.t_prev_secs {
-            out.copy_from_slice(c1);
+        if self.core.interpolate_at_ends(t_secs, c1, out) {
             return;
         }
-        let theta = (t_secs - self.t_prev_secs) / (self.t_secs - self.t_prev_secs);
+        let (t0, t1) = (self.core.t_prev_secs, self.core.t_secs);
+        let theta = (t_secs - t0) / (t1 - t0);
         let theta1 = 1.0 - theta;
         for i in 0..out.len() {
             out[i] = c1[i] + theta * (c2[i] + theta1 * (c3[i] + theta * (c4[i] + theta1 * c5[i])));
@@ -541,24 +485,11 @@ impl Stepper for Dopri5 {
     }
 
     fn reset(&mut self, t_secs: f64, y: &[f64]) {
-        assert_eq!(y.len(), self.y.len(), "reset: state length");
-        assert!(
-            t_secs.is_finite(),
-            "reset: t_secs must be finite, got {t_secs}"
-        );
-        self.t_secs = t_secs;
-        self.t_prev_secs = t_secs;
-        self.y.copy_from_slice(y);
-        self.f_valid = false;
-        self.has_step = false;
+        self.core.reset(t_secs, y);
         self.h_next_secs = 0.0;
         self.ln_facold = LN_FACOLD_MIN;
         self.reject = false;
         self.attempts = 0;
-    }
-
-    fn stats(&self) -> StepStats {
-        self.stats
     }
 }
 

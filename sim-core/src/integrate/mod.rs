@@ -106,6 +106,9 @@ pub enum IntegrateError<E> {
     },
 }
 
+/// What a step returns: `E` is the [`OdeSystem::Error`] of the system being integrated.
+pub type StepResult<E> = Result<(), IntegrateError<E>>;
+
 /// An invalid integrator option: names the field, the requirement and the offending value.
 ///
 /// Displays as e.g. `rtol: must be > 0 and finite, got 0`.
@@ -162,11 +165,7 @@ pub trait Stepper {
     ///
     /// [`IntegrateError::Rhs`] when the right-hand side fails, and the other
     /// [`IntegrateError`] variants as documented there. On error the state is unchanged.
-    fn step<S: OdeSystem>(
-        &mut self,
-        sys: &mut S,
-        t_end_secs: f64,
-    ) -> Result<(), IntegrateError<S::Error>>;
+    fn step<S: OdeSystem>(&mut self, sys: &mut S, t_end_secs: f64) -> StepResult<S::Error>;
 
     /// Calls [`Stepper::step`] until `t_secs() == t_end_secs` (no-op if already there).
     ///
@@ -174,11 +173,7 @@ pub trait Stepper {
     ///
     /// The first error of [`Stepper::step`]; [`IntegrateError::EndTimeNotAhead`] if
     /// `t_end_secs < t_secs()` or is NaN.
-    fn advance_to<S: OdeSystem>(
-        &mut self,
-        sys: &mut S,
-        t_end_secs: f64,
-    ) -> Result<(), IntegrateError<S::Error>> {
+    fn advance_to<S: OdeSystem>(&mut self, sys: &mut S, t_end_secs: f64) -> StepResult<S::Error> {
         if self.t_secs() == t_end_secs {
             return Ok(());
         }
@@ -256,11 +251,7 @@ impl From<Dopri5> for Integrator {
 }
 
 impl Stepper for Integrator {
-    fn step<S: OdeSystem>(
-        &mut self,
-        sys: &mut S,
-        t_end_secs: f64,
-    ) -> Result<(), IntegrateError<S::Error>> {
+    fn step<S: OdeSystem>(&mut self, sys: &mut S, t_end_secs: f64) -> StepResult<S::Error> {
         match self {
             Self::Rk4(i) => i.step(sys, t_end_secs),
             Self::Dopri5(i) => i.step(sys, t_end_secs),
@@ -310,23 +301,161 @@ impl Stepper for Integrator {
     }
 }
 
-/// Checks the common preconditions of a step: matching dimension and an end time ahead.
-fn check_step_args<E>(
-    state_len: usize,
-    system_dim: usize,
+/// The accessors of [`Stepper`] for an integrator whose [`Core`] is its field `core`.
+macro_rules! stepper_accessors {
+    () => {
+        fn t_secs(&self) -> f64 {
+            self.core.t_secs
+        }
+
+        fn t_prev_secs(&self) -> f64 {
+            self.core.t_prev_secs
+        }
+
+        fn y(&self) -> &[f64] {
+            &self.core.y
+        }
+
+        fn stats(&self) -> StepStats {
+            self.core.stats
+        }
+    };
+}
+use stepper_accessors;
+
+/// What every integrator keeps besides its stages: the current point `(t, y)`, the start of the
+/// last step, whether `f(t, y)` (held by the integrator) is known, and the work counters.
+#[derive(Debug, Clone)]
+struct Core {
     t_secs: f64,
-    t_end_secs: f64,
-) -> Result<(), IntegrateError<E>> {
-    if state_len != system_dim {
-        return Err(IntegrateError::DimensionMismatch {
-            state_len,
-            system_dim,
-        });
+    t_prev_secs: f64,
+    y: Vec<f64>,
+    /// The integrator's `f(t, y)` is valid.
+    f_valid: bool,
+    /// `true` once a step has been taken since construction or reset.
+    has_step: bool,
+    stats: StepStats,
+}
+
+impl Core {
+    /// The start `(t0_secs, y0)`.
+    ///
+    /// # Errors
+    /// `t0_secs` not finite.
+    fn new(t0_secs: f64, y0: &[f64]) -> Result<Self, OptionsError> {
+        if !t0_secs.is_finite() {
+            return Err(OptionsError {
+                field: "t0_secs",
+                requirement: "must be finite",
+                value: t0_secs,
+            });
+        }
+        Ok(Self {
+            t_secs: t0_secs,
+            t_prev_secs: t0_secs,
+            y: y0.to_vec(),
+            f_valid: false,
+            has_step: false,
+            stats: StepStats::default(),
+        })
     }
-    if t_end_secs.is_nan() || t_end_secs <= t_secs {
-        return Err(IntegrateError::EndTimeNotAhead { t_secs, t_end_secs });
+
+    /// The start of every step: checks the preconditions (matching dimension, an end time
+    /// ahead), then makes `f = f(t, y)` valid if it is not (after construction or a reset).
+    ///
+    /// # Errors
+    /// [`IntegrateError::DimensionMismatch`], [`IntegrateError::EndTimeNotAhead`], the
+    /// right-hand side's error, or [`IntegrateError::NonFinite`] for a non-finite `f`.
+    fn begin_step<S: OdeSystem>(
+        &mut self,
+        sys: &mut S,
+        t_end_secs: f64,
+        f: &mut [f64],
+    ) -> StepResult<S::Error> {
+        let (state_len, system_dim, t_secs) = (self.y.len(), sys.dim(), self.t_secs);
+        if state_len != system_dim {
+            return Err(IntegrateError::DimensionMismatch {
+                state_len,
+                system_dim,
+            });
+        }
+        if t_end_secs.is_nan() || t_end_secs <= t_secs {
+            return Err(IntegrateError::EndTimeNotAhead { t_secs, t_end_secs });
+        }
+        if !self.f_valid {
+            eval_rhs(sys, &mut self.stats, t_secs, &self.y, f)?;
+            if !all_finite(f) {
+                return Err(IntegrateError::NonFinite { t_secs });
+            }
+            self.f_valid = true;
+        }
+        Ok(())
     }
-    Ok(())
+
+    /// Moves on to the accepted step ending at `t_new` (the integrator has swapped the new
+    /// state into `y`).
+    fn accept(&mut self, t_new: f64) {
+        self.t_prev_secs = self.t_secs;
+        self.t_secs = t_new;
+        self.has_step = true;
+        self.stats.accepted_steps += 1;
+    }
+
+    /// The dense output at the ends of the last step, where the stored states are returned
+    /// bit-exactly: writes `y` (at `t`, or the only point before a first step) or `y_prev`
+    /// (the state at `t_prev`) into `out` and returns `true`; `false` inside the step, for the
+    /// integrator's polynomial.
+    ///
+    /// # Panics
+    /// If `out.len()` differs from the state length.
+    fn interpolate_at_ends(&self, t_secs: f64, y_prev: &[f64], out: &mut [f64]) -> bool {
+        assert_eq!(out.len(), self.y.len(), "interpolate: output length");
+        if !self.has_step || t_secs == self.t_secs {
+            out.copy_from_slice(&self.y);
+            true
+        } else if t_secs == self.t_prev_secs {
+            out.copy_from_slice(y_prev);
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Restarts at `(t_secs, y)`: `f` unknown, no step (see [`Stepper::reset`]).
+    ///
+    /// # Panics
+    /// If `y.len()` differs from the state length or `t_secs` is not finite.
+    fn reset(&mut self, t_secs: f64, y: &[f64]) {
+        assert_eq!(y.len(), self.y.len(), "reset: state length");
+        assert!(
+            t_secs.is_finite(),
+            "reset: t_secs must be finite, got {t_secs}"
+        );
+        self.t_secs = t_secs;
+        self.t_prev_secs = t_secs;
+        self.y.copy_from_slice(y);
+        self.f_valid = false;
+        self.has_step = false;
+    }
+}
+
+/// `ys = y + c·k`, componentwise (a Runge–Kutta stage input with one earlier stage).
+fn axpy(ys: &mut [f64], y: &[f64], c: f64, k: &[f64]) {
+    for ((ys, y), k) in ys.iter_mut().zip(y).zip(k) {
+        *ys = y + c * k;
+    }
+}
+
+/// Evaluates the right-hand side, counting the call.
+fn eval_rhs<S: OdeSystem>(
+    sys: &mut S,
+    stats: &mut StepStats,
+    t_secs: f64,
+    y: &[f64],
+    dydt: &mut [f64],
+) -> StepResult<S::Error> {
+    stats.rhs_evals += 1;
+    sys.rhs(t_secs, y, dydt).map_err(IntegrateError::Rhs)
 }
 
 /// `true` when every component is finite.

@@ -1,7 +1,8 @@
 //! Classic fixed-step Runge–Kutta 4 with cubic Hermite dense output.
 
 use super::{
-    IntegrateError, OdeSystem, OptionsError, StepStats, Stepper, all_finite, check_step_args,
+    Core, IntegrateError, OdeSystem, OptionsError, StepResult, StepStats, Stepper, all_finite,
+    axpy, eval_rhs, stepper_accessors,
 };
 
 /// Relative slack on the last step: if `t + dt·(1 + LANDING_SLACK)` reaches `t_end`, the step is
@@ -23,22 +24,17 @@ const LANDING_SLACK: f64 = 1e-6;
 #[derive(Debug, Clone)]
 pub struct Rk4 {
     dt_secs: f64,
-    t_secs: f64,
-    t_prev_secs: f64,
-    y: Vec<f64>,
+    /// `(t, y)`, `t_prev`, the counters.
+    core: Core,
     y_prev: Vec<f64>,
-    /// `f(t, y)`; valid iff `f_valid`.
+    /// `f(t, y)`; valid iff `core.f_valid`.
     f: Vec<f64>,
     /// `f(t_prev, y_prev)`.
     f_prev: Vec<f64>,
-    f_valid: bool,
-    /// `true` once a step has been taken since construction or reset.
-    has_step: bool,
     k2: Vec<f64>,
     k3: Vec<f64>,
     k4: Vec<f64>,
     y_stage: Vec<f64>,
-    stats: StepStats,
 }
 
 impl Rk4 {
@@ -55,29 +51,18 @@ impl Rk4 {
                 value: dt_secs,
             });
         }
-        if !t0_secs.is_finite() {
-            return Err(OptionsError {
-                field: "t0_secs",
-                requirement: "must be finite",
-                value: t0_secs,
-            });
-        }
+        let core = Core::new(t0_secs, y0)?;
         let n = y0.len();
         Ok(Self {
             dt_secs,
-            t_secs: t0_secs,
-            t_prev_secs: t0_secs,
-            y: y0.to_vec(),
+            core,
             y_prev: y0.to_vec(),
             f: vec![0.0; n],
             f_prev: vec![0.0; n],
-            f_valid: false,
-            has_step: false,
             k2: vec![0.0; n],
             k3: vec![0.0; n],
             k4: vec![0.0; n],
             y_stage: vec![0.0; n],
-            stats: StepStats::default(),
         })
     }
 
@@ -85,35 +70,12 @@ impl Rk4 {
     pub fn dt_secs(&self) -> f64 {
         self.dt_secs
     }
-
-    /// Evaluates the right-hand side, counting the call.
-    fn eval<S: OdeSystem>(
-        sys: &mut S,
-        stats: &mut StepStats,
-        t_secs: f64,
-        y: &[f64],
-        dydt: &mut [f64],
-    ) -> Result<(), IntegrateError<S::Error>> {
-        stats.rhs_evals += 1;
-        sys.rhs(t_secs, y, dydt).map_err(IntegrateError::Rhs)
-    }
 }
 
 impl Stepper for Rk4 {
-    fn step<S: OdeSystem>(
-        &mut self,
-        sys: &mut S,
-        t_end_secs: f64,
-    ) -> Result<(), IntegrateError<S::Error>> {
-        check_step_args(self.y.len(), sys.dim(), self.t_secs, t_end_secs)?;
-        let t = self.t_secs;
-        if !self.f_valid {
-            Self::eval(sys, &mut self.stats, t, &self.y, &mut self.f)?;
-            if !all_finite(&self.f) {
-                return Err(IntegrateError::NonFinite { t_secs: t });
-            }
-            self.f_valid = true;
-        }
+    fn step<S: OdeSystem>(&mut self, sys: &mut S, t_end_secs: f64) -> StepResult<S::Error> {
+        self.core.begin_step(sys, t_end_secs, &mut self.f)?;
+        let t = self.core.t_secs;
         let (h, t_new) = if t + self.dt_secs * (1.0 + LANDING_SLACK) >= t_end_secs {
             (t_end_secs - t, t_end_secs)
         } else {
@@ -122,70 +84,47 @@ impl Stepper for Rk4 {
         let half_h = 0.5 * h;
         let t_mid = t + half_h;
 
+        let (y, stats) = (&self.core.y, &mut self.core.stats);
         // k1 = self.f
-        for ((ys, y), k1) in self.y_stage.iter_mut().zip(&self.y).zip(&self.f) {
-            *ys = y + half_h * k1;
-        }
-        Self::eval(sys, &mut self.stats, t_mid, &self.y_stage, &mut self.k2)?;
-        for ((ys, y), k2) in self.y_stage.iter_mut().zip(&self.y).zip(&self.k2) {
-            *ys = y + half_h * k2;
-        }
-        Self::eval(sys, &mut self.stats, t_mid, &self.y_stage, &mut self.k3)?;
-        for ((ys, y), k3) in self.y_stage.iter_mut().zip(&self.y).zip(&self.k3) {
-            *ys = y + h * k3;
-        }
-        Self::eval(sys, &mut self.stats, t_new, &self.y_stage, &mut self.k4)?;
+        axpy(&mut self.y_stage, y, half_h, &self.f);
+        eval_rhs(sys, stats, t_mid, &self.y_stage, &mut self.k2)?;
+        axpy(&mut self.y_stage, y, half_h, &self.k2);
+        eval_rhs(sys, stats, t_mid, &self.y_stage, &mut self.k3)?;
+        axpy(&mut self.y_stage, y, h, &self.k3);
+        eval_rhs(sys, stats, t_new, &self.y_stage, &mut self.k4)?;
         let sixth_h = h / 6.0;
-        for i in 0..self.y.len() {
-            self.y_stage[i] = self.y[i]
-                + sixth_h * (self.f[i] + 2.0 * self.k2[i] + 2.0 * self.k3[i] + self.k4[i]);
+        for i in 0..y.len() {
+            self.y_stage[i] =
+                y[i] + sixth_h * (self.f[i] + 2.0 * self.k2[i] + 2.0 * self.k3[i] + self.k4[i]);
         }
         if !all_finite(&self.y_stage) {
             return Err(IntegrateError::NonFinite { t_secs: t });
         }
         // f at the new point (kept for dense output and reused as k1 of the next step); k2 is
         // free now and receives it.
-        Self::eval(sys, &mut self.stats, t_new, &self.y_stage, &mut self.k2)?;
+        eval_rhs(sys, stats, t_new, &self.y_stage, &mut self.k2)?;
         if !all_finite(&self.k2) {
             return Err(IntegrateError::NonFinite { t_secs: t });
         }
 
         // Commit: prev <- current, current <- new (swaps only, no allocation).
-        core::mem::swap(&mut self.y_prev, &mut self.y);
-        core::mem::swap(&mut self.y, &mut self.y_stage);
+        core::mem::swap(&mut self.y_prev, &mut self.core.y);
+        core::mem::swap(&mut self.core.y, &mut self.y_stage);
         core::mem::swap(&mut self.f_prev, &mut self.f);
         core::mem::swap(&mut self.f, &mut self.k2);
-        self.t_prev_secs = t;
-        self.t_secs = t_new;
-        self.has_step = true;
-        self.stats.accepted_steps += 1;
+        self.core.accept(t_new);
         Ok(())
     }
 
-    fn t_secs(&self) -> f64 {
-        self.t_secs
-    }
-
-    fn t_prev_secs(&self) -> f64 {
-        self.t_prev_secs
-    }
-
-    fn y(&self) -> &[f64] {
-        &self.y
-    }
+    stepper_accessors!();
 
     fn interpolate(&self, t_secs: f64, out: &mut [f64]) {
-        assert_eq!(out.len(), self.y.len(), "interpolate: output length");
-        if !self.has_step || t_secs == self.t_secs {
-            out.copy_from_slice(&self.y);
+        if self.core.interpolate_at_ends(t_secs, &self.y_prev, out) {
             return;
         }
-        if t_secs == self.t_prev_secs {
-            out.copy_from_slice(&self.y_prev);
-            return;
-        }
-        let h = self.t_secs - self.t_prev_secs;
-        let s = (t_secs - self.t_prev_secs) / h;
+        let (t0, t1) = (self.core.t_prev_secs, self.core.t_secs);
+        let h = t1 - t0;
+        let s = (t_secs - t0) / h;
         let s2 = s * s;
         let s3 = s2 * s;
         // Cubic Hermite basis.
@@ -197,27 +136,14 @@ impl Stepper for Rk4 {
             .y_prev
             .iter()
             .zip(&self.f_prev)
-            .zip(self.y.iter().zip(&self.f));
+            .zip(self.core.y.iter().zip(&self.f));
         for (o, ((y0, f0), (y1, f1))) in out.iter_mut().zip(ends) {
             *o = h00 * y0 + h10 * f0 + h01 * y1 + h11 * f1;
         }
     }
 
     fn reset(&mut self, t_secs: f64, y: &[f64]) {
-        assert_eq!(y.len(), self.y.len(), "reset: state length");
-        assert!(
-            t_secs.is_finite(),
-            "reset: t_secs must be finite, got {t_secs}"
-        );
-        self.t_secs = t_secs;
-        self.t_prev_secs = t_secs;
-        self.y.copy_from_slice(y);
+        self.core.reset(t_secs, y);
         self.y_prev.copy_from_slice(y);
-        self.f_valid = false;
-        self.has_step = false;
-    }
-
-    fn stats(&self) -> StepStats {
-        self.stats
     }
 }
