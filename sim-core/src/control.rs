@@ -57,13 +57,21 @@ pub trait Controller {
 
     /// The law's artificial potential (J), for laws that have one, so that eq. 30's `V` is the
     /// kinetic energy plus this: for the shaping controller `f_d ‖p_t1 − p_t2‖ + f_d r (1 − cos φ)`.
-    fn potential_j(&self, inputs: &ControlInputs<'_>) -> Option<f64>;
+    /// `None` (the default) for a law without one.
+    fn potential_j(&self, inputs: &ControlInputs<'_>) -> Option<f64> {
+        let _ = inputs;
+        None
+    }
 
     /// The desired grasping force `f_d` (N).
     fn desired_force_n(&self) -> f64;
 
-    /// The finger shaping `γ_s(t)` (rad), for laws that have one.
-    fn gamma_s_rad(&self, t_secs: f64) -> Option<f64>;
+    /// The finger shaping `γ_s(t)` (rad), for laws that have one; `None` (the default) for a
+    /// law without γs.
+    fn gamma_s_rad(&self, t_secs: f64) -> Option<f64> {
+        let _ = t_secs;
+        None
+    }
 
     /// What the theory predicts at equilibrium, for laws it covers.
     fn equilibrium_theory(&self) -> Option<EquilibriumTheory> {
@@ -154,18 +162,8 @@ impl GammaSchedule {
                 final_rad,
                 start_secs,
                 duration_secs,
-            } => {
-                let u = (t_secs - start_secs) / duration_secs;
-                if u <= 0.0 {
-                    (initial_rad, 0.0)
-                } else if u >= 1.0 {
-                    (final_rad, 0.0)
-                } else {
-                    let delta = final_rad - initial_rad;
-                    (initial_rad + delta * u, delta / duration_secs)
-                }
             }
-            Self::SmoothRamp {
+            | Self::SmoothRamp {
                 initial_rad,
                 final_rad,
                 start_secs,
@@ -178,11 +176,15 @@ impl GammaSchedule {
                     (final_rad, 0.0)
                 } else {
                     let delta = final_rad - initial_rad;
-                    let (s, c) = sin_cos(PI * u);
-                    (
-                        initial_rad + 0.5 * delta * (1.0 - c),
-                        0.5 * delta * PI * s / duration_secs,
-                    )
+                    if matches!(self, Self::LinearRamp { .. }) {
+                        (initial_rad + delta * u, delta / duration_secs)
+                    } else {
+                        let (s, c) = sin_cos(PI * u);
+                        (
+                            initial_rad + 0.5 * delta * (1.0 - c),
+                            0.5 * delta * PI * s / duration_secs,
+                        )
+                    }
                 }
             }
         }
@@ -446,20 +448,12 @@ impl Controller for TactileController {
         self.torques(&inputs.joints, &touch, out);
     }
 
-    fn equilibrium_theory(&self) -> Option<EquilibriumTheory> {
-        Some(EquilibriumTheory::ForceAlongInteractionLine { f_d_n: self.f_d_n })
-    }
-
-    fn potential_j(&self, _inputs: &ControlInputs<'_>) -> Option<f64> {
-        None
-    }
-
     fn desired_force_n(&self) -> f64 {
         self.f_d_n
     }
 
-    fn gamma_s_rad(&self, _t_secs: f64) -> Option<f64> {
-        None
+    fn equilibrium_theory(&self) -> Option<EquilibriumTheory> {
+        Some(EquilibriumTheory::ForceAlongInteractionLine { f_d_n: self.f_d_n })
     }
 }
 
@@ -510,20 +504,12 @@ impl Controller for EstimatorController {
         self.torques(&inputs.joints, inputs.memory, out);
     }
 
-    fn equilibrium_theory(&self) -> Option<EquilibriumTheory> {
-        Some(EquilibriumTheory::Estimator { f_d_n: self.f_d_n })
-    }
-
-    fn potential_j(&self, _inputs: &ControlInputs<'_>) -> Option<f64> {
-        None
-    }
-
     fn desired_force_n(&self) -> f64 {
         self.f_d_n
     }
 
-    fn gamma_s_rad(&self, _t_secs: f64) -> Option<f64> {
-        None
+    fn equilibrium_theory(&self) -> Option<EquilibriumTheory> {
+        Some(EquilibriumTheory::Estimator { f_d_n: self.f_d_n })
     }
 }
 
