@@ -119,22 +119,16 @@ pub fn make_consistent(
     }
     let r = model.tip_radius_m();
     let mut data = Data::default();
-    let zero = [0.0; MAX_DOF];
-    let gaps_at = |data: &Data| {
+    // Stages 1–2 at the positions `x` (at rest, not anchored), and the two gaps there.
+    let gaps_at = |x: &[f64], data: &mut Data| {
+        kinematics_and_contact(model, x, &[0.0; MAX_DOF], &RollingAnchors::default(), data);
         [
             data.contact.frames[0].center_distance_m - r,
             data.contact.frames[1].center_distance_m - r,
         ]
     };
     let x_before = state.x;
-    kinematics_and_contact(
-        model,
-        &state.x,
-        &zero,
-        &RollingAnchors::default(),
-        &mut data,
-    );
-    let gap_before_m = gaps_at(&data);
+    let gap_before_m = gaps_at(&state.x, &mut data);
     for (i, gap) in gap_before_m.iter().enumerate() {
         if gap.is_nan() || gap.abs() > max_gap_m {
             return Err(InitialStateError::FarFromContact {
@@ -160,15 +154,21 @@ pub fn make_consistent(
     let mut iterations = 0;
     let mut gaps = gap_before_m;
     let mut use_joints = false;
-    while gaps[0].abs().max(gaps[1].abs()) > PROJECTION_TOLERANCE_M {
+    let residual = |gaps: [f64; 2]| gaps[0].abs().max(gaps[1].abs());
+    // Moving the object alone stalled: move every coordinate from here, unless they already were.
+    let widen = |use_joints: &mut bool, iterations: &mut usize, gaps: [f64; 2]| {
+        if *use_joints {
+            return Err(InitialStateError::NotConverged {
+                residual_m: residual(gaps),
+            });
+        }
+        *use_joints = true;
+        *iterations = 0;
+        Ok(())
+    };
+    while residual(gaps) > PROJECTION_TOLERANCE_M {
         if iterations == MAX_ITERATIONS {
-            if use_joints {
-                return Err(InitialStateError::NotConverged {
-                    residual_m: gaps[0].abs().max(gaps[1].abs()),
-                });
-            }
-            use_joints = true;
-            iterations = 0;
+            widen(&mut use_joints, &mut iterations, gaps)?;
         }
         let columns: &[(usize, f64)] = if use_joints {
             &all_columns[..n_dof]
@@ -176,24 +176,11 @@ pub fn make_consistent(
             &object_columns
         };
         if !newton_step(&data, gaps, columns, &mut state.x) {
-            if use_joints {
-                return Err(InitialStateError::NotConverged {
-                    residual_m: gaps[0].abs().max(gaps[1].abs()),
-                });
-            }
-            use_joints = true;
-            iterations = 0;
+            widen(&mut use_joints, &mut iterations, gaps)?;
             continue;
         }
         iterations += 1;
-        kinematics_and_contact(
-            model,
-            &state.x,
-            &zero,
-            &RollingAnchors::default(),
-            &mut data,
-        );
-        gaps = gaps_at(&data);
+        gaps = gaps_at(&state.x, &mut data);
     }
     // Velocities onto Aᵀẋ = 0.
     let xdot_before = state.xdot;
