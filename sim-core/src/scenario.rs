@@ -607,85 +607,44 @@ pub struct Rk4Config {
     pub dt_secs: f64,
 }
 
-impl<'de> Deserialize<'de> for ShapeConfig {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        const NAMES: &[&str] = &[
-            "circle",
-            "ellipse",
-            "half_disk",
-            "rounded_polygon",
-            "superellipse",
-            "smooth_curve",
-        ];
-        let (index, rest) = json::tagged(d, "type", "shape", NAMES)?;
-        Ok(match index {
-            0 => Self::Circle(json::inner(rest)?),
-            1 => Self::Ellipse(json::inner(rest)?),
-            2 => Self::HalfDisk(json::inner(rest)?),
-            3 => Self::RoundedPolygon(json::inner(rest)?),
-            4 => Self::Superellipse(json::inner(rest)?),
-            _ => Self::SmoothCurve(json::inner(rest)?),
-        })
-    }
-}
+json::deserialize_tagged!(ShapeConfig, "type", "shape", {
+    "circle" => Circle,
+    "ellipse" => Ellipse,
+    "half_disk" => HalfDisk,
+    "rounded_polygon" => RoundedPolygon,
+    "superellipse" => Superellipse,
+    "smooth_curve" => SmoothCurve,
+});
 
-impl<'de> Deserialize<'de> for ControllerConfig {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        const NAMES: &[&str] = &["shaping", "tactile", "estimator"];
-        let (index, rest) = json::tagged(d, "law", "control law", NAMES)?;
-        Ok(match index {
-            0 => Self::Shaping(json::inner(rest)?),
-            1 => Self::Tactile(json::inner(rest)?),
-            _ => Self::Estimator(json::inner(rest)?),
-        })
-    }
-}
+json::deserialize_tagged!(ControllerConfig, "law", "control law", {
+    "shaping" => Shaping,
+    "tactile" => Tactile,
+    "estimator" => Estimator,
+});
 
-impl<'de> Deserialize<'de> for GammaConfig {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        const NAMES: &[&str] = &["constant", "step", "linear_ramp", "smooth_ramp"];
-        let (index, rest) = json::tagged(d, "type", "γs schedule", NAMES)?;
-        Ok(match index {
-            0 => Self::Constant(json::inner(rest)?),
-            1 => Self::Step(json::inner(rest)?),
-            2 => Self::LinearRamp(json::inner(rest)?),
-            _ => Self::SmoothRamp(json::inner(rest)?),
-        })
-    }
-}
+json::deserialize_tagged!(GammaConfig, "type", "γs schedule", {
+    "constant" => Constant,
+    "step" => Step,
+    "linear_ramp" => LinearRamp,
+    "smooth_ramp" => SmoothRamp,
+});
 
-impl<'de> Deserialize<'de> for IntegratorConfig {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        const NAMES: &[&str] = &["dopri5", "rk4"];
-        let (index, rest) = json::tagged(d, "method", "integrator", NAMES)?;
-        Ok(match index {
-            0 => Self::Dopri5(json::inner(rest)?),
-            _ => Self::Rk4(json::inner(rest)?),
-        })
-    }
-}
+json::deserialize_tagged!(IntegratorConfig, "method", "integrator", {
+    "dopri5" => Dopri5,
+    "rk4" => Rk4,
+});
 
 impl<'de> Deserialize<'de> for PerFinger {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        d.deserialize_any(json::NumberOrList::<2>::new(
-            "a number or [finger 1, finger 2]",
-        ))
-        .map(|v| match v {
-            json::OneOrMany::One(x) => Self::Both(x),
-            json::OneOrMany::Many(v) => Self::Each([v[0], v[1]]),
-        })
+        let each = |v: Vec<f64>| Self::Each([v[0], v[1]]);
+        json::number_or_list::<_, 2, _>(d, "a number or [finger 1, finger 2]", Self::Both, each)
     }
 }
 
 impl<'de> Deserialize<'de> for FilletRadii {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        d.deserialize_any(json::NumberOrList::<0>::new(
-            "a number or a list of numbers (one per vertex)",
-        ))
-        .map(|v| match v {
-            json::OneOrMany::One(x) => Self::All(x),
-            json::OneOrMany::Many(v) => Self::Each(v),
-        })
+        let expecting = "a number or a list of numbers (one per vertex)";
+        json::number_or_list::<_, 0, _>(d, expecting, Self::All, Self::Each)
     }
 }
 

@@ -95,6 +95,44 @@ impl<'de, const N: usize> Visitor<'de> for NumberOrList<N> {
     }
 }
 
+/// Reads a number or a list of numbers (`N > 0`: exactly `N` of them) as `one(x)` or
+/// `many(list)`; `expecting` says what the field takes, in errors.
+///
+/// # Errors
+/// Anything else, or a list of another length.
+pub(crate) fn number_or_list<'de, D: de::Deserializer<'de>, const N: usize, T>(
+    d: D,
+    expecting: &'static str,
+    one: impl FnOnce(f64) -> T,
+    many: impl FnOnce(Vec<f64>) -> T,
+) -> Result<T, D::Error> {
+    Ok(
+        match d.deserialize_any(NumberOrList::<N>::new(expecting))? {
+            OneOrMany::One(x) => one(x),
+            OneOrMany::Many(v) => many(v),
+        },
+    )
+}
+
+/// Implements `Deserialize` for an enum of newtype variants tagged by the field `$tag`: the
+/// tag's value names the variant (`$what` names the tag in errors, which list the names), the
+/// other fields are the variant's, read with their field paths ([`tagged`], [`inner`]).
+macro_rules! deserialize_tagged {
+    ($enum:ident, $tag:literal, $what:literal, { $($name:literal => $variant:ident),+ $(,)? }) => {
+        impl<'de> serde::Deserialize<'de> for $enum {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                const NAMES: &[&str] = &[$($name),+];
+                let (index, rest) = json::tagged(d, $tag, $what, NAMES)?;
+                match NAMES.get(index).copied() {
+                    $(Some($name) => Ok(Self::$variant(json::inner(rest)?)),)+
+                    _ => Err(serde::de::Error::custom(concat!("unknown ", $what))),
+                }
+            }
+        }
+    };
+}
+pub(crate) use deserialize_tagged;
+
 /// A JSON string literal.
 fn quote(s: &str, out: &mut String) {
     out.push('"');
