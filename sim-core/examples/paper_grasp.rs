@@ -1,41 +1,31 @@
 //! Runs the paper's grasp (Table I–II, half-disk object) with the shaping controller for each γs of Figs. 3, 6 and 7 and prints the final state.
-#![expect(
-    clippy::disallowed_methods,
-    clippy::disallowed_macros,
-    reason = "an example times and prints at the edge of the library"
-)]
+
+mod common;
 
 use std::sync::Arc;
 
-use sim_core::control::ShapingController;
-use sim_core::math::{deg_to_rad, rad_to_deg, wrap_angle};
+use sim_core::math::{rad_to_deg, wrap_angle};
 use sim_core::paper;
-use sim_core::simulation::{RunOptions, Simulation};
+use sim_core::simulation::RunOptions;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = Arc::new(paper::model()?);
     for gamma_s_deg in [140.0, 90.0, 0.0] {
-        let controller =
-            ShapingController::constant([paper::KV; 2], paper::F_D_N, deg_to_rad(gamma_s_deg));
         let options = RunOptions {
             duration_secs: 5.0,
             ..RunOptions::default()
         };
-        let mut sim = Simulation::new(
-            model.clone(),
-            Box::new(controller),
-            paper::table_ii_state(),
-            options,
-        )?;
+        let mut sim = common::paper_simulation(&model, gamma_s_deg, options)?;
         let adj = *sim.initial_adjustment();
-        let wall = std::time::Instant::now();
-        let (status, _) = sim.run_to_end(|_| ());
-        let wall_ms = wall.elapsed().as_secs_f64() * 1e3;
+        let ((status, _), wall_secs) = common::timed(|| sim.run_to_end(|_| ()));
         let stats = sim.integrator_stats();
-        println!(
-            "  {wall_ms:.1} ms wall, {} accepted + {} rejected steps, {} evaluations",
-            stats.accepted_steps, stats.rejected_steps, stats.rhs_evals
-        );
+        common::report(format_args!(
+            "  {:.1} ms wall, {} accepted + {} rejected steps, {} evaluations",
+            wall_secs * 1e3,
+            stats.accepted_steps,
+            stats.rejected_steps,
+            stats.rhs_evals
+        ));
         let d = sim.data();
         let s = sim.state();
         let f = d.dynamics.multipliers_n;
@@ -43,7 +33,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let phi_t = [d.contact.frames[0].phi_t_rad, d.contact.frames[1].phi_t_rad];
         // Eq. 2: 2φ0 + π = φ2 − φ1 + φt2 − φt1.
         let phi0 = 0.5 * wrap_angle(phi_diff + phi_t[1] - phi_t[0] - std::f64::consts::PI);
-        println!(
+        common::report(format_args!(
             "γs = {gamma_s_deg:>5}°: {} at t = {:.3} s; f_c = [{:.6}, {:.6}] N; φ0 = {:.4}°; φ2 − φ1 = {:.4}°; object ({:.6}, {:.6}, {:.4}°); start shift ({:.2e}, {:.2e}) m, {:.2e} rad",
             status.key(),
             s.t_secs,
@@ -57,7 +47,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             adj.object_shift_m.x,
             adj.object_shift_m.y,
             adj.object_rotation_rad,
-        );
+        ));
     }
     Ok(())
 }

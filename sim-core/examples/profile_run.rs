@@ -1,16 +1,11 @@
 //! Runs the paper's 5 s grasp repeatedly (for profilers) and prints the mean wall time.
-#![expect(
-    clippy::disallowed_methods,
-    clippy::disallowed_macros,
-    reason = "an example times and prints at the edge of the library"
-)]
+
+mod common;
 
 use std::sync::Arc;
 
-use sim_core::control::ShapingController;
-use sim_core::math::deg_to_rad;
 use sim_core::paper;
-use sim_core::simulation::{RunOptions, Simulation};
+use sim_core::simulation::RunOptions;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = Arc::new(paper::model()?);
@@ -19,21 +14,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..RunOptions::default()
     };
     let runs = 40;
-    let start = std::time::Instant::now();
-    for _ in 0..runs {
-        let controller =
-            ShapingController::constant([paper::KV; 2], paper::F_D_N, deg_to_rad(90.0));
-        let mut sim = Simulation::new(
-            model.clone(),
-            Box::new(controller),
-            paper::table_ii_state(),
-            options,
-        )?;
-        sim.run_to_end(|_| ());
-    }
-    println!(
+    let (result, secs) = common::timed(|| {
+        (0..runs).try_for_each(|_| {
+            let mut sim = common::paper_simulation(&model, 90.0, options)?;
+            sim.run_to_end(|_| ());
+            Ok::<_, sim_core::simulation::SimError>(())
+        })
+    });
+    result?;
+    common::report(format_args!(
         "{:.2} ms per 5 s run",
-        start.elapsed().as_secs_f64() * 1e3 / f64::from(runs)
-    );
+        secs * 1e3 / f64::from(runs)
+    ));
     Ok(())
 }

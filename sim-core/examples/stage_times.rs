@@ -1,38 +1,26 @@
 //! Times each stage of the forward pipeline separately (for performance work).
-#![expect(
-    clippy::disallowed_methods,
-    clippy::disallowed_macros,
-    reason = "an example times and prints at the edge of the library"
-)]
+
+mod common;
 
 use std::hint::black_box;
-use std::time::Instant;
 
 use sim_core::contact::contact_stage;
-use sim_core::control::{ControlOutput, ShapingController};
+use sim_core::control::ControlOutput;
 use sim_core::dynamics::dynamics_stage;
 use sim_core::geometry::ConvexShape;
-use sim_core::initial::make_consistent;
 use sim_core::kinematics::finger_kinematics;
-use sim_core::math::{Vec2, deg_to_rad};
-use sim_core::paper;
+use sim_core::math::Vec2;
 use sim_core::pipeline::{Data, joint_sensors};
 
+/// Prints the mean time of one call of `f` over `n` calls.
 fn time(label: &str, n: u32, mut f: impl FnMut()) {
-    let start = Instant::now();
-    for _ in 0..n {
-        f();
-    }
-    let ns = start.elapsed().as_secs_f64() * 1e9 / f64::from(n);
-    println!("{label:<28} {ns:7.1} ns");
+    let ((), secs) = common::timed(|| (0..n).for_each(|_| f()));
+    let ns = secs * 1e9 / f64::from(n);
+    common::report(format_args!("{label:<28} {ns:7.1} ns"));
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let model = paper::model()?;
-    let mut state = paper::table_ii_state();
-    make_consistent(&model, &mut state, 1e-3)?;
-    state.xdot[..9].copy_from_slice(&[0.8, -1.1, 0.6, -0.4, 0.9, -0.7, 0.01, -0.02, 0.5]);
-    let controller = ShapingController::constant([paper::KV; 2], paper::F_D_N, deg_to_rad(90.0));
+    let (model, state, controller) = common::moving_grasp()?;
     let mut data = Data::default();
     let n = 2_000_000;
     let (x, xd) = (state.x, state.xdot);
