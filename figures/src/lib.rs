@@ -39,6 +39,7 @@
 //! # Ok::<(), grasplab_figures::FigureError>(())
 //! ```
 
+mod chart;
 mod error;
 mod font;
 mod model;

@@ -1,15 +1,13 @@
 //! Pose figures: planar geometry drawn with equal scales on both axes.
 
+use crate::chart::{self, Axes, Chart, DrawError, draw_run};
 use crate::error::FigureError;
 use crate::model::{PoseFigure, Shape2d, ShapeKind};
 use crate::raster::FIGURE_WIDTH;
-use crate::scale::{Extent, finite_runs, tick_formatter};
+use crate::scale::{Extent, finite_runs};
 use crate::style::px;
-use crate::time::{Chart, TITLE_BAND, draw_run, legend_sample};
 use crate::{font, style};
-use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// Height of a pose figure, in pixels.
 pub(crate) const POSE_HEIGHT: u32 = 800;
@@ -18,6 +16,8 @@ const MARGIN: f64 = 0.08;
 /// Segments of a drawn circle.
 const CIRCLE_SEGMENTS: usize = 256;
 const TICKS: usize = 10;
+/// Space above the plot, in output pixels.
+const MARGIN_TOP: i32 = 10;
 
 /// Renders the figure to an SVG document.
 pub(crate) fn render_svg(fig: &PoseFigure) -> Result<String, FigureError> {
@@ -52,21 +52,12 @@ pub(crate) fn render_svg(fig: &PoseFigure) -> Result<String, FigureError> {
             (FIGURE_WIDTH * style::SS, POSE_HEIGHT * style::SS),
         )
         .into_drawing_area();
-        let err = |e: DrawingAreaErrorKind<_>| FigureError::draw(title, e);
-        root.fill(&WHITE).map_err(err)?;
-        let (band, body) = root.split_vertically(TITLE_BAND * style::SS);
-        if !title.is_empty() {
-            band.draw_text(
-                title,
-                &style::bold_text(36.0).pos(Pos::new(HPos::Center, VPos::Center)),
-                (px(i32::try_from(FIGURE_WIDTH / 2).unwrap_or(0)), px(32)),
-            )
-            .map_err(err)?;
-        }
+        let err = |e: DrawError| FigureError::draw(title, e);
+        let body = chart::title_band(&root, title).map_err(err)?;
 
         // Measure the plotting area with a placeholder range, then widen the data range of the
         // narrower axis so that one metre is the same number of pixels on both axes.
-        let (pw, ph) = builder(&body)
+        let (pw, ph) = chart::builder(&body, MARGIN_TOP)
             .build_cartesian_2d(0.0..1.0, 0.0..1.0)
             .map_err(err)?
             .plotting_area()
@@ -78,28 +69,13 @@ pub(crate) fn render_svg(fig: &PoseFigure) -> Result<String, FigureError> {
             y.grown_to(metres_per_px * ph),
         );
 
-        let mut chart = builder(&body)
-            .build_cartesian_2d(x.min..x.max, y.min..y.max)
-            .map_err(err)?;
-        let x_format = tick_formatter(x, TICKS);
-        let y_format = tick_formatter(y, TICKS);
-        chart
-            .configure_mesh()
-            .x_labels(TICKS)
-            .y_labels(TICKS)
-            .x_label_formatter(&x_format)
-            .y_label_formatter(&y_format)
-            .x_desc(fig.x_label.as_str())
-            .y_desc(fig.y_label.as_str())
-            .label_style(style::text(20.0))
-            .axis_desc_style(style::text(23.0))
-            .max_light_lines(2)
-            .bold_line_style(style::GRID_BOLD.stroke_width(style::SS))
-            .light_line_style(style::GRID_LIGHT.stroke_width(style::SS))
-            .axis_style(style::INK.stroke_width(style::SS))
-            .set_all_tick_mark_size(px(5))
-            .draw()
-            .map_err(err)?;
+        let axes = Axes {
+            x,
+            y,
+            ticks: (TICKS, TICKS),
+            labels: (&fig.x_label, &fig.y_label),
+        };
+        let mut chart = chart::build(chart::builder(&body, MARGIN_TOP), &axes, 2).map_err(err)?;
 
         let head = x.span().max(y.span()) * 0.03;
         let mut legend = false;
@@ -129,43 +105,15 @@ pub(crate) fn render_svg(fig: &PoseFigure) -> Result<String, FigureError> {
             }
             if let Some(label) = shape.label.as_deref().filter(|l| !l.is_empty()) {
                 legend = true;
-                let dash = shape.style.dash;
-                chart
-                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-                    .map_err(err)?
-                    .label(label)
-                    .legend(move |c| legend_sample(c, stroke, dash));
+                chart::legend_entry(&mut chart, label, stroke, shape.style.dash).map_err(err)?;
             }
         }
         if legend {
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .margin(px(10))
-                .legend_area_size(px(44))
-                .label_font(style::text(19.0))
-                .background_style(WHITE.mix(0.88))
-                .border_style(style::GRID_BOLD.stroke_width(style::SS))
-                .draw()
-                .map_err(err)?;
+            chart::draw_legend(&mut chart).map_err(err)?;
         }
         root.present().map_err(err)?;
     }
     Ok(crate::raster::downscale_header(svg))
-}
-
-fn builder<'a, 'b>(
-    area: &'a DrawingArea<SVGBackend<'b>, Shift>,
-) -> ChartBuilder<'a, 'b, SVGBackend<'b>> {
-    let mut builder = ChartBuilder::on(area);
-    builder
-        .margin_left(px(12))
-        .margin_right(px(32))
-        .margin_top(px(10))
-        .margin_bottom(px(6))
-        .x_label_area_size(px(64))
-        .y_label_area_size(px(112));
-    builder
 }
 
 fn finite((x, y): (f64, f64)) -> bool {
@@ -207,7 +155,7 @@ fn draw_arrow(
     head: f64,
     shape: &Shape2d,
     stroke: ShapeStyle,
-) -> Result<(), DrawingAreaErrorKind<std::io::Error>> {
+) -> Result<(), DrawError> {
     let (dx, dy) = (to.0 - from.0, to.1 - from.1);
     let len = dx.hypot(dy);
     if !(len.is_finite() && len > 0.0) {

@@ -1,19 +1,15 @@
 //! Time-series figures: panels stacked vertically over a shared x range.
 
+use crate::chart::{self, Area, Axes, TITLE_BAND, draw_run};
 use crate::error::FigureError;
-use crate::model::{Dash, LineStyle, Panel, TimeFigure};
+use crate::model::{Dash, Panel, TimeFigure};
 use crate::raster::FIGURE_WIDTH;
-use crate::scale::{Extent, finite_runs, tick_formatter};
+use crate::scale::{Extent, finite_runs};
 use crate::style::px;
 use crate::{font, style};
-use plotters::coord::Shift;
-use plotters::coord::types::RangedCoordf64;
-use plotters::element::ComposedElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-/// Height of the figure title band, in output pixels.
-pub(crate) const TITLE_BAND: u32 = 60;
 /// Height of one panel, in pixels.
 const PANEL_HEIGHT: u32 = 330;
 /// The minimum figure height, in pixels.
@@ -71,16 +67,7 @@ pub(crate) fn render_svg(fig: &TimeFigure) -> Result<String, FigureError> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| FigureError::draw(title, e))?;
-        let (band, body) = root.split_vertically(TITLE_BAND * style::SS);
-        if !title.is_empty() {
-            band.draw_text(
-                title,
-                &style::bold_text(36.0).pos(Pos::new(HPos::Center, VPos::Center)),
-                (px(i32::try_from(FIGURE_WIDTH / 2).unwrap_or(0)), px(32)),
-            )
-            .map_err(|e| FigureError::draw(title, e))?;
-        }
+        let body = chart::title_band(&root, title).map_err(|e| FigureError::draw(title, e))?;
         for (panel, area) in fig
             .panels
             .iter()
@@ -93,12 +80,7 @@ pub(crate) fn render_svg(fig: &TimeFigure) -> Result<String, FigureError> {
     Ok(crate::raster::downscale_header(svg))
 }
 
-fn draw_panel(
-    area: &DrawingArea<SVGBackend<'_>, Shift>,
-    panel: &Panel,
-    x: Extent,
-    title: &str,
-) -> Result<(), FigureError> {
+fn draw_panel(area: &Area<'_>, panel: &Panel, x: Extent, title: &str) -> Result<(), FigureError> {
     let err = |e: DrawingAreaErrorKind<_>| FigureError::draw(title, e);
     let references: Vec<(&str, f64)> = panel
         .reference_lines
@@ -123,40 +105,17 @@ fn draw_panel(
     .widened()
     .padded(0.06);
 
-    let mut builder = ChartBuilder::on(area);
-    builder
-        .margin_left(px(12))
-        .margin_right(px(32))
-        .margin_top(px(6))
-        .margin_bottom(px(6))
-        .x_label_area_size(px(64))
-        .y_label_area_size(px(112));
+    let mut builder = chart::builder(area, 6);
     if !panel.title.is_empty() {
         builder.caption(&panel.title, style::bold_text(26.0));
     }
-    let mut chart = builder
-        .build_cartesian_2d(x.min..x.max, y.min..y.max)
-        .map_err(err)?;
-
-    let x_format = tick_formatter(x, X_TICKS);
-    let y_format = tick_formatter(y, Y_TICKS);
-    chart
-        .configure_mesh()
-        .x_labels(X_TICKS)
-        .y_labels(Y_TICKS)
-        .x_label_formatter(&x_format)
-        .y_label_formatter(&y_format)
-        .x_desc(panel.x_label.as_str())
-        .y_desc(panel.y_label.as_str())
-        .label_style(style::text(20.0))
-        .axis_desc_style(style::text(23.0))
-        .max_light_lines(4)
-        .bold_line_style(style::GRID_BOLD.stroke_width(style::SS))
-        .light_line_style(style::GRID_LIGHT.stroke_width(style::SS))
-        .axis_style(style::INK.stroke_width(style::SS))
-        .set_all_tick_mark_size(px(5))
-        .draw()
-        .map_err(err)?;
+    let axes = Axes {
+        x,
+        y,
+        ticks: (X_TICKS, Y_TICKS),
+        labels: (&panel.x_label, &panel.y_label),
+    };
+    let mut chart = chart::build(builder, &axes, 4).map_err(err)?;
 
     let mut legend = false;
     for (label, value) in &references {
@@ -175,11 +134,7 @@ fn draw_panel(
             .map_err(err)?;
         if !label.is_empty() {
             legend = true;
-            chart
-                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-                .map_err(err)?
-                .label(*label)
-                .legend(move |c| legend_sample(c, stroke, Dash::Dashed));
+            chart::legend_entry(&mut chart, label, stroke, Dash::Dashed).map_err(err)?;
         }
     }
 
@@ -192,12 +147,8 @@ fn draw_panel(
         }
         if !series.label.is_empty() {
             legend = true;
-            let dash = series.style.dash;
-            chart
-                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-                .map_err(err)?
-                .label(series.label.as_str())
-                .legend(move |c| legend_sample(c, stroke, dash));
+            chart::legend_entry(&mut chart, &series.label, stroke, series.style.dash)
+                .map_err(err)?;
         }
     }
     if !any_point {
@@ -212,61 +163,7 @@ fn draw_panel(
             .map_err(err)?;
     }
     if legend {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .margin(px(10))
-            .legend_area_size(px(44))
-            .label_font(style::text(19.0))
-            .background_style(WHITE.mix(0.88))
-            .border_style(style::GRID_BOLD.stroke_width(style::SS))
-            .draw()
-            .map_err(err)?;
+        chart::draw_legend(&mut chart).map_err(err)?;
     }
     Ok(())
-}
-
-/// The chart type of every figure: f64 × f64 on the SVG backend.
-pub(crate) type Chart<'a, 'b> =
-    ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
-
-/// Draws one run of finite points: a line (solid or dashed), or a dot for a lone point.
-pub(crate) fn draw_run(
-    chart: &mut Chart<'_, '_>,
-    run: Vec<(f64, f64)>,
-    line: LineStyle,
-    stroke: ShapeStyle,
-) -> Result<(), DrawingAreaErrorKind<std::io::Error>> {
-    if run.len() == 1 {
-        chart.draw_series(std::iter::once(Circle::new(run[0], px(4), stroke.filled())))?;
-        return Ok(());
-    }
-    match style::dash_pattern(line.dash) {
-        None => chart.draw_series(LineSeries::new(run, stroke))?,
-        Some((on, off)) => chart.draw_series(DashedLineSeries::new(run, on, off, stroke))?,
-    };
-    Ok(())
-}
-
-/// A legend sample: three path segments composed on an empty anchor element.
-pub(crate) type LegendSample<DB> = ComposedElement<
-    (i32, i32),
-    DB,
-    PathElement<(i32, i32)>,
-    ComposedElement<(i32, i32), DB, PathElement<(i32, i32)>, PathElement<(i32, i32)>>,
->;
-
-/// A 36 px legend sample of a line with dash pattern `dash`, at backend position `c`.
-pub(crate) fn legend_sample<DB: DrawingBackend>(
-    c: (i32, i32),
-    stroke: ShapeStyle,
-    dash: Dash,
-) -> LegendSample<DB> {
-    let segments: [(i32, i32); 3] = match dash {
-        Dash::Solid => [(0, 36), (0, 36), (0, 36)],
-        Dash::Dashed => [(0, 10), (15, 25), (30, 36)],
-        Dash::Dotted => [(0, 3), (16, 19), (33, 36)],
-    };
-    let seg = |(a, b): (i32, i32)| PathElement::new(vec![(px(a), 0), (px(b), 0)], stroke);
-    EmptyElement::at(c) + seg(segments[0]) + seg(segments[1]) + seg(segments[2])
 }
