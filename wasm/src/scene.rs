@@ -13,10 +13,9 @@
 //! least 3).
 
 use sim_core::control::{ControlLaw, Controller};
-use sim_core::dynamics::DynamicsError;
 use sim_core::model::Model;
 use sim_core::observe::Scene;
-use sim_core::pipeline::{Data, State, forward, kinematics_and_contact};
+use sim_core::pipeline::{Data, State, kinematics_and_contact};
 use sim_core::scenario::{Scenario, presets};
 use sim_core::simulation::SampleView;
 use wasm_bindgen::prelude::*;
@@ -156,15 +155,6 @@ pub(crate) fn scene_of(
         },
         contour_points,
     ))
-}
-
-/// Stages 1–4 at `state` under `law`.
-pub(crate) fn derived(model: &Model, law: &ControlLaw, s: &State) -> Result<Data, DynamicsError> {
-    let mut data = Data::default();
-    forward(
-        model, law, s.t_secs, &s.x, &s.xdot, &s.anchors, &s.memory, &mut data,
-    )?;
-    Ok(data)
 }
 
 /// The scene of a sample, flat, in the layout of the module's documentation: sim-core's

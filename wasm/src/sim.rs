@@ -1,55 +1,42 @@
 //! The [`Sim`] class: one run of a scenario in the page, its kept samples and the laws that
 //! were in charge.
 
-use sim_core::control::{ControlLaw, Controller as _};
+use sim_core::control::Controller as _;
 use sim_core::equilibrium::{EquilibriumOptions, EquilibriumPrediction, predict_for_law};
-use sim_core::hash::TrajectoryHash;
-use sim_core::live::{LiveSimulation, ParameterChange};
-use sim_core::observe::{EquilibriumReport, Observables, SettleBands, column_names};
-use sim_core::pipeline::State;
-use sim_core::scenario::{BuiltScenario, Scenario, presets};
+use sim_core::live::{DEFAULT_HISTORY_SAMPLES, LiveSimulation, ParameterChange};
+use sim_core::observe::{EquilibriumReport, Observables, SettleBands};
+use sim_core::scenario::{Scenario, presets};
 use sim_core::simulation::{SampleView, Status};
 use wasm_bindgen::prelude::*;
 
-use crate::scene::{derived, flat_scene, scene_of};
+use crate::scene::{flat_scene, scene_of};
 use crate::{Error, error, json, unknown_preset};
 
-/// Samples kept by default for [`Sim::samples_since`] (about 25 MB for the paper's hand).
-pub const DEFAULT_HISTORY_LIMIT: usize = 50_000;
+/// Samples kept by default for [`Sim::samples_since`] (about 22 MB for the paper's hand).
+pub const DEFAULT_HISTORY_LIMIT: usize = DEFAULT_HISTORY_SAMPLES;
 
-/// One run of a scenario, advanced on demand, with the samples it produced.
+/// One run of a scenario, advanced on demand: sim-core's [`LiveSimulation`], which keeps the
+/// newest sample rows, the trajectory hash, the checks and the laws that were in charge.
 #[wasm_bindgen]
 pub struct Sim {
     /// The scenario's name.
     name: String,
-    /// The validated scenario, kept to start again on [`Sim::reset`].
-    built: BuiltScenario,
     run: LiveSimulation,
-    /// Joints per finger.
-    n_joints: [usize; 2],
     /// Values per sample row (`column_names(n_joints).len()`).
     n_columns: usize,
-    /// Kept sample rows, flat; the first is sample number `first_kept`.
-    rows: Vec<f64>,
-    first_kept: usize,
-    /// The state of each kept row (for [`Sim::scene_at`]).
-    states: Vec<State>,
-    /// The laws in charge, each with the number of the first sample it produced and the time
-    /// it took over (s).
-    laws: Vec<(usize, f64, ControlLaw)>,
-    /// Samples produced so far.
-    n_samples: usize,
-    history_limit: usize,
-    hash: TrajectoryHash,
 }
 
 impl core::fmt::Debug for Sim {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("Sim")
             .field("run", &self.run)
-            .field("n_samples", &self.n_samples)
             .finish_non_exhaustive()
     }
+}
+
+/// A count as JS sees it (a sample number; far below 2⁵³ in any run).
+fn count(n: u64) -> usize {
+    usize::try_from(n).unwrap_or(usize::MAX)
 }
 
 #[wasm_bindgen]
@@ -74,23 +61,11 @@ impl Sim {
 
     fn from_scenario(scenario: &Scenario) -> Result<Sim, Error> {
         let built = scenario.build().map_err(error)?;
-        let run = LiveSimulation::start(built.clone()).map_err(error)?;
-        let laws = vec![(0, f64::NEG_INFINITY, *run.law())];
-        let fingers = built.model.fingers();
-        let n_joints = [fingers[0].n_joints(), fingers[1].n_joints()];
+        let run = LiveSimulation::start(built).map_err(error)?;
         Ok(Self {
             name: scenario.name.clone(),
-            built,
+            n_columns: run.history().width(),
             run,
-            n_joints,
-            n_columns: column_names(n_joints).len(),
-            rows: Vec::new(),
-            states: Vec::new(),
-            laws,
-            first_kept: 0,
-            n_samples: 0,
-            history_limit: DEFAULT_HISTORY_LIMIT,
-            hash: TrajectoryHash::new(),
         })
     }
 
@@ -99,14 +74,7 @@ impl Sim {
     /// # Errors
     /// Not in practice: the scenario started once already.
     pub fn reset(&mut self) -> Result<(), Error> {
-        self.run = LiveSimulation::start(self.built.clone()).map_err(error)?;
-        self.laws = vec![(0, f64::NEG_INFINITY, *self.run.law())];
-        self.rows.clear();
-        self.states.clear();
-        self.first_kept = 0;
-        self.n_samples = 0;
-        self.hash = TrajectoryHash::new();
-        Ok(())
+        self.run.reset().map_err(error)
     }
 
     /// Advances the run by `span_secs` of simulated time (or to its end, or to the event that
@@ -114,10 +82,9 @@ impl Sim {
     /// finite and positive advances nothing. The run takes whole integrator steps, so it may
     /// end up to one step past the span, and the spans never change the trajectory's bits.
     pub fn advance(&mut self, span_secs: f64) -> usize {
-        if !(span_secs.is_finite() && span_secs > 0.0) {
-            return 0;
-        }
-        self.advance_to(self.run.state().t_secs + span_secs)
+        let before = self.run.sample_count();
+        self.run.advance_by(span_secs);
+        count(self.run.sample_count() - before)
     }
 
     /// Advances the run to the simulated time `t_secs` (see [`Sim::advance`]); a time not
@@ -127,22 +94,9 @@ impl Sim {
         if t_secs.is_nan() || t_secs <= self.run.state().t_secs {
             return 0;
         }
-        let before = self.n_samples;
-        let (rows, states, hash, count) = (
-            &mut self.rows,
-            &mut self.states,
-            &mut self.hash,
-            &mut self.n_samples,
-        );
-        let n_joints = self.n_joints;
-        self.run.advance(t_secs, &mut |view| {
-            hash.add_sample(view);
-            Observables::from_view(view).columns(n_joints, rows);
-            states.push(*view.state);
-            *count += 1;
-        });
-        self.trim_history();
-        self.n_samples - before
+        let before = self.run.sample_count();
+        self.run.advance(t_secs);
+        count(self.run.sample_count() - before)
     }
 
     /// Runs to the end (the duration or the stopping event); returns the number of new samples.
@@ -162,8 +116,6 @@ impl Sim {
     pub fn set(&mut self, change_json: &str) -> Result<String, Error> {
         let change = ParameterChange::from_json(change_json).map_err(error)?;
         let parameters = self.run.apply(&change).map_err(error)?;
-        self.laws
-            .push((self.n_samples, self.run.state().t_secs, *self.run.law()));
         serde_json::to_string(&parameters).map_err(error)
     }
 
@@ -177,24 +129,11 @@ impl Sim {
         serde_json::to_string(&self.run.parameters()).map_err(error)
     }
 
-    /// Drops the oldest rows beyond the history limit (half of the limit at a time, so that
-    /// the copy is rare).
-    fn trim_history(&mut self) {
-        let kept = self.n_samples - self.first_kept;
-        if kept > self.history_limit {
-            let drop = kept - self.history_limit / 2;
-            self.rows.drain(..drop * self.n_columns);
-            self.states.drain(..drop);
-            self.first_kept += drop;
-        }
-    }
-
     /// How many samples are kept for [`Sim::samples_since`] (default
     /// [`DEFAULT_HISTORY_LIMIT`], at least 1); older ones are dropped, the hash still sees all.
     #[wasm_bindgen(js_name = setHistoryLimit)]
     pub fn set_history_limit(&mut self, samples: usize) {
-        self.history_limit = samples.max(1);
-        self.trim_history();
+        self.run.set_history_capacity(samples);
     }
 
     /// `running`, `finished`, or why the run stopped (`contact_lost`, `slipping`,
@@ -244,6 +183,12 @@ impl Sim {
         self.run.state().t_secs
     }
 
+    /// The spacing of the samples (s): the scenario's `sample_interval_secs`.
+    #[wasm_bindgen(js_name = sampleInterval)]
+    pub fn sample_interval(&self) -> f64 {
+        self.run.simulation().options().sample_interval_secs
+    }
+
     /// The run's duration (s).
     pub fn duration(&self) -> f64 {
         self.run.simulation().options().duration_secs
@@ -257,13 +202,13 @@ impl Sim {
     /// Joints per finger, `[n1, n2]`.
     #[wasm_bindgen(js_name = jointCounts)]
     pub fn joint_counts(&self) -> Vec<usize> {
-        self.n_joints.to_vec()
+        self.run.n_joints().to_vec()
     }
 
     /// The columns of [`Sim::observables`] and of the rows of [`Sim::samples_since`].
     #[wasm_bindgen(js_name = columnNames)]
     pub fn column_names(&self) -> Vec<String> {
-        column_names(self.n_joints)
+        self.run.column_names()
     }
 
     /// Values per observables row.
@@ -287,20 +232,22 @@ impl Sim {
     /// The observables at the current state, in the order of [`Sim::column_names`].
     pub fn observables(&self) -> Vec<f64> {
         let mut out = Vec::with_capacity(self.n_columns);
-        Observables::from_view(&self.run.simulation().view()).columns(self.n_joints, &mut out);
+        self.run
+            .observables()
+            .columns(self.run.n_joints(), &mut out);
         out
     }
 
     /// Samples produced so far (the hash covers all of them).
     #[wasm_bindgen(js_name = sampleCount)]
     pub fn sample_count(&self) -> usize {
-        self.n_samples
+        count(self.run.sample_count())
     }
 
     /// The number of the oldest sample still kept.
     #[wasm_bindgen(js_name = firstKeptSample)]
     pub fn first_kept_sample(&self) -> usize {
-        self.first_kept
+        count(self.run.history().first())
     }
 
     /// The kept samples numbered `k` and later, row after row ([`Sim::column_count`] values
@@ -309,9 +256,10 @@ impl Sim {
     /// the new ones.
     #[wasm_bindgen(js_name = samplesSince)]
     pub fn samples_since(&self, k: usize) -> Vec<f64> {
-        let from = k.max(self.first_kept) - self.first_kept;
-        let start = from.saturating_mul(self.n_columns).min(self.rows.len());
-        self.rows[start..].to_vec()
+        let mut out = Vec::new();
+        let k = u64::try_from(k).unwrap_or(u64::MAX);
+        self.run.history().copy_since(k, None, &mut out);
+        out
     }
 
     /// What to draw at the current state, flat (m, N):
@@ -358,38 +306,45 @@ impl Sim {
 
     /// What was drawn at sample `k` (a number between [`Sim::first_kept_sample`] and
     /// [`Sim::sample_count`]), laid out as [`Sim::scene`]: for scrubbing back along the
-    /// timeline. The derived data are computed again from the kept state with the law that was
-    /// in charge then.
+    /// timeline. The scene of the kept row's state and contact forces ([`Sim::scene_of`] of
+    /// them), as the playground draws every row.
     ///
     /// # Errors
-    /// When sample `k` is not kept, or its state cannot be evaluated again.
+    /// When sample `k` is not kept.
     #[wasm_bindgen(js_name = sceneAt)]
     pub fn scene_at(&self, k: usize, contour_points: usize) -> Result<Vec<f64>, Error> {
-        let state = k
-            .checked_sub(self.first_kept)
-            .and_then(|i| self.states.get(i))
+        let history = self.run.history();
+        let row: Vec<f64> = u64::try_from(k)
+            .ok()
+            .and_then(|k| history.row(k))
+            .map(Iterator::collect)
             .ok_or_else(|| {
                 Error(format!(
                     "sample: {k} is not kept (kept: {} to {})",
-                    self.first_kept,
-                    self.n_samples.saturating_sub(1)
+                    history.first(),
+                    history.end().saturating_sub(1)
                 ))
             })?;
-        let law = self
-            .laws
+        let n_joints = self.run.n_joints();
+        let o = Observables::from_columns(n_joints, &row)
+            .ok_or_else(|| Error("sample: a row of another layout".to_owned()))?;
+        let [n1, n2] = n_joints;
+        let x: Vec<f64> = o.q_rad[0][..n1]
             .iter()
-            .rev()
-            .find(|(first, _, _)| *first <= k)
-            .map_or(&self.laws[0].2, |(_, _, law)| law);
-        let model = self.run.simulation().model();
-        let data = derived(model, law, state).map_err(|e| Error(format!("sample: {e}")))?;
-        let view = SampleView {
-            model,
-            controller: law,
-            state,
-            data: &data,
-        };
-        Ok(flat_scene(&view, contour_points))
+            .chain(&o.q_rad[1][..n2])
+            .chain(&o.object_pose)
+            .copied()
+            .collect();
+        let [f1, f2] = o.normal_force_n;
+        let [l1, l2] = o.tangential_force_n;
+        scene_of(
+            self.run.simulation().model(),
+            self.run.law_at(o.t_secs),
+            o.t_secs,
+            &x,
+            Some(&[f1, f2, l1, l2]),
+            contour_points,
+        )
     }
 
     /// The statements of section III-A that the law in charge at the row's time makes about
@@ -403,20 +358,14 @@ impl Sim {
     /// When the row does not have [`Sim::column_count`] values.
     #[wasm_bindgen(js_name = equilibriumChecks)]
     pub fn equilibrium_checks(&self, row: &[f64]) -> Result<String, Error> {
-        let o = Observables::from_columns(self.n_joints, row).ok_or_else(|| {
+        let o = Observables::from_columns(self.run.n_joints(), row).ok_or_else(|| {
             Error(format!(
                 "row: {} values, expected {} (the columns of columnNames())",
                 row.len(),
                 self.n_columns
             ))
         })?;
-        let law = self
-            .laws
-            .iter()
-            .rev()
-            .find(|(_, from, _)| *from < o.t_secs)
-            .map_or(&self.laws[0].2, |(_, _, law)| law);
-        let Some(theory) = law.equilibrium_theory() else {
+        let Some(theory) = self.run.law_at(o.t_secs).equilibrium_theory() else {
             return Ok("[]".to_owned());
         };
         let tip_radius_m = self.run.simulation().model().tip_radius_m();
@@ -428,7 +377,7 @@ impl Sim {
     /// sim-core's golden-hash test computes it), 16 hex digits: equal on every target.
     #[wasm_bindgen(js_name = trajectoryHash)]
     pub fn trajectory_hash(&self) -> String {
-        format!("{:016x}", self.hash.finish())
+        format!("{:016x}", self.run.trajectory_hash())
     }
 
     /// The shaping controller's predicted resting state from the current state with the law
@@ -444,7 +393,7 @@ impl Sim {
             .observables(self.run.simulation().model())
             .map_err(|e| Error(format!("equilibrium: {e}")))?;
         let mut out = Vec::with_capacity(self.n_columns);
-        o.columns(self.n_joints, &mut out);
+        o.columns(self.run.n_joints(), &mut out);
         Ok(out)
     }
 

@@ -1,8 +1,8 @@
-//! Live changes of a running simulation's control parameters (γs, `f_d`, `k_v`, the tactile sensor's error), shared by the server's WebSocket sessions and the wasm bindings; invariant: a change is validated in full before anything is installed (all or nothing), and the state, including the controller memory, is never touched.
+//! Live changes of a running simulation's control parameters (γs, `f_d`, `k_v`, the tactile sensor's error); invariant: a change is validated in full before anything is installed (all or nothing).
 //!
 //! A [`ParameterChange`] names the parameters to change; every field is optional.
 //! [`ParameterChange::apply_to`] checks it against the law in charge and returns the updated
-//! law; [`LiveSimulation::apply`] installs it with
+//! law; [`LiveSimulation::apply`](super::LiveSimulation::apply) installs it with
 //! [`Simulation::set_controller`](crate::simulation::Simulation::set_controller) at the current
 //! time. A γs change follows Remark 1 of the paper: γs moves from its current value at the
 //! current time to the new value over `gamma_s_ramp_secs` (default
@@ -11,14 +11,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::control::{ControlLaw, Controller, GammaSchedule};
+use crate::control::{ControlLaw, GammaSchedule};
 use crate::math::{deg_to_rad, rad_to_deg};
-use crate::observe::Observables;
-use crate::pipeline::State;
-use crate::scenario::{
-    BuiltScenario, MAX_ANGLE_DEG, MAX_DURATION_SECS, MAX_GAIN, PerFinger, ScenarioError,
-};
-use crate::simulation::{SampleView, Simulation, Status};
+use crate::scenario::{MAX_ANGLE_DEG, MAX_DURATION_SECS, MAX_GAIN, PerFinger};
 
 /// Ramp time of a γs change when none is given (s).
 pub const DEFAULT_GAMMA_RAMP_SECS: f64 = 0.5;
@@ -79,7 +74,7 @@ pub struct ParameterError {
 }
 
 impl ParameterError {
-    fn new(field: impl Into<String>, reason: impl Into<String>) -> Self {
+    pub(super) fn new(field: impl Into<String>, reason: impl Into<String>) -> Self {
         Self {
             field: field.into(),
             reason: reason.into(),
@@ -377,157 +372,9 @@ impl LawParameters {
     }
 }
 
-/// A simulation together with the law in charge, so that its parameters can be changed while
-/// it runs.
-#[derive(Debug)]
-pub struct LiveSimulation {
-    sim: Simulation,
-    law: ControlLaw,
-}
-
-impl LiveSimulation {
-    /// Starts a built scenario (see [`BuiltScenario::start`]).
-    ///
-    /// # Errors
-    /// [`ScenarioError::InitialState`] when the initial pose cannot be made consistent.
-    pub fn start(built: BuiltScenario) -> Result<Self, ScenarioError> {
-        let law = built.law;
-        Ok(Self {
-            sim: built.start()?,
-            law,
-        })
-    }
-
-    /// The simulation.
-    pub fn simulation(&self) -> &Simulation {
-        &self.sim
-    }
-
-    /// The law in charge.
-    pub fn law(&self) -> &ControlLaw {
-        &self.law
-    }
-
-    /// The law's parameters now.
-    pub fn parameters(&self) -> LawParameters {
-        LawParameters::of(&self.law, self.sim.state().t_secs)
-    }
-
-    /// The current state.
-    pub fn state(&self) -> &State {
-        self.sim.state()
-    }
-
-    /// Where the run stands.
-    pub fn status(&self) -> Status {
-        self.sim.status()
-    }
-
-    /// The observables of the current state.
-    pub fn observables(&self) -> Observables {
-        Observables::from_view(&self.sim.view())
-    }
-
-    /// See [`Simulation::advance`].
-    pub fn advance(
-        &mut self,
-        t_until_secs: f64,
-        observer: &mut dyn FnMut(&SampleView<'_>),
-    ) -> Status {
-        self.sim.advance(t_until_secs, observer)
-    }
-
-    /// Applies `change` at the current time: validates it against the law in charge, then
-    /// installs the updated law. The state (and with it the controller memory, e.g. the
-    /// estimator's `φ_i(0)`) is kept.
-    ///
-    /// # Errors
-    /// [`ParameterError`] naming the field (nothing is changed), or, under the field `.`, a
-    /// run that has already ended.
-    pub fn apply(&mut self, change: &ParameterChange) -> Result<LawParameters, ParameterError> {
-        if self.sim.status() != Status::Running {
-            return Err(ParameterError::new(
-                ".",
-                format!("the run has ended ({})", self.sim.status().key()),
-            ));
-        }
-        let t = self.sim.state().t_secs;
-        let law = change.apply_to(&self.law, t)?;
-        self.law = law;
-        self.sim.set_controller(Box::new(law));
-        Ok(self.parameters())
-    }
-
-    /// The law's equilibrium theory, if any (see [`Controller::equilibrium_theory`]).
-    pub fn equilibrium_theory(&self) -> Option<crate::control::EquilibriumTheory> {
-        self.law.equilibrium_theory()
-    }
-
-    /// Gives the simulation back.
-    pub fn into_simulation(self) -> Simulation {
-        self.sim
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::{PI, wrap_angle};
-    use crate::scenario::presets;
-
-    fn preset(name: &str, duration_secs: f64) -> LiveSimulation {
-        let mut sc = presets::get(name).expect("preset");
-        sc.duration_secs = duration_secs;
-        sc.sample_interval_secs = 0.01;
-        LiveSimulation::start(sc.build().expect("build")).expect("start")
-    }
-
-    fn eq27_error(o: &Observables) -> f64 {
-        wrap_angle(o.finger_angle_diff_rad - (o.phi0_rad + o.gamma_s_rad))
-    }
-
-    #[test]
-    fn after_a_gamma_change_mid_run_the_grasp_settles_on_eq_27_with_the_new_gamma() {
-        let mut live = preset("fig7_shaping_90", 12.0);
-        live.advance(1.0, &mut |_| ());
-        let change = ParameterChange {
-            gamma_s_deg: Some(45.0),
-            ..ParameterChange::default()
-        };
-        // Whole integrator steps: the change lands at the end of the step past 1 s.
-        let t0 = live.state().t_secs;
-        assert!((1.0..1.01).contains(&t0), "t = {t0}");
-        let p = live.apply(&change).expect("apply");
-        assert_eq!(p.gamma_s_deg, Some(90.0));
-        assert_eq!(p.gamma_s_target_deg, Some(45.0));
-        assert_eq!(
-            p.gamma_s_settles_at_secs,
-            Some(t0 + DEFAULT_GAMMA_RAMP_SECS)
-        );
-        // On the way γs follows the smooth (cosine) ramp from 90° to 45°.
-        live.advance(t0 + 0.5 * DEFAULT_GAMMA_RAMP_SECS, &mut |_| ());
-        let mid = live.observables();
-        let s = (mid.t_secs - t0) / DEFAULT_GAMMA_RAMP_SECS;
-        assert!((0.5..0.6).contains(&s), "s = {s}");
-        let expected = deg_to_rad(90.0 - 45.0 * 0.5 * (1.0 - libm::cos(PI * s)));
-        assert!(
-            (mid.gamma_s_rad - expected).abs() < 1e-12,
-            "γs = {} vs {expected}",
-            mid.gamma_s_rad
-        );
-        let status = live.advance(12.0, &mut |_| ());
-        assert_eq!(status, Status::Finished);
-        let end = live.observables();
-        assert!((end.gamma_s_rad - 0.25 * PI).abs() < 1e-15);
-        let err = eq27_error(&end);
-        assert!(err.abs() < 1e-6, "φ2 − φ1 − (φ0 + γs) = {err:e} rad");
-        assert!(
-            (end.phi_rad - end.phi0_rad).abs() < 1e-6,
-            "φ = {} vs φ0 = {}",
-            end.phi_rad,
-            end.phi0_rad
-        );
-    }
 
     #[test]
     fn a_step_change_and_the_linear_profile_give_the_schedules_they_say() {
@@ -546,115 +393,6 @@ mod tests {
         let again = ramp(&lin, 2.5, 0.0, 1.0, None);
         assert!(matches!(again, GammaSchedule::LinearRamp { .. }));
         assert_eq!(again.at(2.5).0, 0.75);
-    }
-
-    #[test]
-    fn a_bad_change_is_refused_with_the_field_named_and_nothing_changes() {
-        let mut live = preset("fig7_shaping_90", 1.0);
-        live.advance(0.1, &mut |_| ());
-        let before = *live.law();
-        let cases = [
-            (
-                ParameterChange {
-                    gamma_s_deg: Some(f64::NAN),
-                    ..ParameterChange::default()
-                },
-                "gamma_s_deg: must be finite, got NaN",
-            ),
-            (
-                ParameterChange {
-                    gamma_s_deg: Some(10.0),
-                    gamma_s_rad: Some(0.1),
-                    ..ParameterChange::default()
-                },
-                "gamma_s_rad: give gamma_s_deg or gamma_s_rad, not both",
-            ),
-            (
-                ParameterChange {
-                    gamma_s_deg: Some(10.0),
-                    f_d_n: Some(-1.0),
-                    ..ParameterChange::default()
-                },
-                "f_d_n: must be > 0, got -1",
-            ),
-            (
-                ParameterChange {
-                    kv: Some(PerFinger::Each([0.006, f64::INFINITY])),
-                    ..ParameterChange::default()
-                },
-                "kv[1]: must be finite, got inf",
-            ),
-            (
-                ParameterChange {
-                    gamma_s_ramp_secs: Some(1.0),
-                    ..ParameterChange::default()
-                },
-                "gamma_s_ramp_secs: only with a new γs (gamma_s_deg or gamma_s_rad)",
-            ),
-            (
-                ParameterChange {
-                    sensor_error_deg: Some([1.0, 1.0]),
-                    ..ParameterChange::default()
-                },
-                "sensor_error_deg: the shaping law has no tactile sensor",
-            ),
-        ];
-        for (change, message) in cases {
-            let e = live.apply(&change).expect_err("refused");
-            assert_eq!(e.to_string(), message);
-            assert_eq!(*live.law(), before);
-        }
-        assert_eq!(
-            live.apply(&ParameterChange::default())
-                .expect_err("empty")
-                .field,
-            "."
-        );
-        let mut tactile = preset("fig4_tactile", 1.0);
-        let e = tactile
-            .apply(&ParameterChange {
-                gamma_s_deg: Some(45.0),
-                ..ParameterChange::default()
-            })
-            .expect_err("no γs");
-        assert_eq!(
-            e.to_string(),
-            "gamma_s_deg: the tactile law has no finger shaping γs"
-        );
-        let p = tactile
-            .apply(&ParameterChange {
-                sensor_error_deg: Some([1.0, -1.0]),
-                f_d_n: Some(3.0),
-                ..ParameterChange::default()
-            })
-            .expect("tactile change");
-        assert_eq!(p.f_d_n, 3.0);
-        assert_eq!(p.sensor_error_deg, Some([1.0, -1.0]));
-    }
-
-    #[test]
-    fn a_change_keeps_the_state_and_the_estimators_memory() {
-        let mut live = preset("fig5_estimator", 2.0);
-        live.advance(0.5, &mut |_| ());
-        let before = *live.state();
-        live.apply(&ParameterChange {
-            kv: Some(PerFinger::Both(0.01)),
-            ..ParameterChange::default()
-        })
-        .expect("apply");
-        let after = *live.state();
-        assert_eq!(before.memory, after.memory);
-        assert_eq!(before.x, after.x);
-        assert_eq!(before.t_secs, after.t_secs);
-        assert_eq!(live.advance(2.0, &mut |_| ()), Status::Finished);
-        assert_eq!(live.state().memory, before.memory);
-        let e = live
-            .apply(&ParameterChange {
-                f_d_n: Some(2.0),
-                ..ParameterChange::default()
-            })
-            .expect_err("ended");
-        assert_eq!(e.to_string(), ".: the run has ended (finished)");
     }
 
     #[test]
