@@ -1,4 +1,4 @@
-//! End-to-end tests of the live WebSocket sessions: a real server on 127.0.0.1 (a free port) serving `live::routes`, driven by a tokio-tungstenite client; every wait is bounded by a timeout.
+//! End-to-end tests of the live WebSocket sessions: a real server on 127.0.0.1 (a free port) serving `live::routes`, driven by a tokio-tungstenite client; every wait is bounded by a timeout. Frames carry every sample since the previous frame, as JSON rows or binary `f64` rows; a client that keeps up gets the batch run's samples bit for bit, a slow one a bounded buffer and the count of what it missed.
 
 #![expect(
     clippy::expect_used,
@@ -10,8 +10,10 @@ use std::net::SocketAddr;
 use std::time::Duration;
 
 use futures_util::{SinkExt, StreamExt};
-use grasplab::service::live::{Live, LiveLimits, routes};
+use grasplab::service::live::{FRAME_HEADER_BYTES, FRAME_MAGIC, Live, LiveLimits, routes};
 use serde_json::{Value, json};
+use sim_core::live::LiveSimulation;
+use sim_core::observe::Observables;
 use sim_core::scenario::presets;
 use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::watch;
@@ -66,7 +68,8 @@ async fn send_text(ws: &mut Ws, text: &str) {
     ws.send(Message::text(text.to_owned())).await.expect("send");
 }
 
-/// The next JSON message (pings are skipped); panics on a close or a timeout.
+/// The next JSON message (pings are skipped; a binary frame comes as its decoded JSON form,
+/// see [`binary_frame`]); panics on a close or a timeout.
 async fn recv(ws: &mut Ws) -> Value {
     loop {
         let m = tokio::time::timeout(WAIT, ws.next())
@@ -76,10 +79,59 @@ async fn recv(ws: &mut Ws) -> Value {
             .expect("no error");
         match m {
             Message::Text(t) => return serde_json::from_str(t.as_str()).expect("JSON"),
+            Message::Binary(b) => return binary_frame(&b),
             Message::Ping(_) | Message::Pong(_) => {}
             other => panic!("unexpected message {other:?}"),
         }
     }
+}
+
+/// A binary frame read as `docs/live-protocol.md` lays it out, written as the JSON frame would
+/// be (`type` "frame", `seq`, `t`, `first`, `count`, `missed`, `rows`), plus `"binary": true`
+/// and the rows' exact bits in `bits`.
+fn binary_frame(b: &[u8]) -> Value {
+    assert_eq!(b[..4], FRAME_MAGIC, "magic and version");
+    let u32_at = |i: usize| u32::from_le_bytes(b[i..i + 4].try_into().expect("4 bytes")) as usize;
+    let u64_at = |i: usize| u64::from_le_bytes(b[i..i + 8].try_into().expect("8 bytes"));
+    let (columns, count) = (u32_at(4), u32_at(24));
+    assert_eq!(
+        b.len(),
+        FRAME_HEADER_BYTES + 8 * columns * count,
+        "the frame's length"
+    );
+    let bits: Vec<u64> = b[FRAME_HEADER_BYTES..]
+        .chunks_exact(8)
+        .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
+        .collect();
+    let rows: Vec<Vec<f64>> = bits
+        .chunks(columns.max(1))
+        .map(|r| r.iter().map(|v| f64::from_bits(*v)).collect())
+        .collect();
+    json!({"type": "frame", "binary": true, "seq": u64_at(8), "first": u64_at(16),
+           "count": count, "missed": u64_at(32), "t": f64::from_bits(u64_at(40)),
+           "rows": rows, "bits": bits})
+}
+
+/// The rows of a frame as numbers (JSON `null`, a quantity the law does not define, is NaN).
+fn rows_of(frame: &Value) -> Vec<Vec<f64>> {
+    frame["rows"]
+        .as_array()
+        .expect("rows")
+        .iter()
+        .map(|r| {
+            r.as_array()
+                .expect("a row")
+                .iter()
+                .map(|v| v.as_f64().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect()
+}
+
+/// The observables of a frame's last row (all columns subscribed).
+fn last_observables(frame: &Value, n_joints: [usize; 2]) -> Observables {
+    let rows = rows_of(frame);
+    Observables::from_columns(n_joints, rows.last().expect("a row")).expect("a full row")
 }
 
 /// The next message of `kind`, skipping frames (and only frames).
@@ -133,12 +185,17 @@ async fn a_gamma_change_mid_run_settles_on_eq_27_with_the_new_gamma() {
     assert_eq!(started["scenario"], "fig7_shaping_90");
     assert_eq!(started["n_joints"], json!([3, 3]));
     assert_eq!(started["law"]["gamma_s_deg"], 90.0);
+    assert_eq!(started["subscription"]["format"], "json");
+    assert_eq!(started["subscription"]["columns"], started["columns"]);
     let mut last_seq = None;
+    let mut next_sample = 0;
     loop {
         let f = recv_type(&mut ws, "frame").await;
         let seq = f["seq"].as_u64().expect("seq");
-        // At speed "max" nothing is dropped: the next frame waits for the client.
-        assert_eq!(f["dropped"], 0);
+        // At speed "max" nothing is merged or missed: the next frame waits for the client.
+        assert_eq!(f["missed"], 0);
+        assert_eq!(f["first"], next_sample, "every sample, once");
+        next_sample += f["count"].as_u64().expect("count");
         if let Some(prev) = last_seq {
             assert_eq!(seq, prev + 1);
         }
@@ -165,12 +222,12 @@ async fn a_gamma_change_mid_run_settles_on_eq_27_with_the_new_gamma() {
         }
     };
     assert_eq!(ended["status"], "finished", "{ended}");
-    let o = &last_frame["observables"];
-    assert_eq!(deg(&last_frame["t"]), 12.0);
-    assert!((deg(&o["gamma_s_deg"]) - 45.0).abs() < 1e-12);
-    // Eq. 27: φ2 − φ1 = φ0 + γs, within 1e-4° (≈ 1.7e-6 rad) 11 s after the change.
-    let eq27 = deg(&o["phi2_minus_phi1_deg"]) - (deg(&o["phi0_deg"]) + deg(&o["gamma_s_deg"]));
-    assert!(eq27.abs() < 1e-4, "φ2 − φ1 − (φ0 + γs) = {eq27:e}°");
+    let o = last_observables(&last_frame, [3, 3]);
+    assert_eq!(o.t_secs, 12.0);
+    assert!((o.gamma_s_rad - std::f64::consts::FRAC_PI_4).abs() < 1e-15);
+    // Eq. 27: φ2 − φ1 = φ0 + γs, within 1.7e-6 rad (1e-4°) 11 s after the change.
+    let eq27 = o.finger_angle_diff_rad - (o.phi0_rad + o.gamma_s_rad);
+    assert!(eq27.abs() < 1.7e-6, "φ2 − φ1 − (φ0 + γs) = {eq27:e} rad");
     let summary = &ended["summary"];
     assert_eq!(summary["final"]["gamma_s_deg"], 45.0);
     let check = summary["equilibrium"]
@@ -212,6 +269,28 @@ async fn bad_messages_get_errors_naming_the_field_and_the_session_keeps_working(
     assert_eq!(e["field"], "scenario.object.mass_kg", "{e}");
     send(&mut ws, &json!({"type": "pause"})).await;
     assert_eq!(error(&mut ws).await["code"], "conflict");
+    send(&mut ws, &json!({"type": "subscribe", "format": "binary"})).await;
+    assert_eq!(
+        error(&mut ws).await["code"],
+        "conflict",
+        "subscribe needs a run"
+    );
+    let table = sim_core::observe::column_names([3, 3]);
+    send(
+        &mut ws,
+        &json!({"type": "start", "preset": "fig7_shaping_90",
+                "columns": [table[0], "q9_9_nowhere", table[1]]}),
+    )
+    .await;
+    let e = error(&mut ws).await;
+    assert_eq!(e["field"], "columns[1]", "{e}");
+    assert!(
+        e["message"]
+            .as_str()
+            .expect("message")
+            .contains("`q9_9_nowhere`"),
+        "the error names the key: {e}"
+    );
     // A good start works after all that.
     send(
         &mut ws,
@@ -220,6 +299,13 @@ async fn bad_messages_get_errors_naming_the_field_and_the_session_keeps_working(
     )
     .await;
     assert_eq!(recv(&mut ws).await["type"], "started");
+    send(
+        &mut ws,
+        &json!({"type": "subscribe", "columns": [table[0], table[0]]}),
+    )
+    .await;
+    let e = recv_type(&mut ws, "error").await["error"].clone();
+    assert_eq!(e["field"], "columns[1]", "a key twice: {e}");
     // NaN is not JSON, but the error still names the field.
     send_text(&mut ws, r#"{"type":"set","gamma_s_deg":NaN}"#).await;
     let e = recv_type(&mut ws, "error").await["error"].clone();
@@ -369,7 +455,7 @@ async fn pause_resume_step_reset_and_stop_do_what_they_say() {
     assert_eq!(recv_type(&mut ws, "ack").await["of"], "reset");
     let f0 = recv(&mut ws).await;
     assert_eq!((f0["seq"].clone(), f0["t"].clone()), (json!(0), json!(0.0)));
-    assert_eq!(f0["state"], first["state"]);
+    assert_eq!(f0["rows"][0], first["rows"][0], "sample 0 again");
     recv_type(&mut ws, "frame").await;
     send(&mut ws, &json!({"type": "stop"})).await;
     assert_eq!(recv_type(&mut ws, "ack").await["of"], "stop");
@@ -382,7 +468,11 @@ async fn pause_resume_step_reset_and_stop_do_what_they_say() {
     // Reset after a stop starts the same scenario again.
     send(&mut ws, &json!({"type": "reset"})).await;
     assert_eq!(recv(&mut ws).await["of"], "reset");
-    assert_eq!(recv(&mut ws).await["seq"], 0);
+    let again = recv(&mut ws).await;
+    assert_eq!(
+        (again["seq"].clone(), again["first"].clone()),
+        (json!(0), json!(0))
+    );
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -422,36 +512,28 @@ fn rss_kib() -> u64 {
     grasplab::service::metrics::process_memory_kib("VmRSS").unwrap_or(0)
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_client_that_does_not_read_gets_frames_coalesced_then_is_closed() {
-    // 1000 frames/s fill the sockets' buffers quickly (the client's receive buffer is small);
-    // sends time out after 2 × 5 s, and a client that answers no ping is closed after 15 s.
-    let server = server(LiveLimits {
-        ping_interval: Duration::from_secs(5),
-        max_frame_rate_hz: 1000.0,
-        ..LiveLimits::default()
-    })
-    .await;
+/// A client on a socket with a small receive buffer, so that the server's sends stall soon
+/// when it does not read.
+async fn small_buffer_client(server: &Server) -> Ws {
     let socket = tokio::net::TcpSocket::new_v4().expect("socket");
     socket.set_recv_buffer_size(4096).expect("rcvbuf");
     let stream = socket.connect(server.addr).await.expect("connect");
-    let (mut ws, _) = tokio_tungstenite::client_async(server.url(), MaybeTlsStream::Plain(stream))
+    let (ws, _) = tokio_tungstenite::client_async(server.url(), MaybeTlsStream::Plain(stream))
         .await
         .expect("handshake");
-    send(
-        &mut ws,
-        &json!({"type": "start", "scenario": preset_with_duration("fig7_shaping_90", 600.0),
-                "speed": 1, "rate_hz": 1000}),
-    )
-    .await;
-    // Read nothing: the sockets' buffers fill (sends stall), and the server coalesces.
+    ws
+}
+
+/// Waits until the server's sends to a client that does not read have stalled: no frame sent
+/// for half a second while frames are merged.
+async fn until_sends_stall(server: &Server) {
     let deadline = tokio::time::Instant::now() + WAIT;
     let mut sent = server.live.frames_sent();
     loop {
         tokio::time::sleep(Duration::from_millis(500)).await;
         let now = server.live.frames_sent();
-        if now == sent && server.live.frames_dropped() > 0 {
-            break;
+        if now == sent && server.live.frames_merged() > 0 {
+            return;
         }
         sent = now;
         assert!(
@@ -459,40 +541,209 @@ async fn a_client_that_does_not_read_gets_frames_coalesced_then_is_closed() {
             "sends never stalled"
         );
     }
-    let (sent, dropped, rss) = (
-        server.live.frames_sent(),
-        server.live.frames_dropped(),
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_slow_client_gets_a_bounded_buffer_and_the_count_of_the_samples_it_missed() {
+    const BOUND: usize = 500;
+    let server = server(LiveLimits {
+        max_buffered_samples: BOUND,
+        max_frame_rate_hz: 1000.0,
+        ..LiveLimits::default()
+    })
+    .await;
+    let mut ws = small_buffer_client(&server).await;
+    // 1000 samples/s of 55 columns, 100 binary frames/s, for 8 s.
+    send(
+        &mut ws,
+        &json!({"type": "start", "scenario": preset_with_duration("fig7_shaping_90", 8.0),
+                "speed": 1, "rate_hz": 100, "format": "binary"}),
+    )
+    .await;
+    // Read nothing: the sockets' buffers fill, sends stall, and the waiting frame takes in the
+    // new rows, at most BOUND of them; older ones are missed.
+    until_sends_stall(&server).await;
+    let (merged, missed, rss) = (
+        server.live.frames_merged(),
+        server.live.samples_missed(),
         rss_kib(),
     );
     tokio::time::sleep(Duration::from_secs(2)).await;
-    // Frames keep being produced and mostly dropped, not queued; memory stays flat.
-    let (sent, dropped) = (
-        server.live.frames_sent() - sent,
-        server.live.frames_dropped() - dropped,
+    let (merged, missed) = (
+        server.live.frames_merged() - merged,
+        server.live.samples_missed() - missed,
     );
     assert!(
-        dropped > 100 && sent <= 1,
-        "{sent} sent, {dropped} dropped in 2 s"
+        merged > 50,
+        "{merged} frames merged in 2 s (100 made per second)"
+    );
+    assert!(
+        missed > 500,
+        "{missed} samples missed in 2 s (1000 made per second)"
     );
     assert!(
         rss_kib() < rss + 32 * 1024,
         "RSS grew from {rss} to {} KiB",
         rss_kib()
     );
-    // A send blocked for 10 s (or no pong for 15 s) closes the session.
+    // Read again, to the end: every sample is either delivered once or counted as missed.
+    let mut next = 0;
+    let (mut delivered, mut told) = (0, 0);
+    let ended = loop {
+        let v = recv(&mut ws).await;
+        match v["type"].as_str() {
+            Some("frame") => {
+                let (first, count, missed) = (
+                    v["first"].as_u64().expect("first"),
+                    v["count"].as_u64().expect("count"),
+                    v["missed"].as_u64().expect("missed"),
+                );
+                assert_eq!(
+                    first,
+                    next + missed,
+                    "the rows follow on after the missed ones"
+                );
+                assert!(count <= BOUND as u64, "{count} rows in one frame");
+                next = first + count;
+                delivered += count;
+                told += missed;
+            }
+            Some("ended") => break v,
+            _ => {}
+        }
+    };
+    let samples = ended["summary"]["samples"].as_u64().expect("samples");
+    assert_eq!(samples, 8001);
+    assert_eq!(
+        delivered + told,
+        samples,
+        "{delivered} delivered, {told} missed"
+    );
+    assert!(told > 1000, "{told} missed");
+    assert_eq!(ended["missed"], told, "ended counts what the frames told");
+    assert_eq!(server.live.samples_missed(), told);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_client_that_does_not_read_is_closed() {
+    // Sends time out after 2 × 1 s; a client that answers no ping is closed after 3 s.
+    let server = server(LiveLimits {
+        ping_interval: Duration::from_secs(1),
+        max_frame_rate_hz: 1000.0,
+        ..LiveLimits::default()
+    })
+    .await;
+    let mut ws = small_buffer_client(&server).await;
+    send(
+        &mut ws,
+        &json!({"type": "start", "scenario": preset_with_duration("fig7_shaping_90", 600.0),
+                "speed": 1, "rate_hz": 1000}),
+    )
+    .await;
+    until_sends_stall(&server).await;
+    let deadline = tokio::time::Instant::now() + WAIT;
     while server.live.active_sessions() > 0 {
-        assert!(tokio::time::Instant::now() < deadline + WAIT, "still open");
+        assert!(tokio::time::Instant::now() < deadline, "still open");
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
-    // What was sent before shows the jumps.
-    let mut seen_dropped = 0;
-    while let Ok(Some(Ok(m))) = tokio::time::timeout(Duration::from_secs(2), ws.next()).await {
-        if let Message::Text(t) = m {
-            let v: Value = serde_json::from_str(t.as_str()).expect("JSON");
-            seen_dropped += v["dropped"].as_u64().unwrap_or(0);
+}
+
+/// Every frame of a run to its end (binary or JSON), and the `ended` message.
+async fn frames_until_ended(ws: &mut Ws) -> (Vec<Value>, Value) {
+    let mut frames = Vec::new();
+    loop {
+        let v = recv(ws).await;
+        match v["type"].as_str() {
+            Some("frame") => frames.push(v),
+            Some("ended") => return (frames, v),
+            _ => {}
         }
     }
-    let _ = seen_dropped;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_client_that_keeps_up_gets_the_batch_runs_samples_bit_for_bit() {
+    let server = server(LiveLimits::default()).await;
+    let scenario = preset_with_duration("fig7_shaping_90", 1.0);
+    // What the playground's own run (the wasm Sim, over this LiveSimulation) and the batch
+    // run make of the same scenario.
+    let mut sc = presets::get("fig7_shaping_90").expect("preset");
+    sc.duration_secs = 1.0;
+    let mut local = LiveSimulation::start(sc.build().expect("build")).expect("start");
+    local.advance(f64::INFINITY);
+    let mut expected = Vec::new();
+    local.history().copy_since(0, None, &mut expected);
+    let batch = grasplab::outputs::record::record(
+        "fig7_shaping_90",
+        sc.build().expect("build").start().expect("start"),
+        &mut |_| (),
+    );
+    assert_eq!(batch.trajectory_hash, Some(local.trajectory_hash()));
+    // Binary at speed 4 (paced) and JSON at speed "max", each of every column.
+    let mut binary = server.connect().await;
+    let mut text = server.connect().await;
+    send(
+        &mut binary,
+        &json!({"type": "start", "scenario": scenario, "speed": 4, "format": "binary"}),
+    )
+    .await;
+    send(
+        &mut text,
+        &json!({"type": "start", "scenario": scenario, "speed": "max", "format": "json"}),
+    )
+    .await;
+    for (ws, format) in [(&mut binary, "binary"), (&mut text, "json")] {
+        let started = recv(ws).await;
+        assert_eq!(started["subscription"]["format"], format);
+        let width = started["columns"].as_array().expect("columns").len();
+        let (frames, ended) = frames_until_ended(ws).await;
+        let mut bits = Vec::new();
+        let mut next = 0;
+        for f in &frames {
+            assert_eq!(
+                (f["first"].as_u64(), f["missed"].as_u64()),
+                (Some(next), Some(0))
+            );
+            next += f["count"].as_u64().expect("count");
+            for row in rows_of(f) {
+                assert_eq!(row.len(), width);
+                bits.extend(row.iter().map(|v| v.to_bits()));
+            }
+            if format == "binary" {
+                assert_eq!(f["binary"], true);
+            }
+        }
+        let want: Vec<u64> = expected.iter().map(|v| v.to_bits()).collect();
+        // JSON writes NaN as null: compare NaN as NaN, every other value by its bits.
+        let nan = f64::NAN.to_bits();
+        let same = |a: &u64, b: &u64| a == b || (f64::from_bits(*a).is_nan() && *b == nan);
+        assert_eq!(bits.len(), want.len(), "{format}: as many values");
+        assert!(
+            want.iter().zip(&bits).all(|(a, b)| same(a, b)),
+            "{format}: every sample of the local run, bit for bit"
+        );
+        let summary = &ended["summary"];
+        assert_eq!(summary["samples"], 1001);
+        assert_eq!(
+            summary["trajectory_hash"],
+            format!("{:016x}", local.trajectory_hash()),
+            "{format}: the batch run's hash"
+        );
+        assert_eq!(
+            summary["checks"]["energy_balance_rel_err"],
+            batch.checks.energy_balance_rel_err
+        );
+        assert_eq!(
+            summary["checks"]["max_constraint_residual_m"],
+            batch.checks.max_constraint_residual_m
+        );
+        println!(
+            "{format}: {} frames, {} samples, hash {}",
+            frames.len(),
+            next,
+            summary["trajectory_hash"]
+        );
+    }
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

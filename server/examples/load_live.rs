@@ -1,7 +1,15 @@
-//! Load test of the live sessions: an in-process server on loopback, N concurrent clients each streaming a short preset at real-time speed; prints frames per second delivered, frame lateness (arrival against the frame's scheduled wall-clock time) and the peak RSS.
+//! Load test of the live sessions: N concurrent clients, each streaming a preset at real-time speed with the playground's default subscription (binary frames of every column, all the samples since the previous frame); prints frames and samples per second delivered, the samples missed, frame lateness (arrival against the frame's scheduled wall-clock time) and peak memory.
 //!
-//! `cargo run --release -p grasplab --example load_live -- --sessions 200 [--secs 10]
-//! [--rate 30] [--preset fig7_shaping_90]`
+//! Against a `grasplab serve` of its own process (what the README's figures measure):
+//!
+//! ```text
+//! grasplab serve --addr 127.0.0.1:8089 &
+//! cargo run --release -p grasplab --example load_live -- --url ws://127.0.0.1:8089/api/v1/live \
+//!     --sessions 200 [--secs 10] [--rate 30] [--preset fig7_shaping_90] [--server-pid PID]
+//! ```
+//!
+//! Without `--url` the server runs in this process, on loopback (generator and server then
+//! share one runtime, which the lateness shows). `--format json` asks for JSON frames instead.
 
 #![expect(
     clippy::expect_used,
@@ -11,83 +19,124 @@
 use std::time::{Duration, Instant};
 
 use futures_util::{SinkExt, StreamExt};
-use grasplab::service::live::{Live, LiveLimits, routes};
+use grasplab::service::live::{FRAME_HEADER_BYTES, FRAME_MAGIC, Live, LiveLimits, routes};
 use serde_json::{Value, json};
 use sim_core::scenario::presets;
 use tokio_tungstenite::tungstenite::Message;
 
 struct Args {
+    url: Option<String>,
     sessions: usize,
     secs: f64,
     rate: f64,
     preset: String,
+    format: String,
+    server_pid: Option<u32>,
 }
 
 fn args() -> Args {
     let mut a = Args {
+        url: None,
         sessions: 200,
         secs: 10.0,
         rate: 30.0,
         preset: "fig7_shaping_90".to_owned(),
+        format: "binary".to_owned(),
+        server_pid: None,
     };
     let argv: Vec<String> = std::env::args().skip(1).collect();
     for pair in argv.chunks(2) {
         let value = pair.get(1).map_or("", String::as_str);
         match pair[0].as_str() {
+            "--url" => a.url = Some(value.to_owned()),
             "--sessions" => a.sessions = value.parse().expect("--sessions N"),
             "--secs" => a.secs = value.parse().expect("--secs S"),
             "--rate" => a.rate = value.parse().expect("--rate HZ"),
             "--preset" => value.clone_into(&mut a.preset),
+            "--format" => value.clone_into(&mut a.format),
+            "--server-pid" => a.server_pid = Some(value.parse().expect("--server-pid PID")),
             other => panic!("unknown argument {other}"),
         }
     }
     a
 }
 
-/// `VmHWM` (peak resident set) of this process, in KiB.
-fn peak_rss_kib() -> u64 {
-    grasplab::service::metrics::process_memory_kib("VmHWM").unwrap_or(0)
+/// A memory field (`VmHWM`: the peak resident set) of process `pid`'s status, in KiB.
+fn memory_kib(pid: &str, field: &str) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let line = status
+        .lines()
+        .find(|l| l.starts_with(&format!("{field}:")))?;
+    line.split_whitespace().nth(1)?.parse().ok()
 }
 
-/// What one client saw: frames received and the lateness of each (s).
+/// What one client saw: frames and samples received, samples missed, the lateness of each
+/// frame (s), bytes received.
+#[derive(Default)]
 struct ClientStats {
     frames: u64,
-    dropped: u64,
+    samples: u64,
+    missed: u64,
+    bytes: u64,
     lateness: Vec<f64>,
 }
 
-async fn client(url: String, scenario: Value, rate: f64) -> ClientStats {
+impl ClientStats {
+    /// A frame at simulated time `t` with `count` rows, `missed` missed before them.
+    fn frame(&mut self, t0: Option<Instant>, t: f64, count: u64, missed: u64) {
+        let now = Instant::now();
+        // Speed 1: the frame at simulated time t is due t seconds after the start.
+        if let Some(t0) = t0 {
+            let due = t0 + Duration::from_secs_f64(t);
+            self.lateness
+                .push(now.saturating_duration_since(due).as_secs_f64());
+        }
+        self.frames += 1;
+        self.samples += count;
+        self.missed += missed;
+    }
+}
+
+async fn client(url: String, scenario: Value, rate: f64, format: String) -> ClientStats {
     let (mut ws, _) = tokio_tungstenite::connect_async(url)
         .await
         .expect("connect");
-    let start = json!({"type": "start", "scenario": scenario, "speed": 1, "rate_hz": rate});
+    // The playground's default subscription: every column (no `columns`), binary frames.
+    let start = json!({"type": "start", "scenario": scenario, "speed": 1, "rate_hz": rate,
+                       "format": format});
     ws.send(Message::text(start.to_string()))
         .await
         .expect("send");
-    let mut stats = ClientStats {
-        frames: 0,
-        dropped: 0,
-        lateness: Vec::new(),
-    };
+    let mut stats = ClientStats::default();
     let mut t0: Option<Instant> = None;
     while let Some(Ok(m)) = ws.next().await {
-        let Message::Text(text) = m else { continue };
-        let v: Value = serde_json::from_str(text.as_str()).expect("JSON");
-        match v["type"].as_str() {
-            Some("started") => t0 = Some(Instant::now()),
-            Some("frame") => {
-                let now = Instant::now();
-                let t = v["t"].as_f64().unwrap_or(0.0);
-                // Speed 1: frame at simulated time t is due t seconds after the start.
-                if let Some(t0) = t0 {
-                    let due = t0 + Duration::from_secs_f64(t);
-                    let late = now.saturating_duration_since(due).as_secs_f64();
-                    stats.lateness.push(late);
-                }
-                stats.frames += 1;
-                stats.dropped += v["dropped"].as_u64().unwrap_or(0);
+        match m {
+            Message::Binary(b) => {
+                stats.bytes += b.len() as u64;
+                assert!(
+                    b.len() >= FRAME_HEADER_BYTES && b[..4] == FRAME_MAGIC,
+                    "a frame"
+                );
+                let u64_at =
+                    |i: usize| u64::from_le_bytes(b[i..i + 8].try_into().unwrap_or([0; 8]));
+                let count = u64::from(u32::from_le_bytes(b[24..28].try_into().unwrap_or([0; 4])));
+                stats.frame(t0, f64::from_bits(u64_at(40)), count, u64_at(32));
             }
-            Some("ended") => break,
+            Message::Text(text) => {
+                stats.bytes += text.len() as u64;
+                let v: Value = serde_json::from_str(text.as_str()).expect("JSON");
+                match v["type"].as_str() {
+                    Some("started") => t0 = Some(Instant::now()),
+                    Some("frame") => stats.frame(
+                        t0,
+                        v["t"].as_f64().unwrap_or(0.0),
+                        v["count"].as_u64().unwrap_or(0),
+                        v["missed"].as_u64().unwrap_or(0),
+                    ),
+                    Some("ended") => break,
+                    _ => {}
+                }
+            }
             _ => {}
         }
     }
@@ -108,13 +157,14 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[k as usize]
 }
 
-#[tokio::main]
-async fn main() {
-    let a = args();
-    let (_shutdown, rx) = tokio::sync::watch::channel(false);
+/// An in-process server on loopback (when no `--url` is given): its URL and counters.
+async fn in_process(sessions: usize) -> (String, Live) {
+    let (shutdown, rx) = tokio::sync::watch::channel(false);
+    // Kept open for the life of the process.
+    std::mem::forget(shutdown);
     let live = Live::new(
         LiveLimits {
-            max_sessions: a.sessions + 16,
+            max_sessions: sessions + 16,
             ..LiveLimits::default()
         },
         rx,
@@ -127,44 +177,93 @@ async fn main() {
     tokio::spawn(async move {
         let _ = axum::serve(listener, app).await;
     });
+    (url, live)
+}
+
+#[tokio::main]
+async fn main() {
+    let a = args();
+    let (url, live) = if let Some(url) = &a.url {
+        (url.clone(), None)
+    } else {
+        let (url, live) = in_process(a.sessions).await;
+        (url, Some(live))
+    };
     let mut sc = presets::get(&a.preset).expect("a preset name");
     sc.duration_secs = a.secs;
+    let samples_per_sec = 1.0 / sc.sample_interval_secs;
     let scenario: Value = serde_json::from_str(&sc.to_json_pretty()).expect("scenario JSON");
     let started = Instant::now();
     let clients: Vec<_> = (0..a.sessions)
-        .map(|_| tokio::spawn(client(url.clone(), scenario.clone(), a.rate)))
+        .map(|_| {
+            tokio::spawn(client(
+                url.clone(),
+                scenario.clone(),
+                a.rate,
+                a.format.clone(),
+            ))
+        })
         .collect();
-    let mut frames = 0;
-    let mut dropped = 0;
-    let mut lateness = Vec::new();
+    let mut total = ClientStats::default();
     for c in clients {
         let s = c.await.expect("client task");
-        frames += s.frames;
-        dropped += s.dropped;
-        lateness.extend(s.lateness);
+        total.frames += s.frames;
+        total.samples += s.samples;
+        total.missed += s.missed;
+        total.bytes += s.bytes;
+        total.lateness.extend(s.lateness);
     }
     let wall = started.elapsed().as_secs_f64();
+    let mut lateness = total.lateness;
     lateness.sort_by(f64::total_cmp);
     let ms = |v: f64| v * 1e3;
     println!(
-        "{} sessions × {} s of {} at real time, {} Hz",
-        a.sessions, a.secs, a.preset, a.rate
+        "{} sessions × {} s of {} at real time, {} Hz, {} frames, against {}",
+        a.sessions,
+        a.secs,
+        a.preset,
+        a.rate,
+        a.format,
+        a.url.as_deref().unwrap_or("an in-process server")
     );
     println!(
-        "frames delivered: {frames} in {wall:.2} s = {:.0} frames/s (ideal {:.0}); dropped (coalesced) {dropped}; server counters: sent {}, dropped {}",
-        frames as f64 / wall,
+        "frames delivered: {} in {wall:.2} s = {:.0} frames/s (ideal {:.0}); samples {} = {:.0}/s (ideal {:.0}), missed {}; {:.1} MB/s",
+        total.frames,
+        total.frames as f64 / wall,
         a.sessions as f64 * a.rate,
-        live.frames_sent(),
-        live.frames_dropped()
+        total.samples,
+        total.samples as f64 / wall,
+        a.sessions as f64 * samples_per_sec,
+        total.missed,
+        total.bytes as f64 / wall / 1e6,
     );
+    if let Some(live) = &live {
+        println!(
+            "server counters: frames sent {}, merged {}; samples missed {}",
+            live.frames_sent(),
+            live.frames_merged(),
+            live.samples_missed()
+        );
+    }
     println!(
         "frame lateness: p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms",
         ms(percentile(&lateness, 0.5)),
         ms(percentile(&lateness, 0.99)),
         ms(lateness.last().copied().unwrap_or(f64::NAN))
     );
-    println!(
-        "peak RSS (VmHWM, server and clients in one process): {:.1} MiB",
-        peak_rss_kib() as f64 / 1024.0
-    );
+    let mib = |kib: Option<u64>| kib.map_or(f64::NAN, |k| k as f64 / 1024.0);
+    match (&a.url, a.server_pid) {
+        (None, _) => println!(
+            "peak RSS (VmHWM, server and clients in one process): {:.1} MiB",
+            mib(memory_kib("self", "VmHWM"))
+        ),
+        (Some(_), pid) => println!(
+            "peak RSS (VmHWM): generator {:.1} MiB, server {}",
+            mib(memory_kib("self", "VmHWM")),
+            pid.map_or_else(
+                || "(give --server-pid)".to_owned(),
+                |p| format!("{:.1} MiB", mib(memory_kib(&p.to_string(), "VmHWM")))
+            )
+        ),
+    }
 }

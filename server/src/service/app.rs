@@ -67,7 +67,8 @@ async fn metrics(State(state): State<AppState>) -> Result<Response, ApiError> {
         jobs_by_state: state.jobs.counts().await?,
         queue: state.jobs.load(),
         live_sessions: state.live.active_sessions(),
-        live_frames: (state.live.frames_sent(), state.live.frames_dropped()),
+        live_frames: (state.live.frames_sent(), state.live.frames_merged()),
+        live_samples_missed: state.live.samples_missed(),
     };
     Ok((
         [(

@@ -75,8 +75,10 @@ pub struct Gauges {
     pub queue: (usize, usize),
     /// Open live WebSocket sessions.
     pub live_sessions: usize,
-    /// Live frames sent and dropped (coalesced) since the start.
+    /// Live frames sent, and merged into a later frame for a slow client, since the start.
     pub live_frames: (u64, u64),
+    /// Live samples that slow clients missed since the start.
+    pub live_samples_missed: u64,
 }
 
 impl Metrics {
@@ -137,8 +139,13 @@ impl Metrics {
         );
         let _ = writeln!(
             out,
-            "# HELP grasplab_live_frames_total Live frames sent and dropped (coalesced for slow clients).\n# TYPE grasplab_live_frames_total counter\ngrasplab_live_frames_total{{outcome=\"sent\"}} {}\ngrasplab_live_frames_total{{outcome=\"dropped\"}} {}",
+            "# HELP grasplab_live_frames_total Live frames sent, and merged into a later frame for slow clients.\n# TYPE grasplab_live_frames_total counter\ngrasplab_live_frames_total{{outcome=\"sent\"}} {}\ngrasplab_live_frames_total{{outcome=\"merged\"}} {}",
             g.live_frames.0, g.live_frames.1
+        );
+        let _ = writeln!(
+            out,
+            "# HELP grasplab_live_samples_missed_total Live samples that slow clients missed (beyond their bounded buffer).\n# TYPE grasplab_live_samples_missed_total counter\ngrasplab_live_samples_missed_total {}",
+            g.live_samples_missed
         );
         out.push_str("# HELP grasplab_http_request_seconds HTTP request latency by status class.\n# TYPE grasplab_http_request_seconds histogram\n");
         for (k, h) in self.requests.iter().enumerate() {
@@ -179,9 +186,12 @@ mod tests {
             queue: (2, 1),
             live_sessions: 3,
             live_frames: (10, 1),
+            live_samples_missed: 7,
         });
         assert!(text.contains("grasplab_jobs{state=\"queued\"} 2"));
         assert!(text.contains("grasplab_live_sessions 3"));
+        assert!(text.contains("grasplab_live_frames_total{outcome=\"merged\"} 1"));
+        assert!(text.contains("grasplab_live_samples_missed_total 7"));
         assert!(
             text.contains("grasplab_http_request_seconds_bucket{status=\"2xx\",le=\"0.001\"} 1")
         );

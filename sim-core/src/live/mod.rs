@@ -185,7 +185,7 @@ impl LiveSimulation {
     }
 
     /// The law that made the samples at time `t_secs` (a change at `t` takes over after the
-    /// samples at `t`); the oldest of the last [`MAX_LAWS`] for earlier times.
+    /// samples at `t`); the oldest of the last 1024 for earlier times.
     pub fn law_at(&self, t_secs: f64) -> &ControlLaw {
         self.laws
             .iter()

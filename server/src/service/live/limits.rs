@@ -1,5 +1,6 @@
 //! The limits of the live sessions: how many, how large a message, how long a run, how fast
-//! the frames, when an idle or unresponsive client is closed.
+//! the frames, how many samples wait for a client, when an idle or unresponsive client is
+//! closed.
 
 use std::time::Duration;
 
@@ -15,6 +16,11 @@ pub struct LiveLimits {
     pub max_duration_secs: f64,
     /// Highest `rate_hz` (frames per wall-clock second). Default 60.
     pub max_frame_rate_hz: f64,
+    /// Most sample rows a session keeps for its client: the session's history of its run, and
+    /// the rows waiting in its outbox. A client that falls further behind is told how many it
+    /// missed. Default 4096 (about 4 s of the presets' 1 kHz samples; 1.8 MB of the paper's
+    /// hand's 55 columns).
+    pub max_buffered_samples: usize,
     /// A session with no client message and no running simulation for this long is closed
     /// (1000). Default 60 s.
     pub idle_timeout: Duration,
@@ -30,6 +36,7 @@ impl Default for LiveLimits {
             max_message_bytes: 1 << 20,
             max_duration_secs: 600.0,
             max_frame_rate_hz: 60.0,
+            max_buffered_samples: 4096,
             idle_timeout: Duration::from_secs(60),
             ping_interval: Duration::from_secs(15),
         }

@@ -1,22 +1,24 @@
-//! The server's messages (`started`, `frame`, `ack`, `event`, `ended`, `error`): one tagged
-//! enum, [`ServerMessage`], serialized to JSON text in one place ([`ServerMessage::to_text`]).
+//! The server's messages (`started`, `subscribed`, `frame`, `ack`, `event`, `ended`,
+//! `error`): one tagged enum, [`ServerMessage`], serialized to JSON text in one place
+//! ([`ServerMessage::to_text`]); a [`Frame`] goes out as JSON text or as a binary message
+//! ([`Frame::to_binary`], the layout of `docs/live-protocol.md`).
 
-use serde::Serialize;
+use serde::ser::{Serialize, SerializeSeq, Serializer};
 use sim_core::live::LawParameters;
-use sim_core::math::rad_to_deg;
-use sim_core::observe::Observables;
 
-use super::protocol::Speed;
+use super::protocol::{Format, Speed};
 use crate::outputs::summary::{Adjustment, EventEntry, Summary};
 use crate::service::error::{ApiError, ErrorBody};
 
 /// A message of the server, tagged by `"type"`.
-#[derive(Serialize)]
+#[derive(serde::Serialize)]
 #[serde(tag = "type", rename_all = "snake_case")]
 pub(super) enum ServerMessage<'a> {
-    /// A run started: its scenario, law and pacing.
+    /// A run started: its scenario, law, pacing and columns.
     Started(StartedMessage<'a>),
-    /// One frame: state and observables.
+    /// A `subscribe` was carried out: the frames' columns and format from now on.
+    Subscribed(SubscriptionMessage<'a>),
+    /// One frame: the sample rows since the previous frame (JSON format).
     Frame(FrameMessage<'a>),
     /// A control message was carried out.
     Ack(AckMessage),
@@ -36,12 +38,13 @@ impl ServerMessage<'_> {
 }
 
 /// `started`: sent once per `start`, before frame 0.
-#[derive(Serialize)]
+#[derive(serde::Serialize)]
 pub(super) struct StartedMessage<'a> {
     pub(super) scenario: &'a str,
     pub(super) law: LawParameters,
     pub(super) n_joints: [usize; 2],
     pub(super) duration_secs: f64,
+    pub(super) sample_interval_secs: f64,
     pub(super) rate_hz: f64,
     pub(super) speed: Speed,
     /// `null` at speed `max`.
@@ -49,10 +52,23 @@ pub(super) struct StartedMessage<'a> {
     pub(super) frame_sim_secs: f64,
     pub(super) tip_radius_m: f64,
     pub(super) initial_adjustment: Adjustment,
+    /// Every column of the run's table, in its order.
+    pub(super) columns: &'a [String],
+    /// The columns and format of the frames.
+    pub(super) subscription: SubscriptionMessage<'a>,
+}
+
+/// The frames' format and columns (in `started`, and as the `subscribed` message); frames
+/// from sample `from_sample` on have them.
+#[derive(serde::Serialize)]
+pub(super) struct SubscriptionMessage<'a> {
+    pub(super) format: Format,
+    pub(super) columns: &'a [String],
+    pub(super) from_sample: u64,
 }
 
 /// `ack`: `of` the command, at simulated time `t`; `set` adds the law's parameters.
-#[derive(Serialize)]
+#[derive(serde::Serialize)]
 pub(super) struct AckMessage {
     pub(super) of: &'static str,
     pub(super) t: f64,
@@ -60,135 +76,140 @@ pub(super) struct AckMessage {
     pub(super) parameters: Option<LawParameters>,
 }
 
-/// `ended`: the status, the time and the run's summary.
-#[derive(Serialize)]
+/// `ended`: the status, the time, the samples this client missed and the run's summary.
+#[derive(serde::Serialize)]
 pub(super) struct EndedMessage<'a> {
     pub(super) status: &'a str,
     pub(super) t: f64,
+    pub(super) missed: u64,
     pub(super) summary: Summary,
 }
 
-/// One frame: the observables of a state, with its place in the stream.
-#[derive(Clone, Debug)]
+/// The first bytes of a binary frame: `GLF` and the layout's version.
+pub const FRAME_MAGIC: [u8; 4] = *b"GLF\x01";
+
+/// The length of a binary frame's header (a multiple of 8, so that the rows can be read in
+/// place as `f64`s).
+pub const FRAME_HEADER_BYTES: usize = 48;
+
+/// One frame: the sample rows made since the previous frame (in the subscription's columns),
+/// and where they stand in the run.
+#[derive(Clone, Debug, PartialEq)]
 pub(super) struct Frame {
+    /// The frame's number; frames merged into a later one leave gaps.
     pub(super) seq: u64,
-    pub(super) dropped: u64,
-    pub(super) n_joints: [usize; 2],
-    pub(super) obs: Observables,
-}
-
-/// `frame`: the state and observables at `t`, with its place in the stream.
-#[derive(Serialize)]
-pub(super) struct FrameMessage<'a> {
-    pub(super) seq: u64,
+    /// The simulated time reached (s): the last row's time or a little later.
     pub(super) t: f64,
-    pub(super) dropped: u64,
-    pub(super) state: FrameState<'a>,
-    pub(super) observables: FrameObservables,
-}
-
-#[derive(Serialize)]
-pub(super) struct FrameState<'a> {
-    pub(super) q_rad: [&'a [f64]; 2],
-    pub(super) qdot_rad_per_s: [&'a [f64]; 2],
-    pub(super) object: ObjectState,
-}
-
-#[derive(Serialize)]
-pub(super) struct ObjectState {
-    pub(super) x_m: f64,
-    pub(super) y_m: f64,
-    pub(super) theta_rad: f64,
-    pub(super) vx_m_per_s: f64,
-    pub(super) vy_m_per_s: f64,
-    pub(super) omega_rad_per_s: f64,
-}
-
-/// The observables of record/summary, named as there with their units; NaN (a quantity the law
-/// does not define) is `null`.
-#[derive(Serialize)]
-pub(super) struct FrameObservables {
-    pub(super) f_c_n: [f64; 2],
-    pub(super) f_n: [f64; 2],
-    pub(super) lambda_n: [f64; 2],
-    pub(super) delta_f_n: [f64; 2],
-    pub(super) delta_lambda_n: [f64; 2],
-    pub(super) delta_n_n: [f64; 2],
-    pub(super) s_n_nm: f64,
-    pub(super) alpha_deg: f64,
-    pub(super) phi0_deg: f64,
-    pub(super) phi_deg: f64,
-    pub(super) gamma_s_deg: f64,
-    pub(super) phi2_minus_phi1_deg: f64,
-    pub(super) force_angle_deg: [f64; 2],
-    pub(super) force_angle_geometric_deg: [f64; 2],
-    pub(super) line_angle_deg: f64,
-    pub(super) contact_angle_deg: [f64; 2],
-    pub(super) interaction_length_m: f64,
-    pub(super) tip_distance_m: f64,
-    pub(super) tip_m: [[f64; 2]; 2],
-    pub(super) contact_point_m: [[f64; 2]; 2],
-    pub(super) v_j: f64,
-    pub(super) w_w: f64,
-    pub(super) kinetic_j: f64,
-    pub(super) dissipated_j: f64,
-    pub(super) actuator_work_j: f64,
-    pub(super) friction_needed: [f64; 2],
-    pub(super) max_position_residual_m: f64,
+    /// The number of the first row (the run's samples count from 0).
+    pub(super) first: u64,
+    /// Samples lost before `first` since the previous frame (the client fell behind its
+    /// bounded buffer).
+    pub(super) missed: u64,
+    /// Values per row.
+    pub(super) width: usize,
+    pub(super) format: Format,
+    /// The rows, one after another.
+    pub(super) values: Vec<f64>,
 }
 
 impl Frame {
+    /// Rows carried.
+    pub(super) fn count(&self) -> usize {
+        self.values.len().checked_div(self.width).unwrap_or(0)
+    }
+
+    /// Takes in `later` (the next frame, not yet sent in place of this one): its rows after
+    /// these when they follow on (else these are lost), then at most `max_rows` of the newest.
+    pub(super) fn merge(&mut self, later: Self, max_rows: usize) {
+        let follows = later.first == self.first + self.count() as u64
+            && later.width == self.width
+            && later.format == self.format;
+        if follows {
+            self.values.extend_from_slice(&later.values);
+        } else {
+            self.missed += self.count() as u64;
+            self.first = later.first;
+            self.values = later.values;
+            self.width = later.width;
+            self.format = later.format;
+        }
+        self.missed += later.missed;
+        self.seq = later.seq;
+        self.t = later.t;
+        let excess = self.count().saturating_sub(max_rows.max(1));
+        if excess > 0 {
+            self.values.drain(..excess * self.width);
+            self.first += excess as u64;
+            self.missed += excess as u64;
+        }
+    }
+
+    /// The binary message: the header (little-endian: [`FRAME_MAGIC`], `u32` columns, `u64`
+    /// seq, `u64` first row, `u32` rows, `u32` 0, `u64` missed, `f64` t), then the rows as
+    /// little-endian `f64`s.
+    pub(super) fn to_binary(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity(FRAME_HEADER_BYTES + 8 * self.values.len());
+        out.extend_from_slice(&FRAME_MAGIC);
+        out.extend_from_slice(&u32::try_from(self.width).unwrap_or(u32::MAX).to_le_bytes());
+        out.extend_from_slice(&self.seq.to_le_bytes());
+        out.extend_from_slice(&self.first.to_le_bytes());
+        out.extend_from_slice(
+            &u32::try_from(self.count())
+                .unwrap_or(u32::MAX)
+                .to_le_bytes(),
+        );
+        out.extend_from_slice(&0_u32.to_le_bytes());
+        out.extend_from_slice(&self.missed.to_le_bytes());
+        out.extend_from_slice(&self.t.to_le_bytes());
+        for v in &self.values {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        out
+    }
+
+    /// The `frame` text message.
     pub(super) fn to_json(&self) -> String {
-        let o = &self.obs;
-        let deg = rad_to_deg;
-        let [n0, n1] = self.n_joints;
-        let message = FrameMessage {
+        ServerMessage::Frame(FrameMessage {
             seq: self.seq,
-            t: o.t_secs,
-            dropped: self.dropped,
-            state: FrameState {
-                q_rad: [&o.q_rad[0][..n0], &o.q_rad[1][..n1]],
-                qdot_rad_per_s: [&o.qdot_rad_per_s[0][..n0], &o.qdot_rad_per_s[1][..n1]],
-                object: ObjectState {
-                    x_m: o.object_pose[0],
-                    y_m: o.object_pose[1],
-                    theta_rad: o.object_pose[2],
-                    vx_m_per_s: o.object_velocity[0],
-                    vy_m_per_s: o.object_velocity[1],
-                    omega_rad_per_s: o.object_velocity[2],
-                },
+            t: self.t,
+            first: self.first,
+            count: self.count(),
+            missed: self.missed,
+            rows: Rows {
+                values: &self.values,
+                width: self.width,
             },
-            observables: FrameObservables {
-                f_c_n: o.contact_force_n,
-                f_n: o.normal_force_n,
-                lambda_n: o.tangential_force_n,
-                delta_f_n: o.delta_f_n,
-                delta_lambda_n: o.delta_lambda_n,
-                delta_n_n: o.delta_n_n,
-                s_n_nm: o.s_n_nm,
-                alpha_deg: deg(o.alpha_rad),
-                phi0_deg: deg(o.phi0_rad),
-                phi_deg: deg(o.phi_rad),
-                gamma_s_deg: deg(o.gamma_s_rad),
-                phi2_minus_phi1_deg: deg(o.finger_angle_diff_rad),
-                force_angle_deg: o.force_angle_rad.map(deg),
-                force_angle_geometric_deg: o.force_angle_geometric_rad.map(deg),
-                line_angle_deg: deg(o.line_angle_rad),
-                contact_angle_deg: o.contact_angle_rad.map(deg),
-                interaction_length_m: o.interaction_length_m,
-                tip_distance_m: o.tip_distance_m,
-                tip_m: o.tip_m.map(|p| [p.x, p.y]),
-                contact_point_m: o.contact_point_m.map(|p| [p.x, p.y]),
-                v_j: o.lyapunov_v_j,
-                w_w: o.dissipation_w,
-                kinetic_j: o.kinetic_energy_j,
-                dissipated_j: o.dissipated_j,
-                actuator_work_j: o.actuator_work_j,
-                friction_needed: o.friction_needed,
-                max_position_residual_m: o.max_position_residual_m,
-            },
-        };
-        ServerMessage::Frame(message).to_text()
+        })
+        .to_text()
+    }
+}
+
+/// `frame`: rows `first` to `first + count − 1` of the run (NaN, a quantity the law does not
+/// define, is `null`), `missed` samples lost before them, at simulated time `t`.
+#[derive(serde::Serialize)]
+pub(super) struct FrameMessage<'a> {
+    pub(super) seq: u64,
+    pub(super) t: f64,
+    pub(super) first: u64,
+    pub(super) count: usize,
+    pub(super) missed: u64,
+    pub(super) rows: Rows<'a>,
+}
+
+/// Flat rows written as an array of arrays.
+pub(super) struct Rows<'a> {
+    values: &'a [f64],
+    width: usize,
+}
+
+impl Serialize for Rows<'_> {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let rows = self.values.chunks(self.width.max(1));
+        let mut seq = s.serialize_seq(Some(rows.len()))?;
+        for row in rows {
+            seq.serialize_element(row)?;
+        }
+        seq.end()
     }
 }
 
@@ -205,7 +226,7 @@ pub(super) fn ack(of: &'static str, t: f64, parameters: Option<LawParameters>) -
 
 /// `{"type":"event","t","event":{"kind","finger","corner","time_secs","action"}}`: a health
 /// event of the run, sent before the first frame at or after its time.
-#[derive(Serialize)]
+#[derive(serde::Serialize)]
 pub(super) struct EventMessage {
     /// The simulated time of the frame it precedes (s).
     pub(super) t: f64,
@@ -215,29 +236,68 @@ pub(super) struct EventMessage {
 #[cfg(test)]
 mod tests {
     use serde_json::Value;
-    use sim_core::live::LiveSimulation;
-    use sim_core::scenario::presets;
 
     use super::*;
 
+    fn frame(first: u64, rows: usize) -> Frame {
+        Frame {
+            seq: first,
+            t: first as f64,
+            first,
+            missed: 0,
+            width: 2,
+            format: Format::Binary,
+            values: (0..2 * rows)
+                .map(|v| first as f64 + v as f64 / 2.0)
+                .collect(),
+        }
+    }
+
     #[test]
-    fn frames_serialize_with_named_fields_and_null_for_undefined_quantities() {
-        let mut sc = presets::get("fig4_tactile").expect("preset");
-        sc.duration_secs = 0.01;
-        let sim = LiveSimulation::start(sc.build().expect("build")).expect("start");
-        let frame = Frame {
-            seq: 3,
-            dropped: 1,
-            n_joints: [3, 3],
-            obs: sim.observables(),
-        };
-        let v: Value = serde_json::from_str(&frame.to_json()).expect("json");
+    fn a_frame_is_rows_in_json_or_little_endian_f64_after_a_48_byte_header() {
+        let mut f = frame(7, 2);
+        f.values[1] = f64::NAN;
+        f.missed = 3;
+        let v: Value = serde_json::from_str(&f.to_json()).expect("json");
         assert_eq!(v["type"], "frame");
-        assert_eq!(v["seq"], 3);
-        assert_eq!(v["dropped"], 1);
-        assert_eq!(v["state"]["q_rad"][0].as_array().map(Vec::len), Some(3));
-        assert!(v["observables"]["f_c_n"][1].is_f64());
-        assert!(v["observables"]["phi_deg"].is_null());
-        assert!(v["observables"]["gamma_s_deg"].is_null());
+        assert_eq!(
+            (v["seq"].clone(), v["first"].clone(), v["count"].clone()),
+            (7.into(), 7.into(), 2.into())
+        );
+        assert_eq!(v["missed"], 3);
+        assert_eq!(v["rows"], serde_json::json!([[7.0, null], [8.0, 8.5]]));
+        let b = f.to_binary();
+        assert_eq!(b.len(), FRAME_HEADER_BYTES + 4 * 8);
+        assert_eq!(&b[..4], b"GLF\x01");
+        let u32_at = |i: usize| u32::from_le_bytes(b[i..i + 4].try_into().expect("4 bytes"));
+        let u64_at = |i: usize| u64::from_le_bytes(b[i..i + 8].try_into().expect("8 bytes"));
+        assert_eq!(
+            (u32_at(4), u64_at(8), u64_at(16), u32_at(24), u32_at(28)),
+            (2, 7, 7, 2, 0)
+        );
+        assert_eq!((u64_at(32), f64::from_bits(u64_at(40))), (3, 7.0));
+        let values: Vec<f64> = b[FRAME_HEADER_BYTES..]
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect();
+        assert_eq!(values[0], 7.0);
+        assert!(values[1].is_nan());
+        assert_eq!(values[2..], [8.0, 8.5]);
+    }
+
+    #[test]
+    fn merged_frames_keep_the_rows_that_follow_on_and_at_most_the_bound() {
+        let mut f = frame(0, 3);
+        f.merge(frame(3, 2), 10);
+        assert_eq!((f.first, f.count(), f.missed, f.seq), (0, 5, 0, 3));
+        // Beyond the bound the oldest rows go, counted as missed.
+        f.merge(frame(5, 4), 6);
+        assert_eq!((f.first, f.count(), f.missed), (3, 6, 3));
+        assert_eq!(f.values[0], 3.0);
+        // A later frame that does not follow on (its own rows missed some) replaces them.
+        let mut gap = frame(20, 1);
+        gap.missed = 11;
+        f.merge(gap, 6);
+        assert_eq!((f.first, f.count(), f.missed), (20, 1, 3 + 6 + 11));
     }
 }

@@ -1,6 +1,7 @@
-//! Live WebSocket sessions (`GET /live`): a client starts a scenario, watches it as a stream of frames and changes its parameters while it runs; invariant: stepping runs off the async workers (`spawn_blocking`), and what waits for a slow client is bounded (intermediate frames are coalesced and counted, never queued without bound).
+//! Live WebSocket sessions (`GET /live`): a client starts a scenario, receives every sample it makes in frames (JSON rows, or binary `f64` rows) and changes its parameters while it runs; invariant: stepping runs off the async workers (`spawn_blocking`), and what waits for a slow client is bounded (at most [`LiveLimits::max_buffered_samples`] rows, the rest counted as missed, never queued without bound).
 //!
-//! The protocol (JSON text messages; `docs/live-protocol.md` has the full account):
+//! The protocol (JSON text messages, and binary frames for who asks; `docs/live-protocol.md`
+//! has the full account):
 //!
 //! Client → server, each an object with a `"type"`:
 //!
@@ -8,7 +9,10 @@
 //!   scenario file's content), with the options `rate_hz` (frames per wall-clock second, > 0,
 //!   at most [`LiveLimits::max_frame_rate_hz`], default 30 or that limit) and `speed`
 //!   (simulated seconds per wall-clock second: a number, default 1, or `"max"`: as fast as
-//!   the client reads). A second `start` replaces the run.
+//!   the client reads), and the subscription's `columns` and `format` (as `subscribe`). A
+//!   second `start` replaces the run.
+//! - `{"type":"subscribe","columns":[…],"format":"json"|"binary"}`: the frames' columns (keys
+//!   of the run's table, as `started` lists them; omitted: all) and format (default JSON).
 //! - `{"type":"set", …}` with the fields of [`sim_core::live::ParameterChange`]
 //!   (`gamma_s_deg` | `gamma_s_rad`, `gamma_s_ramp_secs`, `gamma_s_profile`, `f_d_n`, `kv`,
 //!   `sensor_error_deg`): applied at the current simulated time; a γs change ramps from the
@@ -19,18 +23,20 @@
 //!
 //! Server → client:
 //!
-//! - `{"type":"started","scenario","law","n_joints","duration_secs","rate_hz","speed",
-//!   "frame_period_secs","frame_sim_secs","tip_radius_m","initial_adjustment"}`;
-//! - `{"type":"frame","seq","t","dropped","state":{"q_rad","qdot_rad_per_s","object"},
-//!   "observables":{…}}`: frame `seq` shows simulated time `t`; `dropped` frames were
-//!   coalesced since the previous frame sent (so `seq` jumps by `dropped + 1`);
+//! - `{"type":"started","scenario","law","n_joints","duration_secs","sample_interval_secs",
+//!   "rate_hz","speed","frame_period_secs","frame_sim_secs","tip_radius_m",
+//!   "initial_adjustment","columns","subscription"}`; `{"type":"subscribed","format","columns",
+//!   "from_sample"}`;
+//! - `{"type":"frame","seq","t","first","count","missed","rows"}`, or a binary message of the
+//!   same (a 48-byte header, then little-endian `f64` rows; [`FRAME_MAGIC`]): samples `first`
+//!   to `first + count − 1` in the subscribed columns, `missed` samples lost before them;
 //! - `{"type":"ack","of":"set"|"pause"|"resume"|"step"|"reset"|"stop","t", …}`;
 //! - `{"type":"event","t","event":{"kind","finger","corner","time_secs","action"}}` for each
 //!   health event (`sim_core::health`), recorded (`finger_singular` by default; the run goes
 //!   on) or stopping, sent before the first frame at or after its time;
-//! - `{"type":"ended","status","t","summary"}` when the run reaches its duration, a health stop
-//!   (`contact_lost`, …) or a `stop` (`"stopped"`); the summary has the keys of
-//!   `grasplab run --json`;
+//! - `{"type":"ended","status","t","missed","summary"}` when the run reaches its duration, a
+//!   health stop (`contact_lost`, …) or a `stop` (`"stopped"`); the summary has the keys of
+//!   `grasplab run --json`, its hash and checks over every sample;
 //! - `{"type":"error","error":{"code","message","field"}}` (the body of an `ApiError`); a bad message
 //!   never closes the session.
 //!
@@ -52,9 +58,10 @@ mod snapshot_tests;
 
 pub use error::LiveError;
 pub use limits::LiveLimits;
+pub use messages::{FRAME_HEADER_BYTES, FRAME_MAGIC};
 pub use protocol::{
-    ClientMessage, Command, DEFAULT_RATE_HZ, MAX_SPEED, Speed, StartMessage, StartRequest,
-    parse_message,
+    ClientMessage, Command, DEFAULT_RATE_HZ, Format, MAX_SPEED, Speed, StartMessage, StartRequest,
+    SubscribeMessage, Subscription, parse_message,
 };
 
 use std::sync::Arc;
@@ -81,7 +88,8 @@ struct Inner {
     shutdown: watch::Receiver<bool>,
     active: AtomicUsize,
     sent: AtomicU64,
-    dropped: AtomicU64,
+    merged: AtomicU64,
+    missed: AtomicU64,
 }
 
 impl core::fmt::Debug for Live {
@@ -102,7 +110,8 @@ impl Live {
                 shutdown,
                 active: AtomicUsize::new(0),
                 sent: AtomicU64::new(0),
-                dropped: AtomicU64::new(0),
+                merged: AtomicU64::new(0),
+                missed: AtomicU64::new(0),
             }),
         }
     }
@@ -117,9 +126,16 @@ impl Live {
         self.inner.sent.load(Ordering::Relaxed)
     }
 
-    /// Frames coalesced away (never sent) because a client was slower than the stream.
-    pub fn frames_dropped(&self) -> u64 {
-        self.inner.dropped.load(Ordering::Relaxed)
+    /// Frames merged into a later frame (their rows sent with it) because a client was slower
+    /// than the stream.
+    pub fn frames_merged(&self) -> u64 {
+        self.inner.merged.load(Ordering::Relaxed)
+    }
+
+    /// Samples that clients missed (they fell further behind than
+    /// [`LiveLimits::max_buffered_samples`]).
+    pub fn samples_missed(&self) -> u64 {
+        self.inner.missed.load(Ordering::Relaxed)
     }
 
     /// A session slot, if the pool is not full.

@@ -1,5 +1,6 @@
-//! The outbox: the bounded, coalescing queue between a session and its socket writer, and the
-//! writer that sends what it gives (a send blocked too long closes the session).
+//! The outbox: the bounded, merging queue between a session and its socket writer, and the
+//! writer that sends what it gives, frames as JSON text or binary messages (a send blocked too
+//! long closes the session).
 
 use std::collections::VecDeque;
 use std::sync::atomic::Ordering;
@@ -13,6 +14,7 @@ use tokio::sync::Notify;
 
 use super::Live;
 use super::messages::Frame;
+use super::protocol::Format;
 
 pub(super) enum Out {
     Frame(Box<Frame>),
@@ -29,12 +31,17 @@ pub(super) struct OutboxQueue {
     pub(super) items: VecDeque<Out>,
     pub(super) control: usize,
     pub(super) frames: usize,
+    /// Samples of the run this client will never get (see [`Outbox::push_frame`]).
+    pub(super) missed: u64,
     pub(super) close: Option<(u16, String)>,
 }
 
-/// Messages for the writer, in order. A frame pushed behind a frame still waiting replaces
-/// it (the waiting one is dropped and counted), so the queue holds at most one frame between
-/// two control messages.
+/// Messages for the writer, in order. A frame pushed behind a frame still waiting is merged
+/// into it (its rows after the waiting ones, at most [`LiveLimits::max_buffered_samples`] of
+/// the newest, the rest counted as missed), so the queue holds at most one frame between two
+/// control messages and what waits for a slow client is bounded.
+///
+/// [`LiveLimits::max_buffered_samples`]: super::LiveLimits::max_buffered_samples
 pub(super) struct Outbox {
     pub(super) queue: Mutex<OutboxQueue>,
     /// Wakes the writer.
@@ -61,18 +68,35 @@ impl Outbox {
             .unwrap_or_else(std::sync::PoisonError::into_inner)
     }
 
-    pub(super) fn push_frame(&self, mut frame: Frame) {
+    /// Queues `frame`, or merges it into the frame still waiting at the back.
+    pub(super) fn push_frame(&self, frame: Frame) {
+        let max_rows = self.live.inner.limits.max_buffered_samples;
         let mut q = self.lock();
-        if let Some(Out::Frame(old)) = q.items.back() {
-            frame.dropped += old.dropped + 1;
-            self.live.inner.dropped.fetch_add(1, Ordering::Relaxed);
-            q.items.pop_back();
-            q.frames -= 1;
-        }
-        q.items.push_back(Out::Frame(Box::new(frame)));
-        q.frames += 1;
+        let lost = if let Some(Out::Frame(waiting)) = q.items.back_mut() {
+            let before = waiting.missed;
+            waiting.merge(frame, max_rows);
+            self.live.inner.merged.fetch_add(1, Ordering::Relaxed);
+            waiting.missed - before
+        } else {
+            let lost = frame.missed;
+            q.items.push_back(Out::Frame(Box::new(frame)));
+            q.frames += 1;
+            lost
+        };
+        q.missed += lost;
         drop(q);
+        self.live.inner.missed.fetch_add(lost, Ordering::Relaxed);
         self.ready.notify_one();
+    }
+
+    /// Samples of the run this client will never get.
+    pub(super) fn missed(&self) -> u64 {
+        self.lock().missed
+    }
+
+    /// A new run (or the same one reset): nothing missed yet.
+    pub(super) fn restart_count(&self) {
+        self.lock().missed = 0;
     }
 
     /// Queues a control message; false when too many are waiting.
@@ -140,7 +164,13 @@ pub(super) async fn write_loop(
     let grace = Duration::from_secs(1);
     loop {
         let (message, is_frame) = match outbox.next().await {
-            Ok(Out::Frame(f)) => (Message::Text(f.to_json().into()), true),
+            Ok(Out::Frame(f)) => (
+                match f.format {
+                    Format::Json => Message::Text(f.to_json().into()),
+                    Format::Binary => Message::Binary(f.to_binary().into()),
+                },
+                true,
+            ),
             Ok(Out::Text(s)) => (Message::Text(s.into()), false),
             Ok(Out::Ping) => (Message::Ping(axum::body::Bytes::new()), false),
             Err((code, reason)) => {
@@ -173,25 +203,29 @@ pub(super) async fn write_loop(
 #[cfg(test)]
 mod tests {
     use crate::service::live::LiveLimits;
-    use sim_core::live::LiveSimulation;
-    use sim_core::scenario::presets;
     use tokio::sync::watch;
 
     use super::*;
 
     #[test]
-    fn the_outbox_coalesces_frames_behind_frames_and_bounds_control_messages() {
+    fn the_outbox_merges_frames_behind_frames_within_its_bound_and_bounds_control_messages() {
         let (_tx, rx) = watch::channel(false);
-        let live = Live::new(LiveLimits::default(), rx);
+        let live = Live::new(
+            LiveLimits {
+                max_buffered_samples: 50,
+                ..LiveLimits::default()
+            },
+            rx,
+        );
         let outbox = Outbox::new(live.clone());
-        let mut sc = presets::get("fig7_shaping_90").expect("preset");
-        sc.duration_secs = 0.01;
-        let sim = LiveSimulation::start(sc.build().expect("build")).expect("start");
-        let frame = |seq| Frame {
+        let frame = |seq: u64| Frame {
             seq,
-            dropped: 0,
-            n_joints: [3, 3],
-            obs: sim.observables(),
+            t: seq as f64,
+            first: 10 * seq,
+            missed: 0,
+            width: 3,
+            format: Format::Binary,
+            values: vec![seq as f64; 30],
         };
         for k in 0..100 {
             outbox.push_frame(frame(k));
@@ -199,13 +233,18 @@ mod tests {
         assert!(outbox.push(Out::Text("ack".into())));
         outbox.push_frame(frame(100));
         assert_eq!(outbox.lock().items.len(), 3);
-        assert_eq!(live.frames_dropped(), 99);
+        assert_eq!(live.frames_merged(), 99);
+        // 100 frames of 10 rows: the newest 50 rows wait, 950 are missed.
+        assert_eq!((outbox.missed(), live.samples_missed()), (950, 950));
         let q = outbox.lock();
         let Some(Out::Frame(f)) = q.items.front() else {
             panic!("a frame first")
         };
-        assert_eq!((f.seq, f.dropped), (99, 99));
+        assert_eq!((f.seq, f.first, f.count(), f.missed), (99, 950, 50, 950));
+        assert_eq!(f.values.first().copied(), Some(95.0));
         drop(q);
+        outbox.restart_count();
+        assert_eq!(outbox.missed(), 0);
         for _ in 1..MAX_QUEUED_CONTROL {
             assert!(outbox.push(Out::Ping));
         }

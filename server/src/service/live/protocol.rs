@@ -1,7 +1,8 @@
-//! The client's messages (`start`, `set`, `pause`, `resume`, `step`, `reset`, `stop`): one
-//! tagged enum, [`ClientMessage`], read through sim-core's field-path parser
+//! The client's messages (`start`, `subscribe`, `set`, `pause`, `resume`, `step`, `reset`,
+//! `stop`): one tagged enum, [`ClientMessage`], read through sim-core's field-path parser
 //! ([`sim_core::json`]) so that a refused message names its field, then checked against the
-//! limits into a [`Command`].
+//! limits into a [`Command`]. The subscription's column keys are checked against the run's
+//! table when the session knows it ([`Subscription::resolve`]).
 
 use serde::de::{self, Deserialize, Deserializer};
 use serde::{Serialize, Serializer};
@@ -52,6 +53,92 @@ impl<'de> Deserialize<'de> for Speed {
     }
 }
 
+/// How frames are sent: JSON text, or binary messages of little-endian `f64` rows (the layout
+/// is in `docs/live-protocol.md`; [`super::FRAME_MAGIC`] starts it).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Format {
+    /// `{"type":"frame", …, "rows":[[…], …]}` text messages.
+    #[default]
+    Json,
+    /// Binary messages: a 48-byte header, then the rows.
+    Binary,
+}
+
+/// The columns and the format a client asks its frames in: `columns` omitted (or `null`) is
+/// every column of the run's table, in its order; `format` omitted is JSON.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SubscribeMessage {
+    /// Column keys of the run's table (as the `started` message lists them), in the order
+    /// wanted; each at most once.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub columns: Option<Vec<String>>,
+    /// `json` or `binary`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub format: Option<Format>,
+}
+
+/// A subscription checked against a run's table: the format, and the columns sent, as
+/// indices into the table's row and as keys.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Subscription {
+    /// How frames are sent.
+    pub format: Format,
+    /// The table's indices of the columns sent, in their order; `None`: every column.
+    pub indices: Option<Vec<usize>>,
+    /// The keys of the columns sent, in their order.
+    pub names: Vec<String>,
+}
+
+impl Subscription {
+    /// Checks `message` against the column keys of the run's table (`table`, in its order);
+    /// a refused key is named with its place, e.g. `columns[2]`.
+    ///
+    /// # Errors
+    /// [`LiveError::InvalidField`] for an unknown key, a key given twice or an empty list.
+    pub fn resolve(message: &SubscribeMessage, table: &[String]) -> Result<Self, LiveError> {
+        let format = message.format.unwrap_or_default();
+        let Some(columns) = &message.columns else {
+            return Ok(Self {
+                format,
+                indices: None,
+                names: table.to_vec(),
+            });
+        };
+        if columns.is_empty() {
+            return Err(invalid(
+                "columns",
+                "at least one column (omit `columns` for every column)",
+            ));
+        }
+        let mut indices = Vec::with_capacity(columns.len());
+        for (i, key) in columns.iter().enumerate() {
+            let Some(k) = table.iter().position(|c| c == key) else {
+                return Err(invalid(
+                    format!("columns[{i}]"),
+                    format!(
+                        "no column `{key}` in this run's table (the `started` message lists its {} columns)",
+                        table.len()
+                    ),
+                ));
+            };
+            if indices.contains(&k) {
+                return Err(invalid(
+                    format!("columns[{i}]"),
+                    format!("`{key}` is asked for twice"),
+                ));
+            }
+            indices.push(k);
+        }
+        Ok(Self {
+            format,
+            indices: Some(indices),
+            names: columns.clone(),
+        })
+    }
+}
+
 /// The largest numeric `speed`.
 pub const MAX_SPEED: f64 = 1e4;
 
@@ -82,6 +169,12 @@ pub struct StartMessage {
     /// Simulated seconds per wall-clock second.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub speed: Option<Speed>,
+    /// The columns of the frames (see [`SubscribeMessage`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub columns: Option<Vec<String>>,
+    /// The format of the frames (see [`SubscribeMessage`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub format: Option<Format>,
 }
 
 fn some_string<'de, D: Deserializer<'de>>(d: D) -> Result<Option<String>, D::Error> {
@@ -104,6 +197,8 @@ fn some_number<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error>
 pub enum ClientMessage {
     /// Start (or replace) the run.
     Start(StartMessage),
+    /// Choose the frames' columns and format.
+    Subscribe(SubscribeMessage),
     /// Change parameters.
     Set(ParameterChange),
     /// Pause the stream.
@@ -119,13 +214,15 @@ pub enum ClientMessage {
 }
 
 /// The message types, for errors.
-const TYPES: &str = "start, set, pause, resume, step, reset, stop";
+const TYPES: &str = "start, subscribe, set, pause, resume, step, reset, stop";
 
 /// The refusal of a `start` with both a scenario and a preset.
 const BOTH_SOURCES: &str = "give scenario or preset, not both";
 
 /// The fields of a `start` message.
-const START_FIELDS: [&str; 4] = ["scenario", "preset", "rate_hz", "speed"];
+const START_FIELDS: [&str; 6] = [
+    "scenario", "preset", "rate_hz", "speed", "columns", "format",
+];
 
 impl<'de> Deserialize<'de> for ClientMessage {
     /// Reads the fields as a map (serde's derived tagged enums lose the path inside the
@@ -152,7 +249,7 @@ impl<'de> Deserialize<'de> for ClientMessage {
                 if let Some(k) = unknown {
                     return Err(error_at(
                         k,
-                        "unknown field of a `start` message (scenario, preset, rate_hz, speed)",
+                        "unknown field of a `start` message (scenario, preset, rate_hz, speed, columns, format)",
                     ));
                 }
                 if map.contains_key("scenario") && map.contains_key("preset") {
@@ -160,6 +257,7 @@ impl<'de> Deserialize<'de> for ClientMessage {
                 }
                 inner(Value::Object(map)).map(Self::Start)
             }
+            "subscribe" => inner(Value::Object(map)).map(Self::Subscribe),
             "set" => inner(Value::Object(map)).map(Self::Set),
             "pause" => bare(Self::Pause),
             "resume" => bare(Self::Resume),
@@ -183,6 +281,8 @@ pub struct StartRequest {
     pub rate_hz: f64,
     /// Simulated seconds per wall-clock second.
     pub speed: Speed,
+    /// The frames' columns and format, checked when the run's table is known.
+    pub subscribe: SubscribeMessage,
 }
 
 /// A client message.
@@ -190,6 +290,8 @@ pub struct StartRequest {
 pub enum Command {
     /// Start (or replace) the run.
     Start(StartRequest),
+    /// Choose the frames' columns and format (checked against the run's table).
+    Subscribe(SubscribeMessage),
     /// Change parameters.
     Set(ParameterChange),
     /// Pause the stream.
@@ -208,6 +310,7 @@ impl Command {
     pub(super) fn name(&self) -> &'static str {
         match self {
             Self::Start(_) => "start",
+            Self::Subscribe(_) => "subscribe",
             Self::Set(_) => "set",
             Self::Pause => "pause",
             Self::Resume => "resume",
@@ -259,6 +362,7 @@ fn refused(e: PathError) -> LiveError {
 pub fn parse_message(text: &str, limits: &LiveLimits) -> Result<Command, LiveError> {
     match parse_with_path::<ClientMessage>(text).map_err(refused)? {
         ClientMessage::Start(start) => check_start(start, limits).map(Command::Start),
+        ClientMessage::Subscribe(subscribe) => Ok(Command::Subscribe(subscribe)),
         ClientMessage::Set(change) => Ok(Command::Set(change)),
         ClientMessage::Pause => Ok(Command::Pause),
         ClientMessage::Resume => Ok(Command::Resume),
@@ -310,6 +414,10 @@ fn check_start(start: StartMessage, limits: &LiveLimits) -> Result<StartRequest,
         scenario,
         rate_hz,
         speed: start.speed.unwrap_or(Speed::Factor(1.0)),
+        subscribe: SubscribeMessage {
+            columns: start.columns,
+            format: start.format,
+        },
     })
 }
 

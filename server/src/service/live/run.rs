@@ -1,21 +1,20 @@
-//! A started run of a session: the simulation (stepped on the blocking pool in interruptible
-//! chunks), the pacing of its frames on the wall clock, the checks folded over its frames and
-//! its `ended` message.
+//! A started run of a session: sim-core's [`LiveSimulation`] (stepped on the blocking pool in
+//! interruptible chunks; it keeps the newest sample rows, the hash and the checks), the pacing
+//! of its frames on the wall clock, the subscription the frames follow, and its `ended`
+//! message.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use sim_core::initial::InitialAdjustment;
 use sim_core::live::LiveSimulation;
-use sim_core::observe::{EquilibriumReport, Observables, RunChecks, SettleBands};
-use sim_core::scenario::BuiltScenario;
+use sim_core::observe::{EquilibriumReport, SettleBands};
 use sim_core::simulation::Status;
 use tokio::task::JoinHandle;
 use tokio::time::Instant;
 
 use super::messages::{EndedMessage, EventMessage, Frame, ServerMessage};
-use super::protocol::Speed;
+use super::protocol::{Speed, Subscription};
 use crate::outputs::record::RunRecord;
 use crate::outputs::summary::{EventEntry, Summary};
 
@@ -37,7 +36,7 @@ pub(super) fn spawn_chunk(
                 return (sim, false);
             }
             let before = sim.state().t_secs;
-            sim.advance((before + SUBSTEP_SIM_SECS).min(target), &mut |_| ());
+            sim.advance((before + SUBSTEP_SIM_SECS).min(target));
             if sim.state().t_secs <= before && sim.status() == Status::Running {
                 break;
             }
@@ -46,40 +45,9 @@ pub(super) fn spawn_chunk(
     })
 }
 
-/// Folds the run checks over the frames, and keeps the last frame's observables.
-#[derive(Clone, Debug, Default)]
-pub(super) struct Tracker {
-    pub(super) first: Option<Observables>,
-    pub(super) last: Option<Observables>,
-    pub(super) checks: Option<RunChecks>,
-    pub(super) frames: usize,
-}
-
-impl Tracker {
-    pub(super) fn push(&mut self, o: &Observables) {
-        let first = *self.first.get_or_insert(*o);
-        let c = RunChecks::from_samples(&[first, *o]);
-        self.checks = Some(match self.checks {
-            None => c,
-            Some(m) => RunChecks {
-                energy_balance_rel_err: m.energy_balance_rel_err.max(c.energy_balance_rel_err),
-                max_constraint_residual_m: m
-                    .max_constraint_residual_m
-                    .max(c.max_constraint_residual_m),
-            },
-        });
-        self.last = Some(*o);
-        self.frames += 1;
-    }
-}
-
 /// A started scenario.
 pub(super) struct Run {
-    /// The scenario as built, for `reset`.
-    pub(super) built: BuiltScenario,
     pub(super) name: String,
-    pub(super) n_joints: [usize; 2],
-    pub(super) tip_radius_m: f64,
     /// `None` while a stepping task holds it.
     pub(super) sim: Option<LiveSimulation>,
     pub(super) speed: Speed,
@@ -94,9 +62,11 @@ pub(super) struct Run {
     pub(super) ending: bool,
     /// Wall-clock instant and simulated time that pace the stream.
     pub(super) anchor: (Instant, f64),
-    pub(super) tracker: Tracker,
     pub(super) interrupt: Arc<AtomicBool>,
-    pub(super) adjustment: InitialAdjustment,
+    /// The frames' columns and format.
+    pub(super) subscription: Subscription,
+    /// The number of the next sample to put in a frame.
+    pub(super) next_sample: u64,
     /// Entries of the simulation's event log already turned into `event` messages.
     pub(super) events_seen: usize,
     /// `event` messages to send before the next frame (or `ended`).
@@ -118,66 +88,91 @@ impl Run {
         }
     }
 
-    /// The frame of the current state; the events new since the last frame wait in
-    /// `pending_events` to go out before it.
+    /// Back to the start of the stream (after the simulation's reset).
+    pub(super) fn restart_stream(&mut self) {
+        self.held = None;
+        self.ended = false;
+        self.ending = false;
+        self.next_seq = 0;
+        self.next_sample = 0;
+        self.anchor = (Instant::now(), 0.0);
+        self.events_seen = 0;
+        self.pending_events.clear();
+    }
+
+    /// The frame of the samples made since the previous frame (what the session's history
+    /// still holds of them); the events new since the last frame wait in `pending_events` to
+    /// go out before it.
     pub(super) fn frame(&mut self) -> Option<Frame> {
         let sim = self.sim.as_ref()?;
-        let obs = sim.observables();
+        let t = sim.state().t_secs;
         let log = sim.simulation().events().events();
         for e in &log[self.events_seen.min(log.len())..] {
             self.pending_events.push(
                 ServerMessage::Event(EventMessage {
-                    t: obs.t_secs,
+                    t,
                     event: EventEntry::of(e),
                 })
                 .to_text(),
             );
         }
         self.events_seen = log.len();
-        self.tracker.push(&obs);
+        let mut values = Vec::new();
+        let history = sim.history();
+        let (first, _) = history.copy_since(
+            self.next_sample,
+            self.subscription.indices.as_deref(),
+            &mut values,
+        );
+        let missed = first - self.next_sample;
+        self.next_sample = history.end();
         let seq = self.next_seq;
         self.next_seq += 1;
         Some(Frame {
             seq,
-            dropped: 0,
-            n_joints: self.n_joints,
-            obs,
+            t,
+            first,
+            missed,
+            width: self.subscription.names.len(),
+            format: self.subscription.format,
+            values,
         })
     }
 
-    pub(super) fn ended_message(&self, status: &str) -> String {
-        let sim_status = self
-            .sim
-            .as_ref()
-            .map_or(Status::Running, LiveSimulation::status);
-        let last = self.tracker.last;
-        let report = match (&self.sim, last) {
-            (Some(sim), Some(o)) => sim.equilibrium_theory().map(|theory| {
-                EquilibriumReport::new(theory, self.tip_radius_m, &[o], SettleBands::default())
-            }),
-            _ => None,
+    /// The `ended` message: the summary of `grasplab run --json` with the run's checks and
+    /// trajectory hash over every sample (the batch run's, for an uninterrupted run) and its
+    /// equilibrium report at the last sample.
+    /// `missed`: the samples this client will not get (lost from the session's history before
+    /// a frame took them, or from its outbox before the writer did).
+    pub(super) fn ended_message(&self, status: &str, missed: u64) -> String {
+        let Some(sim) = self.sim.as_ref() else {
+            return String::new();
         };
+        let last = sim.last_sample().copied();
+        let model = sim.simulation().model();
+        let report = last.and_then(|o| {
+            sim.equilibrium_theory().map(|theory| {
+                EquilibriumReport::new(theory, model.tip_radius_m(), &[o], SettleBands::default())
+            })
+        });
         let record = RunRecord {
             name: self.name.clone(),
-            status: sim_status,
-            events: self
-                .sim
-                .as_ref()
-                .map(|s| s.simulation().events().clone())
-                .unwrap_or_default(),
-            adjustment: self.adjustment,
-            n_joints: self.n_joints,
+            status: sim.status(),
+            events: sim.simulation().events().clone(),
+            adjustment: *sim.simulation().initial_adjustment(),
+            n_joints: sim.n_joints(),
             samples: last.into_iter().collect(),
             report,
-            checks: self.tracker.checks.unwrap_or(RunChecks::from_samples(&[])),
+            checks: sim.checks(),
             scenes: None,
-            trajectory_hash: None,
+            trajectory_hash: Some(sim.trajectory_hash()),
         };
         let mut summary = Summary::of(&record);
-        summary.samples = self.tracker.frames;
+        summary.samples = usize::try_from(sim.sample_count()).unwrap_or(usize::MAX);
         ServerMessage::Ended(EndedMessage {
             status,
             t: self.t(),
+            missed,
             summary,
         })
         .to_text()

@@ -14,10 +14,12 @@ use tokio::time::Instant;
 
 use super::error::LiveError;
 use super::limits::LiveLimits;
-use super::messages::{Frame, ServerMessage, StartedMessage, ack, error_message};
+use super::messages::{
+    Frame, ServerMessage, StartedMessage, SubscriptionMessage, ack, error_message,
+};
 use super::outbox::{Out, Outbox, write_loop};
-use super::protocol::{Command, Speed, StartRequest, invalid, parse_message};
-use super::run::{Chunk, Run, Tracker, spawn_chunk};
+use super::protocol::{Command, Speed, StartRequest, Subscription, invalid, parse_message};
+use super::run::{Chunk, Run, spawn_chunk};
 use super::{Live, Slot};
 use crate::outputs::summary::Adjustment;
 use crate::service::error::ApiError;
@@ -122,7 +124,7 @@ impl Session {
                 self.finish(None);
             }
         } else {
-            let due = run.due(frame.obs.t_secs);
+            let due = run.due(frame.t);
             run.held = Some((frame, due));
             run.ending = last;
         }
@@ -173,7 +175,7 @@ impl Session {
             },
             str::to_owned,
         );
-        let message = run.ended_message(&key);
+        let message = run.ended_message(&key, self.outbox.missed());
         self.send(message);
     }
 
@@ -218,6 +220,25 @@ impl Session {
         let run = self.run.as_mut().ok_or_else(no_run)?;
         match command {
             Command::Start(_) => {}
+            Command::Subscribe(message) => {
+                let sim = run.sim.as_ref().ok_or_else(no_run)?;
+                let subscription = Subscription::resolve(&message, &sim.column_names())?;
+                // The frame computed ahead has the old columns: it goes out first.
+                if run.held.is_some() {
+                    self.emit_held();
+                }
+                let Some(run) = self.run.as_mut() else {
+                    return Err(no_run());
+                };
+                run.subscription = subscription;
+                let text = ServerMessage::Subscribed(SubscriptionMessage {
+                    format: run.subscription.format,
+                    columns: &run.subscription.names,
+                    from_sample: run.next_sample,
+                })
+                .to_text();
+                self.send(text);
+            }
             Command::Set(change) => {
                 if run.ended {
                     return Err(LiveError::Ended);
@@ -267,16 +288,12 @@ impl Session {
                 }
             }
             Command::Reset => {
-                let sim = LiveSimulation::start(run.built.clone()).map_err(LiveError::Scenario)?;
-                run.sim = Some(sim);
-                run.held = None;
-                run.ended = false;
-                run.ending = false;
-                run.next_seq = 0;
-                run.tracker = Tracker::default();
-                run.anchor = (Instant::now(), 0.0);
-                run.events_seen = 0;
-                run.pending_events.clear();
+                let sim = run.sim.as_mut().ok_or_else(no_run)?;
+                sim.reset().map_err(LiveError::Scenario)?;
+                // Sample 0, the initial state, for frame 0.
+                sim.advance(sim.state().t_secs);
+                run.restart_stream();
+                self.outbox.restart_count();
                 self.send(ack("reset", 0.0, None));
                 self.emit_first_frame();
             }
@@ -301,17 +318,17 @@ impl Session {
     pub(super) fn start(&mut self, request: &StartRequest) -> Result<(), LiveError> {
         self.run = None;
         let scenario = &request.scenario;
-        let mut built = scenario
+        let built = scenario
             .build()
             .map_err(|e| LiveError::Scenario(e.under("scenario")))?;
-        // Frames read the current state; the simulation's own sample grid is not used.
-        built.options.sample_interval_secs = built.options.duration_secs;
-        let sim = LiveSimulation::start(built.clone())
+        let mut sim = LiveSimulation::with_history(built, self.limits().max_buffered_samples)
             .map_err(|e| LiveError::Scenario(e.under("scenario")))?;
-        let fingers = sim.simulation().model().fingers();
-        let n_joints = [fingers[0].n_joints(), fingers[1].n_joints()];
-        let tip_radius_m = sim.simulation().model().tip_radius_m();
-        let adjustment = *sim.simulation().initial_adjustment();
+        let columns = sim.column_names();
+        let subscription = Subscription::resolve(&request.subscribe, &columns)?;
+        // Sample 0, the initial state, for frame 0.
+        sim.advance(sim.state().t_secs);
+        let model = sim.simulation().model();
+        let options = sim.simulation().options();
         let frame_sim_secs = match request.speed {
             Speed::Factor(f) => f / request.rate_hz,
             Speed::Max => 1.0 / request.rate_hz,
@@ -319,8 +336,9 @@ impl Session {
         let started = ServerMessage::Started(StartedMessage {
             scenario: &scenario.name,
             law: sim.parameters(),
-            n_joints,
-            duration_secs: built.options.duration_secs,
+            n_joints: sim.n_joints(),
+            duration_secs: options.duration_secs,
+            sample_interval_secs: options.sample_interval_secs,
             rate_hz: request.rate_hz,
             speed: request.speed,
             frame_period_secs: match request.speed {
@@ -328,15 +346,18 @@ impl Session {
                 Speed::Max => None,
             },
             frame_sim_secs,
-            tip_radius_m,
-            initial_adjustment: Adjustment::of(&adjustment),
+            tip_radius_m: model.tip_radius_m(),
+            initial_adjustment: Adjustment::of(sim.simulation().initial_adjustment()),
+            columns: &columns,
+            subscription: SubscriptionMessage {
+                format: subscription.format,
+                columns: &subscription.names,
+                from_sample: 0,
+            },
         })
         .to_text();
         self.run = Some(Run {
-            built,
             name: scenario.name.clone(),
-            n_joints,
-            tip_radius_m,
             sim: Some(sim),
             speed: request.speed,
             frame_sim_secs,
@@ -346,12 +367,13 @@ impl Session {
             held: None,
             ending: false,
             anchor: (Instant::now(), 0.0),
-            tracker: Tracker::default(),
             interrupt: Arc::new(AtomicBool::new(false)),
-            adjustment,
+            subscription,
+            next_sample: 0,
             events_seen: 0,
             pending_events: Vec::new(),
         });
+        self.outbox.restart_count();
         self.send(started);
         self.emit_first_frame();
         Ok(())

@@ -1,6 +1,8 @@
 //! JSON snapshots (insta) of every client message kind (parsed and written back, or its error)
-//! and every server message kind, from a session driven message by message (no wall clock:
-//! the run is paused and stepped).
+//! and every server message kind, JSON and binary frames included (a binary frame decoded
+//! field by field, its header also as hex), from a session driven message by message (no wall
+//! clock: the run is paused and stepped). Column keys are redacted (they are sim-core's table,
+//! pinned there) and checked against `column_names` here instead.
 
 #![expect(
     clippy::panic,
@@ -11,6 +13,7 @@ use std::sync::Arc;
 
 use serde_json::{Value, json};
 use sim_core::json::parse_with_path;
+use sim_core::observe::column_names;
 use sim_core::scenario::presets;
 use tokio::sync::watch;
 use tokio::time::Instant;
@@ -18,7 +21,9 @@ use tokio::time::Instant;
 use super::Live;
 use super::error::LiveError;
 use super::limits::LiveLimits;
+use super::messages::FRAME_HEADER_BYTES;
 use super::outbox::{Out, Outbox};
+use super::protocol::Format;
 use super::protocol::{ClientMessage, parse_message};
 use super::session::Session;
 use crate::service::error::ApiError;
@@ -49,12 +54,68 @@ async fn exchange(s: &mut Session, message: &Value) -> Vec<Value> {
         .map(|item| {
             let text = match item {
                 Out::Text(t) => t,
+                Out::Frame(f) if f.format == Format::Binary => return binary(&f.to_binary()),
                 Out::Frame(f) => f.to_json(),
                 Out::Ping => panic!("no ping expected"),
             };
             serde_json::from_str(&text).expect("JSON")
         })
         .collect()
+}
+
+/// A binary frame, decoded field by field as `docs/live-protocol.md` lays it out.
+fn binary(bytes: &[u8]) -> Value {
+    let u32_at = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().expect("4 bytes"));
+    let u64_at = |i: usize| u64::from_le_bytes(bytes[i..i + 8].try_into().expect("8 bytes"));
+    let (columns, rows) = (u32_at(4) as usize, u32_at(24) as usize);
+    assert_eq!(
+        bytes.len(),
+        FRAME_HEADER_BYTES + 8 * rows * columns,
+        "header + rows"
+    );
+    let values: Vec<f64> = bytes[FRAME_HEADER_BYTES..]
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+        .collect();
+    let header: String = bytes[..FRAME_HEADER_BYTES]
+        .chunks(8)
+        .map(|word| {
+            word.iter().fold(String::new(), |mut hex, b| {
+                use std::fmt::Write as _;
+                let _ = write!(hex, "{b:02x}");
+                hex
+            })
+        })
+        .collect::<Vec<_>>()
+        .join(" ");
+    json!({
+        "type": "binary frame",
+        "header_hex": header,
+        "magic": String::from_utf8_lossy(&bytes[..3]),
+        "version": bytes[3],
+        "columns": columns,
+        "seq": u64_at(8),
+        "first": u64_at(16),
+        "rows": rows,
+        "reserved": u32_at(28),
+        "missed": u64_at(32),
+        "t": f64::from_bits(u64_at(40)),
+        "values": values.chunks(columns.max(1)).collect::<Vec<_>>(),
+    })
+}
+
+/// The paper's hand's column keys (3 joints per finger).
+fn table() -> Vec<String> {
+    column_names([3, 3])
+}
+
+/// Replaces the column keys at `pointer` (checked to be `expected`) by a marker.
+fn redact_columns(message: &Value, pointer: &str, expected: &[String]) -> Value {
+    let mut m = message.clone();
+    let at = m.pointer_mut(pointer).expect("columns");
+    assert_eq!(*at, json!(expected), "{pointer} of {message}");
+    *at = json!(format!("[{} keys of column_names([3, 3])]", expected.len()));
+    m
 }
 
 fn of_type<'a>(messages: &'a [Value], kind: &str) -> &'a Value {
@@ -64,26 +125,50 @@ fn of_type<'a>(messages: &'a [Value], kind: &str) -> &'a Value {
         .unwrap_or_else(|| panic!("no {kind} in {messages:?}"))
 }
 
-fn short(name: &str, duration_secs: f64) -> Value {
+/// A short run sampled every 10 ms (frames of a few rows).
+fn sparse(name: &str, duration_secs: f64) -> Value {
     let mut sc = presets::get(name).expect("preset");
     sc.duration_secs = duration_secs;
+    sc.sample_interval_secs = 0.01;
     serde_json::from_str(&sc.to_json_pretty()).expect("scenario JSON")
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 1)]
 async fn server_messages() {
     let (mut s, _tx) = session();
-    // fig7 for 0.1 s at 20 frames per simulated second: frames 0, 1 (0.05 s), 2 (the end).
-    let start = json!({"type": "start", "scenario": short("fig7_shaping_90", 0.1),
-                       "rate_hz": 20, "speed": "max"});
+    let table = table();
+    // fig7 for 0.1 s at 20 frames per simulated second (frames 0, 1 at 0.05 s, 2 at the end),
+    // sampled every 10 ms, in JSON with three columns: time and finger 1's first two joints.
+    let picked = vec![table[0].clone(), table[1].clone(), table[2].clone()];
+    let start = json!({"type": "start", "scenario": sparse("fig7_shaping_90", 0.1),
+                       "rate_hz": 20, "speed": "max", "columns": picked, "format": "json"});
     let started = exchange(&mut s, &start).await;
     assert_eq!(started.len(), 2, "{started:?}");
-    insta::assert_json_snapshot!("started", started[0]);
+    let shown = redact_columns(&started[0], "/columns", &table);
+    let shown = redact_columns(&shown, "/subscription/columns", &picked);
+    insta::assert_json_snapshot!("started", shown);
+    // Frame 0: sample 0, the initial state.
+    assert_eq!(
+        (started[1]["first"].clone(), started[1]["count"].clone()),
+        (json!(0), json!(1))
+    );
+    assert_eq!(started[1]["rows"][0][0], 0.0);
     let paused = exchange(&mut s, &json!({"type": "pause"})).await;
     insta::assert_json_snapshot!("ack_pause", of_type(&paused, "ack"));
     let stepped = exchange(&mut s, &json!({"type": "step"})).await;
     insta::assert_json_snapshot!("frame", of_type(&stepped, "frame"));
     insta::assert_json_snapshot!("ack_step", of_type(&stepped, "ack"));
+    // Binary frames of two other columns, in the order asked.
+    let other = vec![table[5].clone(), table[0].clone()];
+    let subscribed = exchange(
+        &mut s,
+        &json!({"type": "subscribe", "columns": other, "format": "binary"}),
+    )
+    .await;
+    insta::assert_json_snapshot!(
+        "subscribed",
+        redact_columns(of_type(&subscribed, "subscribed"), "/columns", &other)
+    );
     let set = exchange(
         &mut s,
         &json!({"type": "set", "gamma_s_deg": 60, "gamma_s_ramp_secs": 0.2}),
@@ -91,6 +176,7 @@ async fn server_messages() {
     .await;
     insta::assert_json_snapshot!("ack_set", of_type(&set, "ack"));
     let last = exchange(&mut s, &json!({"type": "step"})).await;
+    insta::assert_json_snapshot!("frame_binary", of_type(&last, "binary frame"));
     insta::assert_json_snapshot!("ended_finished", of_type(&last, "ended"));
     let error = exchange(&mut s, &json!({"type": "resume"})).await;
     insta::assert_json_snapshot!("error_conflict", of_type(&error, "error"));
@@ -103,6 +189,12 @@ async fn server_messages() {
     insta::assert_json_snapshot!("ended_stopped", of_type(&stopped, "ended"));
     let error = exchange(&mut s, &json!({"type": "set", "gamma_s_deg": "45"})).await;
     insta::assert_json_snapshot!("error_invalid_field", of_type(&error, "error"));
+    let error = exchange(
+        &mut s,
+        &json!({"type": "subscribe", "columns": [table[0], "no_such_column_x"]}),
+    )
+    .await;
+    insta::assert_json_snapshot!("error_unknown_column", of_type(&error, "error"));
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 1)]
@@ -133,6 +225,10 @@ fn client_messages() {
         json!({"type": "start", "preset": "fig7_shaping_90"}),
         json!({"type": "start", "preset": "fig4_tactile", "rate_hz": 10, "speed": "max"}),
         json!({"type": "start", "preset": "fig3_shaping_140", "speed": 4}),
+        json!({"type": "start", "preset": "fig7_shaping_90", "format": "binary"}),
+        json!({"type": "subscribe"}),
+        json!({"type": "subscribe", "format": "binary"}),
+        json!({"type": "subscribe", "columns": [table()[0], table()[9]], "format": "json"}),
         json!({"type": "set", "gamma_s_deg": 45, "gamma_s_ramp_secs": 0, "gamma_s_profile": "linear"}),
         json!({"type": "set", "f_d_n": 3, "kv": [0.006, 0.007], "sensor_error_deg": [1, -1]}),
         json!({"type": "pause"}),
@@ -149,7 +245,13 @@ fn client_messages() {
             serde_json::to_value(message).expect("JSON")
         })
         .collect();
-    insta::assert_json_snapshot!("client_messages", parsed);
+    let mut shown = parsed;
+    shown[6] = redact_columns(
+        &shown[6],
+        "/columns",
+        &[table()[0].clone(), table()[9].clone()],
+    );
+    insta::assert_json_snapshot!("client_messages", shown);
 }
 
 /// The refused client messages: code, field and message of each.
@@ -180,6 +282,10 @@ fn client_message_errors() {
         r#"{"type":"start","preset":"fig7_shaping_90","speed":0}"#,
         r#"{"type":"start","scenario":{"name":"x"}}"#,
         r#"{"type":"start","scenario":{"name":NaN}}"#,
+        r#"{"type":"start","preset":"fig7_shaping_90","format":"xml"}"#,
+        r#"{"type":"subscribe","columns":"all"}"#,
+        r#"{"type":"subscribe","columns":["t", 7]}"#,
+        r#"{"type":"subscribe","format":"binary","rate":1}"#,
         &long,
         r#"{"type":"stop"} {}"#,
     ];
