@@ -10,7 +10,7 @@ use std::net::SocketAddr;
 use std::time::Duration;
 
 use futures_util::{SinkExt, StreamExt};
-use grasplab::service::live::{FRAME_HEADER_BYTES, FRAME_MAGIC, Live, LiveLimits, routes};
+use grasplab::service::live::{FRAME_MAGIC, FrameHeader, Live, LiveLimits, routes};
 use serde_json::{Value, json};
 use sim_core::live::LiveSimulation;
 use sim_core::observe::Observables;
@@ -87,29 +87,15 @@ async fn recv(ws: &mut Ws) -> Value {
 }
 
 /// A binary frame read as `docs/live-protocol.md` lays it out, written as the JSON frame would
-/// be (`type` "frame", `seq`, `t`, `first`, `count`, `missed`, `rows`), plus `"binary": true`
-/// and the rows' exact bits in `bits`.
+/// be (`type` "frame", `seq`, `t`, `first`, `count`, `missed`, `rows`), plus `"binary": true`.
 fn binary_frame(b: &[u8]) -> Value {
     assert_eq!(b[..4], FRAME_MAGIC, "magic and version");
-    let u32_at = |i: usize| u32::from_le_bytes(b[i..i + 4].try_into().expect("4 bytes")) as usize;
-    let u64_at = |i: usize| u64::from_le_bytes(b[i..i + 8].try_into().expect("8 bytes"));
-    let (columns, count) = (u32_at(4), u32_at(24));
-    assert_eq!(
-        b.len(),
-        FRAME_HEADER_BYTES + 8 * columns * count,
-        "the frame's length"
-    );
-    let bits: Vec<u64> = b[FRAME_HEADER_BYTES..]
-        .chunks_exact(8)
-        .map(|c| u64::from_le_bytes(c.try_into().expect("8 bytes")))
-        .collect();
-    let rows: Vec<Vec<f64>> = bits
-        .chunks(columns.max(1))
-        .map(|r| r.iter().map(|v| f64::from_bits(*v)).collect())
-        .collect();
-    json!({"type": "frame", "binary": true, "seq": u64_at(8), "first": u64_at(16),
-           "count": count, "missed": u64_at(32), "t": f64::from_bits(u64_at(40)),
-           "rows": rows, "bits": bits})
+    let h = FrameHeader::read(b).expect("a binary frame of the length its header says");
+    let values: Vec<f64> = FrameHeader::values(b).collect();
+    let rows: Vec<&[f64]> = values.chunks(h.columns.max(1)).collect();
+    assert_eq!(rows.len(), h.count);
+    json!({"type": "frame", "binary": true, "seq": h.seq, "first": h.first, "count": h.count,
+           "missed": h.missed, "t": h.t, "rows": rows})
 }
 
 /// The rows of a frame as numbers (JSON `null`, a quantity the law does not define, is NaN).
@@ -512,16 +498,23 @@ fn rss_kib() -> u64 {
     grasplab::service::metrics::process_memory_kib("VmRSS").unwrap_or(0)
 }
 
-/// A client on a socket with a small receive buffer, so that the server's sends stall soon
-/// when it does not read.
-async fn small_buffer_client(server: &Server) -> Ws {
+/// A server with `limits` (and frames up to 1000 Hz), and a client on a socket with a small
+/// receive buffer (so that the server's sends stall soon when it does not read) that sent
+/// `start`.
+async fn small_buffer_session(limits: LiveLimits, start: &Value) -> (Server, Ws) {
+    let server = server(LiveLimits {
+        max_frame_rate_hz: 1000.0,
+        ..limits
+    })
+    .await;
     let socket = tokio::net::TcpSocket::new_v4().expect("socket");
     socket.set_recv_buffer_size(4096).expect("rcvbuf");
     let stream = socket.connect(server.addr).await.expect("connect");
-    let (ws, _) = tokio_tungstenite::client_async(server.url(), MaybeTlsStream::Plain(stream))
+    let (mut ws, _) = tokio_tungstenite::client_async(server.url(), MaybeTlsStream::Plain(stream))
         .await
         .expect("handshake");
-    ws
+    send(&mut ws, start).await;
+    (server, ws)
 }
 
 /// Waits until the server's sends to a client that does not read have stalled: no frame sent
@@ -546,16 +539,12 @@ async fn until_sends_stall(server: &Server) {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_slow_client_gets_a_bounded_buffer_and_the_count_of_the_samples_it_missed() {
     const BOUND: usize = 500;
-    let server = server(LiveLimits {
-        max_buffered_samples: BOUND,
-        max_frame_rate_hz: 1000.0,
-        ..LiveLimits::default()
-    })
-    .await;
-    let mut ws = small_buffer_client(&server).await;
     // 1000 samples/s of 55 columns, 100 binary frames/s, for 8 s.
-    send(
-        &mut ws,
+    let (server, mut ws) = small_buffer_session(
+        LiveLimits {
+            max_buffered_samples: BOUND,
+            ..LiveLimits::default()
+        },
         &json!({"type": "start", "scenario": preset_with_duration("fig7_shaping_90", 8.0),
                 "speed": 1, "rate_hz": 100, "format": "binary"}),
     )
@@ -627,15 +616,11 @@ async fn a_slow_client_gets_a_bounded_buffer_and_the_count_of_the_samples_it_mis
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_client_that_does_not_read_is_closed() {
     // Sends time out after 2 × 1 s; a client that answers no ping is closed after 3 s.
-    let server = server(LiveLimits {
-        ping_interval: Duration::from_secs(1),
-        max_frame_rate_hz: 1000.0,
-        ..LiveLimits::default()
-    })
-    .await;
-    let mut ws = small_buffer_client(&server).await;
-    send(
-        &mut ws,
+    let (server, _ws) = small_buffer_session(
+        LiveLimits {
+            ping_interval: Duration::from_secs(1),
+            ..LiveLimits::default()
+        },
         &json!({"type": "start", "scenario": preset_with_duration("fig7_shaping_90", 600.0),
                 "speed": 1, "rate_hz": 1000}),
     )

@@ -19,7 +19,7 @@
 use std::time::{Duration, Instant};
 
 use futures_util::{SinkExt, StreamExt};
-use grasplab::service::live::{FRAME_HEADER_BYTES, FRAME_MAGIC, Live, LiveLimits, routes};
+use grasplab::service::live::{FrameHeader, Live, LiveLimits, routes};
 use serde_json::{Value, json};
 use sim_core::scenario::presets;
 use tokio_tungstenite::tungstenite::Message;
@@ -113,14 +113,8 @@ async fn client(url: String, scenario: Value, rate: f64, format: String) -> Clie
         match m {
             Message::Binary(b) => {
                 stats.bytes += b.len() as u64;
-                assert!(
-                    b.len() >= FRAME_HEADER_BYTES && b[..4] == FRAME_MAGIC,
-                    "a frame"
-                );
-                let u64_at =
-                    |i: usize| u64::from_le_bytes(b[i..i + 8].try_into().unwrap_or([0; 8]));
-                let count = u64::from(u32::from_le_bytes(b[24..28].try_into().unwrap_or([0; 4])));
-                stats.frame(t0, f64::from_bits(u64_at(40)), count, u64_at(32));
+                let h = FrameHeader::read(&b).expect("a binary frame");
+                stats.frame(t0, h.t, h.count as u64, h.missed);
             }
             Message::Text(text) => {
                 stats.bytes += text.len() as u64;

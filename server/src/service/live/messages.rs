@@ -92,6 +92,58 @@ pub const FRAME_MAGIC: [u8; 4] = *b"GLF\x01";
 /// place as `f64`s).
 pub const FRAME_HEADER_BYTES: usize = 48;
 
+/// The header of a binary frame, read back (for clients in Rust: the tests, the load
+/// generator).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameHeader {
+    /// Values per row.
+    pub columns: usize,
+    /// The frame's number.
+    pub seq: u64,
+    /// The number of the first row's sample.
+    pub first: u64,
+    /// Rows.
+    pub count: usize,
+    /// Samples lost before `first` since the previous frame.
+    pub missed: u64,
+    /// The simulated time reached (s).
+    pub t: f64,
+}
+
+impl FrameHeader {
+    /// The header of `bytes`, if they are a binary frame: the magic and version, and as many
+    /// bytes as the counts say.
+    pub fn read(bytes: &[u8]) -> Option<Self> {
+        let u32_at = |i: usize| {
+            let b: [u8; 4] = bytes.get(i..i + 4)?.try_into().ok()?;
+            usize::try_from(u32::from_le_bytes(b)).ok()
+        };
+        let u64_at = |i: usize| Some(u64::from_le_bytes(bytes.get(i..i + 8)?.try_into().ok()?));
+        if bytes.get(..4)? != FRAME_MAGIC {
+            return None;
+        }
+        let header = Self {
+            columns: u32_at(4)?,
+            seq: u64_at(8)?,
+            first: u64_at(16)?,
+            count: u32_at(24)?,
+            missed: u64_at(32)?,
+            t: f64::from_bits(u64_at(40)?),
+        };
+        let rows_bytes = header.columns.checked_mul(header.count)?.checked_mul(8)?;
+        (bytes.len() == FRAME_HEADER_BYTES.checked_add(rows_bytes)?).then_some(header)
+    }
+
+    /// The values of the binary frame `bytes`, row after row.
+    pub fn values(bytes: &[u8]) -> impl Iterator<Item = f64> + '_ {
+        bytes
+            .get(FRAME_HEADER_BYTES..)
+            .unwrap_or_default()
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
+    }
+}
+
 /// One frame: the sample rows made since the previous frame (in the subscription's columns),
 /// and where they stand in the run.
 #[derive(Clone, Debug, PartialEq)]

@@ -58,7 +58,7 @@ mod snapshot_tests;
 
 pub use error::LiveError;
 pub use limits::LiveLimits;
-pub use messages::{FRAME_HEADER_BYTES, FRAME_MAGIC};
+pub use messages::{FRAME_HEADER_BYTES, FRAME_MAGIC, FrameHeader};
 pub use protocol::{
     ClientMessage, Command, DEFAULT_RATE_HZ, Format, MAX_SPEED, Speed, StartMessage, StartRequest,
     SubscribeMessage, Subscription, parse_message,

@@ -21,7 +21,7 @@ use tokio::time::Instant;
 use super::Live;
 use super::error::LiveError;
 use super::limits::LiveLimits;
-use super::messages::FRAME_HEADER_BYTES;
+use super::messages::{FRAME_HEADER_BYTES, FrameHeader};
 use super::outbox::{Out, Outbox};
 use super::protocol::Format;
 use super::protocol::{ClientMessage, parse_message};
@@ -63,20 +63,11 @@ async fn exchange(s: &mut Session, message: &Value) -> Vec<Value> {
         .collect()
 }
 
-/// A binary frame, decoded field by field as `docs/live-protocol.md` lays it out.
+/// A binary frame, decoded field by field as `docs/live-protocol.md` lays it out, with its
+/// header in hex (8 bytes a word).
 fn binary(bytes: &[u8]) -> Value {
-    let u32_at = |i: usize| u32::from_le_bytes(bytes[i..i + 4].try_into().expect("4 bytes"));
-    let u64_at = |i: usize| u64::from_le_bytes(bytes[i..i + 8].try_into().expect("8 bytes"));
-    let (columns, rows) = (u32_at(4) as usize, u32_at(24) as usize);
-    assert_eq!(
-        bytes.len(),
-        FRAME_HEADER_BYTES + 8 * rows * columns,
-        "header + rows"
-    );
-    let values: Vec<f64> = bytes[FRAME_HEADER_BYTES..]
-        .chunks_exact(8)
-        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
-        .collect();
+    let h = FrameHeader::read(bytes).expect("a binary frame");
+    let values: Vec<f64> = FrameHeader::values(bytes).collect();
     let header: String = bytes[..FRAME_HEADER_BYTES]
         .chunks(8)
         .map(|word| {
@@ -93,14 +84,13 @@ fn binary(bytes: &[u8]) -> Value {
         "header_hex": header,
         "magic": String::from_utf8_lossy(&bytes[..3]),
         "version": bytes[3],
-        "columns": columns,
-        "seq": u64_at(8),
-        "first": u64_at(16),
-        "rows": rows,
-        "reserved": u32_at(28),
-        "missed": u64_at(32),
-        "t": f64::from_bits(u64_at(40)),
-        "values": values.chunks(columns.max(1)).collect::<Vec<_>>(),
+        "columns": h.columns,
+        "seq": h.seq,
+        "first": h.first,
+        "rows": h.count,
+        "missed": h.missed,
+        "t": h.t,
+        "values": values.chunks(h.columns.max(1)).collect::<Vec<_>>(),
     })
 }
 
