@@ -409,7 +409,10 @@ async fn the_served_binary_has_live_sessions_and_the_playground() {
         if let Message::Text(text) = msg {
             let m = json(&text);
             if m["type"] == "frame" {
-                assert!(m["observables"]["f_c_n"].is_array(), "{m}");
+                assert!(
+                    m["rows"][0].is_array() && m["count"].as_u64() > Some(0),
+                    "{m}"
+                );
             }
             kinds.push(m["type"].as_str().expect("type").to_owned());
         }
@@ -417,6 +420,10 @@ async fn the_served_binary_has_live_sessions_and_the_playground() {
     assert_eq!(kinds, ["started", "frame", "frame"]);
     let (_, metrics) = get(&format!("{}/metrics", server.url));
     assert!(metrics.contains("grasplab_live_sessions 1"), "{metrics}");
+    assert!(
+        metrics.contains("grasplab_live_samples_missed_total 0"),
+        "{metrics}"
+    );
     ws.send(Message::Text(r#"{"type": "stop"}"#.into()))
         .await
         .expect("stop");

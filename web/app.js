@@ -214,10 +214,10 @@ function clearHistory() {
   app.dirty = true;
 }
 
-function append(flat) {
-  if (flat.length) {
-    app.history.appendFlat(flat);
-    app.dirty = true;
+/** Appends the wasm run's pieces of rows (`WasmRun.advance`). */
+function append(pieces) {
+  for (const { rows, first } of pieces) {
+    if (app.history.appendRows(rows, { first })) app.dirty = true;
   }
 }
 
@@ -261,10 +261,9 @@ async function startLive() {
       livePanel.sync(msg.law);
       livePanel.say(`server run started: ${msg.rate_hz} frames/s, ${msg.frame_sim_secs.toPrecision(3)} s of simulation per frame`);
     },
-    onRow: (row) => {
+    onRows: (rows, layout) => {
       if (app.live !== live) return;
-      app.history.appendFlat(row);
-      app.dirty = true;
+      if (app.history.appendRows(rows, layout)) app.dirty = true;
     },
     onAck: (msg) => {
       if (app.live !== live) return;
@@ -371,7 +370,7 @@ function runInfo(row) {
     const status = !live ? "ready" : live.phase === "ended" ? live.endStatus : live.phase === "idle" ? "ready" : live.phase;
     const hash = live?.summary?.trajectory_hash ?? null;
     const note = live
-      ? `Server: ${live.frames} frames at ${live.started?.rate_hz ?? "…"} Hz${live.dropped ? `, ${live.dropped} coalesced` : ""}; ${hash ? "the hash covers the frames" : "live frames have no trajectory hash (a batch job's summary has one)"}.`
+      ? `Server: ${live.samples} samples in ${live.frames} frames at ${live.started?.rate_hz ?? "…"} Hz${live.missed ? `, ${live.missed} missed (the page fell behind)` : ""}; ${hash ? "the hash covers every sample" : "the hash comes with the run's end"}.`
       : "Server mode: press Play to start a live session.";
     return { status, t, samples: h.length, hash, note };
   }

@@ -1,4 +1,4 @@
-// The samples of the current run kept column by column (Float64Arrays that grow), for the plots, the timeline and the CSV export.
+// The samples of the current run kept column by column (Float64Arrays that grow), for the plots, the timeline and the CSV export: the one store of the page's rows, filled from the wasm run's transfer buffer or straight from a live session's frames (binary frames' rows read in place as Float64Arrays), with the number of each run's first sample kept and the samples a frame said were missed counted.
 
 /** Most rows kept; beyond, the oldest half is dropped (the timeline then starts later). */
 export const MAX_ROWS = 200_000;
@@ -14,6 +14,9 @@ export class History {
     this.capacity = 1024;
     this.cols = Array.from({ length: this.width }, () => new Float64Array(this.capacity));
     this.dropped = 0;
+    /** The run's number of the next sample expected, and the samples it lost (never here). */
+    this.next = 0;
+    this.missed = 0;
     this.version = (this.version ?? 0) + 1;
   }
 
@@ -29,17 +32,25 @@ export class History {
     this.capacity = cap;
   }
 
-  /** Appends rows given flat, row after row (`width` values each); returns how many. */
-  appendFlat(flat) {
-    const rows = Math.floor(flat.length / this.width);
+  /**
+   * Appends rows given flat, row after row, `width` values each in the order of `map` (the
+   * column of each value; default: every column in order); columns `map` leaves out are NaN.
+   * `first` is the run's number of the first row (default: the next expected); rows before it
+   * that never came are counted in `missed`. Returns how many rows were appended.
+   */
+  appendRows(flat, { width = this.width, map = null, first = this.next } = {}) {
+    const rows = width > 0 ? Math.floor(flat.length / width) : 0;
+    if (first > this.next) this.missed += first - this.next;
+    this.next = Math.max(this.next, first + rows);
     if (rows === 0) return 0;
     if (this.length + rows > MAX_ROWS) this.dropOldest(Math.max(this.length + rows - MAX_ROWS, MAX_ROWS >> 1));
     this.grow(this.length + rows);
-    const w = this.width;
-    for (let j = 0; j < w; j++) {
-      const col = this.cols[j];
-      let at = this.length;
-      for (let r = 0; r < rows; r++) col[at++] = flat[r * w + j];
+    const at0 = this.length;
+    if (map) for (const col of this.cols) col.fill(NaN, at0, at0 + rows);
+    for (let j = 0; j < width; j++) {
+      const col = this.cols[map ? map[j] : j];
+      let at = at0;
+      for (let r = 0; r < rows; r++) col[at++] = flat[r * width + j];
     }
     this.length += rows;
     return rows;

@@ -1,14 +1,19 @@
-// A run on the server: a live session over the /api/v1/live WebSocket (docs/live-protocol.md), its frames turned into rows of the observables' column layout so that the viewer and the plots draw them as they draw WASM samples; its health events handed over as the WASM run's are; its states drawn through a wasm Geometry of the session's scenario (built when `started` accepts it).
+// A run on the server: a live session over the /api/v1/live WebSocket (docs/live-protocol.md) whose frames carry every sample since the previous frame, as binary frames read in place into Float64Arrays (rows of the subscribed columns, mapped by the names `started` gives onto the page's columns); its health events handed over as the WASM run's are; its states drawn through a wasm Geometry of the session's scenario (built when `started` accepts it).
 
 import { Geometry } from "./pkg/grasplab_wasm.js";
-
-const RAD = Math.PI / 180;
 
 /** Frames per wall-clock second asked of the server. */
 export const LIVE_RATE_HZ = 30;
 
+/** The playground's subscription: binary frames of every column (no `columns`: the run's whole table). */
+export const LIVE_SUBSCRIPTION = Object.freeze({ format: "binary" });
+
 /** How long to wait for the socket to open (ms). */
 const CONNECT_TIMEOUT_MS = 8000;
+
+/** The binary frame's header (docs/live-protocol.md): "GLF", version 1, then the fields. */
+const FRAME_MAGIC = [0x47, 0x4c, 0x46, 0x01];
+export const FRAME_HEADER_BYTES = 48;
 
 export function liveUrl(base = location.href) {
   const u = new URL("/api/v1/live", base);
@@ -16,56 +21,40 @@ export function liveUrl(base = location.href) {
   return u.href;
 }
 
-/** Maps a frame message onto a row of `columns` (NaN where the frame has no value). */
-export function frameRow(columns, frame) {
-  const row = new Float64Array(columns.count).fill(NaN);
-  const put = (name, v) => {
-    if (columns.has(name) && v !== null && v !== undefined) row[columns.i(name)] = v;
+/**
+ * A binary frame: `{seq, t, first, count, missed, width, rows}` with `rows` a Float64Array
+ * over the message's own bytes (count × width values, row after row; no copy).
+ */
+export function readFrame(buffer) {
+  const v = new DataView(buffer);
+  if (buffer.byteLength < FRAME_HEADER_BYTES || FRAME_MAGIC.some((b, i) => v.getUint8(i) !== b)) {
+    throw new Error("live: not a binary frame of version 1");
+  }
+  const width = v.getUint32(4, true);
+  const count = v.getUint32(24, true);
+  if (buffer.byteLength !== FRAME_HEADER_BYTES + 8 * width * count) throw new Error("live: a binary frame of the wrong length");
+  return {
+    seq: Number(v.getBigUint64(8, true)),
+    first: Number(v.getBigUint64(16, true)),
+    count,
+    missed: Number(v.getBigUint64(32, true)),
+    t: v.getFloat64(40, true),
+    width,
+    rows: new Float64Array(buffer, FRAME_HEADER_BYTES, width * count),
   };
-  const pair = (stem, unit, values, scale = 1) => {
-    values?.forEach((v, i) => put(`${stem}_${i + 1}_${unit}`, v === null ? null : v * scale));
-  };
-  const { state: s, observables: o } = frame;
-  put("t_s", frame.t);
-  s.q_rad.forEach((q, i) => q.forEach((v, k) => put(`q${i + 1}_${k + 1}_rad`, v)));
-  s.qdot_rad_per_s.forEach((q, i) => q.forEach((v, k) => put(`qdot${i + 1}_${k + 1}_rad_per_s`, v)));
-  put("x_o_m", s.object.x_m);
-  put("y_o_m", s.object.y_m);
-  put("theta_o_rad", s.object.theta_rad);
-  put("xdot_o_m_per_s", s.object.vx_m_per_s);
-  put("ydot_o_m_per_s", s.object.vy_m_per_s);
-  put("thetadot_o_rad_per_s", s.object.omega_rad_per_s);
-  pair("f", "n", o.f_n);
-  pair("lambda", "n", o.lambda_n);
-  pair("f_c", "n", o.f_c_n);
-  pair("delta_f", "n", o.delta_f_n);
-  pair("delta_lambda", "n", o.delta_lambda_n);
-  pair("delta_n", "n", o.delta_n_n);
-  put("s_n_nm", o.s_n_nm);
-  pair("phi_f", "rad", o.force_angle_deg, RAD);
-  pair("phi_f_geometric", "rad", o.force_angle_geometric_deg, RAD);
-  pair("phi_t", "rad", o.contact_angle_deg, RAD);
-  const deg = (name, v) => put(name, v === null || v === undefined ? null : v * RAD);
-  deg("line_angle_rad", o.line_angle_deg);
-  deg("alpha_rad", o.alpha_deg);
-  deg("phi0_rad", o.phi0_deg);
-  deg("phi_rad", o.phi_deg);
-  deg("gamma_s_rad", o.gamma_s_deg);
-  deg("phi2_minus_phi1_rad", o.phi2_minus_phi1_deg);
-  put("interaction_length_m", o.interaction_length_m);
-  put("tip_distance_m", o.tip_distance_m);
-  put("v_j", o.v_j);
-  put("w_w", o.w_w);
-  put("kinetic_energy_j", o.kinetic_j);
-  put("dissipated_j", o.dissipated_j);
-  put("actuator_work_j", o.actuator_work_j);
-  o.friction_needed?.forEach((v, i) => put(`friction_needed_${i + 1}_1`, v));
-  put("max_position_residual_m", o.max_position_residual_m);
-  return row;
+}
+
+/** A JSON `frame` message in the form of `readFrame` (null, an undefined quantity, is NaN). */
+export function jsonFrame(msg, width) {
+  const rows = new Float64Array(msg.count * width);
+  msg.rows.forEach((row, r) => row.forEach((x, j) => { rows[r * width + j] = x ?? NaN; }));
+  return { seq: msg.seq, first: msg.first, count: msg.count, missed: msg.missed, t: msg.t, width, rows };
 }
 
 /**
- * One live session. `handlers`: `onStarted(msg)`, `onRow(row, frame)`, `onAck(msg)`,
+ * One live session. `handlers`: `onStarted(msg)`, `onRows(rows, {width, map, first})` (a
+ * frame's rows, flat, and the page column of each value: `History.appendRows`'s arguments),
+ * `onAck(msg)`,
  * `onEvents({list, suppressed})` (the run's health events so far, as WasmRun's `pullEvents`),
  * `onEnded(msg)`, `onError(error)` (the server's `{code, message, field}`), `onClose(event)`.
  */
@@ -79,7 +68,9 @@ export class LiveRun {
     this.phase = "idle"; // idle | connecting | running | paused | ended | closed
     this.t = 0;
     this.frames = 0;
-    this.dropped = 0;
+    this.samples = 0;
+    this.missed = 0;
+    this.layout = null; // {width, map}: the subscription's columns on the page's
     this.parameters = null;
     this.summary = null;
     this.endStatus = null;
@@ -91,13 +82,14 @@ export class LiveRun {
   async start(speed) {
     await this.connect();
     this.frames = 0;
-    this.dropped = 0;
+    this.samples = 0;
+    this.missed = 0;
     this.summary = null;
     this.endStatus = null;
     this.events = [];
     this.phase = "running";
     this.sent = this.scenario;
-    this.send({ type: "start", scenario: this.scenario, rate_hz: LIVE_RATE_HZ, speed });
+    this.send({ type: "start", scenario: this.scenario, rate_hz: LIVE_RATE_HZ, speed, ...LIVE_SUBSCRIPTION });
   }
 
   connect() {
@@ -105,6 +97,7 @@ export class LiveRun {
     this.phase = "connecting";
     return new Promise((resolve, reject) => {
       const ws = new WebSocket(liveUrl());
+      ws.binaryType = "arraybuffer";
       this.ws = ws;
       const timer = setTimeout(() => {
         ws.close();
@@ -118,7 +111,10 @@ export class LiveRun {
         clearTimeout(timer);
         reject(new Error(`live: cannot connect to ${liveUrl()}`));
       };
-      ws.onmessage = (e) => this.receive(JSON.parse(e.data));
+      ws.onmessage = (e) => {
+        if (typeof e.data === "string") this.receive(JSON.parse(e.data));
+        else this.frame(readFrame(e.data));
+      };
       ws.onclose = (e) => {
         clearTimeout(timer);
         if (this.ws === ws) {
@@ -134,11 +130,32 @@ export class LiveRun {
     this.ws.send(JSON.stringify(message));
   }
 
+  /** The layout of the subscription's columns on the page's (by the names the server sent). */
+  subscribe(subscription) {
+    const names = subscription.columns;
+    const same = names.length === this.columns.count && names.every((n, j) => this.columns.names[j] === n);
+    this.layout = { width: names.length, map: same ? null : names.map((n) => this.columns.i(n)) };
+  }
+
+  /** A frame (`readFrame`'s form): its rows go to the page as they came. */
+  frame(f) {
+    this.t = f.t;
+    this.frames += 1;
+    this.samples += f.count;
+    this.missed += f.missed;
+    if (!this.layout || f.width !== this.layout.width) {
+      this.h.onError?.({ code: "layout", message: `live: a frame of ${f.width} columns, subscribed to ${this.layout?.width}`, field: null });
+      return;
+    }
+    this.h.onRows?.(f.rows, { width: f.width, map: this.layout.map, first: f.first });
+  }
+
   receive(msg) {
     switch (msg.type) {
       case "started":
         this.started = msg;
         this.parameters = msg.law;
+        this.subscribe(msg.subscription);
         // The session's model in wasm, from the scenario the server accepted (the one `start`
         // sent; `started` names it): the frames' states are drawn through its scene, as the
         // page's own samples are through Sim's.
@@ -151,11 +168,11 @@ export class LiveRun {
         }
         this.h.onStarted?.(msg);
         break;
+      case "subscribed":
+        this.subscribe(msg);
+        break;
       case "frame":
-        this.t = msg.t;
-        this.frames += 1;
-        this.dropped += msg.dropped;
-        this.h.onRow?.(frameRow(this.columns, msg), msg);
+        this.frame(jsonFrame(msg, this.layout?.width ?? 0));
         break;
       case "event":
         this.events = [...this.events, msg.event];
@@ -166,6 +183,8 @@ export class LiveRun {
         if (msg.of === "resume") this.phase = "running";
         if (msg.of === "reset") {
           this.frames = 0;
+          this.samples = 0;
+          this.missed = 0;
           this.summary = null;
           this.endStatus = null;
           this.events = [];
@@ -180,6 +199,7 @@ export class LiveRun {
         this.t = msg.t;
         this.summary = msg.summary;
         this.endStatus = msg.status;
+        this.missed = msg.missed ?? this.missed;
         // The summary's log is the whole one: with the counts of the events not kept.
         if (Array.isArray(msg.summary?.events)) {
           this.events = msg.summary.events;

@@ -1,4 +1,4 @@
-// A run in the browser: grasplab-wasm's Sim for one scenario, advanced by frames of wall-clock time × speed; hands its new sample rows and its health events to the app, and the scene of any state of the scenario to the drawing. All numbers are sim-core's.
+// A run in the browser: grasplab-wasm's Sim for one scenario, advanced by frames of wall-clock time × speed; hands its new sample rows and its health events to the app, and the scene of any state of the scenario to the drawing. All numbers are sim-core's. The Sim keeps only a transfer buffer of rows (the page's History is their one store): it is advanced in pieces the buffer holds, and its new rows are taken after each.
 
 import init, { Sim, presets, presetJson } from "./pkg/grasplab_wasm.js";
 import { Columns } from "./columns.js";
@@ -15,6 +15,9 @@ export async function loadCore() {
 /** Longest wall-clock time one frame may spend simulating at speed "max" (ms). */
 const MAX_FRAME_BUDGET_MS = 14;
 
+/** Sample rows the Sim keeps between two pulls; a piece of an advance makes at most half. */
+export const TRANSFER_ROWS = 8192;
+
 export class WasmRun {
   /** Builds and starts `scenarioText` (throws sim-core's error, field path first). */
   constructor(scenarioText) {
@@ -23,6 +26,9 @@ export class WasmRun {
     this.columns = new Columns(this.sim.columnNames());
     this.jointCounts = Array.from(this.sim.jointCounts());
     this.pulled = 0;
+    this.missed = 0;
+    this.sim.setHistoryLimit(TRANSFER_ROWS);
+    this.pieceSecs = (TRANSFER_ROWS / 2) * this.sim.sampleInterval();
     this.canSet = typeof this.sim.set === "function";
     this.hasEvents = typeof this.sim.events === "function";
     this.forgetEvents();
@@ -84,31 +90,40 @@ export class WasmRun {
     return this.sim.status() === "running";
   }
 
-  /** The samples produced since the last call, flat. */
+  /** The samples produced since the last call, flat, and the number of the first. */
   pull() {
-    const flat = this.sim.samplesSince(this.pulled);
+    const first = Math.max(this.pulled, this.sim.firstKeptSample());
+    this.missed += first - this.pulled;
+    const rows = this.sim.samplesSince(this.pulled);
     this.pulled = this.sim.sampleCount();
-    return flat;
+    return { rows, first };
   }
 
   /**
    * Advances by `span` simulated seconds (`Infinity` with speed "max": as far as a frame's
-   * time budget allows, in spans of 0.05 s); returns the new rows, flat.
+   * time budget allows, in spans of 0.05 s), in pieces the transfer buffer holds; returns the
+   * new rows, one `{rows, first}` (flat rows, the number of the first) a piece.
    */
   advance(span) {
-    if (!this.running) return new Float64Array(0);
+    const out = [];
+    if (!this.running) return out;
+    const piece = (s) => {
+      this.sim.advance(s);
+      out.push(this.pull());
+    };
     if (span === Infinity) {
       const start = performance.now();
-      while (this.running && performance.now() - start < MAX_FRAME_BUDGET_MS) this.sim.advance(0.05);
-    } else if (span > 0) {
-      this.sim.advance(span);
+      while (this.running && performance.now() - start < MAX_FRAME_BUDGET_MS) piece(Math.min(0.05, this.pieceSecs));
+    } else {
+      for (let left = span; left > 0 && this.running; left -= this.pieceSecs) piece(Math.min(left, this.pieceSecs));
     }
-    return this.pull();
+    return out;
   }
 
   reset() {
     this.sim.reset();
     this.pulled = 0;
+    this.missed = 0;
     this.forgetEvents();
   }
 

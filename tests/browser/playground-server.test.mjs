@@ -1,4 +1,4 @@
-// The playground against the server: server mode runs Fig. 7 over the live WebSocket (frames arrive, the plots fill, the final numbers agree with WASM and grasplab run, a γs change goes over the socket, a health event arrives as a message and is marked on the timeline as in WASM); a batch run job shows its results and links; a 2-point sweep submitted from the sweep editor finishes and its CSV downloads with one row per run.
+// The playground against the server: server mode runs Fig. 7 over the live WebSocket (binary frames carry every sample, the page's history holds exactly the samples of the in-browser run of the same scenario, bit for bit, with its trajectory hash; the plots fill as in the browser; the final numbers agree with WASM and grasplab run; a γs change goes over the socket; a health event arrives as a message and is marked on the timeline as in WASM); a batch run job shows its results and links; a 2-point sweep submitted from the sweep editor finishes and its CSV downloads with one row per run.
 import { readFileSync } from "node:fs";
 import { assert, assertClose, launch, nativeRun, number, openPlayground, shot, suite, value } from "./lib.mjs";
 
@@ -6,8 +6,23 @@ const native = nativeRun("scenarios/fig7_shaping_90.json");
 
 const open = openPlayground;
 
-/** The live session's `start` (sent) and `frame` (received) messages (test 1's run). */
-const session = { start: null, frames: [] };
+/** The live session's `start` (sent) and `started` messages and its binary frames' headers (test 1's run). */
+const session = { start: null, started: null, frames: [] };
+
+/** The header of a binary frame (docs/live-protocol.md), read here on its own. */
+function frameHeader(bytes) {
+  const magic = [...bytes.subarray(0, 4)].join(",");
+  return {
+    magic,
+    width: bytes.readUInt32LE(4),
+    seq: Number(bytes.readBigUInt64LE(8)),
+    first: Number(bytes.readBigUInt64LE(16)),
+    count: bytes.readUInt32LE(24),
+    missed: Number(bytes.readBigUInt64LE(32)),
+    t: bytes.readDoubleLE(40),
+    length: bytes.length,
+  };
+}
 
 const browser = await launch({ viewport: { width: 1280, height: 800 } });
 const { test, fail, finish } = suite();
@@ -15,65 +30,141 @@ const { test, fail, finish } = suite();
 try {
   const { page, errors } = browser;
 
-  await test("server mode: Fig. 7 over the live WebSocket, frames plotted, final numbers as in WASM and grasplab run", async () => {
+  await test("server mode: Fig. 7 over the live WebSocket, every sample in binary frames, plotted as in the browser, final numbers as in WASM and grasplab run", async () => {
     await open(page, "?preset=fig7_shaping_90&mode=server");
     assert(await page.isChecked('[data-testid="mode-server"]'), "the link's mode=server selects server mode");
     await page.selectOption('[data-testid="speed"]', "max");
     const sockets = [];
     page.on("websocket", (ws) => {
       sockets.push(ws.url());
-      const parse = (payload) => (typeof payload === "string" ? JSON.parse(payload) : null);
       ws.on("framesent", ({ payload }) => {
-        const msg = parse(payload);
+        const msg = typeof payload === "string" ? JSON.parse(payload) : null;
         if (msg?.type === "start") session.start = msg;
       });
       ws.on("framereceived", ({ payload }) => {
-        const msg = parse(payload);
-        if (msg?.type === "frame") session.frames.push(msg);
+        if (typeof payload !== "string") session.frames.push(frameHeader(payload));
+        else if (JSON.parse(payload).type === "started") session.started = JSON.parse(payload);
       });
     });
     await page.click('[data-testid="play"]');
     await page.waitForSelector('body[data-run-status="finished"]', { timeout: 60_000 });
     assert(sockets.some((u) => u.endsWith("/api/v1/live")), `a live WebSocket was opened (${sockets.join(", ")})`);
-    const frames = await page.evaluate(() => window.grasplab.app.live.frames);
-    const plotted = await page.evaluate(() => window.grasplab.plots.plots.map((p) => p.data[0].length));
-    // speed "max" at 30 frames per second of the server's frame grid: 5 s / (1/30 s) + frame 0
-    assert(frames >= 150, `${frames} frames arrived`);
-    assert(plotted.every((n) => n === frames), `every plot has every frame (${plotted.join(", ")} of ${frames})`);
+    assert(session.start?.format === "binary" && session.start.columns === undefined, `the page subscribes to binary frames of every column: ${JSON.stringify({ format: session.start?.format, columns: session.start?.columns })}`);
+    const { frames } = session;
+    const width = session.started.columns.length;
+    assert(frames.length >= 150, `${frames.length} binary frames arrived`);
+    let next = 0;
+    for (const f of frames) {
+      assert(f.magic === "71,76,70,1" && f.width === width && f.missed === 0 && f.first === next, `frame ${f.seq}: GLF v1, ${f.width} columns, rows from ${f.first} (expected ${next}), ${f.missed} missed`);
+      assert(f.length === 48 + 8 * f.count * f.width, `frame ${f.seq}: 48 bytes and its rows`);
+      next += f.count;
+    }
+    assert(next === native.samples, `the frames carry every sample (${next} of ${native.samples})`);
+    const seen = await page.evaluate(() => {
+      const { app, plots } = window.grasplab;
+      return { live: { frames: app.live.frames, samples: app.live.samples, missed: app.live.missed }, history: app.history.length, plotted: plots.plots.map((p) => p.data[0].length) };
+    });
+    assert(seen.live.frames === frames.length && seen.live.samples === native.samples && seen.live.missed === 0, `the page read them all: ${JSON.stringify(seen.live)}`);
+    assert(seen.history === native.samples, `the history has every sample (${seen.history})`);
+    assert(seen.plotted.every((n) => n === native.samples), `every plot has every sample, as in the browser (${seen.plotted.join(", ")})`);
     const fc = [await number(page, "fc1"), await number(page, "fc2")];
     const diff = await number(page, "phi-diff");
     for (const i of [0, 1]) {
-      assertClose(fc[i], native.final.contact_force_n[i], 1e-9, `f_c${i + 1} at the server's last frame vs grasplab run (= WASM's)`, { relative: true });
+      assertClose(fc[i], native.final.contact_force_n[i], 1e-9, `f_c${i + 1} at the server's last sample vs grasplab run (= WASM's)`, { relative: true });
     }
-    assertClose(diff, native.final.finger_angle_diff_deg, 1e-9, "φ2 − φ1 (deg) at the last frame", { relative: true });
-    assertClose(await number(page, "sim-time"), native.end_time_secs, 1e-9, "the last frame's time");
-    console.log(`     ${frames} frames; f_c = ${fc.join(", ")} N, φ2 − φ1 = ${diff}° (native ${native.final.finger_angle_diff_deg}°)`);
+    assertClose(diff, native.final.finger_angle_diff_deg, 1e-9, "φ2 − φ1 (deg) at the last sample", { relative: true });
+    assertClose(await number(page, "sim-time"), native.end_time_secs, 1e-9, "the last sample's time");
+    assert((await value(page, "hash")) === native.trajectory_hash, `the session's hash ${await value(page, "hash")} is grasplab run's ${native.trajectory_hash}`);
+    console.log(`     ${frames.length} binary frames, ${next} samples; f_c = ${fc.join(", ")} N, φ2 − φ1 = ${diff}° (native ${native.final.finger_angle_diff_deg}°)`);
   });
 
-  await test("server mode: the drawn geometry of a frame is wasm's geometry of that frame's state", async () => {
-    assert(session.start && session.frames.length >= 150, `the session's messages were seen (${session.frames.length} frames)`);
-    const { frames } = session;
-    const picked = [0, 1, 40, Math.floor(frames.length / 2), frames.length - 1].map((k) => frames[k]);
-    const result = await page.evaluate(async ({ scenario, picked }) => {
+  await test("server mode: the samples kept are the in-browser run's of the same scenario, bit for bit", async () => {
+    const result = await page.evaluate(async (scenario) => {
+      const { Sim } = await import("/pkg/grasplab_wasm.js");
+      const { app } = window.grasplab;
+      // The in-browser run of the scenario the session was started with, to its end in one go.
+      const sim = new Sim(JSON.stringify(scenario));
+      sim.runToEnd();
+      const want = sim.samplesSince(0);
+      const width = sim.columnCount();
+      const names = sim.columnNames();
+      const h = app.history;
+      const bits = new BigUint64Array(2);
+      const f = new Float64Array(bits.buffer);
+      let differ = 0;
+      let firstDiffer = null;
+      for (let k = 0; k < h.length; k++) {
+        for (let j = 0; j < width; j++) {
+          f[0] = h.cols[j][k];
+          f[1] = want[k * width + j];
+          if (bits[0] !== bits[1]) {
+            differ += 1;
+            firstDiffer ??= { k, column: names[j], server: f[0], browser: f[1] };
+          }
+        }
+      }
+      const out = { rows: h.length, wantRows: want.length / width, differ, firstDiffer, hash: sim.trajectoryHash(), serverHash: app.live.summary?.trajectory_hash, sameNames: names.join() === app.live.started.columns.join() };
+      sim.free();
+      return out;
+    }, session.start.scenario);
+    assert(result.sameNames, "the session's columns are the in-browser run's");
+    assert(result.rows === result.wantRows, `as many samples as the in-browser run (${result.rows} vs ${result.wantRows})`);
+    assert(result.differ === 0, `every value is the in-browser run's bit for bit (${result.differ} differ; first ${JSON.stringify(result.firstDiffer)})`);
+    assert(result.serverHash === result.hash, `the session's trajectory hash ${result.serverHash} is the in-browser run's ${result.hash}`);
+    console.log(`     ${result.rows} samples × ${session.started.columns.length} columns equal bit for bit; hash ${result.hash}`);
+  });
+
+  await test("server mode: a frame that says samples were missed (a slow page): the rows that came are kept in place, the missed ones counted", async () => {
+    const got = await page.evaluate(async () => {
+      const { readFrame } = await import("/live-run.js");
+      const { History } = await import("/history.js");
+      // Binary frames of 2 columns as docs/live-protocol.md lays them out.
+      const frame = (seq, first, count, missed) => {
+        const buffer = new ArrayBuffer(48 + 16 * count);
+        const v = new DataView(buffer);
+        [0x47, 0x4c, 0x46, 1].forEach((b, i) => v.setUint8(i, b));
+        v.setUint32(4, 2, true);
+        v.setBigUint64(8, BigInt(seq), true);
+        v.setBigUint64(16, BigInt(first), true);
+        v.setUint32(24, count, true);
+        v.setBigUint64(32, BigInt(missed), true);
+        v.setFloat64(40, (first + count) / 1000, true);
+        const rows = new Float64Array(buffer, 48);
+        for (let r = 0; r < count; r++) rows.set([(first + r) / 1000, first + r], 2 * r);
+        return buffer;
+      };
+      const h = new History(3);
+      const read = [frame(0, 0, 4, 0), frame(2, 10, 3, 6)].map(readFrame);
+      // Subscribed columns 2 and 0 of the page's 3 (column 1 stays NaN).
+      for (const f of read) h.appendRows(f.rows, { width: f.width, map: [0, 2], first: f.first });
+      return { missed: h.missed, next: h.next, length: h.length, t: [...h.column(0)], c2: [...h.column(2)], c1: [...h.column(1)], inPlace: read[1].rows.byteOffset, header: read[1] };
+    });
+    assert(got.missed === 6 && got.next === 13 && got.length === 7, `6 missed, 7 kept, next 13: ${JSON.stringify(got)}`);
+    assert(got.c2.join() === "0,1,2,3,10,11,12" && got.c1.every(Number.isNaN), `the rows that came, in their columns: ${got.c2.join()}`);
+    assert(got.inPlace === 48 && got.header.seq === 2 && got.header.missed === 6 && got.header.t === 0.013, `rows read in place after the header: ${JSON.stringify(got.header)}`);
+  });
+
+  await test("server mode: the drawn geometry of a sample is wasm's geometry of that sample's state", async () => {
+    const result = await page.evaluate(async (scenario) => {
       const { Geometry } = await import("/pkg/grasplab_wasm.js");
-      const { poseOfScene } = await import("/geometry.js");
+      const { poseOfScene, stateOfRow } = await import("/geometry.js");
       const { app, viewer, scrubTo } = window.grasplab;
       // The model built afresh from the scenario the session was started with, and each
-      // frame's own state.
+      // sample's own state.
       const geometry = new Geometry(JSON.stringify(scenario));
       const m = viewer.pose.contour.length;
       let worst = 0;
       const d = (a, b) => Math.hypot(a[0] - b[0], a[1] - b[1]);
       const all = (a, b, scale = 1) => a.forEach((p, i) => { worst = Math.max(worst, d(p, b[i]) * scale); });
       const times = [];
-      for (const f of picked) {
-        const o = f.state.object;
-        const x = [...f.state.q_rad.flat(), o.x_m, o.y_m, o.theta_rad];
-        const forces = [...f.observables.f_n, ...f.observables.lambda_n];
-        const want = poseOfScene(geometry.sceneOf(f.t, x, forces, m));
-        scrubTo(f.t);
+      const h = app.history;
+      for (const k of [0, 1, 40, Math.floor(h.length / 2), h.length - 1]) {
+        const row = h.row(k);
+        const s = stateOfRow(app.dc, row);
+        const want = poseOfScene(geometry.sceneOf(s.t, s.x, s.forces, m));
+        scrubTo(s.t);
         const drawn = viewer.pose;
-        times.push([drawn.t, f.t]);
+        times.push([drawn.t, s.t]);
         want.fingers.forEach((pts, i) => all(pts, drawn.fingers[i]));
         all(want.contour, drawn.contour);
         all(want.contacts, drawn.contacts);
@@ -82,21 +173,21 @@ try {
         for (const part of ["total", "normal", "tangential"]) {
           all(want.forces.map((f) => f[part]), drawn.forces.map((f) => f[part]), 1e-3);
         }
-        if (drawn.object.theta !== o.theta_rad) worst = Infinity;
+        if (drawn.object.theta !== s.x[s.x.length - 1]) worst = Infinity;
       }
       geometry.free();
       scrubTo(Infinity);
       return { worst, times, source: app.live?.geometry ? "session" : "page" };
-    }, { scenario: session.start.scenario, picked });
-    assert(result.source === "session", "server frames are drawn through the session's Geometry");
-    for (const [drawn, sent] of result.times) assert(drawn === sent, `the frame at t = ${sent} s is the one drawn (${drawn})`);
-    assert(result.worst < 1e-12, `the drawn geometry differs from wasm's geometry of the frames' states by ${result.worst}`);
+    }, session.start.scenario);
+    assert(result.source === "session", "server samples are drawn through the session's Geometry");
+    for (const [drawn, sent] of result.times) assert(drawn === sent, `the sample at t = ${sent} s is the one drawn (${drawn})`);
+    assert(result.worst < 1e-12, `the drawn geometry differs from wasm's geometry of the samples' states by ${result.worst}`);
     // No kinematics left in the page's geometry module: every point and vector is wasm's.
     const js = readFileSync("web/geometry.js", "utf8");
     for (const banned of ["Math.cos", "Math.sin", "Math.atan2", "length_m", "phi_t"]) {
       assert(!js.includes(banned), `web/geometry.js does not use ${banned}`);
     }
-    console.log(`     ${picked.length} frames drawn as wasm's Geometry of their states (worst ${result.worst.toExponential(2)})`);
+    console.log(`     ${result.times.length} samples drawn as wasm's Geometry of their states (worst ${result.worst.toExponential(2)})`);
   });
 
   await test("server mode: a γs change goes over the socket and the run settles on eq. 27", async () => {
@@ -110,6 +201,9 @@ try {
     await page.dispatchEvent('[data-testid="gamma-number"]', "change");
     await page.waitForFunction(() => /→ 120\.00°/.test(document.querySelector('[data-testid="live-message"]').textContent), null, { timeout: 5000 });
     await page.waitForSelector('body[data-run-status="finished"]', { timeout: 30_000 });
+    // At 5× every sample arrives too (the plots are as fine as the in-browser run's).
+    const kept = await page.evaluate(() => ({ history: window.grasplab.app.history.length, missed: window.grasplab.app.live.missed }));
+    assert(kept.history === native.samples && kept.missed === 0, `at 5×: ${kept.history} samples kept of ${native.samples}, ${kept.missed} missed`);
     const gs = await number(page, "gamma-s");
     const residual = (await number(page, "phi-diff")) - ((await number(page, "phi0")) + gs);
     assertClose(gs, 120, 1e-9, "γs at the end");
