@@ -23,6 +23,10 @@ use grasplab::service::live::{FrameHeader, Live, LiveLimits, routes};
 use serde_json::{Value, json};
 use sim_core::scenario::presets;
 use tokio_tungstenite::tungstenite::Message;
+use tokio_tungstenite::tungstenite::protocol::WebSocketConfig;
+
+/// The client's read buffer (bytes): a frame of 34 rows of 55 columns is 15 KB.
+const READ_BUFFER_BYTES: usize = 32 << 10;
 
 struct Args {
     url: Option<String>,
@@ -79,6 +83,12 @@ struct ClientStats {
     missed: u64,
     bytes: u64,
     lateness: Vec<f64>,
+    /// The lateness of the frames after the first simulated second (s).
+    settled: Vec<f64>,
+    /// When `started` came (s after the generator began), per session.
+    started_at: Vec<f64>,
+    /// (simulated time, lateness) of every frame (s).
+    by_time: Vec<(f64, f64)>,
 }
 
 impl ClientStats {
@@ -88,8 +98,12 @@ impl ClientStats {
         // Speed 1: the frame at simulated time t is due t seconds after the start.
         if let Some(t0) = t0 {
             let due = t0 + Duration::from_secs_f64(t);
-            self.lateness
-                .push(now.saturating_duration_since(due).as_secs_f64());
+            let late = now.saturating_duration_since(due).as_secs_f64();
+            self.lateness.push(late);
+            if t > 1.0 {
+                self.settled.push(late);
+            }
+            self.by_time.push((t, late));
         }
         self.frames += 1;
         self.samples += count;
@@ -97,8 +111,17 @@ impl ClientStats {
     }
 }
 
-async fn client(url: String, scenario: Value, rate: f64, format: String) -> ClientStats {
-    let (mut ws, _) = tokio_tungstenite::connect_async(url)
+async fn client(
+    url: String,
+    scenario: Value,
+    rate: f64,
+    format: String,
+    began: Instant,
+) -> ClientStats {
+    // tungstenite zero-fills the read buffer's free capacity before each read: keep it near a
+    // frame's size (the default is 128 KiB).
+    let config = WebSocketConfig::default().read_buffer_size(READ_BUFFER_BYTES);
+    let (mut ws, _) = tokio_tungstenite::connect_async_with_config(url, Some(config), false)
         .await
         .expect("connect");
     // The playground's default subscription: every column (no `columns`), binary frames.
@@ -120,7 +143,10 @@ async fn client(url: String, scenario: Value, rate: f64, format: String) -> Clie
                 stats.bytes += text.len() as u64;
                 let v: Value = serde_json::from_str(text.as_str()).expect("JSON");
                 match v["type"].as_str() {
-                    Some("started") => t0 = Some(Instant::now()),
+                    Some("started") => {
+                        t0 = Some(Instant::now());
+                        stats.started_at.push(began.elapsed().as_secs_f64());
+                    }
                     Some("frame") => stats.frame(
                         t0,
                         v["t"].as_f64().unwrap_or(0.0),
@@ -195,6 +221,7 @@ async fn main() {
                 scenario.clone(),
                 a.rate,
                 a.format.clone(),
+                started,
             ))
         })
         .collect();
@@ -206,11 +233,38 @@ async fn main() {
         total.missed += s.missed;
         total.bytes += s.bytes;
         total.lateness.extend(s.lateness);
+        total.settled.extend(s.settled);
+        total.started_at.extend(s.started_at);
+        total.by_time.extend(s.by_time);
     }
     let wall = started.elapsed().as_secs_f64();
     let mut lateness = total.lateness;
     lateness.sort_by(f64::total_cmp);
     let ms = |v: f64| v * 1e3;
+    total.started_at.sort_by(f64::total_cmp);
+    println!(
+        "sessions started (their `started` came) from {:.3} s to {:.3} s after the first connect",
+        total.started_at.first().copied().unwrap_or(f64::NAN),
+        total.started_at.last().copied().unwrap_or(f64::NAN)
+    );
+    for (from, to) in [(0.0, 0.1), (0.1, 0.3), (0.3, 1.0), (1.0, f64::INFINITY)] {
+        let mut l: Vec<f64> = total
+            .by_time
+            .iter()
+            .filter(|(t, _)| *t >= from && *t < to)
+            .map(|(_, l)| *l)
+            .collect();
+        l.sort_by(f64::total_cmp);
+        println!(
+            "  frames at t in [{from}, {to}): {} frames, p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms",
+            l.len(),
+            ms(percentile(&l, 0.5)),
+            ms(percentile(&l, 0.99)),
+            ms(l.last().copied().unwrap_or(f64::NAN))
+        );
+    }
+    let mut settled = total.settled;
+    settled.sort_by(f64::total_cmp);
     println!(
         "{} sessions × {} s of {} at real time, {} Hz, {} frames, against {}",
         a.sessions,
@@ -244,6 +298,12 @@ async fn main() {
         ms(percentile(&lateness, 0.5)),
         ms(percentile(&lateness, 0.99)),
         ms(lateness.last().copied().unwrap_or(f64::NAN))
+    );
+    println!(
+        "  after the first simulated second: p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms",
+        ms(percentile(&settled, 0.5)),
+        ms(percentile(&settled, 0.99)),
+        ms(settled.last().copied().unwrap_or(f64::NAN))
     );
     let mib = |kib: Option<u64>| kib.map_or(f64::NAN, |k| k as f64 / 1024.0);
     match (&a.url, a.server_pid) {

@@ -76,6 +76,16 @@ impl SampleHistory {
         self.first = 0;
     }
 
+    /// Forgets the rows older than sample `k` (a reader took them), keeping the numbering:
+    /// the history then holds only what is still to be read.
+    pub fn forget_before(&mut self, k: u64) {
+        let drop = usize::try_from(k.saturating_sub(self.first))
+            .unwrap_or(usize::MAX)
+            .min(self.len());
+        self.values.drain(..drop * self.width);
+        self.first += drop as u64;
+    }
+
     /// Appends one row (its first [`SampleHistory::width`] values; missing ones are NaN),
     /// dropping the oldest beyond the capacity.
     pub fn push(&mut self, row: &[f64]) {
@@ -122,23 +132,19 @@ impl SampleHistory {
     /// Appends the kept rows from sample `k` on to `out`, row after row, every value of each
     /// (`columns` `None`) or the values at `columns` in that order (each index below
     /// [`SampleHistory::width`]; others give NaN); returns the number of the first row
-    /// written and how many rows were.
+    /// written and how many rows were. `out` is any sink of numbers: a `Vec<f64>`, or an
+    /// encoder that writes them straight into a message.
     pub fn copy_since(
         &self,
         k: u64,
         columns: Option<&[usize]>,
-        out: &mut Vec<f64>,
+        out: &mut impl Extend<f64>,
     ) -> (u64, usize) {
         let (from, count) = self.since(k);
         let skip = usize::try_from(from - self.first).unwrap_or(0) * self.width;
-        let rows = self.values.range(skip..);
         match columns {
-            None => {
-                out.reserve(count * self.width);
-                out.extend(rows);
-            }
+            None => out.extend(self.values.range(skip..).copied()),
             Some(columns) => {
-                out.reserve(count * columns.len());
                 let (a, b) = self.values.as_slices();
                 let at = |i: usize| {
                     if i < a.len() {
@@ -214,6 +220,10 @@ mod tests {
         assert!(last[1].is_nan() && last[2].is_nan());
         h.set_capacity(2);
         assert_eq!((h.first(), h.end()), (9, 11));
+        h.forget_before(10);
+        assert_eq!((h.first(), h.end(), h.len()), (10, 11, 1));
+        h.forget_before(99);
+        assert_eq!((h.first(), h.end(), h.len()), (11, 11, 0));
         h.clear();
         assert_eq!((h.first(), h.end(), h.is_empty()), (0, 0, true));
     }

@@ -239,6 +239,12 @@ impl LiveSimulation {
         self.history.set_capacity(samples);
     }
 
+    /// Forgets the rows older than sample `k` (a reader that took them needs them no more; the
+    /// history then holds only what is still to be read).
+    pub fn forget_samples_before(&mut self, k: u64) {
+        self.history.forget_before(k);
+    }
+
     /// Samples made so far (kept or not).
     pub fn sample_count(&self) -> u64 {
         self.history.end()

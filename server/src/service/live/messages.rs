@@ -19,7 +19,7 @@ pub(super) enum ServerMessage<'a> {
     /// A `subscribe` was carried out: the frames' columns and format from now on.
     Subscribed(SubscriptionMessage<'a>),
     /// One frame: the sample rows since the previous frame (JSON format).
-    Frame(FrameMessage<'a>),
+    Frame(FrameMessage),
     /// A control message was carried out.
     Ack(AckMessage),
     /// A health event of the run.
@@ -145,7 +145,8 @@ impl FrameHeader {
 }
 
 /// One frame: the sample rows made since the previous frame (in the subscription's columns),
-/// and where they stand in the run.
+/// and where they stand in the run. The rows are kept as they go out in a binary message
+/// (after room for its header), so that sending one is filling in the header.
 #[derive(Clone, Debug, PartialEq)]
 pub(super) struct Frame {
     /// The frame's number; frames merged into a later one leave gaps.
@@ -160,14 +161,45 @@ pub(super) struct Frame {
     /// Values per row.
     pub(super) width: usize,
     pub(super) format: Format,
-    /// The rows, one after another.
-    pub(super) values: Vec<f64>,
+    /// [`FRAME_HEADER_BYTES`] for the header, then the rows as little-endian `f64`s.
+    bytes: Vec<u8>,
+}
+
+/// Appending numbers to a frame appends rows' values.
+impl Extend<f64> for Frame {
+    fn extend<I: IntoIterator<Item = f64>>(&mut self, values: I) {
+        let values = values.into_iter();
+        self.bytes.reserve(8 * values.size_hint().0);
+        for v in values {
+            self.bytes.extend_from_slice(&v.to_le_bytes());
+        }
+    }
 }
 
 impl Frame {
+    /// A frame without rows yet (see its [`Extend`]).
+    pub(super) fn new(seq: u64, t: f64, width: usize, format: Format) -> Self {
+        Self {
+            seq,
+            t,
+            first: 0,
+            missed: 0,
+            width,
+            format,
+            bytes: vec![0; FRAME_HEADER_BYTES],
+        }
+    }
+
+    /// The values, row after row.
+    pub(super) fn values(&self) -> impl Iterator<Item = f64> + '_ {
+        FrameHeader::values(&self.bytes)
+    }
+
     /// Rows carried.
     pub(super) fn count(&self) -> usize {
-        self.values.len().checked_div(self.width).unwrap_or(0)
+        ((self.bytes.len() - FRAME_HEADER_BYTES) / 8)
+            .checked_div(self.width)
+            .unwrap_or(0)
     }
 
     /// Takes in `later` (the next frame, not yet sent in place of this one): its rows after
@@ -177,11 +209,12 @@ impl Frame {
             && later.width == self.width
             && later.format == self.format;
         if follows {
-            self.values.extend_from_slice(&later.values);
+            self.bytes
+                .extend_from_slice(&later.bytes[FRAME_HEADER_BYTES..]);
         } else {
             self.missed += self.count() as u64;
             self.first = later.first;
-            self.values = later.values;
+            self.bytes = later.bytes;
             self.width = later.width;
             self.format = later.format;
         }
@@ -190,7 +223,8 @@ impl Frame {
         self.t = later.t;
         let excess = self.count().saturating_sub(max_rows.max(1));
         if excess > 0 {
-            self.values.drain(..excess * self.width);
+            self.bytes
+                .drain(FRAME_HEADER_BYTES..FRAME_HEADER_BYTES + 8 * excess * self.width);
             self.first += excess as u64;
             self.missed += excess as u64;
         }
@@ -198,25 +232,20 @@ impl Frame {
 
     /// The binary message: the header (little-endian: [`FRAME_MAGIC`], `u32` columns, `u64`
     /// seq, `u64` first row, `u32` rows, `u32` 0, `u64` missed, `f64` t), then the rows as
-    /// little-endian `f64`s.
-    pub(super) fn to_binary(&self) -> Vec<u8> {
-        let mut out = Vec::with_capacity(FRAME_HEADER_BYTES + 8 * self.values.len());
-        out.extend_from_slice(&FRAME_MAGIC);
-        out.extend_from_slice(&u32::try_from(self.width).unwrap_or(u32::MAX).to_le_bytes());
-        out.extend_from_slice(&self.seq.to_le_bytes());
-        out.extend_from_slice(&self.first.to_le_bytes());
-        out.extend_from_slice(
-            &u32::try_from(self.count())
-                .unwrap_or(u32::MAX)
-                .to_le_bytes(),
-        );
-        out.extend_from_slice(&0_u32.to_le_bytes());
-        out.extend_from_slice(&self.missed.to_le_bytes());
-        out.extend_from_slice(&self.t.to_le_bytes());
-        for v in &self.values {
-            out.extend_from_slice(&v.to_le_bytes());
-        }
-        out
+    /// little-endian `f64`s (already in place: nothing is copied).
+    pub(super) fn into_binary(mut self) -> Vec<u8> {
+        let columns = u32::try_from(self.width).unwrap_or(u32::MAX);
+        let count = u32::try_from(self.count()).unwrap_or(u32::MAX);
+        let header = &mut self.bytes[..FRAME_HEADER_BYTES];
+        header[..4].copy_from_slice(&FRAME_MAGIC);
+        header[4..8].copy_from_slice(&columns.to_le_bytes());
+        header[8..16].copy_from_slice(&self.seq.to_le_bytes());
+        header[16..24].copy_from_slice(&self.first.to_le_bytes());
+        header[24..28].copy_from_slice(&count.to_le_bytes());
+        header[28..32].copy_from_slice(&0_u32.to_le_bytes());
+        header[32..40].copy_from_slice(&self.missed.to_le_bytes());
+        header[40..48].copy_from_slice(&self.t.to_le_bytes());
+        self.bytes
     }
 
     /// The `frame` text message.
@@ -228,7 +257,7 @@ impl Frame {
             count: self.count(),
             missed: self.missed,
             rows: Rows {
-                values: &self.values,
+                values: self.values().collect(),
                 width: self.width,
             },
         })
@@ -239,22 +268,22 @@ impl Frame {
 /// `frame`: rows `first` to `first + count − 1` of the run (NaN, a quantity the law does not
 /// define, is `null`), `missed` samples lost before them, at simulated time `t`.
 #[derive(serde::Serialize)]
-pub(super) struct FrameMessage<'a> {
+pub(super) struct FrameMessage {
     pub(super) seq: u64,
     pub(super) t: f64,
     pub(super) first: u64,
     pub(super) count: usize,
     pub(super) missed: u64,
-    pub(super) rows: Rows<'a>,
+    pub(super) rows: Rows,
 }
 
 /// Flat rows written as an array of arrays.
-pub(super) struct Rows<'a> {
-    values: &'a [f64],
+pub(super) struct Rows {
+    values: Vec<f64>,
     width: usize,
 }
 
-impl Serialize for Rows<'_> {
+impl Serialize for Rows {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         let rows = self.values.chunks(self.width.max(1));
         let mut seq = s.serialize_seq(Some(rows.len()))?;
@@ -292,23 +321,17 @@ mod tests {
     use super::*;
 
     fn frame(first: u64, rows: usize) -> Frame {
-        Frame {
-            seq: first,
-            t: first as f64,
-            first,
-            missed: 0,
-            width: 2,
-            format: Format::Binary,
-            values: (0..2 * rows)
-                .map(|v| first as f64 + v as f64 / 2.0)
-                .collect(),
-        }
+        let mut f = Frame::new(first, first as f64, 2, Format::Binary);
+        f.first = first;
+        f.extend((0..2 * rows).map(|v| first as f64 + v as f64 / 2.0));
+        f
     }
 
     #[test]
     fn a_frame_is_rows_in_json_or_little_endian_f64_after_a_48_byte_header() {
-        let mut f = frame(7, 2);
-        f.values[1] = f64::NAN;
+        let mut f = Frame::new(7, 7.0, 2, Format::Binary);
+        f.first = 7;
+        f.extend([7.0, f64::NAN, 8.0, 8.5]);
         f.missed = 3;
         let v: Value = serde_json::from_str(&f.to_json()).expect("json");
         assert_eq!(v["type"], "frame");
@@ -318,7 +341,7 @@ mod tests {
         );
         assert_eq!(v["missed"], 3);
         assert_eq!(v["rows"], serde_json::json!([[7.0, null], [8.0, 8.5]]));
-        let b = f.to_binary();
+        let b = f.clone().into_binary();
         assert_eq!(b.len(), FRAME_HEADER_BYTES + 4 * 8);
         assert_eq!(&b[..4], b"GLF\x01");
         let u32_at = |i: usize| u32::from_le_bytes(b[i..i + 4].try_into().expect("4 bytes"));
@@ -345,7 +368,7 @@ mod tests {
         // Beyond the bound the oldest rows go, counted as missed.
         f.merge(frame(5, 4), 6);
         assert_eq!((f.first, f.count(), f.missed), (3, 6, 3));
-        assert_eq!(f.values[0], 3.0);
+        assert_eq!(f.values().next(), Some(3.0));
         // A later frame that does not follow on (its own rows missed some) replaces them.
         let mut gap = frame(20, 1);
         gap.missed = 11;

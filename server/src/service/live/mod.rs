@@ -183,8 +183,15 @@ async fn upgrade(State(live): State<Live>, ws: WebSocketUpgrade) -> Result<Respo
     Ok(ws
         .max_message_size(hard)
         .max_frame_size(hard)
+        .read_buffer_size(READ_BUFFER_BYTES)
         .on_upgrade(move |socket| session(socket, slot)))
 }
+
+/// The socket's read buffer. tungstenite zero-fills its free capacity before every read
+/// attempt, and a session polls its socket at every turn of its loop: at the default 128 KiB
+/// that zeroing was a quarter of the server's time under load (200 sessions). Client messages
+/// are small; larger ones are read in several reads.
+const READ_BUFFER_BYTES: usize = 4096;
 
 /// Messages above this close the session (1009); between the soft and this limit they get an
 /// error.

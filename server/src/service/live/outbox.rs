@@ -167,7 +167,7 @@ pub(super) async fn write_loop(
             Ok(Out::Frame(f)) => (
                 match f.format {
                     Format::Json => Message::Text(f.to_json().into()),
-                    Format::Binary => Message::Binary(f.to_binary().into()),
+                    Format::Binary => Message::Binary(f.into_binary().into()),
                 },
                 true,
             ),
@@ -218,14 +218,11 @@ mod tests {
             rx,
         );
         let outbox = Outbox::new(live.clone());
-        let frame = |seq: u64| Frame {
-            seq,
-            t: seq as f64,
-            first: 10 * seq,
-            missed: 0,
-            width: 3,
-            format: Format::Binary,
-            values: vec![seq as f64; 30],
+        let frame = |seq: u64| {
+            let mut f = Frame::new(seq, seq as f64, 3, Format::Binary);
+            f.first = 10 * seq;
+            f.extend(vec![seq as f64; 30]);
+            f
         };
         for k in 0..100 {
             outbox.push_frame(frame(k));
@@ -241,7 +238,7 @@ mod tests {
             panic!("a frame first")
         };
         assert_eq!((f.seq, f.first, f.count(), f.missed), (99, 950, 50, 950));
-        assert_eq!(f.values.first().copied(), Some(95.0));
+        assert_eq!(f.values().next(), Some(95.0));
         drop(q);
         outbox.restart_count();
         assert_eq!(outbox.missed(), 0);

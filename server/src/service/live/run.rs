@@ -21,12 +21,13 @@ use crate::outputs::summary::{EventEntry, Summary};
 /// Simulated time advanced between two checks of the interrupt flag (s).
 pub(super) const SUBSTEP_SIM_SECS: f64 = 0.02;
 
-/// What a stepping task gives back: the simulation, and whether it reached its target.
-pub(super) type Chunk = (LiveSimulation, bool);
+/// What a stepping task gives back: the simulation, and whether it reached its target. Boxed:
+/// it moves to the blocking pool and back for every frame (3 KB unboxed).
+pub(super) type Chunk = (Box<LiveSimulation>, bool);
 
 /// Advances `sim` to `target` on the blocking pool, in sub-steps that check `interrupt`.
 pub(super) fn spawn_chunk(
-    mut sim: LiveSimulation,
+    mut sim: Box<LiveSimulation>,
     target: f64,
     interrupt: Arc<AtomicBool>,
 ) -> JoinHandle<Chunk> {
@@ -49,7 +50,7 @@ pub(super) fn spawn_chunk(
 pub(super) struct Run {
     pub(super) name: String,
     /// `None` while a stepping task holds it.
-    pub(super) sim: Option<LiveSimulation>,
+    pub(super) sim: Option<Box<LiveSimulation>>,
     pub(super) speed: Speed,
     pub(super) frame_sim_secs: f64,
     pub(super) next_seq: u64,
@@ -101,10 +102,10 @@ impl Run {
     }
 
     /// The frame of the samples made since the previous frame (what the session's history
-    /// still holds of them); the events new since the last frame wait in `pending_events` to
+    /// still holds of them, which it then forgets); the events new since the last frame wait in `pending_events` to
     /// go out before it.
     pub(super) fn frame(&mut self) -> Option<Frame> {
-        let sim = self.sim.as_ref()?;
+        let sim = self.sim.as_mut()?;
         let t = sim.state().t_secs;
         let log = sim.simulation().events().events();
         for e in &log[self.events_seen.min(log.len())..] {
@@ -117,26 +118,25 @@ impl Run {
             );
         }
         self.events_seen = log.len();
-        let mut values = Vec::new();
+        let mut frame = Frame::new(
+            self.next_seq,
+            t,
+            self.subscription.names.len(),
+            self.subscription.format,
+        );
         let history = sim.history();
         let (first, _) = history.copy_since(
             self.next_sample,
             self.subscription.indices.as_deref(),
-            &mut values,
+            &mut frame,
         );
-        let missed = first - self.next_sample;
+        frame.first = first;
+        frame.missed = first - self.next_sample;
         self.next_sample = history.end();
-        let seq = self.next_seq;
+        // The session's history holds only the rows no frame took yet.
+        sim.forget_samples_before(self.next_sample);
         self.next_seq += 1;
-        Some(Frame {
-            seq,
-            t,
-            first,
-            missed,
-            width: self.subscription.names.len(),
-            format: self.subscription.format,
-            values,
-        })
+        Some(frame)
     }
 
     /// The `ended` message: the summary of `grasplab run --json` with the run's checks and

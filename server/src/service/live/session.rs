@@ -358,7 +358,7 @@ impl Session {
         .to_text();
         self.run = Some(Run {
             name: scenario.name.clone(),
-            sim: Some(sim),
+            sim: Some(Box::new(sim)),
             speed: request.speed,
             frame_sim_secs,
             next_seq: 0,

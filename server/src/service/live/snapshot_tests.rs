@@ -54,7 +54,7 @@ async fn exchange(s: &mut Session, message: &Value) -> Vec<Value> {
         .map(|item| {
             let text = match item {
                 Out::Text(t) => t,
-                Out::Frame(f) if f.format == Format::Binary => return binary(&f.to_binary()),
+                Out::Frame(f) if f.format == Format::Binary => return binary(&f.into_binary()),
                 Out::Frame(f) => f.to_json(),
                 Out::Ping => panic!("no ping expected"),
             };
