@@ -732,6 +732,43 @@ async fn a_client_that_keeps_up_gets_the_batch_runs_samples_bit_for_bit() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_start_waits_while_too_many_runs_are_in_their_start() {
+    let server = server(LiveLimits {
+        max_starting_sessions: 1,
+        ..LiveLimits::default()
+    })
+    .await;
+    let start = json!({"type": "start", "preset": "fig7_shaping_90", "speed": 1});
+    let (mut a, mut b, mut c) = (
+        server.connect().await,
+        server.connect().await,
+        server.connect().await,
+    );
+    send(&mut a, &start).await;
+    assert_eq!(recv(&mut a).await["type"], "started");
+    let a_started = tokio::time::Instant::now();
+    // B waits until A's run is past its first 0.3 simulated seconds (0.3 s at speed 1).
+    send(&mut b, &start).await;
+    assert_eq!(recv(&mut b).await["type"], "started");
+    let waited = a_started.elapsed();
+    assert!(
+        waited >= Duration::from_millis(250),
+        "B started {waited:?} after A"
+    );
+    // A paused run gives its place back at once: C starts while B is still in its start.
+    send(&mut b, &json!({"type": "pause"})).await;
+    assert_eq!(recv_type(&mut b, "ack").await["of"], "pause");
+    let asked = tokio::time::Instant::now();
+    send(&mut c, &start).await;
+    assert_eq!(recv(&mut c).await["type"], "started");
+    assert!(
+        asked.elapsed() < Duration::from_millis(250),
+        "C waited {:?}",
+        asked.elapsed()
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn shutdown_closes_every_session_with_1001_and_idle_sessions_close_with_1000() {
     let server = server(LiveLimits {
         idle_timeout: Duration::from_secs(1),

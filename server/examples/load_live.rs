@@ -36,6 +36,7 @@ struct Args {
     preset: String,
     format: String,
     server_pid: Option<u32>,
+    ramp_secs: f64,
 }
 
 fn args() -> Args {
@@ -47,6 +48,7 @@ fn args() -> Args {
         preset: "fig7_shaping_90".to_owned(),
         format: "binary".to_owned(),
         server_pid: None,
+        ramp_secs: 0.0,
     };
     let argv: Vec<String> = std::env::args().skip(1).collect();
     for pair in argv.chunks(2) {
@@ -59,6 +61,7 @@ fn args() -> Args {
             "--preset" => value.clone_into(&mut a.preset),
             "--format" => value.clone_into(&mut a.format),
             "--server-pid" => a.server_pid = Some(value.parse().expect("--server-pid PID")),
+            "--ramp-secs" => a.ramp_secs = value.parse().expect("--ramp-secs S"),
             other => panic!("unknown argument {other}"),
         }
     }
@@ -215,14 +218,14 @@ async fn main() {
     let scenario: Value = serde_json::from_str(&sc.to_json_pretty()).expect("scenario JSON");
     let started = Instant::now();
     let clients: Vec<_> = (0..a.sessions)
-        .map(|_| {
-            tokio::spawn(client(
-                url.clone(),
-                scenario.clone(),
-                a.rate,
-                a.format.clone(),
-                started,
-            ))
+        .map(|k| {
+            // With --ramp-secs, the clients connect one after another over that time.
+            let delay = Duration::from_secs_f64(a.ramp_secs * k as f64 / a.sessions as f64);
+            let (url, scenario, format) = (url.clone(), scenario.clone(), a.format.clone());
+            tokio::spawn(async move {
+                tokio::time::sleep(delay).await;
+                client(url, scenario, a.rate, format, started).await
+            })
         })
         .collect();
     let mut total = ClientStats::default();

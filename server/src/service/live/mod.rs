@@ -44,7 +44,9 @@
 //! client does not read (a send blocked for twice the ping interval, or no pong for three),
 //! 1009 a message larger than four times [`LiveLimits::max_message_bytes`] (smaller oversized
 //! messages get a `too_large` error), 1002 a protocol error. A full pool refuses the upgrade
-//! with 503 and `Retry-After`.
+//! with 503 and `Retry-After`. A `start` waits while [`LiveLimits::max_starting_sessions`] runs
+//! are in their first [`START_TRANSIENT_SECS`] (their costliest part), at most
+//! [`MAX_START_WAIT`].
 
 pub mod error;
 mod limits;
@@ -57,7 +59,7 @@ mod session;
 mod snapshot_tests;
 
 pub use error::LiveError;
-pub use limits::LiveLimits;
+pub use limits::{LiveLimits, MAX_START_WAIT, START_TRANSIENT_SECS};
 pub use messages::{FRAME_HEADER_BYTES, FRAME_MAGIC, FrameHeader};
 pub use protocol::{
     ClientMessage, Command, DEFAULT_RATE_HZ, Format, MAX_SPEED, Speed, StartMessage, StartRequest,
@@ -72,7 +74,7 @@ use axum::extract::State;
 use axum::extract::ws::WebSocketUpgrade;
 use axum::response::Response;
 use axum::routing::get;
-use tokio::sync::watch;
+use tokio::sync::{OwnedSemaphorePermit, Semaphore, watch};
 
 use crate::service::error::ApiError;
 use session::session;
@@ -90,6 +92,8 @@ struct Inner {
     sent: AtomicU64,
     merged: AtomicU64,
     missed: AtomicU64,
+    /// Places of the runs in their start (see [`LiveLimits::max_starting_sessions`]).
+    starting: Arc<Semaphore>,
 }
 
 impl core::fmt::Debug for Live {
@@ -106,6 +110,7 @@ impl Live {
     pub fn new(limits: LiveLimits, shutdown: watch::Receiver<bool>) -> Self {
         Self {
             inner: Arc::new(Inner {
+                starting: Arc::new(Semaphore::new(limits.max_starting_sessions.max(1))),
                 limits,
                 shutdown,
                 active: AtomicUsize::new(0),
@@ -136,6 +141,16 @@ impl Live {
     /// [`LiveLimits::max_buffered_samples`]).
     pub fn samples_missed(&self) -> u64 {
         self.inner.missed.load(Ordering::Relaxed)
+    }
+
+    /// A place among the runs in their start: at once if one is free, else when one is (at
+    /// most [`MAX_START_WAIT`], then none: the run starts anyway).
+    async fn starting_place(&self) -> Option<OwnedSemaphorePermit> {
+        let places = Arc::clone(&self.inner.starting);
+        tokio::time::timeout(MAX_START_WAIT, places.acquire_owned())
+            .await
+            .ok()?
+            .ok()
     }
 
     /// A session slot, if the pool is not full.

@@ -10,9 +10,11 @@ use std::time::Duration;
 use sim_core::live::LiveSimulation;
 use sim_core::observe::{EquilibriumReport, SettleBands};
 use sim_core::simulation::Status;
+use tokio::sync::OwnedSemaphorePermit;
 use tokio::task::JoinHandle;
 use tokio::time::Instant;
 
+use super::limits::START_TRANSIENT_SECS;
 use super::messages::{EndedMessage, EventMessage, Frame, ServerMessage};
 use super::protocol::{Speed, Subscription};
 use crate::outputs::record::RunRecord;
@@ -72,6 +74,8 @@ pub(super) struct Run {
     pub(super) events_seen: usize,
     /// `event` messages to send before the next frame (or `ended`).
     pub(super) pending_events: Vec<String>,
+    /// The run's place among the starting runs, until it passes [`START_TRANSIENT_SECS`].
+    pub(super) starting: Option<OwnedSemaphorePermit>,
 }
 
 impl Run {
@@ -86,6 +90,17 @@ impl Run {
                 self.anchor.0 + Duration::from_secs_f64(ahead.min(1e6))
             }
             Speed::Max => Instant::now(),
+        }
+    }
+
+    /// Gives back the run's place among the starting runs once its start is behind it (or
+    /// the run ended).
+    pub(super) fn leave_start(&mut self) {
+        let behind = self.sim.as_ref().is_some_and(|s| {
+            s.state().t_secs >= START_TRANSIENT_SECS || s.status() != Status::Running
+        });
+        if behind {
+            self.starting = None;
         }
     }
 

@@ -110,6 +110,7 @@ impl Session {
             }
         };
         run.sim = Some(sim);
+        run.leave_start();
         if !completed {
             return;
         }
@@ -166,6 +167,7 @@ impl Session {
         }
         run.ended = true;
         run.ending = false;
+        run.starting = None;
         let key = status.map_or_else(
             || {
                 run.sim
@@ -214,7 +216,7 @@ impl Session {
     pub(super) async fn execute(&mut self, command: Command) -> Result<(), LiveError> {
         let name = command.name();
         if let Command::Start(request) = command {
-            return self.start(&request);
+            return self.start(&request).await;
         }
         let no_run = || LiveError::NoRun { command: name };
         let run = self.run.as_mut().ok_or_else(no_run)?;
@@ -254,6 +256,8 @@ impl Session {
                 }
                 if let Some(run) = self.run.as_mut() {
                     run.paused = true;
+                    // A paused run costs nothing: its place among the starting runs is free.
+                    run.starting = None;
                     let t = run.t();
                     self.send(ack("pause", t, None));
                 }
@@ -315,7 +319,9 @@ impl Session {
         }
     }
 
-    pub(super) fn start(&mut self, request: &StartRequest) -> Result<(), LiveError> {
+    /// Starts a run: built and checked at once, then, when a place among the starting runs
+    /// is free ([`LiveLimits::max_starting_sessions`]), `started` and frame 0.
+    pub(super) async fn start(&mut self, request: &StartRequest) -> Result<(), LiveError> {
         self.run = None;
         let scenario = &request.scenario;
         let built = scenario
@@ -325,6 +331,7 @@ impl Session {
             .map_err(|e| LiveError::Scenario(e.under("scenario")))?;
         let columns = sim.column_names();
         let subscription = Subscription::resolve(&request.subscribe, &columns)?;
+        let starting = self.live.starting_place().await;
         // Sample 0, the initial state, for frame 0.
         sim.advance(sim.state().t_secs);
         let model = sim.simulation().model();
@@ -372,6 +379,7 @@ impl Session {
             next_sample: 0,
             events_seen: 0,
             pending_events: Vec::new(),
+            starting,
         });
         self.outbox.restart_count();
         self.send(started);
