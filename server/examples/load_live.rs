@@ -18,6 +18,7 @@
 
 use std::time::{Duration, Instant};
 
+use axum::serve::ListenerExt as _;
 use futures_util::{SinkExt, StreamExt};
 use grasplab::service::live::{FrameHeader, Live, LiveLimits, routes};
 use serde_json::{Value, json};
@@ -124,7 +125,7 @@ async fn client(
     // tungstenite zero-fills the read buffer's free capacity before each read: keep it near a
     // frame's size (the default is 128 KiB).
     let config = WebSocketConfig::default().read_buffer_size(READ_BUFFER_BYTES);
-    let (mut ws, _) = tokio_tungstenite::connect_async_with_config(url, Some(config), false)
+    let (mut ws, _) = tokio_tungstenite::connect_async_with_config(url, Some(config), true)
         .await
         .expect("connect");
     // The playground's default subscription: every column (no `columns`), binary frames.
@@ -197,6 +198,10 @@ async fn in_process(sessions: usize) -> (String, Live) {
         .expect("bind");
     let url = format!("ws://{}/live", listener.local_addr().expect("addr"));
     let app = routes(live.clone());
+    // As `grasplab serve`: no Nagle on the accepted sockets.
+    let listener = listener.tap_io(|tcp| {
+        let _ = tcp.set_nodelay(true);
+    });
     tokio::spawn(async move {
         let _ = axum::serve(listener, app).await;
     });

@@ -2,6 +2,7 @@
 //! the workers and listens; a shutdown stops accepting, closes WebSockets, lets jobs finish or
 //! requeues them. [`serve`] is `grasplab serve`: it runs until SIGTERM or Ctrl-C.
 
+use axum::serve::ListenerExt as _;
 use std::net::SocketAddr;
 use std::sync::Arc;
 use std::time::Duration;
@@ -105,6 +106,13 @@ impl Service {
         );
         let listener = tokio::net::TcpListener::bind(config.addr).await?;
         let addr = listener.local_addr()?;
+        // No Nagle: a live frame (or any response) goes out when written, not when the
+        // client's delayed acknowledgement of the previous one comes (up to 40 ms later).
+        let listener = listener.tap_io(|tcp| {
+            if let Err(e) = tcp.set_nodelay(true) {
+                tracing::debug!(error = %e, "TCP_NODELAY not set on a connection");
+            }
+        });
         let mut workers = jobs.spawn_workers(config.workers(), &shutdown_rx);
         let grace = Duration::from_secs(config.shutdown_grace_secs);
         let mut server_shutdown = shutdown_rx.clone();
