@@ -1,6 +1,7 @@
-//! Load test of the live sessions: N concurrent clients, each streaming a preset at real-time speed with the playground's default subscription (binary frames of every column, all the samples since the previous frame); prints frames and samples per second delivered, the samples missed, frame lateness (arrival against the frame's scheduled wall-clock time) and peak memory.
+//! Load test of the live sessions: N concurrent clients, each streaming a preset at real-time speed with the playground's default subscription (binary frames of every column, all the samples since the previous frame); prints when the sessions started, frames and samples per second delivered, the samples missed, frame lateness (arrival against the frame's scheduled wall-clock time, over the run and by simulated time) and peak memory.
 //!
-//! Against a `grasplab serve` of its own process (what the README's figures measure):
+//! Against a `grasplab serve` of its own process, what the README's figures measure
+//! (`scripts/load-live.sh` does all of it and adds the CPU times and the load average):
 //!
 //! ```text
 //! grasplab serve --addr 127.0.0.1:8089 &
@@ -8,6 +9,7 @@
 //!     --sessions 200 [--secs 10] [--rate 30] [--preset fig7_shaping_90] [--server-pid PID]
 //! ```
 //!
+//! The clients connect at once (`--ramp-secs S`: one after another over S seconds).
 //! Without `--url` the server runs in this process, on loopback (generator and server then
 //! share one runtime, which the lateness shows). `--format json` asks for JSON frames instead.
 
@@ -78,41 +80,58 @@ fn memory_kib(pid: &str, field: &str) -> Option<u64> {
     line.split_whitespace().nth(1)?.parse().ok()
 }
 
-/// What one client saw: frames and samples received, samples missed, the lateness of each
-/// frame (s), bytes received.
+/// What one client saw: frames and samples received, samples missed, bytes received, when its
+/// run started (s after the generator began), and each frame's simulated time and lateness (s).
 #[derive(Default)]
 struct ClientStats {
     frames: u64,
     samples: u64,
     missed: u64,
     bytes: u64,
-    lateness: Vec<f64>,
-    /// The lateness of the frames after the first simulated second (s).
-    settled: Vec<f64>,
-    /// When `started` came (s after the generator began), per session.
     started_at: Vec<f64>,
-    /// (simulated time, lateness) of every frame (s).
-    by_time: Vec<(f64, f64)>,
+    lateness: Vec<(f64, f64)>,
 }
 
 impl ClientStats {
     /// A frame at simulated time `t` with `count` rows, `missed` missed before them.
     fn frame(&mut self, t0: Option<Instant>, t: f64, count: u64, missed: u64) {
-        let now = Instant::now();
         // Speed 1: the frame at simulated time t is due t seconds after the start.
         if let Some(t0) = t0 {
             let due = t0 + Duration::from_secs_f64(t);
-            let late = now.saturating_duration_since(due).as_secs_f64();
-            self.lateness.push(late);
-            if t > 1.0 {
-                self.settled.push(late);
-            }
-            self.by_time.push((t, late));
+            let late = Instant::now().saturating_duration_since(due).as_secs_f64();
+            self.lateness.push((t, late));
         }
         self.frames += 1;
         self.samples += count;
         self.missed += missed;
     }
+
+    fn add(&mut self, other: Self) {
+        self.frames += other.frames;
+        self.samples += other.samples;
+        self.missed += other.missed;
+        self.bytes += other.bytes;
+        self.started_at.extend(other.started_at);
+        self.lateness.extend(other.lateness);
+    }
+}
+
+/// `p50 …, p99 …, max …` (ms) of the lateness of the frames at simulated times in `[from, to)`.
+fn lateness_line(lateness: &[(f64, f64)], from: f64, to: f64) -> String {
+    let mut l: Vec<f64> = lateness
+        .iter()
+        .filter(|(t, _)| *t >= from && *t < to)
+        .map(|(_, late)| *late)
+        .collect();
+    l.sort_by(f64::total_cmp);
+    let ms = |v: f64| v * 1e3;
+    format!(
+        "{} frames, p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms",
+        l.len(),
+        ms(percentile(&l, 0.5)),
+        ms(percentile(&l, 0.99)),
+        ms(l.last().copied().unwrap_or(f64::NAN))
+    )
 }
 
 async fn client(
@@ -235,44 +254,10 @@ async fn main() {
         .collect();
     let mut total = ClientStats::default();
     for c in clients {
-        let s = c.await.expect("client task");
-        total.frames += s.frames;
-        total.samples += s.samples;
-        total.missed += s.missed;
-        total.bytes += s.bytes;
-        total.lateness.extend(s.lateness);
-        total.settled.extend(s.settled);
-        total.started_at.extend(s.started_at);
-        total.by_time.extend(s.by_time);
+        total.add(c.await.expect("client task"));
     }
     let wall = started.elapsed().as_secs_f64();
-    let mut lateness = total.lateness;
-    lateness.sort_by(f64::total_cmp);
-    let ms = |v: f64| v * 1e3;
     total.started_at.sort_by(f64::total_cmp);
-    println!(
-        "sessions started (their `started` came) from {:.3} s to {:.3} s after the first connect",
-        total.started_at.first().copied().unwrap_or(f64::NAN),
-        total.started_at.last().copied().unwrap_or(f64::NAN)
-    );
-    for (from, to) in [(0.0, 0.1), (0.1, 0.3), (0.3, 1.0), (1.0, f64::INFINITY)] {
-        let mut l: Vec<f64> = total
-            .by_time
-            .iter()
-            .filter(|(t, _)| *t >= from && *t < to)
-            .map(|(_, l)| *l)
-            .collect();
-        l.sort_by(f64::total_cmp);
-        println!(
-            "  frames at t in [{from}, {to}): {} frames, p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms",
-            l.len(),
-            ms(percentile(&l, 0.5)),
-            ms(percentile(&l, 0.99)),
-            ms(l.last().copied().unwrap_or(f64::NAN))
-        );
-    }
-    let mut settled = total.settled;
-    settled.sort_by(f64::total_cmp);
     println!(
         "{} sessions × {} s of {} at real time, {} Hz, {} frames, against {}",
         a.sessions,
@@ -281,6 +266,11 @@ async fn main() {
         a.rate,
         a.format,
         a.url.as_deref().unwrap_or("an in-process server")
+    );
+    println!(
+        "sessions started (their `started` came) from {:.3} s to {:.3} s after the first connect",
+        total.started_at.first().copied().unwrap_or(f64::NAN),
+        total.started_at.last().copied().unwrap_or(f64::NAN)
     );
     println!(
         "frames delivered: {} in {wall:.2} s = {:.0} frames/s (ideal {:.0}); samples {} = {:.0}/s (ideal {:.0}), missed {}; {:.1} MB/s",
@@ -302,17 +292,15 @@ async fn main() {
         );
     }
     println!(
-        "frame lateness: p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms",
-        ms(percentile(&lateness, 0.5)),
-        ms(percentile(&lateness, 0.99)),
-        ms(lateness.last().copied().unwrap_or(f64::NAN))
+        "frame lateness: {}",
+        lateness_line(&total.lateness, f64::NEG_INFINITY, f64::INFINITY)
     );
-    println!(
-        "  after the first simulated second: p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms",
-        ms(percentile(&settled, 0.5)),
-        ms(percentile(&settled, 0.99)),
-        ms(settled.last().copied().unwrap_or(f64::NAN))
-    );
+    for (from, to) in [(0.0, 0.1), (0.1, 0.3), (0.3, 1.0), (1.0, f64::INFINITY)] {
+        println!(
+            "  frames at t in [{from}, {to}) s: {}",
+            lateness_line(&total.lateness, from, to)
+        );
+    }
     let mib = |kib: Option<u64>| kib.map_or(f64::NAN, |k| k as f64 / 1024.0);
     match (&a.url, a.server_pid) {
         (None, _) => println!(
