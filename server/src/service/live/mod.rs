@@ -1,6 +1,7 @@
-//! Live WebSocket sessions (`GET /live`): a client starts a scenario, watches it as a stream of frames and changes its parameters while it runs; invariant: stepping runs off the async workers (`spawn_blocking`), and what waits for a slow client is bounded (intermediate frames are coalesced and counted, never queued without bound).
+//! Live WebSocket sessions (`GET /live`): a client starts a scenario, receives every sample it makes in frames (JSON rows, or binary `f64` rows) and changes its parameters while it runs; invariant: stepping runs off the async workers (`spawn_blocking`), and what waits for a slow client is bounded (at most [`LiveLimits::max_buffered_samples`] rows, the rest counted as missed, never queued without bound).
 //!
-//! The protocol (JSON text messages; `docs/live-protocol.md` has the full account):
+//! The protocol (JSON text messages, and binary frames for who asks; `docs/live-protocol.md`
+//! has the full account):
 //!
 //! Client → server, each an object with a `"type"`:
 //!
@@ -8,7 +9,10 @@
 //!   scenario file's content), with the options `rate_hz` (frames per wall-clock second, > 0,
 //!   at most [`LiveLimits::max_frame_rate_hz`], default 30 or that limit) and `speed`
 //!   (simulated seconds per wall-clock second: a number, default 1, or `"max"`: as fast as
-//!   the client reads). A second `start` replaces the run.
+//!   the client reads), and the subscription's `columns` and `format` (as `subscribe`). A
+//!   second `start` replaces the run.
+//! - `{"type":"subscribe","columns":[…],"format":"json"|"binary"}`: the frames' columns (keys
+//!   of the run's table, as `started` lists them; omitted: all) and format (default JSON).
 //! - `{"type":"set", …}` with the fields of [`sim_core::live::ParameterChange`]
 //!   (`gamma_s_deg` | `gamma_s_rad`, `gamma_s_ramp_secs`, `gamma_s_profile`, `f_d_n`, `kv`,
 //!   `sensor_error_deg`): applied at the current simulated time; a γs change ramps from the
@@ -19,18 +23,20 @@
 //!
 //! Server → client:
 //!
-//! - `{"type":"started","scenario","law","n_joints","duration_secs","rate_hz","speed",
-//!   "frame_period_secs","frame_sim_secs","tip_radius_m","initial_adjustment"}`;
-//! - `{"type":"frame","seq","t","dropped","state":{"q_rad","qdot_rad_per_s","object"},
-//!   "observables":{…}}`: frame `seq` shows simulated time `t`; `dropped` frames were
-//!   coalesced since the previous frame sent (so `seq` jumps by `dropped + 1`);
+//! - `{"type":"started","scenario","law","n_joints","duration_secs","sample_interval_secs",
+//!   "rate_hz","speed","frame_period_secs","frame_sim_secs","tip_radius_m",
+//!   "initial_adjustment","columns","subscription"}`; `{"type":"subscribed","format","columns",
+//!   "from_sample"}`;
+//! - `{"type":"frame","seq","t","first","count","missed","rows"}`, or a binary message of the
+//!   same (a 48-byte header, then little-endian `f64` rows; [`FRAME_MAGIC`]): samples `first`
+//!   to `first + count − 1` in the subscribed columns, `missed` samples lost before them;
 //! - `{"type":"ack","of":"set"|"pause"|"resume"|"step"|"reset"|"stop","t", …}`;
 //! - `{"type":"event","t","event":{"kind","finger","corner","time_secs","action"}}` for each
 //!   health event (`sim_core::health`), recorded (`finger_singular` by default; the run goes
 //!   on) or stopping, sent before the first frame at or after its time;
-//! - `{"type":"ended","status","t","summary"}` when the run reaches its duration, a health stop
-//!   (`contact_lost`, …) or a `stop` (`"stopped"`); the summary has the keys of
-//!   `grasplab run --json`;
+//! - `{"type":"ended","status","t","missed","summary"}` when the run reaches its duration, a
+//!   health stop (`contact_lost`, …) or a `stop` (`"stopped"`); the summary has the keys of
+//!   `grasplab run --json`, its hash and checks over every sample;
 //! - `{"type":"error","error":{"code","message","field"}}` (the body of an `ApiError`); a bad message
 //!   never closes the session.
 //!
@@ -38,7 +44,9 @@
 //! client does not read (a send blocked for twice the ping interval, or no pong for three),
 //! 1009 a message larger than four times [`LiveLimits::max_message_bytes`] (smaller oversized
 //! messages get a `too_large` error), 1002 a protocol error. A full pool refuses the upgrade
-//! with 503 and `Retry-After`.
+//! with 503 and `Retry-After`. A `start` waits while [`LiveLimits::max_starting_sessions`] runs
+//! are in their first [`START_TRANSIENT_SECS`] (their costliest part), at most
+//! [`MAX_START_WAIT`].
 
 pub mod error;
 mod limits;
@@ -51,10 +59,11 @@ mod session;
 mod snapshot_tests;
 
 pub use error::LiveError;
-pub use limits::LiveLimits;
+pub use limits::{LiveLimits, MAX_START_WAIT, START_TRANSIENT_SECS};
+pub use messages::{FRAME_HEADER_BYTES, FRAME_MAGIC, FrameHeader};
 pub use protocol::{
-    ClientMessage, Command, DEFAULT_RATE_HZ, MAX_SPEED, Speed, StartMessage, StartRequest,
-    parse_message,
+    ClientMessage, Command, DEFAULT_RATE_HZ, Format, MAX_SPEED, Speed, StartMessage, StartRequest,
+    SubscribeMessage, Subscription, parse_message,
 };
 
 use std::sync::Arc;
@@ -65,7 +74,7 @@ use axum::extract::State;
 use axum::extract::ws::WebSocketUpgrade;
 use axum::response::Response;
 use axum::routing::get;
-use tokio::sync::watch;
+use tokio::sync::{OwnedSemaphorePermit, Semaphore, watch};
 
 use crate::service::error::ApiError;
 use session::session;
@@ -81,7 +90,10 @@ struct Inner {
     shutdown: watch::Receiver<bool>,
     active: AtomicUsize,
     sent: AtomicU64,
-    dropped: AtomicU64,
+    merged: AtomicU64,
+    missed: AtomicU64,
+    /// Places of the runs in their start (see [`LiveLimits::max_starting_sessions`]).
+    starting: Arc<Semaphore>,
 }
 
 impl core::fmt::Debug for Live {
@@ -98,11 +110,13 @@ impl Live {
     pub fn new(limits: LiveLimits, shutdown: watch::Receiver<bool>) -> Self {
         Self {
             inner: Arc::new(Inner {
+                starting: Arc::new(Semaphore::new(limits.max_starting_sessions.max(1))),
                 limits,
                 shutdown,
                 active: AtomicUsize::new(0),
                 sent: AtomicU64::new(0),
-                dropped: AtomicU64::new(0),
+                merged: AtomicU64::new(0),
+                missed: AtomicU64::new(0),
             }),
         }
     }
@@ -117,9 +131,26 @@ impl Live {
         self.inner.sent.load(Ordering::Relaxed)
     }
 
-    /// Frames coalesced away (never sent) because a client was slower than the stream.
-    pub fn frames_dropped(&self) -> u64 {
-        self.inner.dropped.load(Ordering::Relaxed)
+    /// Frames merged into a later frame (their rows sent with it) because a client was slower
+    /// than the stream.
+    pub fn frames_merged(&self) -> u64 {
+        self.inner.merged.load(Ordering::Relaxed)
+    }
+
+    /// Samples that clients missed (they fell further behind than
+    /// [`LiveLimits::max_buffered_samples`]).
+    pub fn samples_missed(&self) -> u64 {
+        self.inner.missed.load(Ordering::Relaxed)
+    }
+
+    /// A place among the runs in their start: at once if one is free, else when one is (at
+    /// most [`MAX_START_WAIT`], then none: the run starts anyway).
+    async fn starting_place(&self) -> Option<OwnedSemaphorePermit> {
+        let places = Arc::clone(&self.inner.starting);
+        tokio::time::timeout(MAX_START_WAIT, places.acquire_owned())
+            .await
+            .ok()?
+            .ok()
     }
 
     /// A session slot, if the pool is not full.
@@ -167,8 +198,15 @@ async fn upgrade(State(live): State<Live>, ws: WebSocketUpgrade) -> Result<Respo
     Ok(ws
         .max_message_size(hard)
         .max_frame_size(hard)
+        .read_buffer_size(READ_BUFFER_BYTES)
         .on_upgrade(move |socket| session(socket, slot)))
 }
+
+/// The socket's read buffer. tungstenite zero-fills its free capacity before every read
+/// attempt, and a session polls its socket at every turn of its loop: at the default 128 KiB
+/// that zeroing was a quarter of the server's time under load (200 sessions). Client messages
+/// are small; larger ones are read in several reads.
+const READ_BUFFER_BYTES: usize = 4096;
 
 /// Messages above this close the session (1009); between the soft and this limit they get an
 /// error.
