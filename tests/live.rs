@@ -614,6 +614,43 @@ async fn a_slow_client_gets_a_bounded_buffer_and_the_count_of_the_samples_it_mis
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_frame_of_more_samples_than_the_buffer_holds_has_the_newest_and_says_how_many_were_missed()
+ {
+    let server = server(LiveLimits {
+        max_buffered_samples: 100,
+        ..LiveLimits::default()
+    })
+    .await;
+    let mut ws = server.connect().await;
+    // At 1000× and 30 Hz a frame spans 33 s: the whole 1 s run (1001 samples) in one chunk.
+    send(
+        &mut ws,
+        &json!({"type": "start", "scenario": preset_with_duration("fig7_shaping_90", 1.0),
+                "speed": 1000, "format": "binary"}),
+    )
+    .await;
+    recv_type(&mut ws, "started").await;
+    let (frames, ended) = frames_until_ended(&mut ws).await;
+    let shape: Vec<(u64, u64, u64)> = frames
+        .iter()
+        .map(|f| {
+            let n = |k: &str| f[k].as_u64().expect("a count");
+            (n("first"), n("count"), n("missed"))
+        })
+        .collect();
+    assert_eq!(
+        shape,
+        [(0, 1, 0), (901, 100, 900)],
+        "sample 0, then the newest 100"
+    );
+    assert_eq!(ended["missed"], 900);
+    assert_eq!(
+        ended["summary"]["samples"], 1001,
+        "the hash and checks saw them all"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_client_that_does_not_read_is_closed() {
     // Sends time out after 2 × 1 s; a client that answers no ping is closed after 3 s.
     let (server, _ws) = small_buffer_session(
