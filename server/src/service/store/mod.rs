@@ -2,7 +2,7 @@
 //! is in the store before it is acknowledged, and its results (summary and result table) land
 //! in one transaction together with its `succeeded` state, so a crash leaves either no result
 //! or all. Results are typed data ([`table`]): the answers, CSV or JSON, are made from them on
-//! the way out; a database of an older schema is converted when it is opened ([`schema`]).
+//! the way out; a database of an older schema is converted when it is opened (`schema.rs`).
 
 mod schema;
 mod sqlite;
