@@ -81,15 +81,20 @@ export class LiveRun {
   /** Opens the socket (once) and starts the scenario at `speed` (a number or "max"). */
   async start(speed) {
     await this.connect();
+    this.forgetRun();
+    this.phase = "running";
+    this.sent = this.scenario;
+    this.send({ type: "start", scenario: this.scenario, rate_hz: LIVE_RATE_HZ, speed, ...LIVE_SUBSCRIPTION });
+  }
+
+  /** Forgets what the previous run (or its part before a reset) counted. */
+  forgetRun() {
     this.frames = 0;
     this.samples = 0;
     this.missed = 0;
     this.summary = null;
     this.endStatus = null;
     this.events = [];
-    this.phase = "running";
-    this.sent = this.scenario;
-    this.send({ type: "start", scenario: this.scenario, rate_hz: LIVE_RATE_HZ, speed, ...LIVE_SUBSCRIPTION });
   }
 
   connect() {
@@ -182,12 +187,7 @@ export class LiveRun {
         if (msg.of === "pause") this.phase = "paused";
         if (msg.of === "resume") this.phase = "running";
         if (msg.of === "reset") {
-          this.frames = 0;
-          this.samples = 0;
-          this.missed = 0;
-          this.summary = null;
-          this.endStatus = null;
-          this.events = [];
+          this.forgetRun();
           this.h.onEvents?.({ list: [], suppressed: {} });
           if (this.phase === "ended") this.phase = "paused";
         }
