@@ -64,6 +64,55 @@ pub fn push_cell(line: &mut String, v: f64) {
     }
 }
 
+/// One cell of a result row, as the answers show it (the one formatting of the samples and
+/// sweep CSV and of their JSON rows).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Cell<'a> {
+    /// A measured value: CSV as the shortest decimal that reads back to it, JSON as a number;
+    /// empty / `null` for NaN and infinities (which neither can hold).
+    Number(f64),
+    /// A count or an index: an integer.
+    Count(u64),
+    /// A key (a status): as is.
+    Key(&'a str),
+    /// Free text (an error message): in CSV quoted, with `"` written `'`.
+    Text(&'a str),
+    /// No value: empty / `null`.
+    Empty,
+}
+
+/// Cells as one CSV line (no newline).
+pub fn csv_line(cells: &[Cell<'_>]) -> String {
+    let mut line = String::new();
+    for (k, cell) in cells.iter().enumerate() {
+        if k > 0 {
+            line.push(',');
+        }
+        match *cell {
+            Cell::Number(v) => push_cell(&mut line, v),
+            Cell::Count(n) => line.push_str(&n.to_string()),
+            Cell::Key(s) => line.push_str(s),
+            Cell::Text(s) => {
+                line.push('"');
+                line.push_str(&s.replace('"', "'"));
+                line.push('"');
+            }
+            Cell::Empty => {}
+        }
+    }
+    line
+}
+
+/// A cell as JSON.
+pub fn json_cell(cell: Cell<'_>) -> serde_json::Value {
+    match cell {
+        Cell::Number(v) => json_number(v),
+        Cell::Count(n) => serde_json::Value::from(n),
+        Cell::Key(s) | Cell::Text(s) => serde_json::Value::from(s),
+        Cell::Empty => serde_json::Value::Null,
+    }
+}
+
 /// A number as JSON: null for NaN and infinities (which JSON cannot hold).
 pub fn json_number(v: f64) -> serde_json::Value {
     serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, serde_json::Value::Number)

@@ -9,7 +9,7 @@ use sim_core::observe::{ChecksTracker, Observables, RunChecks};
 use sim_core::scenario::{Scenario, SweepRun};
 use sim_core::simulation::Status;
 
-use crate::csv::{json_number, push_cell};
+use crate::csv::{Cell, csv_line, json_cell};
 
 /// The joints per finger of a scenario's hand.
 pub fn hand_joints(scenario: &Scenario) -> [usize; 2] {
@@ -133,45 +133,74 @@ impl SweepColumns {
         values
     }
 
+    /// A row as typed data: its final values as the CSV's value columns hold them.
+    pub fn record(&self, row: &SweepRow) -> SweepRecord {
+        SweepRecord {
+            index: row.index as u64,
+            parameters: row.parameters.iter().map(|(_, v)| *v).collect(),
+            status: row.status.clone(),
+            stop_time_s: row.stop_time_s,
+            warnings: row.warnings,
+            error: row.error.clone(),
+            values: self.values(row),
+        }
+    }
+
     /// A row as a CSV line (no newline).
     pub fn csv_line(&self, row: &SweepRow) -> String {
-        let mut line = vec![row.index.to_string()];
-        line.extend(row.parameters.iter().map(|(_, v)| cell(*v)));
-        line.push(row.status.clone());
-        line.push(row.stop_time_s.map_or(String::new(), cell));
-        line.push(row.warnings.to_string());
-        line.push(
-            row.error
-                .as_deref()
-                .map_or(String::new(), |e| format!("\"{}\"", e.replace('"', "'"))),
-        );
-        line.extend(self.values(row).into_iter().map(cell));
-        line.join(",")
+        self.record(row).csv_line()
     }
 
     /// A row as a JSON object with the keys of the CSV header (null for no value).
     pub fn to_json(&self, row: &SweepRow) -> serde_json::Value {
-        let mut map = serde_json::Map::new();
-        map.insert("index".into(), row.index.into());
-        for (path, v) in &row.parameters {
-            map.insert(path.clone(), json_number(*v));
-        }
-        map.insert("status".into(), row.status.clone().into());
-        map.insert(
-            "stop_time_s".into(),
-            row.stop_time_s.map_or(serde_json::Value::Null, json_number),
-        );
-        map.insert("warnings".into(), row.warnings.into());
-        map.insert(
-            "error".into(),
-            row.error
-                .clone()
-                .map_or(serde_json::Value::Null, Into::into),
-        );
-        for (key, v) in self.value_keys().zip(self.values(row)) {
-            map.insert(key.to_owned(), json_number(v));
-        }
-        serde_json::Value::Object(map)
+        let record = self.record(row);
+        serde_json::Value::Object(
+            self.keys()
+                .into_iter()
+                .zip(record.cells().into_iter().map(json_cell))
+                .collect(),
+        )
+    }
+}
+
+/// One point of a sweep as typed data: what `grasplab sweep` writes as one CSV line, and what
+/// the job store keeps.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepRecord {
+    /// Index of the point in the sweep.
+    pub index: u64,
+    /// The value of each varied parameter, in column order.
+    pub parameters: Vec<f64>,
+    /// The status key, or `error`.
+    pub status: String,
+    /// When the run stopped early (s).
+    pub stop_time_s: Option<f64>,
+    /// Health events recorded without stopping the run.
+    pub warnings: u64,
+    /// The error message of a point that could not start.
+    pub error: Option<String>,
+    /// The final values, in column order after `error` (NaN where there is none).
+    pub values: Vec<f64>,
+}
+
+impl SweepRecord {
+    /// The cells, in column order: index, parameters, status, stop time, warnings, error, the
+    /// final values.
+    pub fn cells(&self) -> Vec<Cell<'_>> {
+        let mut cells = Vec::with_capacity(6 + self.parameters.len() + self.values.len());
+        cells.push(Cell::Count(self.index));
+        cells.extend(self.parameters.iter().map(|v| Cell::Number(*v)));
+        cells.push(Cell::Key(&self.status));
+        cells.push(self.stop_time_s.map_or(Cell::Empty, Cell::Number));
+        cells.push(Cell::Count(self.warnings));
+        cells.push(self.error.as_deref().map_or(Cell::Empty, Cell::Text));
+        cells.extend(self.values.iter().map(|v| Cell::Number(*v)));
+        cells
+    }
+
+    /// The row as a CSV line (no newline).
+    pub fn csv_line(&self) -> String {
+        csv_line(&self.cells())
     }
 }
 
@@ -194,12 +223,6 @@ pub struct SweepRow {
     pub last: Option<Observables>,
     /// The run-wide quantities over its samples.
     pub checks: RunChecks,
-}
-
-fn cell(v: f64) -> String {
-    let mut s = String::new();
-    push_cell(&mut s, v);
-    s
 }
 
 /// Writes the rows as CSV under the header of `columns`.

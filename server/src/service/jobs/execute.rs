@@ -15,8 +15,8 @@ use tokio::sync::broadcast;
 use crate::outputs::csv::json_number;
 use crate::outputs::record::{RecordProgress, record_until};
 use crate::outputs::summary::Summary;
-use crate::outputs::sweep_rows::{SweepColumns, SweepRow};
-use crate::service::store::{JobKind, JobResults, ResultRows, StoredJob, SweepRecord};
+use crate::outputs::sweep_rows::SweepColumns;
+use crate::service::store::{JobKind, JobResults, ResultRows, StoredJob};
 
 /// A job that a worker may run: its cancel flags, live progress and event channel.
 pub(super) struct Active {
@@ -157,7 +157,7 @@ pub(super) fn execute_sweep(spec: &str, active: &Active) -> Outcome {
             return Outcome::Interrupted(why);
         }
         let row = layout.run_point(point);
-        rows.push(sweep_record(&layout, &row));
+        rows.push(layout.record(&row));
         let row = layout.to_json(&row);
         active.done.store(k as u64 + 1, Ordering::Relaxed);
         if active.events.receiver_count() > 0 {
@@ -179,17 +179,4 @@ pub(super) fn execute_sweep(spec: &str, active: &Active) -> Outcome {
         columns: layout.keys(),
         rows: ResultRows::Sweep(rows),
     })
-}
-
-/// A sweep point's row, typed: its final values exactly as the CSV's value columns hold them.
-fn sweep_record(layout: &SweepColumns, row: &SweepRow) -> SweepRecord {
-    SweepRecord {
-        index: row.index as u64,
-        parameters: row.parameters.iter().map(|(_, v)| *v).collect(),
-        status: row.status.clone(),
-        stop_time_s: row.stop_time_s,
-        warnings: row.warnings,
-        error: row.error.clone(),
-        values: layout.values(row),
-    }
 }

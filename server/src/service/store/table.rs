@@ -1,32 +1,16 @@
 //! A succeeded job's result table as typed data, and the one way out of it. The column keys are
 //! kept once per job; the rows are [`ResultRows`]: a run's samples (one `f64` per column) or a
 //! sweep's points ([`SweepRecord`]). Every answer, CSV or JSON, is made from a row's
-//! [`Cell`]s ([`Row::cells`], then [`Row::csv_line`] or [`Row::json`]). The `f64` values are
+//! cells (`grasplab-outputs`' `Cell`: [`Row::cells`], then [`Row::csv_line`] or [`Row::json`], the
+//! very formatting of `grasplab sweep` and `grasplab run --out`). The `f64` values are
 //! stored as little-endian bytes ([`encode_f64s`]), so they come back bit for bit (NaN and its
 //! payload, infinities, `-0.0`, subnormals).
 
 use serde_json::Value;
 
-use crate::outputs::csv::{json_number, push_cell};
+use crate::outputs::csv::{Cell, csv_line, json_cell};
 
-/// One point of a sweep, typed: what `grasplab sweep` writes as one CSV line.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SweepRecord {
-    /// Index of the point in the sweep.
-    pub index: u64,
-    /// The value of each varied parameter, in column order.
-    pub parameters: Vec<f64>,
-    /// The status key, or `error`.
-    pub status: String,
-    /// When the run stopped early (s).
-    pub stop_time_s: Option<f64>,
-    /// Health events recorded without stopping the run.
-    pub warnings: u64,
-    /// The error message of a point that could not start.
-    pub error: Option<String>,
-    /// The final values, in column order after `error` (NaN where there is none).
-    pub values: Vec<f64>,
-}
+pub use crate::outputs::sweep_rows::SweepRecord;
 
 /// The rows of a result table (all of one job, or a page of them): of one kind, as the job is.
 #[derive(Clone, Debug, PartialEq)]
@@ -44,23 +28,6 @@ pub enum Row<'a> {
     Sample(&'a [f64]),
     /// A point of a sweep.
     Sweep(&'a SweepRecord),
-}
-
-/// One cell of a row, as the answers show it.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Cell<'a> {
-    /// A measured value: CSV as the shortest decimal that reads back to it, JSON as a number;
-    /// empty / `null` for NaN and infinities (which neither can hold).
-    Number(f64),
-    /// A count or an index: an integer.
-    Count(u64),
-    /// A key (a status): as is.
-    Key(&'a str),
-    /// Free text (an error message): in CSV quoted, with `"` written `'`, as `grasplab sweep`
-    /// writes it.
-    Text(&'a str),
-    /// No value: empty / `null`.
-    Empty,
 }
 
 /// Where the parts of a sweep row are among its column keys: `index`, the parameters,
@@ -113,12 +80,12 @@ impl SweepLayout {
     }
 }
 
-impl SweepRecord {
-    /// The row's layout.
-    pub fn layout(&self) -> SweepLayout {
-        SweepLayout {
-            parameters: self.parameters.len(),
-            values: self.values.len(),
+impl SweepLayout {
+    /// The layout of a typed row.
+    pub fn of_record(r: &SweepRecord) -> Self {
+        Self {
+            parameters: r.parameters.len(),
+            values: r.values.len(),
         }
     }
 }
@@ -155,7 +122,7 @@ impl<'a> Row<'a> {
     pub fn width(self) -> usize {
         match self {
             Self::Sample(values) => values.len(),
-            Self::Sweep(r) => r.layout().width(),
+            Self::Sweep(r) => SweepLayout::of_record(r).width(),
         }
     }
 
@@ -163,55 +130,18 @@ impl<'a> Row<'a> {
     pub fn cells(self) -> Vec<Cell<'a>> {
         match self {
             Self::Sample(values) => values.iter().map(|v| Cell::Number(*v)).collect(),
-            Self::Sweep(r) => {
-                let mut cells = Vec::with_capacity(r.layout().width());
-                cells.push(Cell::Count(r.index));
-                cells.extend(r.parameters.iter().map(|v| Cell::Number(*v)));
-                cells.push(Cell::Key(&r.status));
-                cells.push(r.stop_time_s.map_or(Cell::Empty, Cell::Number));
-                cells.push(Cell::Count(r.warnings));
-                cells.push(r.error.as_deref().map_or(Cell::Empty, Cell::Text));
-                cells.extend(r.values.iter().map(|v| Cell::Number(*v)));
-                cells
-            }
+            Self::Sweep(r) => r.cells(),
         }
     }
 
     /// The row as a CSV line (no newline).
     pub fn csv_line(self) -> String {
-        let mut line = String::new();
-        for (k, cell) in self.cells().into_iter().enumerate() {
-            if k > 0 {
-                line.push(',');
-            }
-            match cell {
-                Cell::Number(v) => push_cell(&mut line, v),
-                Cell::Count(n) => line.push_str(&n.to_string()),
-                Cell::Key(s) => line.push_str(s),
-                Cell::Text(s) => {
-                    line.push('"');
-                    line.push_str(&s.replace('"', "'"));
-                    line.push('"');
-                }
-                Cell::Empty => {}
-            }
-        }
-        line
+        csv_line(&self.cells())
     }
 
     /// The row as a JSON array.
     pub fn json(self) -> Value {
-        Value::Array(
-            self.cells()
-                .into_iter()
-                .map(|cell| match cell {
-                    Cell::Number(v) => json_number(v),
-                    Cell::Count(n) => Value::from(n),
-                    Cell::Key(s) | Cell::Text(s) => Value::from(s),
-                    Cell::Empty => Value::Null,
-                })
-                .collect(),
-        )
+        Value::Array(self.cells().into_iter().map(json_cell).collect())
     }
 }
 
