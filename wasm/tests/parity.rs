@@ -311,7 +311,7 @@ fn scenes_of_kept_samples_and_of_the_ghost_have_the_scene_layout() {
 /// The state `x` and the forces `[f1 f2 λ1 λ2]` of an observables row, by column name.
 fn state_and_forces(s: &Sim, row: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let [n1, n2] = [s.joint_counts()[0], s.joint_counts()[1]];
-    let q = (1..=2).flat_map(|i| (1..=[n1, n2][i - 1]).map(move |k| format!("q{i}_{k}_rad")));
+    let q = (1..=2).flat_map(|i| (1..=[n1, n2][i - 1]).map(move |k| format!("q_{i}_{k}_rad")));
     let pose = ["x_o_m", "y_o_m", "theta_o_rad"].map(str::to_owned);
     let x = q.chain(pose).map(|name| row[column(s, &name)]).collect();
     let forces = ["f_1_n", "f_2_n", "lambda_1_n", "lambda_2_n"]
