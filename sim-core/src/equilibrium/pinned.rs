@@ -1,6 +1,7 @@
 //! The predictor's results pinned as its hand-written dense linear algebra (Householder QR,
 //! cyclic Jacobi eigen-decomposition, 4 × 4 Gaussian elimination) computed them, before the move
-//! to nalgebra (`sim-core/tests/data/equilibrium_pinned.json`, written by [`capture`]), for every
+//! to nalgebra (`sim-core/tests/data/equilibrium_pinned.json`, written by a capture test at
+//! `ffa2999`; it also keeps each case's iteration counts, which are not compared), for every
 //! preset with an equilibrium prediction and the other cases of `tests.rs`; and the comparison
 //! of today's results with them.
 //!
@@ -30,15 +31,15 @@ use crate::geometry::{Ellipse, Shape};
 use crate::initial::make_consistent;
 use crate::scenario::{Scenario, presets};
 use crate::testing::{between_tips, half_gap_m, trapezoid_between_tips};
-use serde::{Deserialize, Serialize};
-
-const FIXTURE: &str = "tests/data/equilibrium_pinned.json";
+use serde::Deserialize;
 
 /// The fixture, read at build time.
 const PINNED: &str = include_str!("../../tests/data/equilibrium_pinned.json");
 
-/// How the fixture was written.
-const COMMAND: &str = "cargo test -p sim-core --release equilibrium::pinned::capture -- --ignored";
+/// How the fixture was written: by a capture test at commit `ffa2999`, the last with the
+/// hand-written QR, Jacobi eigen and LU (it cannot be written again: the code it pins is gone).
+const COMMAND: &str =
+    "cargo test -p sim-core --release equilibrium::pinned::capture -- --ignored (at ffa2999)";
 
 /// One case: the model, the controller and its consistent initial state.
 struct Case {
@@ -110,7 +111,7 @@ fn cases() -> Vec<Case> {
 }
 
 /// What is pinned of one prediction.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Deserialize)]
 struct Pinned {
     name: String,
     /// The resting configuration, every coordinate.
@@ -134,13 +135,9 @@ struct Pinned {
     /// Convergence at rest (round-off; compared against the solver's tolerances).
     gradient_norm_n: f64,
     constraint_residual_m: f64,
-    /// The path (not compared).
-    iterations: usize,
-    evaluations: usize,
-    recentre_steps: usize,
 }
 
-#[derive(Debug, Serialize, Deserialize)]
+#[derive(Debug, Deserialize)]
 struct Fixture {
     command: String,
     cases: Vec<Pinned>,
@@ -173,27 +170,7 @@ fn pin(case: &Case) -> Pinned {
         neutral_directions: p.neutral_directions,
         gradient_norm_n: p.gradient_norm_n,
         constraint_residual_m: p.constraint_residual_m,
-        iterations: p.iterations,
-        evaluations: p.evaluations,
-        recentre_steps: p.recentre_steps,
     }
-}
-
-/// Writes the fixture from the current code. Only when the results change on purpose.
-#[test]
-#[ignore = "writes the fixture; run by hand (COMMAND)"]
-#[expect(
-    clippy::disallowed_methods,
-    reason = "a test writing its fixture; the library itself does no I/O"
-)]
-fn capture() {
-    let fixture = Fixture {
-        command: COMMAND.to_owned(),
-        cases: cases().iter().map(pin).collect(),
-    };
-    let text = serde_json::to_string_pretty(&fixture).expect("json") + "\n";
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(FIXTURE);
-    std::fs::write(&path, text).expect("write the fixture");
 }
 
 /// `1e-12` relative, with the quantity's natural scale for values near zero.
