@@ -77,6 +77,9 @@ pub enum Cell<'a> {
     Key(&'a str),
     /// Free text (an error message): in CSV quoted, with `"` written `'`.
     Text(&'a str),
+    /// A JSON value other than a number (a swept string or object): in CSV its JSON text,
+    /// quoted as RFC 4180 says (`"` written `""`); in JSON the value itself.
+    Json(&'a serde_json::Value),
     /// No value: empty / `null`.
     Empty,
 }
@@ -97,10 +100,28 @@ pub fn csv_line(cells: &[Cell<'_>]) -> String {
                 line.push_str(&s.replace('"', "'"));
                 line.push('"');
             }
+            Cell::Json(v) => {
+                line.push('"');
+                line.push_str(&v.to_string().replace('"', "\"\""));
+                line.push('"');
+            }
             Cell::Empty => {}
         }
     }
     line
+}
+
+/// The cell of a swept parameter's value: a number that an `f64` holds exactly as a number
+/// (as every swept number was before values could be any JSON), anything else as JSON.
+pub fn value_cell(v: &serde_json::Value) -> Cell<'_> {
+    const EXACT: u64 = 1 << 53;
+    let exact = v.is_f64()
+        || v.as_i64().is_some_and(|i| i.unsigned_abs() <= EXACT)
+        || v.as_u64().is_some_and(|u| u <= EXACT);
+    match v.as_f64() {
+        Some(x) if exact => Cell::Number(x),
+        _ => Cell::Json(v),
+    }
 }
 
 /// A cell as JSON.
@@ -109,6 +130,7 @@ pub fn json_cell(cell: Cell<'_>) -> serde_json::Value {
         Cell::Number(v) => json_number(v),
         Cell::Count(n) => serde_json::Value::from(n),
         Cell::Key(s) | Cell::Text(s) => serde_json::Value::from(s),
+        Cell::Json(v) => v.clone(),
         Cell::Empty => serde_json::Value::Null,
     }
 }

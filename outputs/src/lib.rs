@@ -11,3 +11,4 @@ pub mod csv;
 pub mod record;
 pub mod summary;
 pub mod sweep_rows;
+pub mod sweep_shards;

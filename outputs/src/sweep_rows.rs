@@ -4,12 +4,13 @@
 
 use std::io::Write;
 
+use serde_json::Value;
 use sim_core::columns::ColumnTable;
 use sim_core::observe::{ChecksTracker, Observables, RunChecks};
-use sim_core::scenario::{Scenario, SweepRun};
+use sim_core::scenario::{Scenario, ScenarioError, SweepPlan, SweepRun};
 use sim_core::simulation::Status;
 
-use crate::csv::{Cell, csv_line, json_cell};
+use crate::csv::{Cell, csv_line, json_cell, value_cell};
 
 /// The joints per finger of a scenario's hand.
 pub fn hand_joints(scenario: &Scenario) -> [usize; 2] {
@@ -35,15 +36,28 @@ impl SweepColumns {
         }
     }
 
-    /// The layout of the expanded sweep `points` (its parameters and the first point's hand).
-    pub fn of(points: &[SweepRun]) -> Self {
-        let first = points.first();
-        Self::new(
-            first.map_or_else(Vec::new, |p| {
-                p.parameters.iter().map(|(k, _)| k.clone()).collect()
-            }),
-            first.map_or([0, 0], |p| hand_joints(&p.scenario)),
-        )
+    /// The layout of the sweep `plan` (its parameters and run 0's hand).
+    ///
+    /// # Errors
+    /// Run 0's scenario error (a plan checked it: none in practice).
+    pub fn of(plan: &SweepPlan) -> Result<Self, ScenarioError> {
+        let first = plan.run(0)?;
+        Ok(Self::new(
+            plan.paths().map(str::to_owned).collect(),
+            hand_joints(&first.scenario),
+        ))
+    }
+
+    /// Makes run `index` of `plan` and runs it ([`SweepColumns::run_point`]); a run whose
+    /// values do not make a scenario is a row with that error.
+    pub fn run_index(&self, plan: &SweepPlan, index: usize) -> SweepRow {
+        match plan.run(index) {
+            Ok(point) => self.run_point(&point),
+            Err(e) => SweepRow {
+                error: Some(e.to_string()),
+                ..SweepRow::error(index, plan.parameters_of(index))
+            },
+        }
     }
 
     /// The swept parameters' paths.
@@ -77,16 +91,7 @@ impl SweepColumns {
     /// Runs one point of the sweep to its end: a point that cannot start, or whose hand has
     /// other joint counts than the sweep's columns, is a row with its error.
     pub fn run_point(&self, point: &SweepRun) -> SweepRow {
-        let mut row = SweepRow {
-            index: point.index,
-            parameters: point.parameters.clone(),
-            status: "error".into(),
-            stop_time_s: None,
-            warnings: 0,
-            error: None,
-            last: None,
-            checks: ChecksTracker::default().checks(),
-        };
+        let mut row = SweepRow::error(point.index, point.parameters.clone());
         let joints = hand_joints(&point.scenario);
         if joints != self.table.n_joints() {
             row.error = Some(format!(
@@ -137,7 +142,7 @@ impl SweepColumns {
     pub fn record(&self, row: &SweepRow) -> SweepRecord {
         SweepRecord {
             index: row.index as u64,
-            parameters: row.parameters.iter().map(|(_, v)| *v).collect(),
+            parameters: row.parameters.iter().map(|(_, v)| v.clone()).collect(),
             status: row.status.clone(),
             stop_time_s: row.stop_time_s,
             warnings: row.warnings,
@@ -169,8 +174,8 @@ impl SweepColumns {
 pub struct SweepRecord {
     /// Index of the point in the sweep.
     pub index: u64,
-    /// The value of each varied parameter, in column order.
-    pub parameters: Vec<f64>,
+    /// The value of each varied parameter, in column order (a number, or any JSON value).
+    pub parameters: Vec<Value>,
     /// The status key, or `error`.
     pub status: String,
     /// When the run stopped early (s).
@@ -189,7 +194,7 @@ impl SweepRecord {
     pub fn cells(&self) -> Vec<Cell<'_>> {
         let mut cells = Vec::with_capacity(6 + self.parameters.len() + self.values.len());
         cells.push(Cell::Count(self.index));
-        cells.extend(self.parameters.iter().map(|v| Cell::Number(*v)));
+        cells.extend(self.parameters.iter().map(value_cell));
         cells.push(Cell::Key(&self.status));
         cells.push(self.stop_time_s.map_or(Cell::Empty, Cell::Number));
         cells.push(Cell::Count(self.warnings));
@@ -210,7 +215,7 @@ pub struct SweepRow {
     /// Index of the point in the sweep.
     pub index: usize,
     /// `(path, value)` of each varied parameter.
-    pub parameters: Vec<(String, f64)>,
+    pub parameters: Vec<(String, Value)>,
     /// The status key, or `error`.
     pub status: String,
     /// When the run stopped early (s).
@@ -223,6 +228,22 @@ pub struct SweepRow {
     pub last: Option<Observables>,
     /// The run-wide quantities over its samples.
     pub checks: RunChecks,
+}
+
+impl SweepRow {
+    /// The row of a run that has not run: status `error`, no values yet.
+    fn error(index: usize, parameters: Vec<(String, Value)>) -> Self {
+        Self {
+            index,
+            parameters,
+            status: "error".into(),
+            stop_time_s: None,
+            warnings: 0,
+            error: None,
+            last: None,
+            checks: ChecksTracker::default().checks(),
+        }
+    }
 }
 
 /// Writes the rows as CSV under the header of `columns`.

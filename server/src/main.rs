@@ -8,10 +8,10 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use grasplab::cli::{bench, load_scenario, reproduce, sweep};
+use grasplab::outputs::csv;
 use grasplab::outputs::record::{RunRecord, record};
 use grasplab::outputs::rerun_target::Target;
 use grasplab::outputs::summary::Summary;
-use grasplab::outputs::{csv, sweep_rows};
 
 /// grasplab: the two-finger grasp of "A controller for stable grasping and desired finger
 /// shaping without contact sensing", as a tool.
@@ -50,14 +50,10 @@ enum Command {
         #[arg(long, default_value = "out/reproduce")]
         out: PathBuf,
     },
-    /// Run a sweep file in parallel on all cores; one CSV row per run.
-    Sweep {
-        /// The sweep file (a base scenario or preset and the parameters to vary).
-        sweep: PathBuf,
-        /// CSV output file (default: standard output).
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
+    /// Run a sweep file in parallel on all cores, one CSV row per run, or one shard of it on a
+    /// cluster (`--shard K/N`, a Slurm array task, a Kubernetes Indexed Job); merge shards
+    /// (`grasplab sweep merge DIR --out FILE`).
+    Sweep(sweep::SweepArgs),
     /// Measure evaluations per second and the wall time of each preset.
     Bench {
         /// Print JSON instead of text.
@@ -194,22 +190,7 @@ fn run(cli: Cli) -> Result<()> {
                 out.display()
             );
         }
-        Command::Sweep { sweep: path, out } => {
-            let text = fs::read_to_string(&path)
-                .with_context(|| format!("cannot read {}", path.display()))?;
-            let spec = sim_core::scenario::Sweep::from_json(&text)
-                .with_context(|| format!("{} is not a valid sweep", path.display()))?;
-            let (columns, rows) = sweep::run_sweep(&spec, tty)?;
-            match out {
-                Some(file) => {
-                    let f = fs::File::create(&file)
-                        .with_context(|| format!("cannot write {}", file.display()))?;
-                    sweep_rows::write_rows(&mut BufWriter::new(f), &columns, &rows)?;
-                    eprintln!("wrote {} runs to {}", rows.len(), file.display());
-                }
-                None => sweep_rows::write_rows(&mut std::io::stdout().lock(), &columns, &rows)?,
-            }
-        }
+        Command::Sweep(args) => sweep::main(args, tty)?,
         Command::Bench { json, repeat } => {
             let report = bench::bench(repeat)?;
             if json {

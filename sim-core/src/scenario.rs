@@ -58,7 +58,7 @@ pub use build::{
     BuiltScenario, MAX_ANGLE_DEG, MAX_DURATION_SECS, MAX_GAIN, MAX_INERTIA_KG_M2, MAX_LENGTH_M,
     MAX_MASS_KG, MAX_POINTS, MAX_RK4_STEPS, MAX_SAMPLES, MAX_SPEED, MIN_RTOL,
 };
-pub use sweep::{MAX_RUNS, MAX_SWEEP_NUMBERS, Sweep, SweepMode, SweepParameter, SweepRun};
+pub use sweep::{MAX_RUNS, PRESET_PATH, Sweep, SweepMode, SweepParameter, SweepPlan, SweepRun};
 
 /// Why a scenario (or a sweep) was refused. Every variant carries the path of the offending
 /// field, e.g. `hand.fingers[0].links[2].length_m`; [`ScenarioError::field`] returns it.

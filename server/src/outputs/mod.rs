@@ -4,7 +4,7 @@
 //! paper's figures and (feature `rerun`) Rerun recordings. Depends on sim-core,
 //! `grasplab-outputs` and the figures crate only.
 
-pub use grasplab_outputs::{csv, record, summary, sweep_rows};
+pub use grasplab_outputs::{csv, record, summary, sweep_rows, sweep_shards};
 pub mod plots;
 #[cfg(feature = "rerun")]
 pub mod rerun;

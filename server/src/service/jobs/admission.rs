@@ -111,29 +111,31 @@ impl JobLimits {
                 })
             }
             JobInput::Sweep(sw) => {
-                let points = sw
-                    .expand()
-                    .map_err(|e| JobError::Invalid(e.under("sweep")))?;
-                if points.len() > self.max_sweep_runs {
+                let plan = sw.plan().map_err(|e| JobError::Invalid(e.under("sweep")))?;
+                if plan.len() > self.max_sweep_runs {
                     return Err(JobError::Limit {
                         field: "sweep.parameters".into(),
                         reason: format!(
                             "the sweep has {} runs; at most {} on this server",
-                            points.len(),
+                            plan.len(),
                             self.max_sweep_runs
                         ),
                     });
                 }
-                for p in &points {
-                    self.check_scenario(&p.scenario, &format!("runs[{}]", p.index))?;
+                for index in 0..plan.len() {
+                    let at = format!("runs[{index}]");
+                    let p = plan
+                        .run(index)
+                        .map_err(|e| JobError::Invalid(e.under(&at)))?;
+                    self.check_scenario(&p.scenario, &at)?;
                     p.scenario
                         .build()
-                        .map_err(|e| JobError::Invalid(e.under(&format!("runs[{}]", p.index))))?;
+                        .map_err(|e| JobError::Invalid(e.under(&at)))?;
                 }
                 Ok(Admitted {
                     kind: JobKind::Sweep,
                     spec: sw.to_json_pretty(),
-                    total: points.len() as u64,
+                    total: plan.len() as u64,
                 })
             }
         }

@@ -144,19 +144,21 @@ pub(super) fn execute_run(spec: &str, active: &Active) -> Outcome {
 }
 
 pub(super) fn execute_sweep(spec: &str, active: &Active) -> Outcome {
-    let points = match Sweep::from_json(spec).and_then(|s| s.expand()) {
+    // The columns of `grasplab sweep`'s CSV.
+    let (plan, layout) = match Sweep::from_json(spec)
+        .and_then(|s| s.plan())
+        .and_then(|plan| SweepColumns::of(&plan).map(|layout| (plan, layout)))
+    {
         Ok(p) => p,
         Err(e) => return failed(e),
     };
-    // The columns of `grasplab sweep`'s CSV.
-    let layout = SweepColumns::of(&points);
-    let mut rows = Vec::with_capacity(points.len());
-    let mut table = Vec::with_capacity(points.len());
-    for (k, point) in points.iter().enumerate() {
+    let mut rows = Vec::with_capacity(plan.len());
+    let mut table = Vec::with_capacity(plan.len());
+    for k in 0..plan.len() {
         if let ControlFlow::Break(why) = interrupt_of(active) {
             return Outcome::Interrupted(why);
         }
-        let row = layout.run_point(point);
+        let row = layout.run_index(&plan, k);
         rows.push(layout.record(&row));
         let row = layout.to_json(&row);
         active.done.store(k as u64 + 1, Ordering::Relaxed);
@@ -164,7 +166,7 @@ pub(super) fn execute_sweep(spec: &str, active: &Active) -> Outcome {
             let event = JobEventMessage::Progress {
                 progress: EventProgress {
                     done: k + 1,
-                    total: Some(points.len()),
+                    total: Some(plan.len()),
                     unit: "runs",
                 },
                 row: &row,

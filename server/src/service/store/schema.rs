@@ -7,7 +7,9 @@
 //! results as CSV text, one line per row in `rows`, the CSV header in `jobs.header`). 2 stores
 //! results as typed data: the column keys once per job (`jobs.columns`, a JSON array), a run's
 //! samples as little-endian `f64` in chunks of [`CHUNK_ROWS`] rows (`samples`), a sweep's points
-//! one row each (`sweep_rows`).
+//! one row each (`sweep_rows`). 3 adds `sweep_rows.parameters_json`, the parameters of a row
+//! whose swept values are not all numbers (NULL otherwise): additive, so a version-2 binary's
+//! rows read as they are.
 
 use rusqlite::{Connection, OptionalExtension, TransactionBehavior};
 use sim_core::columns::{Renamed, current_sample_key, current_sweep_key};
@@ -20,7 +22,7 @@ use super::{JobKind, StoreError, StoreResult};
 use crate::outputs::csv::json_number;
 
 /// The schema this binary writes and reads.
-pub const VERSION: i64 = 2;
+pub const VERSION: i64 = 3;
 
 /// Rows of a run's samples per stored chunk (a range of rows reads a few chunks). Part of
 /// schema version 2: another value needs another version.
@@ -56,7 +58,8 @@ CREATE TABLE artifacts (
 
 /// The result tables of version 2. `samples.vals`: `n_rows` rows of little-endian `f64`, one
 /// per column, row after row; chunk `k` holds rows `k * CHUNK_ROWS ..`. `sweep_rows`: the
-/// parameters and final values as little-endian `f64`, `stop_time_s` as one (or NULL).
+/// parameters and final values as little-endian `f64`, `stop_time_s` as one (or NULL);
+/// `parameters_json` (version 3) the parameters as a JSON array when one is not a number.
 const RESULTS: &str = "
 CREATE TABLE samples (
     job_seq INTEGER NOT NULL REFERENCES jobs(seq) ON DELETE CASCADE,
@@ -75,6 +78,7 @@ CREATE TABLE sweep_rows (
     warnings INTEGER NOT NULL,
     error TEXT,
     final_values BLOB NOT NULL,
+    parameters_json TEXT,
     PRIMARY KEY (job_seq, idx)
 ) WITHOUT ROWID;
 ";
@@ -124,6 +128,7 @@ pub(super) fn upgrade(conn: &mut Connection, database: &str) -> StoreResult<()> 
             tx.execute_batch(RESULTS)?;
         }
         1 => convert_v1(&tx)?,
+        2 => tx.execute_batch("ALTER TABLE sweep_rows ADD COLUMN parameters_json TEXT;")?,
         found => {
             return Err(StoreError::TooNew {
                 database: database.to_owned(),
@@ -332,7 +337,7 @@ fn sweep_of(line: &str, layout: SweepLayout) -> Result<SweepRecord, String> {
         index: count_of(&cells[0])?,
         parameters: cells[1..=p]
             .iter()
-            .map(|c| number_of(c))
+            .map(|c| number_of(c).map(json_number))
             .collect::<Result<_, _>>()?,
         status: cells[p + 1].clone(),
         stop_time_s: optional(&cells[p + 2]).map(|c| number_of(&c)).transpose()?,
@@ -558,12 +563,40 @@ mod tests {
     }
 
     #[test]
+    fn a_version_2_database_gains_the_json_parameters_and_keeps_its_rows() {
+        let folder = Folder::with_fixture("v2");
+        drop(SqliteStore::open(&folder.0).unwrap());
+        {
+            // What a version-2 binary left: no `parameters_json`.
+            let conn = folder.connection();
+            conn.execute_batch(
+                "ALTER TABLE sweep_rows DROP COLUMN parameters_json; PRAGMA user_version = 2;",
+            )
+            .unwrap();
+        }
+        let store = SqliteStore::open(&folder.0).unwrap();
+        assert_serves_the_saved_answers(&store);
+        let conn = folder.connection();
+        let version: i64 = conn
+            .query_row("PRAGMA user_version", [], |r| r.get(0))
+            .unwrap();
+        assert_eq!(version, VERSION);
+        assert!(
+            conn.prepare("SELECT parameters_json FROM sweep_rows")
+                .is_ok()
+        );
+    }
+
+    #[test]
     fn a_database_newer_than_the_binary_is_refused_untouched() {
         let folder = Folder::new("newer");
         {
             let conn = folder.connection();
-            conn.execute_batch("CREATE TABLE jobs (x); PRAGMA user_version = 3;")
-                .unwrap();
+            conn.execute_batch(&format!(
+                "CREATE TABLE jobs (x); PRAGMA user_version = {};",
+                VERSION + 1
+            ))
+            .unwrap();
         }
         let Err(e) = SqliteStore::open(&folder.0) else {
             panic!("a newer database opened")
@@ -572,21 +605,22 @@ mod tests {
             matches!(
                 e,
                 StoreError::TooNew {
-                    found: 3,
+                    found,
                     supported: VERSION,
                     ..
-                }
+                } if found == VERSION + 1
             ),
             "{e:?}"
         );
         let message = e.to_string();
         assert!(
-            message.contains("schema version 3") && message.contains("versions up to 2"),
+            message.contains(&format!("schema version {}", VERSION + 1))
+                && message.contains(&format!("versions up to {VERSION}")),
             "{message}"
         );
         assert!(message.contains("grasplab.sqlite3"), "{message}");
         let conn = folder.connection();
-        assert_eq!(version_of(&conn).unwrap(), 3);
+        assert_eq!(version_of(&conn).unwrap(), VERSION + 1);
         assert!(!has_table(&conn, "samples"));
     }
 
@@ -654,7 +688,7 @@ mod tests {
         };
         let row = sweep_of("2,90.0,error,,0,\"no, 'start'\",,", layout).unwrap();
         assert_eq!(row.index, 2);
-        assert_eq!(row.parameters, vec![90.0]);
+        assert_eq!(row.parameters, vec![json_number(90.0)]);
         assert_eq!(row.status, "error");
         assert_eq!(row.stop_time_s, None);
         assert_eq!(row.error.as_deref(), Some("no, 'start'"));

@@ -8,7 +8,9 @@ use std::sync::Mutex;
 use rusqlite::{Connection, OptionalExtension, params};
 
 use super::schema::{CHUNK_ROWS, upgrade};
-use super::table::{ResultRows, SweepRecord, decode_f64s, encode_f64s};
+use super::table::{
+    ResultRows, SweepRecord, decode_f64s, decode_parameters, encode_f64s, encode_parameters,
+};
 use super::{
     Inserted, JobKind, JobResults, JobState, JobStore, NewJob, StoreError, StoreResult, StoredJob,
 };
@@ -171,19 +173,22 @@ pub(super) fn insert_rows(
         ResultRows::Sweep(rows) => {
             let mut insert = conn.prepare_cached(
                 "INSERT INTO sweep_rows (job_seq, idx, point, parameters, status, stop_time_s, \
-                 warnings, error, final_values) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
+                 warnings, error, final_values, parameters_json) \
+                 VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)",
             )?;
             for (k, r) in rows.iter().enumerate() {
+                let (parameters, parameters_json) = encode_parameters(&r.parameters);
                 insert.execute(params![
                     seq,
                     to_i64(first + k as u64),
                     to_i64(r.index),
-                    encode_f64s(&r.parameters),
+                    parameters,
                     r.status,
                     r.stop_time_s.map(|t| encode_f64s(&[t])),
                     to_i64(r.warnings),
                     r.error,
                     encode_f64s(&r.values),
+                    parameters_json,
                 ])?;
             }
         }
@@ -254,8 +259,8 @@ fn read_sweep(
     limit: u32,
 ) -> StoreResult<Vec<SweepRecord>> {
     let mut stmt = conn.prepare_cached(
-        "SELECT idx, point, parameters, status, stop_time_s, warnings, error, final_values \
-         FROM sweep_rows WHERE job_seq = ?1 AND idx >= ?2 ORDER BY idx LIMIT ?3",
+        "SELECT idx, point, parameters, status, stop_time_s, warnings, error, final_values, \
+         parameters_json FROM sweep_rows WHERE job_seq = ?1 AND idx >= ?2 ORDER BY idx LIMIT ?3",
     )?;
     let rows = stmt.query_map(params![seq, to_i64(from), limit], |r| {
         Ok((
@@ -267,11 +272,12 @@ fn read_sweep(
             r.get::<_, i64>(5)?,
             r.get::<_, Option<String>>(6)?,
             r.get::<_, Vec<u8>>(7)?,
+            r.get::<_, Option<String>>(8)?,
         ))
     })?;
     let mut out = Vec::new();
     for row in rows {
-        let (idx, point, parameters, status, stop, warnings, error, values) = row?;
+        let (idx, point, parameters, status, stop, warnings, error, values, parameters_json) = row?;
         let damaged = |what: &str| StoreError::Damaged {
             id: id.to_owned(),
             reason: format!("sweep row {idx}: {what}"),
@@ -283,7 +289,8 @@ fn read_sweep(
         };
         out.push(SweepRecord {
             index: to_u64(point),
-            parameters: decode_f64s(&parameters).ok_or_else(|| damaged("parameters"))?,
+            parameters: decode_parameters(&parameters, parameters_json.as_deref())
+                .ok_or_else(|| damaged("parameters"))?,
             status,
             stop_time_s,
             warnings: to_u64(warnings),
@@ -582,7 +589,11 @@ mod tests {
                 .iter()
                 .map(|r| {
                     let mut b = vec![r.index, r.warnings];
-                    b.extend(r.parameters.iter().map(|v| v.to_bits()));
+                    b.extend(
+                        r.parameters
+                            .iter()
+                            .map(|v| sim_core::hash::fnv1a64(v.to_string().as_bytes())),
+                    );
                     b.extend(r.stop_time_s.map(f64::to_bits));
                     b.extend(r.values.iter().map(|v| v.to_bits()));
                     b
@@ -651,7 +662,15 @@ mod tests {
         let rows: Vec<SweepRecord> = (0..4_usize)
             .map(|i| SweepRecord {
                 index: i as u64,
-                parameters: vec![SPECIAL[i], -0.0],
+                // A number (`-0.0` kept), and a swept object (stored as JSON).
+                parameters: if i == 3 {
+                    vec![
+                        serde_json::json!(-0.0),
+                        serde_json::json!({"law": "tactile", "kv": [1, 2]}),
+                    ]
+                } else {
+                    vec![serde_json::json!(-0.0), serde_json::json!(i as f64 * 0.5)]
+                },
                 status: if i == 1 { "error" } else { "stopped" }.into(),
                 stop_time_s: (i != 1).then_some(SPECIAL[i + 4]),
                 warnings: i as u64 * 1000,
@@ -683,6 +702,12 @@ mod tests {
         assert_eq!(got[1].error, rows[1].error);
         assert_eq!(got[1].stop_time_s, None);
         assert_eq!(got[2].status, "stopped");
+        assert_eq!(got[3].parameters, rows[3].parameters);
+        assert!(
+            got[0].parameters[0]
+                .as_f64()
+                .is_some_and(f64::is_sign_negative)
+        );
         assert_eq!(
             bits(&store.rows("s", 2, 1).unwrap()),
             bits(&ResultRows::Sweep(rows[2..3].to_vec()))

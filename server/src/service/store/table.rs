@@ -8,7 +8,7 @@
 
 use serde_json::Value;
 
-use crate::outputs::csv::{Cell, csv_line, json_cell};
+use crate::outputs::csv::{Cell, csv_line, json_cell, json_number, value_cell};
 
 pub use crate::outputs::sweep_rows::SweepRecord;
 
@@ -145,6 +145,38 @@ impl<'a> Row<'a> {
     }
 }
 
+/// A sweep row's parameters as stored: their numbers as little-endian `f64` (NaN for a value
+/// that is not a number), and, when one is not (a swept string or object, schema version 3),
+/// all of them as a JSON array.
+pub fn encode_parameters(parameters: &[Value]) -> (Vec<u8>, Option<String>) {
+    let numbers: Vec<f64> = parameters
+        .iter()
+        .map(|v| match value_cell(v) {
+            Cell::Number(x) => x,
+            _ => f64::NAN,
+        })
+        .collect();
+    let plain = parameters
+        .iter()
+        .all(|v| matches!(value_cell(v), Cell::Number(_)));
+    (
+        encode_f64s(&numbers),
+        (!plain).then(|| Value::Array(parameters.to_vec()).to_string()),
+    )
+}
+
+/// A sweep row's parameters from their stored form ([`encode_parameters`]); `None` if it does
+/// not read.
+pub fn decode_parameters(bytes: &[u8], json: Option<&str>) -> Option<Vec<Value>> {
+    match json {
+        Some(text) => match serde_json::from_str(text).ok()? {
+            Value::Array(values) => Some(values),
+            _ => None,
+        },
+        None => Some(decode_f64s(bytes)?.into_iter().map(json_number).collect()),
+    }
+}
+
 /// The values as little-endian bytes, 8 per value.
 pub fn encode_f64s(values: &[f64]) -> Vec<u8> {
     values.iter().flat_map(|v| v.to_le_bytes()).collect()
@@ -174,7 +206,7 @@ mod tests {
     fn sweep_row(error: Option<&str>) -> SweepRecord {
         SweepRecord {
             index: 3,
-            parameters: vec![90.0, 0.2],
+            parameters: vec![serde_json::json!(90.0), serde_json::json!(0.2)],
             status: if error.is_some() { "error" } else { "stopped" }.into(),
             stop_time_s: error.is_none().then_some(1.5),
             warnings: 2,
