@@ -59,7 +59,9 @@ if [ ! -x target/rerun-venv/bin/rerun ]; then
 fi
 
 step "rerun feature: clippy, the recording tests and the browser tests (debug)"
-cargo clippy -p grasplab --features rerun --all-targets --locked -- -D warnings
+# The `parquet` feature (the same arrow stack) is built and tested in the same build.
+cargo clippy -p grasplab --features rerun,parquet --all-targets --locked -- -D warnings
 GRASPLAB_REQUIRE_RERUN_CLI=1 GRASPLAB_REQUIRE_BROWSER=1 GRASPLAB_BROWSER_TESTS=rerun \
-  CARGO_PROFILE_DEV_DEBUG=0 cargo test -p grasplab --features rerun --locked --lib --test rerun --test browser
+  CARGO_PROFILE_DEV_DEBUG=0 cargo test -p grasplab --features rerun,parquet --locked --lib \
+  --test rerun --test browser --test sweeps
 # --- end of the rerun feature ---------------------------------------------------------------

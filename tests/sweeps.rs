@@ -390,3 +390,114 @@ fn a_run_whose_values_do_not_make_a_scenario_is_an_error_row_naming_the_run_and_
         rows[1]
     );
 }
+
+/// `--format parquet` (feature `parquet`): the single machine's table and the merged shards'
+/// are the same table as the CSV: same columns, the numbers bit for bit, empty cells null, a
+/// swept object its JSON text.
+#[cfg(feature = "parquet")]
+#[test]
+fn parquet_tables_hold_what_the_csv_holds() {
+    use arrow_array::{Array, Float64Array, StringArray, UInt64Array};
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+
+    let dir = TempDir::new("sweep-parquet");
+    write_sweep(dir.path(), "laws.json", &three_laws());
+    let csv = String::from_utf8(single(dir.path(), "laws.json")).expect("utf-8");
+    ok(&grasplab(
+        &[
+            "sweep",
+            "laws.json",
+            "--format",
+            "parquet",
+            "--out",
+            "single.parquet",
+        ],
+        dir.path(),
+        &[],
+    ));
+    for k in 0..2 {
+        ok(&grasplab(
+            &[
+                "sweep",
+                "laws.json",
+                "--shard",
+                &format!("{k}/2"),
+                "--out",
+                "shards",
+            ],
+            dir.path(),
+            &[],
+        ));
+    }
+    ok(&grasplab(
+        &[
+            "sweep",
+            "merge",
+            "shards",
+            "--format",
+            "parquet",
+            "--out",
+            "merged.parquet",
+        ],
+        dir.path(),
+        &[],
+    ));
+    let read = |name: &str| {
+        let file = fs::File::open(dir.path().join(name)).expect("parquet file");
+        let reader = ParquetRecordBatchReaderBuilder::try_new(file)
+            .expect("parquet")
+            .build()
+            .expect("reader");
+        let batches: Vec<_> = reader.map(|b| b.expect("batch")).collect();
+        assert_eq!(batches.len(), 1, "six rows: one row group");
+        batches.into_iter().next().expect("a batch")
+    };
+    let single = read("single.parquet");
+    assert_eq!(read("merged.parquet"), single, "merged = single machine");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let schema = single.schema();
+    let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+    assert_eq!(names, header);
+    assert_eq!(single.num_rows(), 6);
+    let column = |name: &str| single.column(header.iter().position(|h| *h == name).expect(name));
+    let index = column("index")
+        .as_any()
+        .downcast_ref::<UInt64Array>()
+        .expect("u64");
+    let law = column("controller")
+        .as_any()
+        .downcast_ref::<StringArray>()
+        .expect("utf8");
+    let duration = column("duration_secs")
+        .as_any()
+        .downcast_ref::<Float64Array>()
+        .expect("f64");
+    let phi0 = column("phi0_rad")
+        .as_any()
+        .downcast_ref::<Float64Array>()
+        .expect("f64");
+    let stop = column("stop_time_s")
+        .as_any()
+        .downcast_ref::<Float64Array>()
+        .expect("f64");
+    for (i, line) in lines.enumerate() {
+        let cells: Vec<String> = grasplab_outputs::csv::cells(line);
+        let at = |name: &str| cells[header.iter().position(|h| *h == name).expect(name)].clone();
+        assert_eq!(index.value(i), i as u64);
+        let value: Value = serde_json::from_str(law.value(i)).expect("JSON text");
+        assert_eq!(
+            value,
+            serde_json::from_str::<Value>(&at("controller")).expect("json")
+        );
+        assert_eq!(
+            duration.value(i).to_bits(),
+            at("duration_secs").parse::<f64>().expect("f64").to_bits()
+        );
+        assert_eq!(
+            phi0.value(i).to_bits(),
+            at("phi0_rad").parse::<f64>().expect("f64").to_bits()
+        );
+        assert!(stop.is_null(i), "no stop: null, as the CSV's empty cell");
+    }
+}

@@ -10,7 +10,7 @@ use sim_core::observe::{ChecksTracker, Observables, RunChecks};
 use sim_core::scenario::{Scenario, ScenarioError, SweepPlan, SweepRun};
 use sim_core::simulation::Status;
 
-use crate::csv::{Cell, csv_line, json_cell, value_cell};
+use crate::csv::{Cell, cells, csv_line, json_cell, value_cell};
 
 /// The joints per finger of a scenario's hand.
 pub fn hand_joints(scenario: &Scenario) -> [usize; 2] {
@@ -206,6 +206,47 @@ impl SweepRecord {
     /// The row as a CSV line (no newline).
     pub fn csv_line(&self) -> String {
         csv_line(&self.cells())
+    }
+
+    /// The row a CSV line of a sweep with `parameters` parameters holds (what
+    /// [`SweepRecord::csv_line`] wrote: numbers read back bit for bit, JSON cells as their
+    /// values).
+    ///
+    /// # Errors
+    /// What does not read, and where.
+    pub fn from_csv_line(line: &str, parameters: usize) -> Result<Self, String> {
+        let cells = cells(line);
+        if cells.len() < parameters + 5 {
+            return Err(format!("{} cells, fewer than a row's", cells.len()));
+        }
+        let number = |c: &str| -> Result<f64, String> {
+            if c.is_empty() {
+                Ok(f64::NAN)
+            } else {
+                c.parse().map_err(|_| format!("{c:?} is not a number"))
+            }
+        };
+        let count = |c: &str| {
+            c.parse::<u64>()
+                .map_err(|_| format!("{c:?} is not a count"))
+        };
+        let optional = |c: &String| (!c.is_empty()).then(|| c.clone());
+        let p = parameters;
+        Ok(Self {
+            index: count(&cells[0])?,
+            parameters: cells[1..=p]
+                .iter()
+                .map(|c| serde_json::from_str(c).map_err(|_| format!("{c:?} is not JSON")))
+                .collect::<Result<_, _>>()?,
+            status: cells[p + 1].clone(),
+            stop_time_s: optional(&cells[p + 2]).map(|c| number(&c)).transpose()?,
+            warnings: count(&cells[p + 3])?,
+            error: optional(&cells[p + 4]),
+            values: cells[p + 5..]
+                .iter()
+                .map(|c| number(c))
+                .collect::<Result<_, _>>()?,
+        })
     }
 }
 

@@ -66,6 +66,8 @@ pub struct ShardMeta {
     pub runs: usize,
     /// The runs of this shard.
     pub shard_runs: usize,
+    /// Whether each parameter's values are all numbers (a typed column in Parquet).
+    pub numeric_parameters: Vec<bool>,
     /// Whether every run of the shard is in its CSV.
     pub completed: bool,
 }
@@ -79,6 +81,7 @@ impl ShardMeta {
             id,
             runs: plan.len(),
             shard_runs: plan.shard_len(id.shard, id.shards),
+            numeric_parameters: plan.numeric_parameters(),
             completed: false,
         }
     }

@@ -5,6 +5,8 @@
 //! `grasplab-outputs` and the figures crate only.
 
 pub use grasplab_outputs::{csv, record, summary, sweep_rows, sweep_shards};
+#[cfg(feature = "parquet")]
+pub mod parquet;
 pub mod plots;
 #[cfg(feature = "rerun")]
 pub mod rerun;

@@ -19,11 +19,70 @@ struct Found {
     meta: Option<PathBuf>,
 }
 
-/// Merges the shards in `dir` into `out`; returns the number of runs written.
+/// Why `--format parquet` is refused by a build without it.
+pub const NO_PARQUET: &str = "--format parquet needs Parquet support, and this grasplab was \
+     built without it: build with `cargo build --release -p grasplab --features parquet`";
+
+/// Merges the shards in `dir` into the CSV `out`; returns the number of runs written.
 ///
 /// # Errors
 /// The shards do not make one complete sweep (the message names the files), or I/O.
 pub fn merge(dir: &Path, out: &Path) -> Result<u64> {
+    let file = File::create(out).with_context(|| format!("cannot write {}", out.display()))?;
+    let mut writer = BufWriter::new(file);
+    let runs = merge_lines(dir, &mut |line| Ok(writer.write_all(line.as_bytes())?))?;
+    writer
+        .flush()
+        .with_context(|| format!("cannot write {}", out.display()))?;
+    Ok(runs)
+}
+
+/// Merges the shards in `dir` into the Parquet file `out`.
+///
+/// # Errors
+/// As [`merge`], and Parquet's.
+#[cfg(feature = "parquet")]
+pub fn merge_parquet(dir: &Path, out: &Path) -> Result<u64> {
+    use crate::outputs::csv::cells;
+    use crate::outputs::parquet::ParquetRows;
+    use crate::outputs::sweep_rows::SweepRecord;
+    let numeric = check(dir)?[0].1.numeric_parameters.clone();
+    let file = File::create(out).with_context(|| format!("cannot write {}", out.display()))?;
+    let mut table: Option<ParquetRows<File>> = None;
+    let mut file = Some(file);
+    let runs = merge_lines(dir, &mut |line| {
+        let line = line.trim_end_matches('\n');
+        match &mut table {
+            None => {
+                let keys = cells(line);
+                let f = file.take().context("the header comes once")?;
+                table = Some(ParquetRows::new(f, &keys, &numeric)?);
+            }
+            Some(t) => t.push(
+                SweepRecord::from_csv_line(line, numeric.len()).map_err(anyhow::Error::msg)?,
+            )?,
+        }
+        Ok(())
+    })?;
+    table
+        .context("no header")?
+        .finish()
+        .with_context(|| format!("cannot write {}", out.display()))?;
+    Ok(runs)
+}
+
+/// Without the `parquet` feature: refused.
+///
+/// # Errors
+/// Always.
+#[cfg(not(feature = "parquet"))]
+pub fn merge_parquet(_: &Path, _: &Path) -> Result<u64> {
+    bail!("{NO_PARQUET}")
+}
+
+/// Reads the shards in `dir` round-robin and passes the header, then each run's line in index
+/// order, to `sink`; returns the number of runs.
+fn merge_lines(dir: &Path, sink: &mut dyn FnMut(&str) -> Result<()>) -> Result<u64> {
     let metas = check(dir)?;
     let shards = metas.len();
     let runs = metas[0].1.runs;
@@ -35,8 +94,6 @@ pub fn merge(dir: &Path, out: &Path) -> Result<u64> {
                 .with_context(|| format!("cannot read {}", csv.display()))
         })
         .collect::<Result<Vec<_>>>()?;
-    let file = File::create(out).with_context(|| format!("cannot write {}", out.display()))?;
-    let mut writer = BufWriter::new(file);
     let mut line = String::new();
     let mut header = None;
     for (k, reader) in readers.iter_mut().enumerate() {
@@ -44,7 +101,7 @@ pub fn merge(dir: &Path, out: &Path) -> Result<u64> {
         reader.read_line(&mut line)?;
         match &header {
             None => {
-                writer.write_all(line.as_bytes())?;
+                sink(&line)?;
                 header = Some(line.clone());
             }
             Some(h) if *h == line => {}
@@ -73,7 +130,7 @@ pub fn merge(dir: &Path, out: &Path) -> Result<u64> {
                 csv.display()
             );
         }
-        writer.write_all(line.as_bytes())?;
+        sink(&line)?;
     }
     for (k, reader) in readers.iter_mut().enumerate() {
         line.clear();
@@ -84,9 +141,6 @@ pub fn merge(dir: &Path, out: &Path) -> Result<u64> {
             );
         }
     }
-    writer
-        .flush()
-        .with_context(|| format!("cannot write {}", out.display()))?;
     Ok(runs as u64)
 }
 

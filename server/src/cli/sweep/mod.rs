@@ -10,7 +10,7 @@ use std::fs;
 use std::io::{BufWriter, Write};
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use sim_core::scenario::{Sweep, SweepPlan};
 
 use crate::outputs::sweep_rows::SweepColumns;
@@ -37,10 +37,22 @@ pub enum SweepAction {
     Merge {
         /// The folder of `shard-K-of-N.csv` and `.json` files.
         dir: PathBuf,
-        /// The merged CSV.
+        /// The merged file.
         #[arg(long)]
         out: PathBuf,
+        /// The merged file's format.
+        #[arg(long, value_enum, default_value_t = Format::Csv)]
+        format: Format,
     },
+}
+
+/// The format of a sweep's table.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// CSV, one line per run (what shards hold).
+    Csv,
+    /// Apache Parquet, typed columns (needs the `parquet` feature).
+    Parquet,
 }
 
 /// Running a sweep, or one shard of it.
@@ -63,6 +75,9 @@ pub struct RunArgs {
     /// Print the number of runs (the first line), and each shard's with `--shards`; run none.
     #[arg(long)]
     pub count: bool,
+    /// The format of the table (`--out FILE`; shards are always CSV).
+    #[arg(long, value_enum, default_value_t = Format::Csv)]
+    pub format: Format,
 }
 
 /// Runs `grasplab sweep`; `tty` says whether stderr is a terminal (a progress bar) or not
@@ -71,8 +86,11 @@ pub struct RunArgs {
 /// # Errors
 /// A sweep file that does not read or plan, a shard that cannot be chosen, I/O.
 pub fn main(args: SweepArgs, tty: bool) -> Result<()> {
-    if let Some(SweepAction::Merge { dir, out }) = args.action {
-        let runs = merge::merge(&dir, &out)?;
+    if let Some(SweepAction::Merge { dir, out, format }) = args.action {
+        let runs = match format {
+            Format::Csv => merge::merge(&dir, &out)?,
+            Format::Parquet => merge::merge_parquet(&dir, &out)?,
+        };
         eprintln!(
             "merged {runs} runs from {} into {}",
             dir.display(),
@@ -86,6 +104,7 @@ pub fn main(args: SweepArgs, tty: bool) -> Result<()> {
         shard,
         shards,
         count,
+        format,
     } = args.run;
     let path = sweep.context("the sweep file is missing")?;
     let plan = load(&path)?;
@@ -101,6 +120,9 @@ pub fn main(args: SweepArgs, tty: bool) -> Result<()> {
     }
     let columns = SweepColumns::of(&plan)?;
     if let Some(id) = shard::select(shard, shards, &|name| std::env::var(name).ok())? {
+        if format != Format::Csv {
+            bail!("a shard is written as CSV; merge the shards with --format {format:?}");
+        }
         let dir = out.context("a shard writes into a folder: give --out DIR")?;
         let run = shard::run_shard(&plan, &columns, id, &dir, tty)?;
         eprintln!(
@@ -114,7 +136,11 @@ pub fn main(args: SweepArgs, tty: bool) -> Result<()> {
         return Ok(());
     }
     let mut progress = Progress::new(plan.len(), tty, false);
-    if let Some(file) = &out {
+    if format == Format::Parquet {
+        let file = out.context("a Parquet table is a file: give --out FILE")?;
+        let rows = write_parquet(&plan, &columns, &file, &mut progress)?;
+        eprintln!("wrote {rows} runs to {}", file.display());
+    } else if let Some(file) = &out {
         let f =
             fs::File::create(file).with_context(|| format!("cannot write {}", file.display()))?;
         let rows = write_all(&plan, &columns, &mut BufWriter::new(f), &mut progress)
@@ -159,4 +185,46 @@ pub fn write_all(
     })?;
     out.flush()?;
     Ok(rows)
+}
+
+/// Writes every run's row of `plan` as Parquet to `file`.
+///
+/// # Errors
+/// I/O, Parquet's.
+#[cfg(feature = "parquet")]
+fn write_parquet(
+    plan: &SweepPlan,
+    columns: &SweepColumns,
+    file: &std::path::Path,
+    progress: &mut Progress,
+) -> Result<u64> {
+    use crate::outputs::parquet::ParquetRows;
+    let f = fs::File::create(file).with_context(|| format!("cannot write {}", file.display()))?;
+    let mut table = ParquetRows::new(f, &columns.keys(), &plan.numeric_parameters())?;
+    let mut failed = None;
+    let rows = run_rows(plan, columns, 0..plan.len(), progress, 0, |row| {
+        table.push(columns.record(row)).map_err(|e| {
+            failed = Some(e);
+            std::io::Error::other("parquet")
+        })
+    });
+    if let Some(e) = failed {
+        return Err(e).with_context(|| format!("cannot write {}", file.display()));
+    }
+    let rows = rows.with_context(|| format!("cannot write {}", file.display()))?;
+    table
+        .finish()
+        .with_context(|| format!("cannot write {}", file.display()))?;
+    Ok(rows)
+}
+
+/// Without the `parquet` feature: the flag's error, before anything runs.
+#[cfg(not(feature = "parquet"))]
+fn write_parquet(
+    _: &SweepPlan,
+    _: &SweepColumns,
+    _: &std::path::Path,
+    _: &mut Progress,
+) -> Result<u64> {
+    bail!("{}", merge::NO_PARQUET)
 }

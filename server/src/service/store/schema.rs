@@ -19,7 +19,7 @@ use super::sqlite::insert_rows;
 use super::table::Row;
 use super::table::{ResultRows, SweepLayout, SweepRecord};
 use super::{JobKind, StoreError, StoreResult};
-use crate::outputs::csv::json_number;
+use crate::outputs::csv::{cells as csv_cells, json_number};
 
 /// The schema this binary writes and reads.
 pub const VERSION: i64 = 3;
@@ -348,27 +348,6 @@ fn sweep_of(line: &str, layout: SweepLayout) -> Result<SweepRecord, String> {
             .map(|c| number_of(c))
             .collect::<Result<_, _>>()?,
     })
-}
-
-/// Splits one CSV line of version 1 (cells quoted with `"` may hold commas; `""` is a quote).
-fn csv_cells(line: &str) -> Vec<String> {
-    let mut cells = Vec::new();
-    let mut cell = String::new();
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match (c, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                cell.push('"');
-                chars.next();
-            }
-            ('"', _) => quoted = !quoted,
-            (',', false) => cells.push(std::mem::take(&mut cell)),
-            (c, _) => cell.push(c),
-        }
-    }
-    cells.push(cell);
-    cells
 }
 
 #[cfg(test)]

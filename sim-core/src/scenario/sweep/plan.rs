@@ -205,6 +205,17 @@ impl SweepPlan {
         self.parameters.iter().map(|p| p.path.as_str())
     }
 
+    /// Whether each parameter's values are all numbers (ranges always are).
+    pub fn numeric_parameters(&self) -> Vec<bool> {
+        self.parameters
+            .iter()
+            .map(|p| match &p.values {
+                Values::List(l) => l.iter().all(Value::is_number),
+                Values::Steps { .. } | Values::Range { .. } => true,
+            })
+            .collect()
+    }
+
     /// The sweep with its presets expanded (the base inline; a swept preset's names beside
     /// their scenarios) as canonical JSON: what a content hash of the sweep is taken over.
     pub fn resolved_json(&self) -> &str {
