@@ -103,20 +103,16 @@ impl SweepColumns {
         match started {
             Err(e) => row.error = Some(e.to_string()),
             Ok(mut sim) => {
-                let mut last = None;
-                let mut tracker = ChecksTracker::default();
-                let status: Status = sim.advance(f64::INFINITY, &mut |v| {
-                    let o = Observables::from_view(v);
-                    tracker.add(&o);
-                    last = Some(o);
-                });
-                status.key().clone_into(&mut row.status);
-                if let Status::Stopped { time_secs, .. } = status {
+                // Per sample only what the run checks read; the last sample in full at the end
+                // (bit for bit the values of full observables at every sample).
+                let end = sim_core::observe::RunEnd::run(&mut sim);
+                end.status.key().clone_into(&mut row.status);
+                if let Status::Stopped { time_secs, .. } = end.status {
                     row.stop_time_s = Some(time_secs);
                 }
                 row.warnings = sim.events().warnings();
-                row.last = last;
-                row.checks = tracker.checks();
+                row.last = end.last;
+                row.checks = end.checks;
             }
         }
         row

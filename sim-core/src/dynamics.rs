@@ -193,11 +193,9 @@ impl InverseMassColumns {
     }
 }
 
-/// Factors `Aᵀ M_s⁻¹ A` in place and solves it for `rhs` in place; returns the relative pivot.
-fn solve_schur(
-    k: &mut [[f64; N_CONSTRAINTS]; N_CONSTRAINTS],
-    rhs: &mut [f64; N_CONSTRAINTS],
-) -> Result<f64, DynamicsError> {
+/// Factors `Aᵀ M_s⁻¹ A` in place; returns the relative pivot, or the error when it is too small.
+#[inline]
+fn factor_schur(k: &mut [[f64; N_CONSTRAINTS]; N_CONSTRAINTS]) -> Result<f64, DynamicsError> {
     let pivot = ldlt_in_place(k, N_CONSTRAINTS).ok_or(DynamicsError::SingularConstraints {
         relative_pivot: 0.0,
     })?;
@@ -206,8 +204,39 @@ fn solve_schur(
             relative_pivot: pivot,
         });
     }
+    Ok(pivot)
+}
+
+/// Factors `Aᵀ M_s⁻¹ A` in place and solves it for `rhs` in place; returns the relative pivot.
+fn solve_schur(
+    k: &mut [[f64; N_CONSTRAINTS]; N_CONSTRAINTS],
+    rhs: &mut [f64; N_CONSTRAINTS],
+) -> Result<f64, DynamicsError> {
+    let pivot = factor_schur(k)?;
     ldlt_solve(k, N_CONSTRAINTS, rhs);
     Ok(pivot)
+}
+
+/// Stage 4's test without its solve: `Ok` (with the relative pivot) exactly when
+/// [`dynamics_stage`] succeeds at this configuration, whatever the torques, and otherwise its
+/// error. Neither test reads the torques: the mass matrices `M_i` and `Aᵀ M_s⁻¹ A` are factored
+/// by the same code from the same stage 1–2 data, so the two decide alike bit for bit. What a
+/// sample that needs no forces ([`crate::simulation::Simulation::advance_geometry`]) evaluates
+/// of stage 4.
+///
+/// # Errors
+/// [`DynamicsError`] when the constraint or mass matrices are not positive definite.
+pub fn solvable(
+    model: &Model,
+    fingers: &[FingerKinematics; 2],
+    contact: &ContactData,
+) -> Result<f64, DynamicsError> {
+    let no_torque = [[0.0; MAX_LINKS]; 2];
+    let mut columns = InverseMassColumns::default();
+    columns.fill(model, fingers, contact, &no_torque)?;
+    let mut k = [[0.0; N_CONSTRAINTS]; N_CONSTRAINTS];
+    columns.schur(model, contact, &mut k, &mut [0.0; N_CONSTRAINTS]);
+    factor_schur(&mut k)
 }
 
 /// Stage 4: accelerations and contact forces from the joint torques `u` (N·m).

@@ -1,8 +1,68 @@
 //! [`RunChecks`]: the numerical health of a run, from its samples — all at once
 //! ([`RunChecks::from_samples`]) or one sample at a time ([`ChecksTracker`]), with the same
-//! result.
+//! result; [`CheckValues`], the six scalars of a sample they read.
 
 use super::Observables;
+use crate::simulation::SampleView;
+
+/// The six scalars of one sample that the run checks read, and nothing else: what
+/// [`Observables`] holds under the same names, computed by the same code
+/// ([`CheckValues::from_view`] is how [`Observables::from_view`] fills them), from stages 1–2
+/// and the state only.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CheckValues {
+    /// `V` (eq. 30, J); NaN for laws without a potential.
+    pub lyapunov_v_j: f64,
+    /// `∫₀ᵗ W dt` (J).
+    pub dissipated_j: f64,
+    /// Kinetic energy `½ ẋᵀ M_s ẋ` (J).
+    pub kinetic_energy_j: f64,
+    /// `∫₀ᵗ uᵀq̇ dt`: work of the joint torques (J).
+    pub actuator_work_j: f64,
+    /// Largest position residual of the four constraints (m).
+    pub max_position_residual_m: f64,
+    /// Largest velocity residual `|Aᵀẋ|` (m/s).
+    pub max_velocity_residual_m_per_s: f64,
+}
+
+impl CheckValues {
+    /// The values of a sample. Reads only the state and stages 1–2 of the view's data
+    /// (kinematics, contact), so it may be given a sample evaluated no further
+    /// ([`crate::simulation::GeometrySample`]).
+    pub fn from_view(view: &SampleView<'_>) -> Self {
+        let contact = &view.data.contact;
+        // `V` as [`SampleView::lyapunov_v_j`] adds them, the kinetic energy evaluated once.
+        let kinetic_energy_j = view.kinetic_energy_j();
+        Self {
+            lyapunov_v_j: view
+                .potential_j()
+                .map_or(f64::NAN, |p| p + kinetic_energy_j),
+            dissipated_j: view.state.dissipated_j,
+            kinetic_energy_j,
+            actuator_work_j: view.state.actuator_work_j,
+            max_position_residual_m: contact
+                .position_residual_m
+                .iter()
+                .fold(0.0, |m, v| m.max(v.abs())),
+            max_velocity_residual_m_per_s: contact
+                .velocity_residual_m_per_s
+                .iter()
+                .fold(0.0, |m, v| m.max(v.abs())),
+        }
+    }
+
+    /// The values an [`Observables`] holds.
+    pub fn of(o: &Observables) -> Self {
+        Self {
+            lyapunov_v_j: o.lyapunov_v_j,
+            dissipated_j: o.dissipated_j,
+            kinetic_energy_j: o.kinetic_energy_j,
+            actuator_work_j: o.actuator_work_j,
+            max_position_residual_m: o.max_position_residual_m,
+            max_velocity_residual_m_per_s: o.max_velocity_residual_m_per_s,
+        }
+    }
+}
 
 /// Numerical health of a run, from its samples: the run-wide quantities of the column table.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -46,6 +106,12 @@ pub struct ChecksTracker {
 impl ChecksTracker {
     /// Takes one more sample into account.
     pub fn add(&mut self, o: &Observables) {
+        self.add_values(&CheckValues::of(o));
+    }
+
+    /// Takes one more sample into account from its [`CheckValues`] alone: the same as
+    /// [`ChecksTracker::add`] of its observables.
+    pub fn add_values(&mut self, o: &CheckValues) {
         let (v0, t0) = *self
             .first
             .get_or_insert((o.lyapunov_v_j, o.kinetic_energy_j));

@@ -8,10 +8,12 @@ use crate::simulation::SampleView;
 
 mod checks;
 mod report;
+mod run_end;
 mod scene;
 
-pub use checks::{ChecksTracker, RunChecks};
+pub use checks::{CheckValues, ChecksTracker, RunChecks};
 pub use report::{EquilibriumCheck, EquilibriumReport, SettleBands};
+pub use run_end::RunEnd;
 pub use scene::Scene;
 
 /// Everything the paper plots, at one sample. Angles in rad, lengths in m, forces in N.
@@ -119,6 +121,7 @@ impl Observables {
         let finger_angle_diff = fingers[1].phi_rad - fingers[0].phi_rad;
         let phi = wrap_angle(finger_angle_diff - gamma);
         let sin_phi = libm::sin(phi);
+        let checks = CheckValues::from_view(view);
         let mut out = Self {
             t_secs: state.t_secs,
             q_rad: [[0.0; MAX_LINKS]; 2],
@@ -156,20 +159,14 @@ impl Observables {
             line_angle_rad: libm::asin((e.cross(c1c2) / c1c2.norm()).clamp(-1.0, 1.0)),
             tip_m: [fingers[0].tip_m(), fingers[1].tip_m()],
             contact_point_m: [contact.frames[0].point_m, contact.frames[1].point_m],
-            lyapunov_v_j: view.lyapunov_v_j().unwrap_or(f64::NAN),
+            lyapunov_v_j: checks.lyapunov_v_j,
             dissipation_w: data.control.dissipation_w,
-            dissipated_j: state.dissipated_j,
-            kinetic_energy_j: view.kinetic_energy_j(),
-            actuator_work_j: state.actuator_work_j,
+            dissipated_j: checks.dissipated_j,
+            kinetic_energy_j: checks.kinetic_energy_j,
+            actuator_work_j: checks.actuator_work_j,
             friction_needed: [(lambda[2] / lambda[0]).abs(), (lambda[3] / lambda[1]).abs()],
-            max_position_residual_m: contact
-                .position_residual_m
-                .iter()
-                .fold(0.0, |m, v| m.max(v.abs())),
-            max_velocity_residual_m_per_s: contact
-                .velocity_residual_m_per_s
-                .iter()
-                .fold(0.0, |m, v| m.max(v.abs())),
+            max_position_residual_m: checks.max_position_residual_m,
+            max_velocity_residual_m_per_s: checks.max_velocity_residual_m_per_s,
         };
         for i in 0..2 {
             let off = model.joint_offset(i);

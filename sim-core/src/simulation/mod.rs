@@ -18,6 +18,8 @@ mod status;
 use options::sample_count;
 pub use options::{IntegratorSpec, RunOptions};
 use rhs::{Rhs, pack, unpack};
+use sampling::Sampler;
+pub use sampling::{GeometrySample, SampleKey};
 pub use status::{SimError, Status};
 
 /// A sample of the run: the state and the data derived from it at one time.
@@ -33,14 +35,16 @@ pub struct SampleView<'a> {
     pub data: &'a Data,
 }
 
+/// Stages 1–2 of the data and the state are all [`SampleView::kinetic_energy_j`],
+/// [`SampleView::potential_j`] and [`SampleView::lyapunov_v_j`] read.
 impl SampleView<'_> {
     /// Kinetic energy `½ ẋᵀ M_s ẋ` (J).
     pub fn kinetic_energy_j(&self) -> f64 {
         self.data.kinetic_energy_j(self.model, &self.state.xdot)
     }
 
-    /// Eq. 30's `V`: kinetic energy plus the controller's potential, for laws that have one (J).
-    pub fn lyapunov_v_j(&self) -> Option<f64> {
+    /// The controller's potential, for laws that have one (J).
+    pub fn potential_j(&self) -> Option<f64> {
         let inputs = control_inputs(
             self.model,
             self.state.t_secs,
@@ -48,9 +52,12 @@ impl SampleView<'_> {
             &self.state.memory,
             self.data,
         );
-        self.controller
-            .potential_j(&inputs)
-            .map(|p| p + self.kinetic_energy_j())
+        self.controller.potential_j(&inputs)
+    }
+
+    /// Eq. 30's `V`: kinetic energy plus the controller's potential, for laws that have one (J).
+    pub fn lyapunov_v_j(&self) -> Option<f64> {
+        self.potential_j().map(|p| p + self.kinetic_energy_j())
     }
 }
 
@@ -243,22 +250,36 @@ impl Simulation {
         t_until_secs: f64,
         observer: &mut dyn FnMut(&SampleView<'_>),
     ) -> Status {
+        self.advance_sampled(t_until_secs, &mut Sampler::Full(observer))
+    }
+
+    /// [`Simulation::advance`] with the grid samples evaluated only as far as the run checks
+    /// need: the state by dense output, stages 1–2 (kinematics, contact) and stage 4's
+    /// solvability test, not the control torques, forces and accelerations (see
+    /// [`GeometrySample`]). The run itself is the same bit for bit (the samples' contact
+    /// searches leave the same warm starts), the same samples are observed, and
+    /// [`Simulation::full_sample`] gives any of them in full afterwards.
+    pub fn advance_geometry(
+        &mut self,
+        t_until_secs: f64,
+        observer: &mut dyn FnMut(&GeometrySample<'_>),
+    ) -> Status {
+        self.advance_sampled(t_until_secs, &mut Sampler::Geometry(observer))
+    }
+
+    /// The run loop of [`Simulation::advance`], with the samples evaluated as `sampler` says.
+    fn advance_sampled(&mut self, t_until_secs: f64, sampler: &mut Sampler<'_>) -> Status {
         let t_until = t_until_secs.min(self.options.duration_secs);
         if self.status != Status::Running {
             return self.status;
         }
         if self.next_sample == 0 {
             if let Some(reason) = self.check_start() {
-                observer(&SampleView {
-                    model: &self.model,
-                    controller: self.controller.as_ref(),
-                    state: &self.state,
-                    data: &self.data,
-                });
+                sampler.current(&self.view());
                 self.stop(reason, self.state.t_secs);
                 return self.status;
             }
-            self.emit_samples(self.state.t_secs, observer);
+            self.emit_samples(self.state.t_secs, sampler);
         }
         while self.state.t_secs < t_until {
             let mut rhs = Rhs {
@@ -296,22 +317,17 @@ impl Simulation {
             let stop = self.step_events(&health_prev, t_prev, t_new);
             self.rearm();
             if let Some((reason, t_event)) = stop {
-                self.emit_samples(t_event, observer);
+                self.emit_samples(t_event, sampler);
                 self.integrator.interpolate(t_event, &mut self.y_buf);
                 let mut s = self.state;
                 unpack(&self.model, t_event, &self.y_buf, &mut s);
                 self.state = s;
                 self.refresh_current();
-                observer(&SampleView {
-                    model: &self.model,
-                    controller: self.controller.as_ref(),
-                    state: &self.state,
-                    data: &self.data,
-                });
+                sampler.current(&self.view());
                 self.stop(reason, t_event);
                 return self.status;
             }
-            self.emit_samples(t_new, observer);
+            self.emit_samples(t_new, sampler);
         }
         if self.state.t_secs >= self.options.duration_secs {
             self.status = Status::Finished;

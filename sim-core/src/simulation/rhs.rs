@@ -2,9 +2,10 @@
 
 use crate::control::Controller;
 use crate::dynamics::DynamicsError;
+use crate::dynamics::solvable;
 use crate::integrate::{Integrator, OdeSystem, Stepper};
 use crate::model::Model;
-use crate::pipeline::{Data, State, forward};
+use crate::pipeline::{Data, State, forward, kinematics_and_contact};
 
 /// The ODE of stage 5: `y = [x, ẋ, ∫uᵀq̇ dt, ∫W dt]`.
 pub(super) struct Rhs<'a> {
@@ -87,4 +88,21 @@ pub(super) fn forward_at(
         &state.memory,
         data,
     )
+}
+
+/// [`forward_at`] for a sample that needs no forces: the state by dense output, stages 1–2 into
+/// `data`, and of stage 4 only its solvability test ([`solvable`]), so that it fails where
+/// `forward_at` does. `data`'s control and dynamics are left as they were.
+pub(super) fn geometry_at(
+    model: &Model,
+    integrator: &Integrator,
+    t_secs: f64,
+    y: &mut [f64],
+    state: &mut State,
+    data: &mut Data,
+) -> Result<(), DynamicsError> {
+    integrator.interpolate(t_secs, y);
+    unpack(model, t_secs, y, state);
+    kinematics_and_contact(model, &state.x, &state.xdot, &state.anchors, data);
+    solvable(model, &data.fingers, &data.contact).map(|_| ())
 }
