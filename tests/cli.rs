@@ -394,7 +394,23 @@ fn bench_json_reports_evaluations_and_every_preset() {
     for p in presets {
         assert!(num(p, "/wall_ms") > 0.0, "{p}");
         assert!(num(p, "/evaluations") > 0.0, "{p}");
+        // Side by side: the integrator alone, a full run, a sweep row the old and the new way.
+        for key in [
+            "/evaluations_ms",
+            "/unsampled_ms",
+            "/record_ms",
+            "/row_full_ms",
+            "/row_ms",
+        ] {
+            assert!(num(p, key) > 0.0, "{key}: {p}");
+        }
+        assert!(
+            (num(p, "/row_speedup") - num(p, "/row_full_ms") / num(p, "/row_ms")).abs() < 1e-9,
+            "{p}"
+        );
+        assert_eq!(p["rows_identical"], true, "the two rows are the same: {p}");
     }
+    assert!(num(&b, "/row_speedup_all_presets") > 0.0, "{b}");
     let fig7 = presets
         .iter()
         .find(|p| p["preset"] == "fig7_shaping_90")

@@ -1,4 +1,4 @@
-//! `grasplab bench`: the figures of the sim-core benchmarks in one process — constrained-dynamics evaluations per second and the wall time of each preset — for people without criterion.
+//! `grasplab bench`: the figures of the sim-core benchmarks in one process — constrained-dynamics evaluations per second, and per preset, side by side, the integrator's work, a full run and a sweep row made the old and the new way — for people without criterion.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -6,8 +6,12 @@ use std::time::Instant;
 use anyhow::Result;
 use serde::Serialize;
 use sim_core::initial::make_consistent;
+use sim_core::observe::RunEnd;
 use sim_core::pipeline::{Data, forward};
-use sim_core::scenario::presets;
+use sim_core::scenario::{Scenario, presets};
+use sim_core::simulation::Simulation;
+
+use crate::outputs::record::record;
 
 /// One preset's timing.
 #[derive(Clone, Debug, Serialize)]
@@ -16,7 +20,8 @@ pub struct PresetTiming {
     pub preset: String,
     /// Simulated time (s).
     pub simulated_secs: f64,
-    /// Wall time of the run, best of the repetitions (ms).
+    /// Wall time of the run with its samples evaluated (stages 1–4) but not observed, best of
+    /// the repetitions (ms).
     pub wall_ms: f64,
     /// Integrator steps accepted / rejected and right-hand-side evaluations.
     pub accepted_steps: u64,
@@ -26,6 +31,25 @@ pub struct PresetTiming {
     pub evaluations: u64,
     /// Status key at the end.
     pub status: &'static str,
+    /// The integrator's evaluations alone, estimated: `evaluations × ns_per_evaluation` (ms;
+    /// the paper's state's cost per evaluation).
+    pub evaluations_ms: f64,
+    /// The run with no sampling but its first and last sample (`sample_interval_secs` = the
+    /// duration), best of the repetitions (ms): the integrator and the health watch.
+    pub unsampled_ms: f64,
+    /// A full `run`, best of the repetitions (ms): the record with every sample's observables,
+    /// the report, the scenes, the events and the trajectory hash.
+    pub record_ms: f64,
+    /// A sweep row the old way, best of the repetitions (ms): stages 1–4 and every observable at
+    /// every sample into the run checks ([`RunEnd::observing_every_sample`]).
+    pub row_full_ms: f64,
+    /// A sweep row the new way, best of the repetitions (ms): per sample stages 1–2 and the
+    /// run checks' scalars, the last sample in full ([`RunEnd::run`], `grasplab sweep`'s).
+    pub row_ms: f64,
+    /// `row_full_ms / row_ms`.
+    pub row_speedup: f64,
+    /// Whether the two rows are the same, bit for bit (status, warnings, last sample, checks).
+    pub rows_identical: bool,
 }
 
 /// What `bench` measures.
@@ -35,11 +59,14 @@ pub struct BenchReport {
     pub evaluations_per_sec: f64,
     /// Nanoseconds per evaluation.
     pub ns_per_evaluation: f64,
+    /// The old sweep rows' time over the new ones', all presets together.
+    pub row_speedup_all_presets: f64,
     /// Each preset's run.
     pub presets: Vec<PresetTiming>,
 }
 
-/// Runs the measurements (about 1 s of evaluations, then every preset `repeat` times).
+/// Runs the measurements (about 1 s of evaluations, then every preset `repeat` times in each
+/// of five ways).
 ///
 /// # Errors
 /// A preset that does not build.
@@ -73,35 +100,110 @@ pub fn bench(repeat: usize) -> Result<BenchReport> {
         calls += 10_000;
     }
     let secs = start.elapsed().as_secs_f64();
+    let ns_per_evaluation = secs * 1e9 / calls as f64;
     let mut timings = Vec::new();
     for name in presets::names() {
-        let mut best = f64::INFINITY;
-        let mut last = None;
-        for _ in 0..repeat.max(1) {
-            let mut sim = presets::get(name)
-                .ok_or_else(|| anyhow::anyhow!("preset {name} missing"))?
-                .build()?
-                .start()?;
-            let t0 = Instant::now();
-            let status = sim.advance(f64::INFINITY, &mut |_| ());
-            best = best.min(t0.elapsed().as_secs_f64());
-            last = Some((status, sim.integrator_stats(), sim.state().t_secs));
-        }
-        if let Some((status, stats, t)) = last {
-            timings.push(PresetTiming {
-                preset: (*name).to_owned(),
-                simulated_secs: t,
-                wall_ms: best * 1e3,
-                accepted_steps: stats.accepted_steps,
-                rejected_steps: stats.rejected_steps,
-                evaluations: stats.rhs_evals,
-                status: status.key(),
-            });
-        }
+        let scenario =
+            presets::get(name).ok_or_else(|| anyhow::anyhow!("preset {name} missing"))?;
+        timings.push(time_preset(
+            name,
+            &scenario,
+            repeat.max(1),
+            ns_per_evaluation,
+        )?);
     }
+    let (full, fast) = timings
+        .iter()
+        .fold((0.0, 0.0), |(a, b), t| (a + t.row_full_ms, b + t.row_ms));
     Ok(BenchReport {
         evaluations_per_sec: calls as f64 / secs,
-        ns_per_evaluation: secs * 1e9 / calls as f64,
+        ns_per_evaluation,
+        row_speedup_all_presets: full / fast,
         presets: timings,
+    })
+}
+
+/// Starts `scenario` (not timed).
+fn start(scenario: &Scenario) -> Result<Simulation> {
+    Ok(scenario.build()?.start()?)
+}
+
+/// The wall time of `f` on a simulation started from `scenario` (s), and its result.
+fn timed<T>(scenario: &Scenario, f: impl FnOnce(&mut Simulation) -> T) -> Result<(f64, T)> {
+    let mut sim = start(scenario)?;
+    let t0 = Instant::now();
+    let out = f(&mut sim);
+    Ok((t0.elapsed().as_secs_f64(), out))
+}
+
+/// A row's values, exactly: the debug form prints every `f64` in full.
+fn row_text(end: &RunEnd, sim: &Simulation) -> String {
+    format!(
+        "{:?} {:?} {:?} {}",
+        end.status,
+        end.last,
+        end.checks,
+        sim.events().warnings()
+    )
+}
+
+/// One preset's measurements, each the best of `repeat`, the kinds taking turns.
+fn time_preset(
+    name: &str,
+    scenario: &Scenario,
+    repeat: usize,
+    ns_per_evaluation: f64,
+) -> Result<PresetTiming> {
+    let mut unsampled = scenario.clone();
+    unsampled.sample_interval_secs = unsampled.duration_secs;
+    let mut best = [f64::INFINITY; 5];
+    let mut last = None;
+    let mut rows_identical = true;
+    for _ in 0..repeat {
+        let (wall, (status, stats, t)) = timed(scenario, |sim| {
+            let status = sim.advance(f64::INFINITY, &mut |_| ());
+            (status, sim.integrator_stats(), sim.state().t_secs)
+        })?;
+        last = Some((status, stats, t));
+        let (bare, ()) = timed(&unsampled, |sim| {
+            sim.advance(f64::INFINITY, &mut |_| ());
+        })?;
+        let sim = start(scenario)?;
+        let t0 = Instant::now();
+        black_box(record(name, sim, &mut |_| ()));
+        let full_run = t0.elapsed().as_secs_f64();
+        let (old_row, old) = timed(scenario, |sim| {
+            let end = RunEnd::observing_every_sample(sim);
+            row_text(&end, sim)
+        })?;
+        let (new_row, new) = timed(scenario, |sim| {
+            let end = RunEnd::run(sim);
+            row_text(&end, sim)
+        })?;
+        rows_identical &= old == new;
+        for (b, t) in best
+            .iter_mut()
+            .zip([wall, bare, full_run, old_row, new_row])
+        {
+            *b = b.min(t);
+        }
+    }
+    let (status, stats, t) = last.ok_or_else(|| anyhow::anyhow!("no repetition"))?;
+    let [wall, bare, full_run, old_row, new_row] = best.map(|s| s * 1e3);
+    Ok(PresetTiming {
+        preset: name.to_owned(),
+        simulated_secs: t,
+        wall_ms: wall,
+        accepted_steps: stats.accepted_steps,
+        rejected_steps: stats.rejected_steps,
+        evaluations: stats.rhs_evals,
+        status: status.key(),
+        evaluations_ms: stats.rhs_evals as f64 * ns_per_evaluation * 1e-6,
+        unsampled_ms: bare,
+        record_ms: full_run,
+        row_full_ms: old_row,
+        row_ms: new_row,
+        row_speedup: old_row / new_row,
+        rows_identical,
     })
 }
