@@ -69,20 +69,33 @@ pub(crate) struct Axes<'l> {
 /// `light_lines` minor lines between major ones), the ticks and their labels, and the axis
 /// labels.
 pub(crate) fn build<'a, 'b>(
-    mut builder: ChartBuilder<'a, 'b, SVGBackend<'b>>,
+    builder: ChartBuilder<'a, 'b, SVGBackend<'b>>,
     axes: &Axes<'_>,
     light_lines: usize,
 ) -> Result<Chart<'a, 'b>, DrawError> {
-    let (x, y) = (axes.x, axes.y);
-    let mut chart = builder.build_cartesian_2d(x.min..x.max, y.min..y.max)?;
     let x_format = tick_formatter(axes.x, axes.ticks.0);
     let y_format = tick_formatter(axes.y, axes.ticks.1);
+    build_with(builder, axes, light_lines, (&x_format, &y_format))
+}
+
+/// A tick-label formatter of [`build_with`].
+pub(crate) type Formatter<'f> = &'f dyn Fn(&f64) -> String;
+
+/// As [`build`], with the tick labels of `formats` (x, y): e.g. category names.
+pub(crate) fn build_with<'a, 'b>(
+    mut builder: ChartBuilder<'a, 'b, SVGBackend<'b>>,
+    axes: &Axes<'_>,
+    light_lines: usize,
+    formats: (Formatter<'_>, Formatter<'_>),
+) -> Result<Chart<'a, 'b>, DrawError> {
+    let (x, y) = (axes.x, axes.y);
+    let mut chart = builder.build_cartesian_2d(x.min..x.max, y.min..y.max)?;
     chart
         .configure_mesh()
         .x_labels(axes.ticks.0)
         .y_labels(axes.ticks.1)
-        .x_label_formatter(&x_format)
-        .y_label_formatter(&y_format)
+        .x_label_formatter(formats.0)
+        .y_label_formatter(formats.1)
         .x_desc(axes.labels.0)
         .y_desc(axes.labels.1)
         .label_style(style::text(20.0))
@@ -131,9 +144,17 @@ pub(crate) fn legend_entry<'a, 'b: 'a>(
 
 /// Draws the legend box of the entries added, in the upper right corner.
 pub(crate) fn draw_legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>) -> Result<(), DrawError> {
+    draw_legend_at(chart, SeriesLabelPosition::UpperRight)
+}
+
+/// Draws the legend box of the entries added, at `position`.
+pub(crate) fn draw_legend_at<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    position: SeriesLabelPosition,
+) -> Result<(), DrawError> {
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
+        .position(position)
         .margin(px(10))
         .legend_area_size(px(44))
         .label_font(style::text(19.0))

@@ -7,6 +7,9 @@
 //!   horizontal reference lines (e.g. `f_d = 4 N`).
 //! - [`PoseFigure`]: planar geometry (finger links, fingertips, the object, force arrows) drawn
 //!   with an equal aspect ratio, so a circle stays a circle.
+//! - [`SweepFigure`]: a parameter study's final values over one swept parameter (a line) or two
+//!   (a heatmap), on numeric or categorical axes, the runs that stopped early coloured by their
+//!   stop reason.
 //!
 //! The SVG is produced by `plotters`; the PNG is rasterised from that SVG by `resvg`, so the two
 //! carry the same content. Text is laid out and rendered with `DejaVu Sans`, which is compiled
@@ -47,12 +50,14 @@ mod pose;
 mod raster;
 mod scale;
 mod style;
+mod sweep;
 mod time;
 
 pub use error::FigureError;
 pub use model::{Dash, LineStyle, Panel, PoseFigure, Series, Shape2d, ShapeKind, TimeFigure};
 pub use raster::{FIGURE_WIDTH, RenderedFigure};
 pub use style::{PALETTE, palette_colour};
+pub use sweep::{AxisScale, SweepAxis, SweepFigure, SweepPoint};
 
 use std::path::Path;
 
@@ -118,6 +123,24 @@ pub fn write_pose_figure(
     png_path: &Path,
 ) -> Result<(), FigureError> {
     render_pose_figure(fig)?.write(svg_path, png_path)
+}
+
+/// Renders a [`SweepFigure`] to an SVG document (UTF-8 text).
+///
+/// # Errors
+/// [`FigureError::NoData`] when no run can be placed (a line also needs a finite value),
+/// [`FigureError::RangeTooWide`] for values beyond `f64`'s arithmetic, [`FigureError::Draw`] if
+/// the plotting backend fails.
+pub fn sweep_figure_svg(fig: &SweepFigure) -> Result<String, FigureError> {
+    sweep::render_svg(fig)
+}
+
+/// Renders a [`SweepFigure`] to both SVG text and PNG bytes, in memory.
+///
+/// # Errors
+/// As [`sweep_figure_svg`], plus [`FigureError::Raster`] or [`FigureError::PngEncode`].
+pub fn render_sweep_figure(fig: &SweepFigure) -> Result<RenderedFigure, FigureError> {
+    raster::rendered(sweep::render_svg(fig)?)
 }
 
 /// Rasterises any SVG document to PNG bytes with the embedded font (no system fonts).
