@@ -1,4 +1,4 @@
-// Batch jobs over REST (/api/v1/jobs): submit the current scenario or a sweep built in a small editor (the format of scenarios/sweeps/), follow progress on /jobs/{id}/events, then offer the results (summary, samples.csv/json, figures, the sweep's per-run table) and "Open in Rerun".
+// Batch jobs over REST (/api/v1/jobs): submit the current scenario or a sweep built in a small editor (the format of scenarios/sweeps/), follow progress on /jobs/{id}/events, then offer the results (summary, samples.csv/json, figures, the sweep's plot and per-run table) and "Open in Rerun".
 
 import { el } from "./controls.js";
 
@@ -218,7 +218,7 @@ export class Jobs {
       link(`${base}/samples.json`, "samples.json", "job-json"));
     const summary = await api(`${base}/summary`);
     if (job.kind === "sweep" || item.kind === "sweep") {
-      item.results.replaceChildren(links, this.table(summary));
+      item.results.replaceChildren(links, this.plotPanel(id, summary), this.table(summary));
     } else {
       links.append(link(`rerun.html?job=${encodeURIComponent(id)}`, "Open in Rerun", "job-rerun"));
       const f = summary.final;
@@ -230,6 +230,58 @@ export class Jobs {
           el("img", { src: fig.href, alt: `${fig.name} of the job`, loading: "lazy" })))));
       item.results.replaceChildren(line, links, gallery);
     }
+  }
+
+  /**
+   * The sweep's picture (`/jobs/{id}/plot.svg`, drawn by the server as `grasplab sweep plot`
+   * draws it): x and optional y from the swept parameters, the value from the other columns.
+   */
+  plotPanel(id, summary) {
+    const params = summary.parameters ?? [];
+    const first = summary.runs?.[0];
+    if (!first || params.length === 0) return el("p", { class: "hint" }, "nothing to plot");
+    const skip = new Set(["index", ...params, "status", "error"]);
+    const values = Object.keys(first).filter((k) => !skip.has(k));
+    const option = (value, label = value) => el("option", { value }, label);
+    const x = el("select", { "aria-label": "plot x", "data-testid": "plot-x" }, ...params.map((p) => option(p)));
+    const y = el("select", { "aria-label": "plot y", "data-testid": "plot-y" }, option("", "— (a line)"), ...params.map((p) => option(p)));
+    const value = el("select", { "aria-label": "plot value", "data-testid": "plot-value" }, ...values.map((v) => option(v)));
+    value.value = values.includes("phi0_rad") ? "phi0_rad" : values[0];
+    const img = el("img", { "data-testid": "sweep-plot", alt: "the sweep's final values", class: "sweep-plot" });
+    const error = el("p", { class: "error", hidden: true, "data-testid": "plot-error" });
+    const svgLink = el("a", { target: "_blank", rel: "noopener", "data-testid": "plot-svg" }, "plot.svg");
+    const pngLink = el("a", { target: "_blank", rel: "noopener", "data-testid": "plot-png" }, "plot.png");
+    let shown = null;
+    const show = async () => {
+      const q = new URLSearchParams({ x: x.value, value: value.value });
+      if (y.value) q.set("y", y.value);
+      const href = `/api/v1/jobs/${id}/plot.svg?${q}`;
+      svgLink.href = href;
+      pngLink.href = href.replace("/plot.svg?", "/plot.png?");
+      const response = await fetch(href);
+      if (!response.ok) {
+        const body = await response.json().catch(() => null);
+        const e = body?.error;
+        error.textContent = e ? `${e.field ? `${e.field}: ` : ""}${e.message}` : `${response.status} ${response.statusText}`;
+        error.hidden = false;
+        img.hidden = true;
+        return;
+      }
+      const url = URL.createObjectURL(await response.blob());
+      img.onload = () => {
+        if (shown) URL.revokeObjectURL(shown);
+        shown = url;
+        img.dataset.query = q.toString();
+      };
+      img.src = url;
+      error.hidden = true;
+      img.hidden = false;
+    };
+    for (const s of [x, y, value]) s.addEventListener("change", show);
+    show();
+    return el("details", { open: true, class: "sweep-plot-panel" }, el("summary", {}, "plot"),
+      el("div", { class: "row wrap" }, el("label", {}, "x", x), el("label", {}, "y", y), el("label", {}, "value", value)),
+      error, img, el("div", { class: "links" }, svgLink, pngLink));
   }
 
   /** The sweep's per-run table (from its summary). */

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use grasplab::cli::{bench, load_scenario, reproduce, sweep};
+use grasplab::cli::{bench, load_scenario, reproduce, sweep, sweep_plot};
 use grasplab::outputs::record::{RunRecord, record};
 use grasplab::outputs::rerun_target::Target;
 use grasplab::outputs::summary::Summary;
@@ -50,10 +50,15 @@ enum Command {
         #[arg(long, default_value = "out/reproduce")]
         out: PathBuf,
     },
-    /// Run a sweep file in parallel on all cores; one CSV row per run.
+    /// Run a sweep file in parallel on all cores; one CSV row per run. `sweep plot` draws the
+    /// rows.
+    #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
     Sweep {
+        #[command(subcommand)]
+        action: Option<SweepAction>,
         /// The sweep file (a base scenario or preset and the parameters to vary).
-        sweep: PathBuf,
+        #[arg(required = true)]
+        sweep: Option<PathBuf>,
         /// CSV output file (default: standard output).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -71,6 +76,14 @@ enum Command {
     Presets,
     /// Run the service: REST API, WebSocket live sessions, batch jobs and the playground.
     Serve(grasplab::service::config::ServeConfig),
+}
+
+/// What `grasplab sweep` does besides running a sweep.
+#[derive(Subcommand, Debug)]
+enum SweepAction {
+    /// Draw a sweep's CSV: a final value over one swept parameter (a line) or two (a heatmap),
+    /// the runs that stopped coloured by their stop reason; writes SVG and PNG.
+    Plot(sweep_plot::PlotArgs),
 }
 
 /// Runs `scenario` and records it to Rerun (the sink is opened first: a bad path or URL fails
@@ -194,7 +207,18 @@ fn run(cli: Cli) -> Result<()> {
                 out.display()
             );
         }
-        Command::Sweep { sweep: path, out } => {
+        Command::Sweep {
+            action: Some(SweepAction::Plot(args)),
+            ..
+        } => {
+            let (svg, png) = sweep_plot::plot(&args)?;
+            eprintln!("wrote {} and {}", svg.display(), png.display());
+        }
+        Command::Sweep {
+            sweep: Some(path),
+            out,
+            action: None,
+        } => {
             let text = fs::read_to_string(&path)
                 .with_context(|| format!("cannot read {}", path.display()))?;
             let spec = sim_core::scenario::Sweep::from_json(&text)
@@ -210,6 +234,7 @@ fn run(cli: Cli) -> Result<()> {
                 None => sweep_rows::write_rows(&mut std::io::stdout().lock(), &columns, &rows)?,
             }
         }
+        Command::Sweep { sweep: None, .. } => anyhow::bail!("sweep: the sweep file is missing"),
         Command::Bench { json, repeat } => {
             let report = bench::bench(repeat)?;
             if json {

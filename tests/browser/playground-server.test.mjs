@@ -1,4 +1,4 @@
-// The playground against the server: server mode runs Fig. 7 over the live WebSocket (binary frames carry every sample, the page's history holds exactly the samples of the in-browser run of the same scenario, bit for bit, with its trajectory hash; the plots fill as in the browser; the final numbers agree with WASM and grasplab run; a γs change goes over the socket; a health event arrives as a message and is marked on the timeline as in WASM); a batch run job shows its results and links; a 2-point sweep submitted from the sweep editor finishes and its CSV downloads with one row per run.
+// The playground against the server: server mode runs Fig. 7 over the live WebSocket (binary frames carry every sample, the page's history holds exactly the samples of the in-browser run of the same scenario, bit for bit, with its trajectory hash; the plots fill as in the browser; the final numbers agree with WASM and grasplab run; a γs change goes over the socket; a health event arrives as a message and is marked on the timeline as in WASM); a batch run job shows its results and links; a 2-point sweep submitted from the sweep editor finishes, its plot shows the chosen columns (a bad choice refused with the field), and its CSV downloads with one row per run.
 import { readFileSync } from "node:fs";
 import { assert, assertClose, launch, nativeRun, number, openPlayground, shot, suite, value } from "./lib.mjs";
 
@@ -261,6 +261,26 @@ try {
     assert((await job.getAttribute("data-state")) === "succeeded", "the sweep succeeded");
     const rows = await job.locator('[data-testid="sweep-table"] tbody tr').count();
     assert(rows === 2, `the per-run table has ${rows} rows`);
+    // The sweep's plot: the server's SVG of the chosen columns, redrawn when they change.
+    const shownPlot = (query) => page.waitForFunction(([id, q]) => {
+      const img = document.querySelector(`li.job[data-job-id="${id}"] [data-testid="sweep-plot"]`);
+      return img && img.complete && img.naturalWidth > 0 && (img.dataset.query ?? "").includes(q) && img.naturalWidth;
+    }, [await job.getAttribute("data-job-id"), query], { timeout: 30_000 });
+    const width = await (await shownPlot("value=phi0_rad")).jsonValue();
+    assert(width === 1200, `the plot is the figures' 1200 px wide: ${width}`);
+    const xs = await job.locator('[data-testid="plot-x"] option').allTextContents();
+    assert(xs.join() === "controller.gamma_s_deg", `x offers the swept parameters: ${xs}`);
+    await job.locator('[data-testid="plot-value"]').selectOption("f_c_1_n");
+    await shownPlot("value=f_c_1_n");
+    const svg = await page.evaluate(async (href) => (await fetch(href)).text(), await job.locator('[data-testid="plot-svg"]').getAttribute("href"));
+    assert(svg.includes("f_c1 (N)") && svg.includes("finished (2 runs)"), "the SVG plots f_c1 of both runs");
+    await job.locator('[data-testid="plot-y"]').selectOption("controller.gamma_s_deg");
+    const refusal = job.locator('[data-testid="plot-error"]');
+    await refusal.waitFor({ state: "visible", timeout: 20_000 });
+    const message = await refusal.textContent();
+    assert(message.startsWith("y: ") && message.includes("already the x parameter"), `the refusal names y: ${message}`);
+    await job.locator('[data-testid="plot-y"]').selectOption("");
+    await refusal.waitFor({ state: "hidden", timeout: 20_000 });
     const href = await job.locator('[data-testid="job-csv"]').getAttribute("href");
     const [download] = await Promise.all([
       page.waitForEvent("download", { timeout: 20_000 }),

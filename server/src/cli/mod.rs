@@ -1,10 +1,11 @@
 //! The command line's subcommands that are more than a call: `reproduce`, `sweep` (the parallel
-//! runner) and `bench`, and how `run` finds its scenario ([`load_scenario`]). `main.rs` parses
+//! runner), `sweep plot` (a sweep's picture) and `bench`, and how `run` finds its scenario ([`load_scenario`]). `main.rs` parses
 //! the flags and prints.
 
 pub mod bench;
 pub mod reproduce;
 pub mod sweep;
+pub mod sweep_plot;
 
 use anyhow::{Context, Result};
 use sim_core::scenario::{Scenario, presets};

@@ -8,6 +8,7 @@ use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 use sim_core::scenario::ScenarioError;
 
+use crate::outputs::sweep_plot::PlotError;
 use crate::service::jobs::error::JobError;
 use crate::service::live::error::LiveError;
 use crate::service::store::StoreError;
@@ -229,6 +230,20 @@ impl From<JobError> for ApiError {
             | JobError::Random(_)) => Self::internal(e),
             #[cfg(feature = "rerun")]
             e @ JobError::Recording(_) => Self::internal(e),
+        }
+    }
+}
+
+/// The one place a sweep plot's refusal becomes a status and a body: a column the sweep does
+/// not have is a 422 naming the query field (`x`, `y`, `value`).
+impl From<PlotError> for ApiError {
+    fn from(e: PlotError) -> Self {
+        match e.field() {
+            Some(field) => Self::InvalidField {
+                field: field.to_owned(),
+                reason: e.to_string(),
+            },
+            None => Self::internal(e),
         }
     }
 }

@@ -1,4 +1,4 @@
-//! The REST API under `/api/v1`: presets, schemas, jobs and their results, the equilibrium
+//! The REST API under `/api/v1`: presets, schemas, jobs and their results (a sweep's plot too), the equilibrium
 //! predictor, and the job events WebSocket; its OpenAPI 3 document is generated from these
 //! handlers. Invariant: every failure leaves as an [`ApiError`] (one JSON shape, logged once).
 
@@ -11,6 +11,7 @@ mod events;
 mod jobs;
 mod openapi;
 mod results;
+mod sweep_plot;
 
 pub use auth::WriteAccess;
 pub use body::parse_job_input;
@@ -28,6 +29,7 @@ use events::job_events;
 use jobs::{cancel_job, delete_job, get_job, list_jobs, submit_job};
 use openapi::openapi;
 use results::{job_summary, samples_csv, samples_json};
+use sweep_plot::{plot_png, plot_svg};
 
 /// The API's routes, to be nested under `/api/v1`.
 pub fn routes() -> Router<AppState> {
@@ -48,6 +50,8 @@ pub fn routes() -> Router<AppState> {
         .route("/jobs/{id}/figures", get(list_figures))
         .route("/jobs/{id}/figures/{file}", get(get_figure))
         .route("/jobs/{id}/recording.rrd", get(get_recording))
+        .route("/jobs/{id}/plot.svg", get(plot_svg))
+        .route("/jobs/{id}/plot.png", get(plot_png))
         .route("/jobs/{id}/events", get(job_events))
         .route("/equilibrium", post(equilibrium::equilibrium))
         .fallback(not_found)

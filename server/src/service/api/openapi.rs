@@ -11,7 +11,7 @@ use super::body::JobRequest;
 use super::catalog::PresetInfo;
 use super::jobs::JobList;
 use super::json_text;
-use super::{artifacts, catalog, equilibrium, events, jobs, results};
+use super::{artifacts, catalog, equilibrium, events, jobs, results, sweep_plot};
 use crate::service::error::ErrorBody;
 use crate::service::jobs::Job;
 
@@ -38,6 +38,8 @@ use crate::service::jobs::Job;
         results::samples_json,
         artifacts::list_figures,
         artifacts::get_figure,
+        sweep_plot::plot_svg,
+        sweep_plot::plot_png,
         events::job_events,
         equilibrium::equilibrium
     ),
