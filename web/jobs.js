@@ -262,7 +262,8 @@ export class Jobs {
       if (!response.ok) {
         const body = await response.json().catch(() => null);
         const e = body?.error;
-        error.textContent = e ? `${e.field ? `${e.field}: ` : ""}${e.message}` : `${response.status} ${response.statusText}`;
+        error.textContent = !e ? `${response.status} ${response.statusText}`
+          : e.field && !e.message.startsWith(e.field) ? `${e.field}: ${e.message}` : e.message;
         error.hidden = false;
         img.hidden = true;
         return;

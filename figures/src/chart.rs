@@ -31,9 +31,12 @@ pub(crate) fn title_band<'b>(root: &Area<'b>, title: &str) -> Result<Area<'b>, D
     root.fill(&WHITE)?;
     let (band, body) = root.split_vertically(TITLE_BAND * style::SS);
     if !title.is_empty() {
+        // Long titles get a smaller font, so that they fit the width (a bold DejaVu Sans
+        // character is about 0.65 em wide on average).
+        let fit = f64::from(FIGURE_WIDTH - 40) / (0.65 * title.chars().count() as f64);
         band.draw_text(
             title,
-            &style::bold_text(36.0).pos(Pos::new(HPos::Center, VPos::Center)),
+            &style::bold_text(fit.min(36.0)).pos(Pos::new(HPos::Center, VPos::Center)),
             (px(i32::try_from(FIGURE_WIDTH / 2).unwrap_or(0)), px(32)),
         )?;
     }

@@ -45,19 +45,18 @@ impl Cell<'_> {
 fn cells<'p>(points: &[&'p SweepPoint]) -> Vec<Cell<'p>> {
     let mut cells: Vec<Cell<'p>> = Vec::new();
     for p in points {
-        let index = match cells.iter().position(|c| c.x == p.x && c.y == p.y) {
-            Some(i) => i,
-            None => {
-                cells.push(Cell {
-                    x: p.x,
-                    y: p.y,
-                    sum: 0.0,
-                    finished: 0,
-                    runs: 0,
-                    stops: Vec::new(),
-                });
-                cells.len() - 1
-            }
+        let index = if let Some(i) = cells.iter().position(|c| c.x == p.x && c.y == p.y) {
+            i
+        } else {
+            cells.push(Cell {
+                x: p.x,
+                y: p.y,
+                sum: 0.0,
+                finished: 0,
+                runs: 0,
+                stops: Vec::new(),
+            });
+            cells.len() - 1
         };
         let cell = &mut cells[index];
         cell.runs += 1;
@@ -238,7 +237,12 @@ pub(super) fn render_svg(fig: &SweepFigure, y_axis: &SweepAxis) -> Result<String
         for cell in &cells {
             let (x0, x1) = xs.around(cell.x);
             let (y0, y1) = ys.around(cell.y);
-            let corners = [(x0, y0), (x1, y1)];
+            // A fill reaching a hair into its neighbours, so that no seam shows between cells.
+            let (ex, ey) = (x.span() * 8e-4, y.span() * 8e-4);
+            let corners = [
+                ((x0 - ex).max(x.min), (y0 - ey).max(y.min)),
+                ((x1 + ex).min(x.max), (y1 + ey).min(y.max)),
+            ];
             let stop_colour = cell.main_stop().map(|r| super::reason_colour(&reasons, r));
             let fill = match (cell.mean(), values, stop_colour) {
                 (Some(v), Some(e), _) => viridis((v - e.min) / e.span()),
@@ -248,17 +252,14 @@ pub(super) fn render_svg(fig: &SweepFigure, y_axis: &SweepAxis) -> Result<String
             chart
                 .draw_series(std::iter::once(Rectangle::new(corners, fill.filled())))
                 .map_err(err)?;
-            match (cell.mean(), stop_colour) {
-                (None, Some(_)) => {
-                    chart
-                        .draw_series(
-                            hatch(x0, y0, x1, y1)
-                                .into_iter()
-                                .map(|s| PathElement::new(s.to_vec(), white)),
-                        )
-                        .map_err(err)?;
-                }
-                _ => {}
+            if cell.mean().is_none() && stop_colour.is_some() {
+                chart
+                    .draw_series(
+                        hatch(x0, y0, x1, y1)
+                            .into_iter()
+                            .map(|s| PathElement::new(s.to_vec(), white)),
+                    )
+                    .map_err(err)?;
             }
         }
         // Outlines last, inside their cells, so that no neighbour covers them.

@@ -117,13 +117,16 @@ const MAX_CATEGORY_LABELS: usize = 12;
 /// The longest category label shown, in characters (longer ones end in `…`).
 const MAX_CATEGORY_CHARS: usize = 18;
 
+/// Tick labels made at drawing time.
+pub(crate) type TickLabels = Box<dyn Fn(&f64) -> String>;
+
 /// The tick count and labels of an axis over `extent`: numbers, or the category names at their
 /// indices (nothing between them).
 pub(crate) fn axis_format(
     scale: &AxisScale,
     extent: Extent,
     numeric_ticks: usize,
-) -> (usize, Box<dyn Fn(&f64) -> String>) {
+) -> (usize, TickLabels) {
     match scale {
         AxisScale::Numeric => (
             numeric_ticks,
