@@ -252,7 +252,7 @@ try {
     assert(csv.trim().split("\n").length === native.samples + 1, `samples.csv has ${native.samples} rows and a header`);
   });
 
-  await test("a 2-point sweep from the sweep editor finishes and its CSV downloads with one row per run", async () => {
+  await test("a 2-point sweep from the sweep editor finishes, its plot shows the chosen columns (a bad choice refused naming y), and its CSV downloads with one row per run", async () => {
     await page.fill('[data-testid="sweep-path"]', "controller.gamma_s_deg");
     await page.fill('[data-testid="sweep-values"]', "45, 90");
     await page.click('[data-testid="submit-sweep"]');
@@ -262,7 +262,7 @@ try {
     const rows = await job.locator('[data-testid="sweep-table"] tbody tr').count();
     assert(rows === 2, `the per-run table has ${rows} rows`);
     // The sweep's plot: the server's SVG of the chosen columns, redrawn when they change.
-    const shownPlot = (query) => page.waitForFunction(([id, q]) => {
+    const shownPlot = async (query) => page.waitForFunction(([id, q]) => {
       const img = document.querySelector(`li.job[data-job-id="${id}"] [data-testid="sweep-plot"]`);
       return img && img.complete && img.naturalWidth > 0 && (img.dataset.query ?? "").includes(q) && img.naturalWidth;
     }, [await job.getAttribute("data-job-id"), query], { timeout: 30_000 });
@@ -279,8 +279,14 @@ try {
     await refusal.waitFor({ state: "visible", timeout: 20_000 });
     const message = await refusal.textContent();
     assert(message.startsWith("y: ") && message.includes("already the x parameter"), `the refusal names y: ${message}`);
+    // That 422 was asked for: out of the page's errors.
+    const refused = errors.findIndex((e) => e.startsWith("HTTP 422 ") && e.includes("/plot.svg?"));
+    assert(refused >= 0, "the refused plot request was seen");
+    errors.splice(refused, 1);
     await job.locator('[data-testid="plot-y"]').selectOption("");
     await refusal.waitFor({ state: "hidden", timeout: 20_000 });
+    await job.locator('[data-testid="sweep-plot"]').scrollIntoViewIfNeeded();
+    await shot(page, "playground-sweep-plot-1280x800");
     const href = await job.locator('[data-testid="job-csv"]').getAttribute("href");
     const [download] = await Promise.all([
       page.waitForEvent("download", { timeout: 20_000 }),
