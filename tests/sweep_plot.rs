@@ -161,6 +161,23 @@ fn sweep_plot_draws_a_line_and_a_heatmap_with_the_stopped_runs_named() {
             .join("figs/f_c_1_n_over_controller.f_d_n.svg")
             .is_file()
     );
+    // An extension given to --out is not doubled.
+    let out = grasplab(
+        &[
+            "sweep",
+            "plot",
+            "rows.csv",
+            "--x",
+            "controller.f_d_n",
+            "--value",
+            "t_s",
+            "--out",
+            "named.svg",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "stderr: {}", stderr(&out));
+    assert!(dir.path().join("named.svg").is_file() && dir.path().join("named.png").is_file());
 }
 
 #[test]

@@ -23,7 +23,8 @@ pub struct PlotArgs {
     /// The column whose final value is drawn (e.g. `phi0_rad`; angles are shown in degrees).
     #[arg(long)]
     pub value: String,
-    /// Where to write, without the extension: `PATH.svg` and `PATH.png`.
+    /// Where to write, without the extension: `PATH.svg` and `PATH.png` (a `.svg` or `.png` given
+    /// is dropped).
     #[arg(long, value_name = "PATH", conflicts_with = "out_dir")]
     pub out: Option<PathBuf>,
     /// The folder to write `<value>_over_<x>[_<y>].svg` and `.png` in (default: the CSV's).
@@ -43,7 +44,15 @@ impl PlotArgs {
     /// The output path without its extension.
     fn stem(&self) -> PathBuf {
         if let Some(out) = &self.out {
-            return out.clone();
+            // `--out plot.svg` means `plot`, not `plot.svg.svg`.
+            let known = out
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("svg") || e.eq_ignore_ascii_case("png"));
+            return if known {
+                out.with_extension("")
+            } else {
+                out.clone()
+            };
         }
         let mut name = format!("{}_over_{}", self.value, self.x);
         if let Some(y) = &self.y {
