@@ -31,9 +31,12 @@ pub(crate) fn title_band<'b>(root: &Area<'b>, title: &str) -> Result<Area<'b>, D
     root.fill(&WHITE)?;
     let (band, body) = root.split_vertically(TITLE_BAND * style::SS);
     if !title.is_empty() {
+        // Long titles get a smaller font, so that they fit the width (a bold DejaVu Sans
+        // character is about 0.65 em wide on average).
+        let fit = f64::from(FIGURE_WIDTH - 40) / (0.65 * title.chars().count() as f64);
         band.draw_text(
             title,
-            &style::bold_text(36.0).pos(Pos::new(HPos::Center, VPos::Center)),
+            &style::bold_text(fit.min(36.0)).pos(Pos::new(HPos::Center, VPos::Center)),
             (px(i32::try_from(FIGURE_WIDTH / 2).unwrap_or(0)), px(32)),
         )?;
     }
@@ -69,20 +72,33 @@ pub(crate) struct Axes<'l> {
 /// `light_lines` minor lines between major ones), the ticks and their labels, and the axis
 /// labels.
 pub(crate) fn build<'a, 'b>(
-    mut builder: ChartBuilder<'a, 'b, SVGBackend<'b>>,
+    builder: ChartBuilder<'a, 'b, SVGBackend<'b>>,
     axes: &Axes<'_>,
     light_lines: usize,
 ) -> Result<Chart<'a, 'b>, DrawError> {
-    let (x, y) = (axes.x, axes.y);
-    let mut chart = builder.build_cartesian_2d(x.min..x.max, y.min..y.max)?;
     let x_format = tick_formatter(axes.x, axes.ticks.0);
     let y_format = tick_formatter(axes.y, axes.ticks.1);
+    build_with(builder, axes, light_lines, (&x_format, &y_format))
+}
+
+/// A tick-label formatter of [`build_with`].
+pub(crate) type Formatter<'f> = &'f dyn Fn(&f64) -> String;
+
+/// As [`build`], with the tick labels of `formats` (x, y): e.g. category names.
+pub(crate) fn build_with<'a, 'b>(
+    mut builder: ChartBuilder<'a, 'b, SVGBackend<'b>>,
+    axes: &Axes<'_>,
+    light_lines: usize,
+    formats: (Formatter<'_>, Formatter<'_>),
+) -> Result<Chart<'a, 'b>, DrawError> {
+    let (x, y) = (axes.x, axes.y);
+    let mut chart = builder.build_cartesian_2d(x.min..x.max, y.min..y.max)?;
     chart
         .configure_mesh()
         .x_labels(axes.ticks.0)
         .y_labels(axes.ticks.1)
-        .x_label_formatter(&x_format)
-        .y_label_formatter(&y_format)
+        .x_label_formatter(formats.0)
+        .y_label_formatter(formats.1)
         .x_desc(axes.labels.0)
         .y_desc(axes.labels.1)
         .label_style(style::text(20.0))
@@ -131,9 +147,17 @@ pub(crate) fn legend_entry<'a, 'b: 'a>(
 
 /// Draws the legend box of the entries added, in the upper right corner.
 pub(crate) fn draw_legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>) -> Result<(), DrawError> {
+    draw_legend_at(chart, SeriesLabelPosition::UpperRight)
+}
+
+/// Draws the legend box of the entries added, at `position`.
+pub(crate) fn draw_legend_at<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    position: SeriesLabelPosition,
+) -> Result<(), DrawError> {
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
+        .position(position)
         .margin(px(10))
         .legend_area_size(px(44))
         .label_font(style::text(19.0))

@@ -52,7 +52,7 @@ enum Command {
     },
     /// Run a sweep file in parallel on all cores, one CSV row per run, or one shard of it on a
     /// cluster (`--shard K/N`, a Slurm array task, a Kubernetes Indexed Job); merge shards
-    /// (`grasplab sweep merge DIR --out FILE`).
+    /// (`grasplab sweep merge DIR --out FILE`); draw its rows (`grasplab sweep plot`).
     Sweep(sweep::SweepArgs),
     /// Measure evaluations per second and the wall time of each preset.
     Bench {

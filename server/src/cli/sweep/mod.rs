@@ -1,6 +1,6 @@
 //! `grasplab sweep`: a sweep's runs in parallel on all cores, streamed in index order to one
 //! CSV ([`stream`]); one shard of it, on a cluster node ([`shard`]); the shards merged back
-//! into that CSV byte for byte ([`merge`]). The rows are [`crate::outputs::sweep_rows`]'s.
+//! into that CSV byte for byte ([`merge`]); `grasplab sweep plot` is [`super::sweep_plot`]. The rows are [`crate::outputs::sweep_rows`]'s.
 
 pub mod merge;
 pub mod shard;
@@ -44,6 +44,9 @@ pub enum SweepAction {
         #[arg(long, value_enum, default_value_t = Format::Csv)]
         format: Format,
     },
+    /// Draw a sweep's CSV: a final value over one swept parameter (a line) or two (a heatmap),
+    /// the runs that stopped coloured by their stop reason; writes SVG and PNG.
+    Plot(super::sweep_plot::PlotArgs),
 }
 
 /// The format of a sweep's table.
