@@ -1,7 +1,7 @@
 //! A circle of radius `radius_m` centred at the origin, parameterised by arc length counter-clockwise from the point `(radius_m, 0)`.
 
 use super::support::{reduce, unwrap_arc_length};
-use super::{BoundaryPoint, ClosestPoint, ConvexShape, ShapeError};
+use super::{AreaMoments, BoundaryPoint, ClosestPoint, ConvexShape, ShapeError};
 use crate::math::{PI, Vec2};
 
 /// A circle centred at the object-frame origin. Parameter: arc length `s` in `[0, 2πR)` from
@@ -92,6 +92,15 @@ impl ConvexShape for Circle {
 
     fn bounding_radius_m(&self) -> f64 {
         self.radius_m
+    }
+
+    fn area_moments(&self) -> AreaMoments {
+        let r2 = self.radius_m * self.radius_m;
+        AreaMoments {
+            area_m2: PI * r2,
+            centroid_m: Vec2::ZERO,
+            polar_moment_m4: 0.5 * PI * r2 * r2,
+        }
     }
 }
 

@@ -139,6 +139,14 @@ pub enum ShapeError {
         /// The exponent given.
         got: f64,
     },
+    /// The highest harmonic of a random convex shape is outside `2..=max`.
+    #[error("harmonics: must be 2 to {max}, got {got}")]
+    HarmonicsOutOfRange {
+        /// The number given.
+        got: usize,
+        /// The largest accepted.
+        max: usize,
+    },
 }
 
 /// Checks a closed point list `field`: at least `needed` points, every coordinate finite.

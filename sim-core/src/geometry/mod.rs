@@ -8,6 +8,10 @@
 //! - `curvature_per_m` is `dψ/ds`, the rate at which the tangent angle ψ turns per metre of
 //!   arc length: `> 0` on curved convex parts, exactly `0` on flat faces.
 //! - Points are in the object frame, whose origin is the object's centre of mass.
+//! - [`ConvexShape::area_moments`] gives the enclosed region's area, centroid and polar moment
+//!   (what a uniform density makes of it); a shape whose centroid is not its frame origin (a
+//!   half disk, a polygon or spline off centre) is moved onto it by the scenario when the
+//!   object's mass comes from a density.
 
 use crate::math::Vec2;
 
@@ -77,14 +81,21 @@ pub trait ConvexShape: core::fmt::Debug + Send + Sync {
 
     /// The largest distance from the object-frame origin to a boundary point (m).
     fn bounding_radius_m(&self) -> f64;
+
+    /// Area, centroid and polar second moment about the centroid of the region the boundary
+    /// encloses (Green's theorem over the boundary, see [`moments`]), accurate to about 1e-13
+    /// relative: a uniform density's mass and moment of inertia.
+    fn area_moments(&self) -> AreaMoments;
 }
 
 mod circle;
 mod ellipse;
 mod error;
 mod half_disk;
+pub mod moments;
 mod piecewise;
 mod polygon;
+mod random_convex;
 mod spline;
 mod superellipse;
 mod support;
@@ -95,7 +106,9 @@ pub use circle::Circle;
 pub use ellipse::Ellipse;
 pub use error::ShapeError;
 pub use half_disk::HalfDisk;
+pub use moments::AreaMoments;
 pub use polygon::RoundedPolygon;
+pub use random_convex::{MAX_HARMONICS, RandomConvex};
 pub use spline::SmoothCurve;
 pub use superellipse::{MAX_EXPONENT, Superellipse};
 
@@ -114,6 +127,8 @@ pub enum Shape {
     Superellipse(Superellipse),
     /// A periodic cubic spline through points.
     SmoothCurve(SmoothCurve),
+    /// A seeded random smooth convex shape.
+    RandomConvex(RandomConvex),
 }
 
 /// Expands `$body` once per variant with `$s` bound to the inner shape.
@@ -126,6 +141,7 @@ macro_rules! dispatch {
             Shape::RoundedPolygon($s) => $body,
             Shape::Superellipse($s) => $body,
             Shape::SmoothCurve($s) => $body,
+            Shape::RandomConvex($s) => $body,
         }
     };
 }
@@ -162,6 +178,10 @@ impl ConvexShape for Shape {
     fn bounding_radius_m(&self) -> f64 {
         dispatch!(self, s => s.bounding_radius_m())
     }
+
+    fn area_moments(&self) -> AreaMoments {
+        dispatch!(self, s => s.area_moments())
+    }
 }
 
 macro_rules! impl_from {
@@ -180,7 +200,8 @@ impl_from!(
     HalfDisk,
     RoundedPolygon,
     Superellipse,
-    SmoothCurve
+    SmoothCurve,
+    RandomConvex
 );
 
 #[cfg(test)]

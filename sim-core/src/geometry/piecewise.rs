@@ -206,6 +206,19 @@ impl Piecewise {
         self.bounding_radius_m
     }
 
+    /// The area moments of the enclosed region: Green's theorem piece by piece, four
+    /// Gauss–Legendre panels per piece (exact for lines, to rounding for arcs).
+    pub(crate) fn area_moments(&self) -> super::AreaMoments {
+        let mut sums = super::moments::GreenSums::default();
+        for p in &self.pieces {
+            sums.add(0.0, p.piece.len_m(), 4, &|s| {
+                let b = p.piece.eval(s);
+                (b.point, b.tangent)
+            });
+        }
+        sums.finish()
+    }
+
     /// The parameters where pieces start (the joints), in increasing order.
     #[cfg(test)]
     pub(crate) fn joints(&self) -> Vec<f64> {
@@ -533,6 +546,10 @@ macro_rules! piecewise_convex_shape {
 
                 fn bounding_radius_m(&self) -> f64 {
                     self.boundary.bounding_radius_m()
+                }
+
+                fn area_moments(&self) -> $crate::geometry::AreaMoments {
+                    self.boundary.area_moments()
                 }
             }
         };

@@ -82,6 +82,18 @@ pub(crate) fn gauss_legendre_16(a: f64, b: f64, f: &impl Fn(f64) -> f64) -> f64 
     sum * half
 }
 
+/// The 16 nodes and weights of the Gauss–Legendre rule on `[a, b]`, in increasing order.
+pub(crate) fn gauss_legendre_16_nodes(a: f64, b: f64) -> [(f64, f64); 16] {
+    let mid = 0.5 * (a + b);
+    let half = 0.5 * (b - a);
+    let mut nodes = [(0.0, 0.0); 16];
+    for (k, &(x, w)) in GL16.iter().enumerate() {
+        nodes[7 - k] = (mid - half * x, w * half);
+        nodes[8 + k] = (mid + half * x, w * half);
+    }
+    nodes
+}
+
 /// A cumulative arc-length table: `cum_m[j]` is the arc length from parameter 0 to
 /// `breaks[j]`; between breaks one 16-point Gauss–Legendre rule finishes the integral.
 /// Invariant: `breaks` strictly increasing from 0 to the period, `cum_m.len() == breaks.len()`.
@@ -136,6 +148,11 @@ impl ArcTable {
             Self::refine(a, m, left, depth + 1, speed, breaks, cum_m);
             Self::refine(m, b, right, depth + 1, speed, breaks, cum_m);
         }
+    }
+
+    /// The breaks of the table, from 0 to the period.
+    pub(crate) fn breaks(&self) -> &[f64] {
+        &self.breaks
     }
 
     /// Total length (m).
@@ -220,6 +237,17 @@ macro_rules! smooth_convex_shape {
                 fn bounding_radius_m(&self) -> f64 {
                     let $s = self;
                     $radius
+                }
+
+                fn area_moments(&self) -> $crate::geometry::AreaMoments {
+                    let mut sums = $crate::geometry::moments::GreenSums::default();
+                    for w in self.arc.breaks().windows(2) {
+                        sums.add(w[0], w[1], 1, &|u| {
+                            let (c, d1, _) = self.curve.derivs(u);
+                            (c, d1)
+                        });
+                    }
+                    sums.finish()
                 }
             }
         };
