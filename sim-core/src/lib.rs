@@ -30,6 +30,7 @@ pub mod model;
 pub mod observe;
 pub mod paper;
 pub mod pipeline;
+pub mod placement;
 pub mod rng;
 pub mod scenario;
 pub mod simulation;

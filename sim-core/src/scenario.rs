@@ -47,6 +47,8 @@ pub mod presets;
 mod sweep;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_unknown_objects;
 
 use std::collections::BTreeMap;
 
@@ -234,15 +236,24 @@ pub struct LinkConfig {
     pub com_from_joint_m: Option<f64>,
 }
 
-/// The rigid object; its frame is at its centre of mass.
+/// The rigid object; its frame is at its centre of mass. Give either `mass_kg` and
+/// `inertia_kg_m2`, or `mass_from_density_kg_per_m2` alone.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct ObjectConfig {
-    /// Mass `m_o` (kg), > 0.
-    pub mass_kg: f64,
-    /// Moment of inertia `I_o` about the centre of mass (kg·m²), > 0.
-    pub inertia_kg_m2: f64,
+    /// Mass `m_o` (kg), > 0, with `inertia_kg_m2`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass_kg: Option<f64>,
+    /// Moment of inertia `I_o` about the centre of mass (kg·m²), > 0, with `mass_kg`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia_kg_m2: Option<f64>,
+    /// Areal density ρ (kg/m²), > 0, instead of `mass_kg` and `inertia_kg_m2`: the object is a
+    /// uniform plate of the shape, `m_o = ρ A` and `I_o = ρ ∫|c − c̄|² dA` (area and polar
+    /// moment from the boundary by Green's theorem), and the shape is moved so that its
+    /// centroid is the frame origin (`initial.object` then places the centroid).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass_from_density_kg_per_m2: Option<f64>,
     /// The boundary in the object frame.
     pub shape: ShapeConfig,
 }
@@ -266,6 +277,9 @@ pub enum ShapeConfig {
     Superellipse(SuperellipseConfig),
     /// `{"type": "smooth_curve", "points_m": [[x, y], …]}`: a closed periodic cubic spline.
     SmoothCurve(SmoothCurveConfig),
+    /// `{"type": "random_convex", "seed": …, "mean_radius_m": …, "roughness": …,
+    /// "harmonics": …}`: a seeded random smooth strictly convex shape.
+    RandomConvex(RandomConvexConfig),
 }
 
 /// A circle centred at the origin.
@@ -334,6 +348,30 @@ pub struct SmoothCurveConfig {
     pub points_m: Vec<[f64; 2]>,
 }
 
+/// A random smooth convex shape: the polar radius
+/// `r(θ) = R (1 + Σ_{k=2}^{K} a_k cos(kθ + φ_k))` with `a_k`, `φ_k` drawn from `seed` and
+/// scaled so that `Σ (1 + k²)|a_k| = roughness`, which keeps the curvature positive for any
+/// roughness below 1 (see [`RandomConvex`](crate::geometry::RandomConvex)). The frame origin
+/// is the shape's centroid.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(deny_unknown_fields)]
+pub struct RandomConvexConfig {
+    /// Seed of the coefficients (any unsigned 64-bit integer): the same seed gives the same
+    /// shape on every target.
+    pub seed: u64,
+    /// Mean radius `R` (m), > 0: the mean of `r(θ)` over the polar angle.
+    pub mean_radius_m: f64,
+    /// Roughness, in `[0, 1)`: the fraction of the convexity bound used; 0 is the circle of
+    /// radius `R`, values near 1 come close to a flat spot (curvature numerator down to
+    /// `(1 − roughness)² R²`).
+    pub roughness: f64,
+    /// The highest harmonic `K`, 2 to [`MAX_HARMONICS`](crate::geometry::MAX_HARMONICS).
+    /// Optional, default 6.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub harmonics: Option<u32>,
+}
+
 /// Fillet radii of a polygon: one number for every vertex, or one per vertex.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
@@ -372,10 +410,29 @@ impl PerFinger {
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct InitialConfig {
-    /// Joint angles (and rates) of finger 1 and finger 2.
+    /// Joint angles (and rates) of finger 1 and finger 2; with `"placement": "auto"` the
+    /// angles are the solver's starting point.
     pub fingers: [FingerStart; 2],
     /// The object's pose (and velocity).
     pub object: ObjectStart,
+    /// How the fingertips are brought onto the object. Optional, default `"project"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub placement: Option<Placement>,
+}
+
+/// How the initial pose is brought onto contact.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum Placement {
+    /// The given pose is projected onto contact, moving the object first, if both gaps are
+    /// within `max_initial_gap_m` (the default).
+    Project,
+    /// The object stays at `initial.object`; each finger's joint angles are solved from the
+    /// given ones (damped Newton, [`crate::placement`]) so that its tip touches the boundary,
+    /// whatever the gap. For shapes drawn or drawn at random, whose size is not known when
+    /// the angles are written.
+    Auto,
 }
 
 /// A finger's initial joint angles: exactly one of `q_deg` and `q_rad`, one entry per link.
@@ -614,6 +671,7 @@ json::deserialize_tagged!(ShapeConfig, "type", "shape", {
     "rounded_polygon" => RoundedPolygon,
     "superellipse" => Superellipse,
     "smooth_curve" => SmoothCurve,
+    "random_convex" => RandomConvex,
 });
 
 json::deserialize_tagged!(ControllerConfig, "law", "control law", {

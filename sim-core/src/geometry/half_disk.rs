@@ -14,12 +14,14 @@ use crate::math::{PI, Vec2};
 /// flat face upward, upper fillet, big arc through `(−R, 0)`, lower fillet. With sharp corners,
 /// corner 0 is `(0, −R)` at parameter 0 and corner 1 is `(0, R)` at parameter `2R`.
 ///
-/// Note: the origin is the arc's centre (on the flat face), not the centre of mass.
+/// Note: the origin is the arc's centre (on the flat face), not the centre of mass, unless the
+/// half disk is [`translated`](Self::translated).
 /// Invariant: `R > 0`, `0 ≤ f < R/2`, finite.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HalfDisk {
     radius_m: f64,
     fillet_radius_m: f64,
+    arc_centre_m: Vec2,
     boundary: Piecewise,
 }
 
@@ -119,8 +121,26 @@ impl HalfDisk {
         Ok(Self {
             radius_m: r,
             fillet_radius_m: f,
+            arc_centre_m: Vec2::ZERO,
             boundary: Piecewise::new(&pieces),
         })
+    }
+
+    /// The same half disk moved by `offset_m` in the object frame (m), e.g. onto its centroid
+    /// when the object's mass comes from a density.
+    pub fn translated(&self, offset_m: Vec2) -> Self {
+        Self {
+            radius_m: self.radius_m,
+            fillet_radius_m: self.fillet_radius_m,
+            arc_centre_m: self.arc_centre_m + offset_m,
+            boundary: self.boundary.translated(offset_m),
+        }
+    }
+
+    /// The centre of the arc in the object frame (m): the origin unless
+    /// [`translated`](Self::translated).
+    pub fn arc_centre_m(&self) -> Vec2 {
+        self.arc_centre_m
     }
 
     /// Radius of the arc (m).
@@ -141,6 +161,26 @@ mod tests {
     use super::*;
     use crate::geometry::ConvexShape;
     use crate::geometry::tests_common as common;
+
+    #[test]
+    fn translated_is_the_same_boundary_moved() {
+        let h = HalfDisk::new(0.02, 0.003).unwrap();
+        let offset = Vec2::new(0.0085, -0.001);
+        let t = h.translated(offset);
+        assert_eq!(t.arc_centre_m(), offset);
+        assert!((t.perimeter_m() - h.perimeter_m()).abs() <= 1e-17);
+        for i in 0..100 {
+            let u = f64::from(i) * 0.0011;
+            let (a, b) = (h.eval(u), t.eval(u));
+            assert!((b.point - a.point - offset).norm() <= 1e-17);
+            assert_eq!(b.tangent, a.tangent);
+            let q = Vec2::from_angle(f64::from(i)) * 0.05;
+            let (ca, cb) = (h.closest_point(q, None), t.closest_point(q + offset, None));
+            assert!((ca.signed_distance_m - cb.signed_distance_m).abs() <= 1e-16);
+            assert_eq!(ca.corner, cb.corner);
+        }
+        common::check_all(&t, &t.piecewise().joints());
+    }
 
     #[test]
     fn generic_properties_sharp() {

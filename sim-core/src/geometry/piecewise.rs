@@ -60,6 +60,28 @@ impl Piece {
         }
     }
 
+    /// The same piece moved by `offset` (m).
+    fn translated(self, offset: Vec2) -> Self {
+        match self {
+            Piece::Line { start, dir, len_m } => Piece::Line {
+                start: start + offset,
+                dir,
+                len_m,
+            },
+            Piece::Arc {
+                centre,
+                radius_m,
+                start_rad,
+                sweep_rad,
+            } => Piece::Arc {
+                centre: centre + offset,
+                radius_m,
+                start_rad,
+                sweep_rad,
+            },
+        }
+    }
+
     /// Unit tangent at the start.
     fn start_tangent(&self) -> Vec2 {
         self.eval(0.0).tangent
@@ -204,6 +226,16 @@ impl Piecewise {
     /// The largest distance from the origin to the boundary (m).
     pub(crate) fn bounding_radius_m(&self) -> f64 {
         self.bounding_radius_m
+    }
+
+    /// The same boundary moved by `offset` (m): same parameter, same corners.
+    pub(crate) fn translated(&self, offset: Vec2) -> Self {
+        let pieces: Vec<(Piece, bool)> = self
+            .pieces
+            .iter()
+            .map(|p| (p.piece.translated(offset), p.start_corner.is_some()))
+            .collect();
+        Self::new(&pieces)
     }
 
     /// The area moments of the enclosed region: Green's theorem piece by piece, four

@@ -134,8 +134,9 @@ fn paper_scenario(
             tip_radius_m: paper::TIP_RADIUS_M,
         },
         object: ObjectConfig {
-            mass_kg: paper::OBJECT_MASS_KG,
-            inertia_kg_m2: paper::OBJECT_INERTIA_KG_M2,
+            mass_kg: Some(paper::OBJECT_MASS_KG),
+            inertia_kg_m2: Some(paper::OBJECT_INERTIA_KG_M2),
+            mass_from_density_kg_per_m2: None,
             shape: ShapeConfig::HalfDisk(HalfDiskConfig {
                 radius_m: paper::half_disk_radius_m(),
                 fillet_radius_m: None,
@@ -152,6 +153,7 @@ fn paper_scenario(
                 y_dot_m_per_s: None,
                 theta_dot_rad_per_s: None,
             },
+            placement: None,
         },
         controller,
         duration_secs,

@@ -528,7 +528,7 @@ mod tests {
             ("invalid_scenario".into(), Some("scenario.hand".into()))
         );
         let mut sc = presets::get("fig7_shaping_90").expect("preset");
-        sc.object.mass_kg = -1.0;
+        sc.object.mass_kg = Some(-1.0);
         let text = format!(r#"{{"type":"start","scenario":{}}}"#, sc.to_json_pretty());
         // Range checks happen when the session builds the scenario.
         let Command::Start(s) = parse(&text).expect("parses") else {
@@ -536,7 +536,7 @@ mod tests {
         };
         let e = s.scenario.build().expect_err("refused");
         assert_eq!(e.under("scenario").field(), "scenario.object.mass_kg");
-        sc.object.mass_kg = 0.08;
+        sc.object.mass_kg = Some(0.08);
         sc.duration_secs = 1e5;
         let text = format!(r#"{{"type":"start","scenario":{}}}"#, sc.to_json_pretty());
         assert_eq!(

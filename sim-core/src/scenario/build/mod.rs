@@ -15,6 +15,7 @@ use crate::simulation::{RunOptions, SimError, Simulation};
 use super::{PerFinger, Scenario, ScenarioError};
 
 mod law;
+mod mass;
 mod model;
 mod options;
 mod state;

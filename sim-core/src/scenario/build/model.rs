@@ -1,15 +1,20 @@
 //! The model of a scenario: the object's shape (polygon and spline points, fillets) and the fingers, links and stabilisation.
 
 use crate::geometry::{
-    Circle, Ellipse, HalfDisk, MAX_EXPONENT, RoundedPolygon, Shape, SmoothCurve, Superellipse,
+    Circle, Ellipse, HalfDisk, MAX_EXPONENT, MAX_HARMONICS, RandomConvex, RoundedPolygon, Shape,
+    SmoothCurve, Superellipse,
 };
 use crate::math::Vec2;
 use crate::model::{FingerSpec, LinkSpec, MAX_LINKS, Model, ModelSpec, ObjectSpec, Stabilization};
 
+use super::mass::mass_properties;
 use super::{
     Low, MAX_GAIN, MAX_INERTIA_KG_M2, MAX_LENGTH_M, MAX_MASS_KG, MAX_POINTS, bounded, check,
     model_error, non_negative, positive, shape_error, show,
 };
+
+/// The highest harmonic of a random convex shape when `harmonics` is not given.
+pub(crate) const DEFAULT_HARMONICS: u32 = 6;
 use crate::scenario::{FilletRadii, Scenario, ScenarioError, ShapeConfig};
 
 pub(super) fn points(path: &str, pts: &[[f64; 2]], what: &str) -> Result<Vec<Vec2>, ScenarioError> {
@@ -113,6 +118,30 @@ pub(super) fn build_shape(shape: &ShapeConfig) -> Result<Shape, ScenarioError> {
             let pts = points(&format!("{P}.points_m"), &c.points_m, "points")?;
             SmoothCurve::new(&pts).map_err(s)?.into()
         }
+        ShapeConfig::RandomConvex(c) => {
+            let radius = positive(&format!("{P}.mean_radius_m"), c.mean_radius_m, MAX_LENGTH_M)?;
+            let roughness = c.roughness;
+            if !(roughness.is_finite() && (0.0..1.0).contains(&roughness)) {
+                return Err(ScenarioError::invalid(
+                    format!("{P}.roughness"),
+                    format!("must be finite, >= 0 and < 1, got {}", show(roughness)),
+                ));
+            }
+            let harmonics = c.harmonics.unwrap_or(DEFAULT_HARMONICS);
+            let max = MAX_HARMONICS;
+            let harmonics = usize::try_from(harmonics)
+                .ok()
+                .filter(|k| (2..=max).contains(k))
+                .ok_or_else(|| {
+                    ScenarioError::invalid(
+                        format!("{P}.harmonics"),
+                        format!("must be 2 to {max}, got {harmonics}"),
+                    )
+                })?;
+            RandomConvex::new(c.seed, radius, roughness, harmonics)
+                .map_err(s)?
+                .into()
+        }
     })
 }
 
@@ -157,13 +186,8 @@ pub(super) fn build_model(sc: &Scenario) -> Result<Model, ScenarioError> {
         });
     }
     let tip_radius_m = positive("hand.tip_radius_m", sc.hand.tip_radius_m, MAX_LENGTH_M)?;
-    let mass_kg = positive("object.mass_kg", sc.object.mass_kg, MAX_MASS_KG)?;
-    let inertia_kg_m2 = positive(
-        "object.inertia_kg_m2",
-        sc.object.inertia_kg_m2,
-        MAX_INERTIA_KG_M2,
-    )?;
-    let shape = build_shape(&sc.object.shape)?;
+    let (mass_kg, inertia_kg_m2, shape) =
+        mass_properties(&sc.object, build_shape(&sc.object.shape)?)?;
     let stabilization = match sc.stabilization_omega_rad_per_s {
         None => Stabilization::default(),
         Some(w) => Stabilization {

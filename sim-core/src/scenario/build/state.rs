@@ -1,11 +1,12 @@
-//! The initial state of a scenario: each finger's joint angles (given, or from its start pose) and the object's pose and velocity.
+//! The initial state of a scenario: each finger's joint angles (given, or solved so that the tips touch with `"placement": "auto"`) and the object's pose and velocity.
 
 use crate::math::deg_to_rad;
 use crate::model::{MAX_DOF, Model};
 use crate::pipeline::State;
 
 use super::{MAX_ANGLE_DEG, MAX_LENGTH_M, MAX_SPEED, bounded};
-use crate::scenario::{FingerStart, Scenario, ScenarioError};
+use crate::placement::place_fingers;
+use crate::scenario::{FingerStart, Placement, Scenario, ScenarioError};
 
 /// Exactly one of two alternative fields.
 pub(super) fn one_of<'a, T>(
@@ -119,6 +120,10 @@ pub(super) fn build_state(sc: &Scenario, model: &Model) -> Result<State, Scenari
         if let Some(v) = v {
             xdot[off + k] = bounded(&format!("{p}.{name}"), v, MAX_SPEED)?;
         }
+    }
+    if sc.initial.placement == Some(Placement::Auto) {
+        place_fingers(model, &mut x)
+            .map_err(|e| ScenarioError::invalid("initial.placement", e.to_string()))?;
     }
     let mut state = State::at_rest(&x[..model.n_dof()]);
     state.xdot = xdot;
