@@ -215,20 +215,19 @@ fn place_finger(
     } else {
         None
     };
-    let (iterations, contact_centred) = match centred {
-        Some(it) => (it, true),
-        None => {
-            *x = before;
-            let it = solve(model, i, 1, x, data).map_err(|iterations| {
-                let gap_m = residuals_at(model, i, x, data).values[0];
-                PlacementError::Unreachable {
-                    finger: i + 1,
-                    gap_m,
-                    iterations,
-                }
-            })?;
-            (it, false)
-        }
+    let (iterations, contact_centred) = if let Some(it) = centred {
+        (it, true)
+    } else {
+        *x = before;
+        let it = solve(model, i, 1, x, data).map_err(|iterations| {
+            let gap_m = residuals_at(model, i, x, data).values[0];
+            PlacementError::Unreachable {
+                finger: i + 1,
+                gap_m,
+                iterations,
+            }
+        })?;
+        (it, false)
     };
     let gap_after_m = residuals_at(model, i, x, data).values[0];
     check_joints_outside(model, i, x, data)?;

@@ -6,6 +6,10 @@
     clippy::expect_used,
     reason = "test code: a failed expectation is a failed test, with its message"
 )]
+#![expect(
+    clippy::disallowed_macros,
+    reason = "the tests print what they measured (`--nocapture`), for the record"
+)]
 
 use sim_core::contact::RollingAnchors;
 use sim_core::model::MAX_DOF;

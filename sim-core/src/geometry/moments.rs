@@ -99,7 +99,7 @@ mod tests {
         close(m.area_m2, PI * r * r, 1e-14, "circle area");
         close(
             m.polar_moment_m4,
-            0.5 * PI * r.powi(4),
+            0.5 * PI * (r * r * r * r),
             1e-14,
             "circle polar",
         );
@@ -139,7 +139,8 @@ mod tests {
         );
         assert!(m.centroid_m.y.abs() <= 1e-16 * r);
         // About the centroid: πR⁴/4 − A (4R/3π)².
-        let want = 0.25 * PI * r.powi(4) - 0.5 * PI * r * r * (4.0 * r / (3.0 * PI)).powi(2);
+        let want =
+            0.25 * PI * (r * r * r * r) - 0.5 * PI * r * r * (16.0 * r * r / (9.0 * PI * PI));
         close(m.polar_moment_m4, want, 1e-12, "half disk polar");
     }
 
@@ -176,8 +177,9 @@ mod tests {
             let sq_polar_c = sq_area * (2.0 * f * f) / 12.0;
             let qd_area = 0.25 * PI * f * f;
             let qd_centroid_from_centre = 4.0 * f / (3.0 * PI);
-            let qd_polar_centre = 0.125 * PI * f.powi(4);
-            let qd_polar_c = qd_polar_centre - qd_area * 2.0 * qd_centroid_from_centre.powi(2);
+            let qd_polar_centre = 0.125 * PI * (f * f * f * f);
+            let qd_polar_c =
+                qd_polar_centre - qd_area * 2.0 * qd_centroid_from_centre * qd_centroid_from_centre;
             let dir = Vec2::new(d.x.signum(), d.y.signum());
             // Square centroid: corner − dir f/2; quarter disk centroid: corner − dir (f − g).
             let sq_c = d - dir * (0.5 * f);

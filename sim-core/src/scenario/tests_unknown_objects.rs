@@ -95,7 +95,10 @@ fn mass_from_density_of_a_circle_and_a_half_disk() {
         "{}",
         m.object().mass_kg
     );
-    assert!(close(m.object().inertia_kg_m2, 0.5 * rho * PI * r.powi(4)));
+    assert!(close(
+        m.object().inertia_kg_m2,
+        0.5 * rho * PI * (r * r * r * r)
+    ));
     // A half disk is moved onto its centroid, 4R/3π from the flat face's middle.
     v["object"]["shape"] = json!({"type": "half_disk", "radius_m": r});
     let m = build(&v).unwrap().model;
@@ -110,7 +113,7 @@ fn mass_from_density_of_a_circle_and_a_half_disk() {
     );
     assert!(m.shape().area_moments().centroid_m.norm() <= 1e-16);
     assert!(close(m.object().mass_kg, 0.5 * rho * PI * r * r));
-    let polar = 0.25 * PI * r.powi(4) - 0.5 * PI * r * r * offset * offset;
+    let polar = 0.25 * PI * (r * r * r * r) - 0.5 * PI * r * r * offset * offset;
     assert!(close(m.object().inertia_kg_m2, rho * polar));
     // A polygon and a spline off centre are moved too.
     v["object"]["shape"] = json!({"type": "rounded_polygon",
