@@ -39,6 +39,12 @@
 //!   [`Simulation`](crate::simulation::Simulation); a pose far from contact is reported under
 //!   the path `initial`, naming the finger.
 //!
+//! For objects not known in advance (`docs/unknown-objects.md`): `"shape": {"type":
+//! "random_convex", …}` draws a smooth convex shape from a seed, `"mass_from_density_kg_per_m2"`
+//! replaces `mass_kg` and `inertia_kg_m2` by those of a uniform plate, and
+//! `"initial": {"placement": "auto", …}` solves the fingers' joint angles so that both tips
+//! touch, however far the given pose is from contact.
+//!
 //! Degrees appear only here, in `_deg` fields; everything built is in radians.
 
 mod build;

@@ -14,24 +14,25 @@
 use sim_core::contact::RollingAnchors;
 use sim_core::model::MAX_DOF;
 use sim_core::pipeline::{Data, kinematics_and_contact};
-use sim_core::scenario::{BuiltScenario, ControllerConfig, Scenario, presets};
+use sim_core::scenario::{BuiltScenario, Scenario, ShapeConfig, Sweep};
 
-/// The fig7 preset (γs = 90°) holding the random shape `seed` of `roughness`, its mass from a
-/// density of 80 kg/m², the fingers placed from Table II's angles.
+/// The example sweep: the random shape of seed and roughness swept, the rest fixed.
+const SWEEP: &str = include_str!("../../scenarios/sweeps/random_shapes.json");
+
+/// The sweep's base scenario with the random shape `seed` of `roughness`, run for
+/// `duration_secs`: fig3's hand and controller (γs = 140°), the mass from a density of
+/// 80 kg/m², the object midway between the fingers, the fingers placed from Table II's angles.
 fn random_scenario(seed: u64, roughness: f64, duration_secs: f64) -> Scenario {
-    let mut v = serde_json::to_value(presets::get("fig7_shaping_90").expect("preset"))
-        .expect("scenario as JSON");
-    v["object"] = serde_json::json!({
-        "mass_from_density_kg_per_m2": 80,
-        "shape": {"type": "random_convex", "seed": seed, "mean_radius_m": 0.02,
-                  "roughness": roughness, "harmonics": 6}
-    });
-    v["initial"]["placement"] = serde_json::json!("auto");
-    // Midway between the finger bases, a little above Table II's fingertips.
-    v["initial"]["object"]["x_m"] = serde_json::json!(0.01);
-    v["initial"]["object"]["y_m"] = serde_json::json!(0.06);
-    v["duration_secs"] = serde_json::json!(duration_secs);
-    Scenario::from_json(&v.to_string()).expect("scenario")
+    let mut sc = Sweep::from_json(SWEEP)
+        .and_then(|s| s.base_scenario())
+        .expect("the sweep's base");
+    let ShapeConfig::RandomConvex(shape) = &mut sc.object.shape else {
+        unreachable!("the sweep's base holds a random shape")
+    };
+    shape.seed = seed;
+    shape.roughness = roughness;
+    sc.duration_secs = duration_secs;
+    sc
 }
 
 /// The largest `|d_i − r|` at the built (not yet projected) initial state.
@@ -98,22 +99,19 @@ fn placement_centres_the_contacts_on_the_tips() {
     }
 }
 
-/// The status of a 5 s run of the random shape `seed` under the shaping law with γs = 140°
-/// (fig3's, close to the finger shaping the placement gives).
+/// The status of a 5 s run of the random shape `seed`.
 fn shaping_status(seed: u64, roughness: f64) -> String {
-    let mut sc = random_scenario(seed, roughness, 5.0);
-    let ControllerConfig::Shaping(s) = &mut sc.controller else {
-        unreachable!("fig7 is a shaping preset")
-    };
-    s.gamma_s_deg = Some(140.0);
-    let mut sim = sc.build().and_then(BuiltScenario::start).expect("start");
+    let mut sim = random_scenario(seed, roughness, 5.0)
+        .build()
+        .and_then(BuiltScenario::start)
+        .expect("start");
     sim.advance(f64::INFINITY, &mut |_| {}).key().to_owned()
 }
 
 #[test]
 fn shaping_controller_holds_random_shapes() {
-    // Over 30 seeds, measured 26 held at roughness 0.3 (the other 4 roll a contact off its
-    // fingertip while the controller settles) and 30 at roughness 0.1; at least 24 and 28 must.
+    // Over 30 seeds, measured 30 held at roughness 0.1 and 26 at 0.3 (the other 4 roll a
+    // contact off its fingertip while the controller settles); at least 28 and 24 must.
     for (roughness, at_least) in [(0.1, 28), (0.3, 24)] {
         let held: Vec<u64> = (0..30)
             .filter(|&seed| shaping_status(seed, roughness) == "finished")
@@ -124,4 +122,24 @@ fn shaping_controller_holds_random_shapes() {
             "roughness {roughness}: held {held:?}"
         );
     }
+}
+
+#[test]
+fn the_example_sweep_mostly_holds() {
+    // Every run of `scenarios/sweeps/random_shapes.json` (seeds 0–9 × roughness 0.1, 0.3,
+    // 0.5), as `grasplab sweep` runs them: measured 27 of 30 held; at least 24 must.
+    let runs = Sweep::from_json(SWEEP)
+        .and_then(|s| s.expand())
+        .expect("the sweep");
+    assert_eq!(runs.len(), 30);
+    let mut failed = Vec::new();
+    for run in runs {
+        let mut sim = run.scenario.build().and_then(BuiltScenario::start).expect("start");
+        let status = sim.advance(f64::INFINITY, &mut |_| {});
+        if status.key() != "finished" {
+            failed.push((run.parameters, status.key()));
+        }
+    }
+    println!("{} of 30 did not hold: {failed:?}", failed.len());
+    assert!(failed.len() <= 6, "{failed:?}");
 }
