@@ -127,7 +127,7 @@ fn shaping_controller_holds_random_shapes() {
 #[test]
 fn the_example_sweep_mostly_holds() {
     // Every run of `scenarios/sweeps/random_shapes.json` (seeds 0–9 × roughness 0.1, 0.3,
-    // 0.5), as `grasplab sweep` runs them: measured 27 of 30 held; at least 24 must.
+    // 0.5), as `grasplab sweep` runs them: measured 26 of 30 held (seeds 1 and 4 at roughness 0.3 and 0.5 roll a contact off its fingertip); at least 24 must.
     let runs = Sweep::from_json(SWEEP)
         .and_then(|s| s.expand())
         .expect("the sweep");

@@ -252,7 +252,7 @@ mod tests {
     #[test]
     fn curvature_numerator_respects_the_bound() {
         // N = r² + 2r'² − r r'' ≥ (1 − ρ)² R² at every angle, for many seeds; the bound is
-        // nearly reached for some seed (it is tight to within the draws' spread).
+        // nearly reached for some seed.
         let mut tightest = f64::INFINITY;
         for seed in 0..200_u32 {
             let rough = 0.05 + 0.9 * f64::from(seed % 20) / 19.0;
@@ -273,7 +273,8 @@ mod tests {
                 .sum();
             assert!((rho - rough).abs() <= 1e-14, "seed {seed}: ρ {rho}");
         }
-        assert!(tightest < 3.0, "the bound is far from tight: {tightest}");
+        // Measured 1.04 (seed 180: one harmonic, roughness 0.05).
+        assert!(tightest < 1.1, "the bound is far from tight: {tightest}");
     }
 
     #[test]
