@@ -266,3 +266,97 @@ fn check_joints_outside(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::RandomConvex;
+    use crate::paper;
+
+    fn model(seed: u64) -> Model {
+        let shape = RandomConvex::new(seed, 0.02, 0.5, 6).unwrap();
+        paper::model_with_shape(shape.into()).unwrap()
+    }
+
+    /// Table II's angles around an object midway between the fingers.
+    fn start() -> [f64; MAX_DOF] {
+        let mut x = [0.0; MAX_DOF];
+        x[..9].copy_from_slice(&paper::table_ii_x());
+        (x[6], x[7], x[8]) = (0.01, 0.06, 0.3);
+        x
+    }
+
+    #[test]
+    fn gradients_match_central_differences() {
+        // Away from the manifold too (d ≠ r): the gap's and φ_t's gradients are exact there.
+        let m = model(3);
+        let mut data = Data::default();
+        let x = start();
+        for i in 0..2 {
+            let res = residuals_at(&m, i, &x, &mut data);
+            for k in 0..3 {
+                let h = 1e-6;
+                let (mut xp, mut xm) = (x, x);
+                xp[m.joint_offset(i) + k] += h;
+                xm[m.joint_offset(i) + k] -= h;
+                let (p, q) = (
+                    residuals_at(&m, i, &xp, &mut data),
+                    residuals_at(&m, i, &xm, &mut data),
+                );
+                for e in 0..2 {
+                    let fd = (p.values[e] - q.values[e]) / (2.0 * h);
+                    let exact = res.gradients[e][k];
+                    assert!(
+                        (fd - exact).abs() <= 1e-7 * exact.abs().max(1e-3),
+                        "finger {i} joint {k} residual {e}: {exact} vs {fd}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn both_fingers_touch_with_centred_contacts() {
+        for seed in 0..8 {
+            let m = model(seed);
+            let mut x = start();
+            let placed = place_fingers(&m, &mut x).unwrap();
+            let mut data = Data::default();
+            for (i, p) in placed.iter().enumerate() {
+                assert!(p.contact_centred, "seed {seed} finger {i}");
+                assert!(
+                    p.gap_before_m.abs() > 1e-4,
+                    "seed {seed}: started off contact"
+                );
+                let res = residuals_at(&m, i, &x, &mut data);
+                assert!(res.values[0].abs() <= PLACEMENT_TOLERANCE_M, "{res:?}");
+                assert!(res.values[1].abs() <= 1e-13, "{res:?}");
+                assert!(p.iterations < 30, "seed {seed}: {} steps", p.iterations);
+            }
+            // The object did not move.
+            assert_eq!((x[6], x[7], x[8]), (0.01, 0.06, 0.3));
+        }
+    }
+
+    #[test]
+    fn unreachable_and_non_finite_poses_are_refused() {
+        let m = model(1);
+        let mut x = start();
+        x[7] = 0.3;
+        let e = place_fingers(&m, &mut x).unwrap_err();
+        assert!(
+            matches!(e, PlacementError::Unreachable { finger: 1, .. }),
+            "{e}"
+        );
+        assert!(
+            e.to_string().starts_with("finger 1: no joint angles"),
+            "{e}"
+        );
+        let mut x = start();
+        x[4] = f64::NAN;
+        assert_eq!(
+            place_fingers(&m, &mut x).unwrap_err(),
+            PlacementError::NonFinite { index: 4 }
+        );
+    }
+}

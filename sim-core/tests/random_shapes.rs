@@ -134,7 +134,11 @@ fn the_example_sweep_mostly_holds() {
     assert_eq!(runs.len(), 30);
     let mut failed = Vec::new();
     for run in runs {
-        let mut sim = run.scenario.build().and_then(BuiltScenario::start).expect("start");
+        let mut sim = run
+            .scenario
+            .build()
+            .and_then(BuiltScenario::start)
+            .expect("start");
         let status = sim.advance(f64::INFINITY, &mut |_| {});
         if status.key() != "finished" {
             failed.push((run.parameters, status.key()));
