@@ -11,28 +11,31 @@
     reason = "the tests print what they measured (`--nocapture`), for the record"
 )]
 
+use serde_json::{Value, json};
 use sim_core::contact::RollingAnchors;
 use sim_core::model::MAX_DOF;
 use sim_core::pipeline::{Data, kinematics_and_contact};
-use sim_core::scenario::{BuiltScenario, Scenario, ShapeConfig, Sweep};
+use sim_core::scenario::{BuiltScenario, Scenario};
 
 /// The example sweep: the random shape of seed and roughness swept, the rest fixed.
 const SWEEP: &str = include_str!("../../scenarios/sweeps/random_shapes.json");
+
+/// The sweep file as JSON (read as plain JSON, so that the test does not depend on how the
+/// sweep module expands it).
+fn sweep_json() -> Value {
+    serde_json::from_str(SWEEP).expect("the sweep file")
+}
 
 /// The sweep's base scenario with the random shape `seed` of `roughness`, run for
 /// `duration_secs`: fig3's hand and controller (γs = 140°), the mass from a density of
 /// 80 kg/m², the object midway between the fingers, the fingers placed from Table II's angles.
 fn random_scenario(seed: u64, roughness: f64, duration_secs: f64) -> Scenario {
-    let mut sc = Sweep::from_json(SWEEP)
-        .and_then(|s| s.base_scenario())
-        .expect("the sweep's base");
-    let ShapeConfig::RandomConvex(shape) = &mut sc.object.shape else {
-        unreachable!("the sweep's base holds a random shape")
-    };
-    shape.seed = seed;
-    shape.roughness = roughness;
-    sc.duration_secs = duration_secs;
-    sc
+    let mut base = sweep_json()["base"].clone();
+    assert_eq!(base["object"]["shape"]["type"], "random_convex");
+    base["object"]["shape"]["seed"] = json!(seed);
+    base["object"]["shape"]["roughness"] = json!(roughness);
+    base["duration_secs"] = json!(duration_secs);
+    Scenario::from_json(&base.to_string()).expect("scenario")
 }
 
 /// The largest `|d_i − r|` at the built (not yet projected) initial state.
@@ -127,23 +130,43 @@ fn shaping_controller_holds_random_shapes() {
 #[test]
 fn the_example_sweep_mostly_holds() {
     // Every run of `scenarios/sweeps/random_shapes.json` (seeds 0–9 × roughness 0.1, 0.3,
-    // 0.5), as `grasplab sweep` runs them: measured 26 of 30 held (seeds 1 and 4 at roughness 0.3 and 0.5 roll a contact off its fingertip); at least 24 must.
-    let runs = Sweep::from_json(SWEEP)
-        .and_then(|s| s.expand())
-        .expect("the sweep");
-    assert_eq!(runs.len(), 30);
+    // 0.5), as `grasplab sweep` runs them: measured 26 of 30 held (seeds 1 and 4 at roughness
+    // 0.3 and 0.5 roll a contact off its fingertip); at least 24 must.
+    let v = sweep_json();
+    let [seeds, roughness] = [&v["parameters"][0], &v["parameters"][1]];
+    assert_eq!(
+        (&seeds["path"], &roughness["path"], &v["mode"]),
+        (
+            &json!("object.shape.seed"),
+            &json!("object.shape.roughness"),
+            &json!("grid")
+        )
+    );
+    let (from, to) = (seeds["from"].as_u64(), seeds["to"].as_u64());
+    let (from, to) = (from.expect("from"), to.expect("to"));
+    assert_eq!(seeds["steps"].as_u64(), Some(to - from + 1), "whole seeds");
+    let roughness: Vec<f64> = roughness["values"]
+        .as_array()
+        .expect("values")
+        .iter()
+        .map(|r| r.as_f64().expect("a number"))
+        .collect();
+    let duration_secs = v["base"]["duration_secs"].as_f64().expect("duration");
     let mut failed = Vec::new();
-    for run in runs {
-        let mut sim = run
-            .scenario
-            .build()
-            .and_then(BuiltScenario::start)
-            .expect("start");
-        let status = sim.advance(f64::INFINITY, &mut |_| {});
-        if status.key() != "finished" {
-            failed.push((run.parameters, status.key()));
+    for seed in from..=to {
+        for &r in &roughness {
+            let mut sim = random_scenario(seed, r, duration_secs)
+                .build()
+                .and_then(BuiltScenario::start)
+                .expect("start");
+            let status = sim.advance(f64::INFINITY, &mut |_| {});
+            if status.key() != "finished" {
+                failed.push((seed, r, status.key()));
+            }
         }
     }
-    println!("{} of 30 did not hold: {failed:?}", failed.len());
+    let runs = roughness.len() * usize::try_from(to - from + 1).expect("few seeds");
+    assert_eq!(runs, 30);
+    println!("{} of {runs} did not hold: {failed:?}", failed.len());
     assert!(failed.len() <= 6, "{failed:?}");
 }
