@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The test command of the README: installs what a fresh machine lacks, then runs every check
 # that CI runs (formatting, lints, docs, the dependency rule, the wasm builds, the playground
-# files, the tests, the browser tests).
+# files, the tests, the browser tests, the cluster examples on a Slurm cluster of their own).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -31,6 +31,13 @@ step "system packages for the browser tests (chromium; node and npm come with bu
 command -v chromium >/dev/null ||
   scripts/apt-install.sh "the browser tests" chromium chromium-driver
 
+step "system packages for the Slurm example's test (slurm-wlm, munge; tests/cluster.rs)"
+{ command -v slurmctld && command -v slurmd && command -v munged; } >/dev/null ||
+  scripts/apt-install.sh "the Slurm example's test" slurm-wlm munge
+
+step "the Kubernetes manifests' validator (pip install kubernetes-validate into target/cluster-venv)"
+scripts/test-cluster.sh venv
+
 step "playground files: web/pkg (wasm) and web/vendor (npm ci)"
 scripts/build-web.sh
 
@@ -39,8 +46,9 @@ shopt -s nullglob
 for f in web/*.js tests/browser/*.mjs tests/wasm/*.mjs; do node --check "$f"; done
 shopt -u nullglob
 
-step "tests (with the wasm/native parity and the browser tests in chromium)"
-GRASPLAB_REQUIRE_WASM=1 GRASPLAB_REQUIRE_BROWSER=1 cargo test --workspace --locked --release
+step "tests (with the wasm/native parity, the browser tests in chromium and the cluster examples)"
+GRASPLAB_REQUIRE_WASM=1 GRASPLAB_REQUIRE_BROWSER=1 GRASPLAB_REQUIRE_SLURM=1 \
+  GRASPLAB_REQUIRE_KUBERNETES_VALIDATE=1 cargo test --workspace --locked --release
 
 # --- the rerun feature (issue 6; docs/rerun.md) --------------------------------------------
 # Built once, in debug without debug info (the SDK is about 250 more crates; never in release
