@@ -8,14 +8,14 @@
 #   sbatch [--array=0-(N-1)] sweep.sbatch SWEEP.json SHARD_DIR
 #
 # (submit.sh submits it with the merge job.) The array's size is the number of shards N; size it
-# with `grasplab sweep SWEEP.json --count --shards N`. `--array=0-999%100` runs at most 100
+# with `grasplab sweep SWEEP.json --count --shards N`. `--array=0-99%20` runs at most 20
 # tasks at a time. GRASPLAB names the binary (default: grasplab on PATH); sbatch passes the
 # submitting shell's environment on.
 #SBATCH --job-name=grasplab-sweep
-#SBATCH --array=0-999
+#SBATCH --array=0-99
 #SBATCH --cpus-per-task=1
 #SBATCH --mem-per-cpu=256M
-#SBATCH --time=01:00:00
+#SBATCH --time=00:30:00
 #SBATCH --requeue
 #SBATCH --open-mode=append
 #SBATCH --output=grasplab-sweep-%A_%a.out
