@@ -280,7 +280,7 @@ test_resume() {
   kill -KILL "$pid" 2>/dev/null || true
   wait "$pid" || status=$?
   [ "$status" = 137 ] ||
-    fail "shard 0/$n ended with status $status before it was killed (too few runs to kill it mid-way?)"
+    fail "shard 0/$n ended with status $status before it was killed: $(cat "$work/resume-1.log")"
   local done_rows
   done_rows=$(rows "$csv")
   echo "killed after $done_rows of $expected rows"
