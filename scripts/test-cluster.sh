@@ -83,19 +83,20 @@ runs_of_shard() {
   awk -F, -v k="$1" -v n="$2" 'NR > 1 && $1 % n == k' "$work/single.csv" | wc -l
 }
 
-# `grasplab sweep --count [--shards N]` against the single-machine CSV: the total, and each
-# shard's count.
+# `grasplab sweep --count [--shards N]` against the single-machine CSV: the total on the first
+# line, then `shard-K-of-N: RUNS` for each shard.
 check_counts() {
   local n=$1 total out k expected
   total=$(rows "$work/single.csv")
   out=$(timeout 60 "$bin" sweep "$sweep" --count) || fail "sweep --count failed"
-  grep -qw -- "$total" <<<"$out" || fail "sweep --count says '$out', the sweep has $total runs"
+  [ "$out" = "$total" ] || fail "sweep --count says '$out', the sweep has $total runs"
   out=$(timeout 60 "$bin" sweep "$sweep" --count --shards "$n") || fail "sweep --count --shards $n failed"
+  expected=$total
   for ((k = 0; k < n; k++)); do
-    expected=$(runs_of_shard "$k" "$n")
-    grep -Eq "(^|[^0-9])$k([^0-9].*)?[^0-9]$expected([^0-9]|$)" <<<"$out" ||
-      fail "sweep --count --shards $n does not give shard $k's $expected runs: '$out'"
+    expected+=$'\n'"shard-$k-of-$n: $(runs_of_shard "$k" "$n")"
   done
+  [ "$out" = "$expected" ] ||
+    fail "sweep --count --shards $n says"$'\n'"$out"$'\n'"but the sweep's rows give"$'\n'"$expected"
   echo "sweep --count --shards $n agrees with the sweep ($total runs)"
 }
 
@@ -267,7 +268,8 @@ test_resume() {
   json=$dir/shard-0-of-$n.json
   expected=$(runs_of_shard 0 "$n")
   mkdir -p "$dir"
-  # One worker thread, so that the rows come one after another.
+  # One worker thread: its 64 runs come in two chunks of 32 rows (grasplab writes a chunk of
+  # 32 runs per thread at a time), so the kill lands in the second.
   RAYON_NUM_THREADS=1 "$bin" sweep "$sweep" --shard "0/$n" --out "$dir" 2>"$work/resume-1.log" &
   pid=$!
   background+=("$pid")
