@@ -48,9 +48,9 @@ no_jobs() {
 # Ends the process whose pid is in file $1 (if it runs), waiting at most 10 s, then SIGKILL.
 stop_pid_file() {
   local file=$1 pid
-  [ -s "$file" ] || return 0
-  pid=$(cat "$file")
-  kill -0 "$pid" 2>/dev/null || return 0
+  # (A daemon that is stopping removes its pid file: gone is stopped.)
+  pid=$(cat "$file" 2>/dev/null) || return 0
+  [ -n "$pid" ] && kill -0 "$pid" 2>/dev/null || return 0
   kill "$pid" 2>/dev/null || true
   for _ in $(seq 50); do
     kill -0 "$pid" 2>/dev/null || return 0
@@ -135,8 +135,9 @@ EOF
 
 stop() {
   [ -d "$dir" ] || return 0
-  if [ -f "$dir/slurm.conf" ] && [ -s "$dir/slurmctld.pid" ] &&
-    kill -0 "$(cat "$dir/slurmctld.pid")" 2>/dev/null; then
+  local ctld
+  ctld=$(cat "$dir/slurmctld.pid" 2>/dev/null) || ctld=
+  if [ -f "$dir/slurm.conf" ] && [ -n "$ctld" ] && kill -0 "$ctld" 2>/dev/null; then
     # Cancels what is still queued or running (job processes outlive slurmd otherwise), waits
     # at most 30 s for them to end, then stops both daemons.
     export SLURM_CONF="$dir/slurm.conf"

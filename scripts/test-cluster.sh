@@ -59,6 +59,8 @@ cleanup() {
   fi
 }
 trap cleanup EXIT
+trap 'exit 143' TERM
+trap 'exit 130' INT
 
 step() { printf '\n--> %s\n' "$*"; }
 fail() {
@@ -113,10 +115,14 @@ check_shard_files() {
 
 # --- Slurm ---------------------------------------------------------------------------------
 
-# "JobId JobState ExitCode" for each line scontrol gives of job $1 (one per array task).
+# "JobId JobState ExitCode ArrayTaskId" for each line scontrol gives of job $1 (one per array
+# task; ArrayTaskId "-" for a job that is not an array).
 job_states() {
-  timeout 20 scontrol --oneliner show job "$1" |
-    sed -E 's/.*JobId=([^ ]+) .*JobState=([^ ]+) .*ExitCode=([^ ]+).*/\1 \2 \3/'
+  timeout 20 scontrol --oneliner show job "$1" | awk '{
+    delete f
+    for (i = 1; i <= NF; i++) { split($i, kv, "="); f[kv[1]] = substr($i, length(kv[1]) + 2) }
+    print f["JobId"], f["JobState"], f["ExitCode"], ("ArrayTaskId" in f ? f["ArrayTaskId"] : "-")
+  }'
 }
 
 # Waits until every line of job $1 is in a final state, at most $2 seconds.
@@ -155,12 +161,13 @@ test_slurm() {
   local states
   states=$(job_states "$array")
   echo "$states"
-  [ "$(wc -l <<<"$states")" = "$shards" ] || fail "expected $shards array tasks: $states"
+  [ "$(awk '{print $4}' <<<"$states" | sort -n | tr '\n' ' ')" = "$(seq -s ' ' 0 $((shards - 1))) " ] ||
+    fail "expected array tasks 0 to $((shards - 1)): $states"
   awk '$2 != "COMPLETED" || $3 != "0:0" {bad = 1} END {exit bad}' <<<"$states" ||
     fail "an array task did not complete with exit code 0 (logs: $work/submit/grasplab-sweep-*.out)"
   states=$(job_states "$merge")
   echo "$states"
-  [ "$(awk '{print $2, $3}' <<<"$states")" = "COMPLETED 0:0" ] ||
+  [ "$(awk '{print $2, $3, $4}' <<<"$states")" = "COMPLETED 0:0 -" ] ||
     fail "the merge job did not complete with exit code 0: $(cat "$work"/submit/grasplab-merge-*.out)"
   echo "all done in $((SECONDS - started)) s after submission"
 
@@ -293,18 +300,25 @@ test_resume() {
   # As if the kill had come in the middle of writing a row: its last 9 bytes are lost.
   truncate -s -9 "$csv"
 
-  step "resume: merge refuses the incomplete shard and the missing one"
-  ! timeout 60 "$bin" sweep merge "$dir" --out "$work/resume.csv" 2>"$work/merge-refused.log" ||
-    fail "merge accepted an incomplete shard"
-  echo "merge refused: $(tail -n 1 "$work/merge-refused.log")"
-  [ ! -s "$work/resume.csv" ] || fail "the refused merge left a result file"
+  step "resume: merge refuses the missing shard 1/$n, then (once it ran) the incomplete 0/$n"
+  refused() {
+    ! timeout 60 "$bin" sweep merge "$dir" --out "$work/resume.csv" 2>"$work/merge-refused.log" ||
+      fail "merge accepted $1"
+    grep -q -- "$2" "$work/merge-refused.log" ||
+      fail "merge refused, but not naming $2: $(cat "$work/merge-refused.log")"
+    [ ! -e "$work/resume.csv" ] || fail "the refused merge left a result file"
+    echo "merge refused: $(tail -n 1 "$work/merge-refused.log")"
+  }
+  refused "a missing shard" "shard-1-of-$n"
+  timeout 300 "$bin" sweep "$sweep" --shard "1/$n" --out "$dir" 2>"$work/resume-2.log" ||
+    fail "shard 1/$n failed: $(cat "$work/resume-2.log")"
+  refused "an incomplete shard" "shard-0-of-$n"
 
-  step "resume: shard 0/$n restarted, shard 1/$n run, merged"
-  timeout 300 "$bin" sweep "$sweep" --shard "0/$n" --out "$dir" 2>"$work/resume-2.log" ||
-    fail "the restarted shard failed: $(cat "$work/resume-2.log")"
+  step "resume: shard 0/$n restarted and merged"
+  timeout 300 "$bin" sweep "$sweep" --shard "0/$n" --out "$dir" 2>"$work/resume-3.log" ||
+    fail "the restarted shard failed: $(cat "$work/resume-3.log")"
+  cat "$work/resume-3.log"
   [ "$(rows "$csv")" = "$expected" ] || fail "the restarted shard has $(rows "$csv") rows, not $expected"
-  timeout 300 "$bin" sweep "$sweep" --shard "1/$n" --out "$dir" 2>"$work/resume-3.log" ||
-    fail "shard 1/$n failed: $(cat "$work/resume-3.log")"
   check_shard_files "$dir" "$n"
   timeout 60 "$bin" sweep merge "$dir" --out "$work/resume.csv" || fail "the merge failed"
   cmp "$work/resume.csv" "$work/single.csv" ||
