@@ -160,6 +160,28 @@ pub fn write_samples(
     Ok(())
 }
 
+/// The cells of one CSV line as [`csv_line`] writes them: split at commas outside quotes, a
+/// quoted cell unquoted (`""` read as `"`).
+pub fn cells(line: &str) -> Vec<String> {
+    let mut cells = Vec::new();
+    let mut cell = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cell.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => cells.push(std::mem::take(&mut cell)),
+            (c, _) => cell.push(c),
+        }
+    }
+    cells.push(cell);
+    cells
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -192,26 +214,23 @@ mod tests {
             assert!((libm::hypot(f, l) - fc).abs() < 1e-12);
         }
     }
-}
 
-/// The cells of one CSV line as [`csv_line`] writes them: split at commas outside quotes, a
-/// quoted cell unquoted (`""` read as `"`).
-pub fn cells(line: &str) -> Vec<String> {
-    let mut cells = Vec::new();
-    let mut cell = String::new();
-    let mut quoted = false;
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match (c, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                cell.push('"');
-                chars.next();
-            }
-            ('"', _) => quoted = !quoted,
-            (',', false) => cells.push(std::mem::take(&mut cell)),
-            (c, _) => cell.push(c),
-        }
+    #[test]
+    fn cells_read_back_what_csv_line_writes() {
+        let json = serde_json::json!({"law": "tactile", "note": "a, \"b\""});
+        let line = csv_line(&[
+            Cell::Count(3),
+            Cell::Json(&json),
+            Cell::Number(0.5),
+            Cell::Empty,
+        ]);
+        let cells = cells(&line);
+        assert_eq!(cells.len(), 4);
+        assert_eq!(
+            serde_json::from_str::<serde_json::Value>(&cells[1]).unwrap(),
+            json
+        );
+        assert_eq!(cells[2], "0.5");
+        assert_eq!(cells[3], "");
     }
-    cells.push(cell);
-    cells
 }

@@ -89,17 +89,25 @@ pub struct RunArgs {
 /// # Errors
 /// A sweep file that does not read or plan, a shard that cannot be chosen, I/O.
 pub fn main(args: SweepArgs, tty: bool) -> Result<()> {
-    if let Some(SweepAction::Merge { dir, out, format }) = args.action {
-        let runs = match format {
-            Format::Csv => merge::merge(&dir, &out)?,
-            Format::Parquet => merge::merge_parquet(&dir, &out)?,
-        };
-        eprintln!(
-            "merged {runs} runs from {} into {}",
-            dir.display(),
-            out.display()
-        );
-        return Ok(());
+    match args.action {
+        Some(SweepAction::Merge { dir, out, format }) => {
+            let runs = match format {
+                Format::Csv => merge::merge(&dir, &out)?,
+                Format::Parquet => merge::merge_parquet(&dir, &out)?,
+            };
+            eprintln!(
+                "merged {runs} runs from {} into {}",
+                dir.display(),
+                out.display()
+            );
+            return Ok(());
+        }
+        Some(SweepAction::Plot(args)) => {
+            let (svg, png) = super::sweep_plot::plot(&args)?;
+            eprintln!("wrote {} and {}", svg.display(), png.display());
+            return Ok(());
+        }
+        None => {}
     }
     let RunArgs {
         sweep,
