@@ -28,13 +28,32 @@ pub const NO_PARQUET: &str = "--format parquet needs Parquet support, and this g
 /// # Errors
 /// The shards do not make one complete sweep (the message names the files), or I/O.
 pub fn merge(dir: &Path, out: &Path) -> Result<u64> {
-    let file = File::create(out).with_context(|| format!("cannot write {}", out.display()))?;
-    let mut writer = BufWriter::new(file);
-    let runs = merge_lines(dir, &mut |line| Ok(writer.write_all(line.as_bytes())?))?;
-    writer
-        .flush()
-        .with_context(|| format!("cannot write {}", out.display()))?;
-    Ok(runs)
+    let metas = check(dir)?;
+    written_whole(out, |file| {
+        let mut writer = BufWriter::new(file);
+        let runs = merge_lines(&metas, &mut |line| Ok(writer.write_all(line.as_bytes())?))?;
+        writer.flush()?;
+        Ok(runs)
+    })
+}
+
+/// Writes `out` through `write` into a temporary file beside it, renamed to `out` once
+/// whole: a refused or failed merge leaves no file behind.
+fn written_whole(out: &Path, write: impl FnOnce(File) -> Result<u64>) -> Result<u64> {
+    let mut tmp = out.as_os_str().to_owned();
+    tmp.push(".partial");
+    let tmp = PathBuf::from(tmp);
+    let file = File::create(&tmp).with_context(|| format!("cannot write {}", tmp.display()))?;
+    match write(file) {
+        Ok(runs) => {
+            fs::rename(&tmp, out).with_context(|| format!("cannot write {}", out.display()))?;
+            Ok(runs)
+        }
+        Err(e) => {
+            let _ = fs::remove_file(&tmp);
+            Err(e)
+        }
+    }
 }
 
 /// Merges the shards in `dir` into the Parquet file `out`.
@@ -46,29 +65,28 @@ pub fn merge_parquet(dir: &Path, out: &Path) -> Result<u64> {
     use crate::outputs::csv::cells;
     use crate::outputs::parquet::ParquetRows;
     use crate::outputs::sweep_rows::SweepRecord;
-    let numeric = check(dir)?[0].1.numeric_parameters.clone();
-    let file = File::create(out).with_context(|| format!("cannot write {}", out.display()))?;
-    let mut table: Option<ParquetRows<File>> = None;
-    let mut file = Some(file);
-    let runs = merge_lines(dir, &mut |line| {
-        let line = line.trim_end_matches('\n');
-        match &mut table {
-            None => {
-                let keys = cells(line);
-                let f = file.take().context("the header comes once")?;
-                table = Some(ParquetRows::new(f, &keys, &numeric)?);
+    let metas = check(dir)?;
+    let numeric = metas[0].1.numeric_parameters.clone();
+    written_whole(out, |file| {
+        let mut table: Option<ParquetRows<File>> = None;
+        let mut file = Some(file);
+        let runs = merge_lines(&metas, &mut |line| {
+            let line = line.trim_end_matches('\n');
+            match &mut table {
+                None => {
+                    let keys = cells(line);
+                    let f = file.take().context("the header comes once")?;
+                    table = Some(ParquetRows::new(f, &keys, &numeric)?);
+                }
+                Some(t) => t.push(
+                    SweepRecord::from_csv_line(line, numeric.len()).map_err(anyhow::Error::msg)?,
+                )?,
             }
-            Some(t) => t.push(
-                SweepRecord::from_csv_line(line, numeric.len()).map_err(anyhow::Error::msg)?,
-            )?,
-        }
-        Ok(())
-    })?;
-    table
-        .context("no header")?
-        .finish()
-        .with_context(|| format!("cannot write {}", out.display()))?;
-    Ok(runs)
+            Ok(())
+        })?;
+        table.context("no header")?.finish()?;
+        Ok(runs)
+    })
 }
 
 /// Without the `parquet` feature: refused.
@@ -80,10 +98,12 @@ pub fn merge_parquet(_: &Path, _: &Path) -> Result<u64> {
     bail!("{NO_PARQUET}")
 }
 
-/// Reads the shards in `dir` round-robin and passes the header, then each run's line in index
+/// Reads the shards `metas` (checked) round-robin and passes the header, then each run's line in index
 /// order, to `sink`; returns the number of runs.
-fn merge_lines(dir: &Path, sink: &mut dyn FnMut(&str) -> Result<()>) -> Result<u64> {
-    let metas = check(dir)?;
+fn merge_lines(
+    metas: &[(PathBuf, ShardMeta)],
+    sink: &mut dyn FnMut(&str) -> Result<()>,
+) -> Result<u64> {
     let shards = metas.len();
     let runs = metas[0].1.runs;
     let mut readers = metas
