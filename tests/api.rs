@@ -190,6 +190,23 @@ async fn a_run_and_a_sweep_give_what_the_command_line_gives() {
     let runs = json(&summary)["runs"].as_array().expect("runs").clone();
     assert_eq!(runs.len(), 3);
     assert!(runs.iter().all(|r| r["status"] == "finished"));
+
+    // A sweep of whole objects (the control law): its CSV too, and its JSON rows hold the
+    // objects themselves, through the store.
+    let laws = r#"{"preset": "fig7_shaping_90", "parameters": [
+        {"path": "controller", "values": [
+            {"law": "shaping", "kv": 0.006, "f_d_n": 4, "gamma_s_deg": 90},
+            {"law": "estimator", "kv": 0.006, "f_d_n": 4, "gain": 0.001}]},
+        {"path": "duration_secs", "values": [0.2]}]}"#;
+    let job = submit(&server, &format!(r#"{{"sweep": {laws}}}"#), None);
+    let id = job["id"].as_str().expect("id");
+    wait_for_state(&server, id, &["succeeded"], Duration::from_mins(1));
+    let (_, csv) = get(&server.api(&format!("/jobs/{id}/samples.csv")));
+    std::fs::write(dir.path().join("laws.json"), laws).expect("write sweep");
+    assert_eq!(csv, cli(&["sweep", "laws.json"], dir.path()));
+    let (_, rows) = get(&server.api(&format!("/jobs/{id}/samples.json")));
+    let rows = json(&rows);
+    assert_eq!(rows["rows"][1][1]["law"], "estimator", "{rows}");
     drop(ws.close(None).await);
     assert!(server.terminate().success(), "graceful exit");
 }
