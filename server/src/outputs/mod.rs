@@ -4,7 +4,7 @@
 //! paper's figures, a sweep's picture and (feature `rerun`) Rerun recordings. Depends on sim-core,
 //! `grasplab-outputs` and the figures crate only.
 
-pub use grasplab_outputs::{csv, record, summary, sweep_rows, sweep_shards};
+pub use grasplab_outputs::{csv, equilibrium, record, summary, sweep_rows, sweep_shards};
 #[cfg(feature = "parquet")]
 pub mod parquet;
 pub mod plots;
