@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The test command of the README: installs what a fresh machine lacks, then runs every check
 # that CI runs (formatting, lints, docs, the dependency rule, the wasm builds, the playground
-# files, the tests, the browser tests, the cluster examples on a Slurm cluster of their own).
+# files, the tests, the browser tests, the cluster examples on a Slurm cluster of their own, the
+# Python package's tests against its installed build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -49,6 +50,11 @@ shopt -u nullglob
 step "tests (with the wasm/native parity, the browser tests in chromium and the cluster examples)"
 GRASPLAB_REQUIRE_WASM=1 GRASPLAB_REQUIRE_BROWSER=1 GRASPLAB_REQUIRE_SLURM=1 \
   GRASPLAB_REQUIRE_KUBERNETES_VALIDATE=1 cargo test --workspace --locked --release
+
+step "the Python package (pip install ./python into target/python-venv; pytest against it)"
+# After the release tests: maturin's release build reuses their sim-core and grasplab-outputs,
+# and the parity tests compare with their target/release/grasplab.
+scripts/test-python.sh
 
 # --- the rerun feature (issue 6; docs/rerun.md) --------------------------------------------
 # Built once, in debug without debug info (the SDK is about 250 more crates; never in release
