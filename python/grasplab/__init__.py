@@ -19,11 +19,13 @@ from . import _inputs
 from ._grasplab import Scenario, ScenarioError, __version__
 from ._inputs import ScenarioLike, SweepLike
 from ._run import Run
+from ._sim import Sim
 
 __all__ = [
     "Run",
     "Scenario",
     "ScenarioError",
+    "Sim",
     "__version__",
     "columns",
     "equilibrium",

@@ -31,6 +31,37 @@ class Scenario:
         """The scenario as pretty JSON text; ``from_json`` reads it back exactly."""
     def __eq__(self, other: object) -> bool: ...
 
+class Sim:
+    """A live run (sim-core's ``LiveSimulation``); the run sits behind a mutex."""
+
+    def __init__(self, scenario: Scenario, history: int = 100000) -> None:
+        """Starts ``scenario``, keeping its newest ``history`` sample rows."""
+    def advance(self, t_secs: float) -> str:
+        """Runs to simulated time ``t_secs`` (s) with the interpreter released; the status."""
+    def advance_by(self, span_secs: float) -> str:
+        """Runs ``span_secs`` (s) further; the status."""
+    def set(self, change: str) -> dict[str, Any]:
+        """Applies a live change (JSON text: ``gamma_s_deg``, ``gamma_s_ramp_secs``, ``f_d_n``,
+        ``kv``, ``sensor_error_deg``); the law's parameters after it."""
+    def parameters(self) -> dict[str, Any]:
+        """The law's parameters now."""
+    def reset(self) -> None:
+        """Back to the scenario's start."""
+    @property
+    def status(self) -> str:
+        """``running``, ``finished`` or the stop reason."""
+    @property
+    def time_secs(self) -> float:
+        """Simulated time now (s)."""
+    @property
+    def sample_count(self) -> int:
+        """Samples made so far."""
+    @property
+    def trajectory_hash(self) -> str:
+        """Hash of every sample so far, 16 hex digits."""
+    def samples_since(self, k: int) -> tuple[int, dict[str, Any]]:
+        """``(first, columns)``: the kept rows from sample ``k`` on, key → float64 array."""
+
 def presets() -> list[str]:
     """The names of the built-in scenarios."""
 
