@@ -18,10 +18,13 @@ from . import _grasplab as _native
 from . import _inputs
 from ._grasplab import Scenario, ScenarioError, __version__
 from ._inputs import ScenarioLike, SweepLike
+from ._client import Client, ClientError
 from ._run import Run
 from ._sim import Sim
 
 __all__ = [
+    "Client",
+    "ClientError",
     "Run",
     "Scenario",
     "ScenarioError",
