@@ -3,14 +3,14 @@
 //! equilibria and sweeps are sim-core's; records, summaries and sweep rows are
 //! `grasplab-outputs`' — the same code as `grasplab run --json` and `grasplab sweep`.
 //!
-//! - [`catalog`]: `presets`, `preset_json`, `scenario_schema`, `sweep_schema`, `columns`;
-//! - [`scenario`]: the `Scenario` class (parsed and validated, field-path errors);
-//! - [`run`]: `run` (a run's samples as `numpy` arrays, its summary, events and hash) and
+//! - `catalog`: `presets`, `preset_json`, `scenario_schema`, `sweep_schema`, `columns`;
+//! - `scenario`: the `Scenario` class (parsed and validated, field-path errors);
+//! - `run`: `run` (a run's samples as `numpy` arrays, its summary, events and hash) and
 //!   `equilibrium`;
-//! - [`sim`]: the `Sim` class (a live run: advance, parameter changes, new samples);
-//! - [`sweep`]: `sweep` (the CLI's sweep table, on a thread pool with the interpreter released);
-//! - [`error`]: `ScenarioError` and the mapping of sim-core's errors onto it;
-//! - [`json`]: JSON values as Python objects.
+//! - `sim`: the `Sim` class (a live run: advance, parameter changes, new samples);
+//! - `sweep`: `sweep` (the CLI's sweep table, on a thread pool with the interpreter released);
+//! - `error`: `ScenarioError` and the mapping of sim-core's errors onto it;
+//! - `json`: JSON values as Python objects.
 //!
 //! Rust work runs with the interpreter released (`Python::detach`), and the interpreter's
 //! signals are checked between chunks of it, so Ctrl-C interrupts a long run or sweep.
