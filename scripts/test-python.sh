@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The Python package's tests (python/tests, pytest) against the INSTALLED package, then the
-# notebook examples/paper.ipynb executed headless: a venv in target/python-venv (pytest, numpy,
-# pandas, nbclient, ipykernel, matplotlib installed once), `pip install ./python` into it
+# notebook examples/paper.ipynb executed headless and the API reference built from the
+# docstrings (pdoc, into target/python-api/): a venv in target/python-venv (pytest, numpy,
+# pandas, nbclient, ipykernel, matplotlib, pdoc installed once), `pip install ./python` into it
 # (maturin builds the extension with cargo in this workspace's target/, so the release build
 # of sim-core is reused), and the grasplab binary the parity tests compare with
 # ($GRASPLAB_BIN, default target/release/grasplab, built here if missing).
@@ -9,7 +10,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 venv=target/python-venv
-if [ ! -x "$venv/bin/pytest" ] || [ ! -e "$venv/.notebook-packages" ]; then
+if [ ! -x "$venv/bin/pytest" ] || [ ! -e "$venv/.test-packages-2" ]; then
   rm -rf "$venv"
   if ! python3 -m venv "$venv"; then
     rm -rf "$venv"
@@ -17,8 +18,8 @@ if [ ! -x "$venv/bin/pytest" ] || [ ! -e "$venv/.notebook-packages" ]; then
     python3 -m venv "$venv"
   fi
   "$venv/bin/pip" install --quiet --disable-pip-version-check pytest numpy pandas \
-    nbclient ipykernel matplotlib
-  touch "$venv/.notebook-packages"
+    nbclient ipykernel matplotlib pdoc
+  touch "$venv/.test-packages-2"
 fi
 # --no-deps: numpy is there already; --force-reinstall: this tree's build, never a cached one.
 "$venv/bin/pip" install --quiet --disable-pip-version-check --no-deps --force-reinstall ./python
@@ -35,3 +36,15 @@ cd target/python-tests
 # predicted equilibrium); matplotlib without a display.
 MPLBACKEND=Agg "../../$venv/bin/python" "$GRASPLAB_REPO/scripts/run-notebook.py" \
   "$GRASPLAB_REPO/examples/paper.ipynb"
+# The API reference from the installed package's docstrings (and the native module's stubs);
+# every public name must have its entry.
+rm -rf ../python-api
+"../../$venv/bin/pdoc" grasplab -o ../python-api
+for name in $("../../$venv/bin/python" -c 'import grasplab; print(*grasplab.__all__)'); do
+  case "$name" in __*) continue ;; esac
+  grep -q "id=\"$name\"" ../python-api/grasplab.html || {
+    echo "target/python-api/grasplab.html has no entry for grasplab.$name" >&2
+    exit 1
+  }
+done
+echo "API reference: target/python-api/grasplab.html"
