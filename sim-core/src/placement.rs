@@ -4,7 +4,7 @@
 //! distance from the tip centre to the boundary, positive outside; its gradient is `−D_i`, the
 //! normal row of the contact stage) and `r φ_ti(q) = 0`, the contact on the tip's axis, which
 //! leaves the most room to roll before the contact leaves the hemisphere (`|φ_ti| = 90°`).
-//! Damped minimum-norm Gauss–Newton steps `Δq = −Gᵀ(GGᵀ)⁻¹g`, at most [`MAX_STEP_RAD`] long,
+//! Damped minimum-norm Gauss–Newton steps `Δq = −Gᵀ(GGᵀ)⁻¹g`, at most 0.3 rad long,
 //! with a backtracking line search on `max |g|`, reach [`PLACEMENT_TOLERANCE_M`] near the given
 //! angles. If that fails (a finger of one joint, or the centred contact out of reach), the gap
 //! alone is solved. Deterministic: the same input gives the same bits.

@@ -3,7 +3,7 @@
 //! continues after the last complete row (a requeued task or a retried pod costs nothing).
 
 use std::fs::{self, File, OpenOptions};
-use std::io::{BufRead, BufReader, Seek, SeekFrom, Write};
+use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
@@ -238,8 +238,6 @@ fn resume(csv: &Path, header: &str, id: ShardId, shard_runs: usize) -> Result<u6
         .with_context(|| format!("cannot write {}", csv.display()))?;
     file.set_len(complete_len)
         .with_context(|| format!("cannot cut the torn last line of {}", csv.display()))?;
-    let mut file = file;
-    file.seek(SeekFrom::End(0))?;
     Ok(rows)
 }
 

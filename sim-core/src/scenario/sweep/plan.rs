@@ -157,8 +157,10 @@ impl SweepPlan {
         Ok(plan)
     }
 
-    /// Each listed value, with the other parameters at run 0's values, gives a scenario: the
-    /// error of one that does not names the value (and, on a grid, the run it first occurs in).
+    /// Each listed value that is not a number, with the other parameters at run 0's values,
+    /// gives a scenario: the error of one that does not names the value (and, on a grid, the
+    /// run it first occurs in). Numbers are not tried here (a list of 10^6 seeds would cost
+    /// 10^6 parses before the first run): one that a field refuses is its run's error row.
     fn check_listed_values(&self) -> Result<(), ScenarioError> {
         let first = self.assignment(0);
         // On a grid, value `i` of parameter `k` first occurs in run `i * strides[k]`.
@@ -171,6 +173,9 @@ impl SweepPlan {
                 continue;
             };
             for (i, v) in list.iter().enumerate().skip(1) {
+                if v.is_number() {
+                    continue;
+                }
                 let mut picks = first.clone();
                 picks[k] = v.clone();
                 if let Err(e) = self.scenario_of(&picks) {
