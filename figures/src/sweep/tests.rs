@@ -197,29 +197,3 @@ fn stop_reasons_keep_their_first_appearance_order() {
     let reasons: Vec<&str> = stop_reasons(&points).into_iter().map(|r| r.0).collect();
     assert_eq!(reasons, ["b", "a"]);
 }
-
-/// Writes the figures of these tests to `$GRASPLAB_SWEEP_FIGURES` for a person to look at.
-#[test]
-#[ignore = "writes files for a person to look at"]
-fn write_figures_for_a_look() {
-    let dir = std::path::PathBuf::from(
-        std::env::var("GRASPLAB_SWEEP_FIGURES").unwrap_or_else(|_| "/tmp".into()),
-    );
-    let mut points = grid(&[0.0, 45.0, 90.0], &[2.0, 4.0]);
-    points[1].stop = Some("slipping".into());
-    points.push(point(45.0, 4.0, 7.0, Some("contact_lost")));
-    let mut line_points: Vec<SweepPoint> = points.clone();
-    line_points.push(point(90.0, 0.0, f64::NAN, Some("error")));
-    for (name, fig) in [
-        ("heatmap", heatmap(points)),
-        ("line", line(line_points, AxisScale::Numeric)),
-    ] {
-        render_sweep_figure(&fig)
-            .expect("render")
-            .write(
-                &dir.join(format!("{name}.svg")),
-                &dir.join(format!("{name}.png")),
-            )
-            .expect("write");
-    }
-}
