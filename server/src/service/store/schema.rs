@@ -307,10 +307,6 @@ fn number_of(cell: &str) -> Result<f64, String> {
     }
 }
 
-fn count_of(cell: &str) -> Result<u64, String> {
-    cell.parse().map_err(|_| format!("{cell:?} is not a count"))
-}
-
 /// A run's sample line of version 1.
 fn sample_of(line: &str, width: usize) -> Result<Vec<f64>, String> {
     let cells = csv_cells(line);
@@ -323,31 +319,11 @@ fn sample_of(line: &str, width: usize) -> Result<Vec<f64>, String> {
 /// A sweep's line of version 1: `index, <parameters>, status, stop_time_s, warnings, error,
 /// <values>` (the error quoted, its `"` written `'`).
 fn sweep_of(line: &str, layout: SweepLayout) -> Result<SweepRecord, String> {
-    let cells = csv_cells(line);
-    if cells.len() != layout.width() {
-        return Err(format!(
-            "{} cells for {} columns",
-            cells.len(),
-            layout.width()
-        ));
+    let width = csv_cells(line).len();
+    if width != layout.width() {
+        return Err(format!("{width} cells for {} columns", layout.width()));
     }
-    let p = layout.parameters;
-    let optional = |c: &String| (!c.is_empty()).then(|| c.clone());
-    Ok(SweepRecord {
-        index: count_of(&cells[0])?,
-        parameters: cells[1..=p]
-            .iter()
-            .map(|c| number_of(c).map(json_number))
-            .collect::<Result<_, _>>()?,
-        status: cells[p + 1].clone(),
-        stop_time_s: optional(&cells[p + 2]).map(|c| number_of(&c)).transpose()?,
-        warnings: count_of(&cells[p + 3])?,
-        error: optional(&cells[p + 4]),
-        values: cells[p + 5..]
-            .iter()
-            .map(|c| number_of(c))
-            .collect::<Result<_, _>>()?,
-    })
+    SweepRecord::from_csv_line(line, layout.parameters)
 }
 
 #[cfg(test)]
