@@ -21,6 +21,7 @@ from ._inputs import ScenarioLike, SweepLike
 from ._client import Client, ClientError
 from ._run import Run
 from ._sim import Sim
+from ._table import sweep_table
 
 __all__ = [
     "Client",
@@ -38,7 +39,6 @@ __all__ = [
     "run",
     "scenario_schema",
     "sweep",
-    "sweep_frame",
     "sweep_schema",
 ]
 
@@ -106,33 +106,18 @@ def sweep(
     sweep: SweepLike,
     workers: int | None = None,
     shard: str | tuple[int, int] | None = None,
-) -> dict[str, Any]:
+    frame: bool | None = None,
+) -> Any:
     """Runs a sweep file (a path, a ``dict`` or JSON text) on ``workers`` threads (default:
     every core), or its shard ``"K/N"`` (the runs whose index is K modulo N, as
     ``grasplab sweep --shard K/N``), with the interpreter released.
 
-    Returns the CLI's CSV column by column, in its column order: ``index`` and ``warnings``
-    as ``int64`` arrays; numeric parameters, ``stop_time_s`` and the final values as
-    ``float64`` arrays (NaN for an empty cell); ``status``, ``error`` (``None`` for an empty
-    cell) and non-numeric parameters as lists. ``pandas.DataFrame(result)`` (or
-    ``sweep_frame``) makes it a table.
+    Returns the CLI's CSV (``grasplab sweep``), row for row and in its column order, as a
+    ``pandas.DataFrame`` when pandas is installed, else as a dict of columns; ``frame=True``
+    insists on the DataFrame (``ImportError`` without pandas), ``frame=False`` always gives
+    the dict. The columns: ``index`` and ``warnings`` as ``int64``; numeric parameters,
+    ``stop_time_s`` and the final values as ``float64`` (NaN for an empty cell); ``status``,
+    ``error`` (``None`` for an empty cell) and non-numeric parameters as Python objects.
     """
     out = _native.sweep(_inputs.sweep_text(sweep), workers, _shard(shard))
-    return out["columns"]
-
-
-def sweep_frame(
-    source: SweepLike,
-    workers: int | None = None,
-    shard: str | tuple[int, int] | None = None,
-) -> Any:
-    """``sweep(...)`` as a ``pandas.DataFrame`` (pandas is optional)."""
-    try:
-        import pandas
-    except ImportError as e:
-        raise ImportError(
-            "grasplab.sweep_frame() needs pandas, which is not installed: "
-            "pip install pandas (or use grasplab.sweep(), a dict of arrays)"
-        ) from e
-    out = _native.sweep(_inputs.sweep_text(source), workers, _shard(shard))
-    return pandas.DataFrame(out["columns"], copy=False)
+    return sweep_table(out["columns"], frame)

@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import time
 import urllib.error
+import urllib.parse
 import urllib.request
 from typing import Any, Callable
 
@@ -14,6 +15,7 @@ import numpy as np
 
 from . import _grasplab, _inputs
 from ._run import Run
+from ._table import sweep_table
 
 Progress = Callable[[dict[str, Any]], None]
 
@@ -40,16 +42,21 @@ class Client:
         self.token = token
         self.timeout_secs = timeout_secs
 
-    def _request(self, method: str, path: str, body: Any = None) -> Any:
+    def _request(
+        self, method: str, path: str, body: Any = None, idempotency_key: str | None = None
+    ) -> Any:
         data = None if body is None else json.dumps(body).encode("utf-8")
         request = urllib.request.Request(f"{self.url}/api/v1{path}", data=data, method=method)
         if data is not None:
             request.add_header("Content-Type", "application/json")
         if self.token is not None:
             request.add_header("Authorization", f"Bearer {self.token}")
+        if idempotency_key is not None:
+            request.add_header("Idempotency-Key", idempotency_key)
         try:
             with urllib.request.urlopen(request, timeout=self.timeout_secs) as response:
-                return json.loads(response.read())
+                text = response.read()
+                return json.loads(text) if text else None
         except urllib.error.HTTPError as e:
             raise _refusal(e) from None
 
@@ -57,13 +64,47 @@ class Client:
         """The server's presets (name, description, href)."""
         return self._request("GET", "/presets")
 
-    def submit(self, scenario: _inputs.ScenarioLike) -> str:
-        """Submits a run of ``scenario`` (a preset's name is sent as such); its job id."""
-        return self._request("POST", "/jobs", _scenario_body(scenario))["id"]
+    def submit(self, scenario: _inputs.ScenarioLike, idempotency_key: str | None = None) -> str:
+        """Submits a run of ``scenario`` (a preset's name is sent as such); its job id.
 
-    def submit_sweep(self, sweep: _inputs.SweepLike) -> str:
-        """Submits a sweep file (a path, a dict or JSON text); its job id."""
-        return self._request("POST", "/jobs", {"sweep": json.loads(_inputs.sweep_text(sweep))})["id"]
+        With ``idempotency_key`` (1 to 200 visible ASCII characters), submitting again with
+        the same key (e.g. a retry after a lost connection) returns the first job's id instead
+        of queuing a second job; the same key with another scenario is refused (409)."""
+        body = _scenario_body(scenario)
+        return self._request("POST", "/jobs", body, idempotency_key)["id"]
+
+    def submit_sweep(self, sweep: _inputs.SweepLike, idempotency_key: str | None = None) -> str:
+        """Submits a sweep file (a path, a dict or JSON text); its job id (``idempotency_key``
+        as for ``submit``)."""
+        body = {"sweep": json.loads(_inputs.sweep_text(sweep))}
+        return self._request("POST", "/jobs", body, idempotency_key)["id"]
+
+    def jobs(self, state: str | None = None) -> list[dict[str, Any]]:
+        """Every job on the server, oldest first, optionally of one ``state`` (``queued``,
+        ``running``, ``succeeded``, ``failed`` or ``canceled``), read page by page."""
+        found: list[dict[str, Any]] = []
+        after: str | None = None
+        while True:
+            query = {"limit": "1000"}
+            if state is not None:
+                query["state"] = state
+            if after is not None:
+                query["after"] = after
+            page = self._request("GET", f"/jobs?{urllib.parse.urlencode(query)}")
+            found.extend(page["jobs"])
+            after = page.get("next")
+            if after is None:
+                return found
+
+    def cancel(self, job_id: str) -> dict[str, Any]:
+        """Cancels a queued or running job; the canceled job (``ClientError`` 409 when it had
+        already finished)."""
+        return self._request("POST", f"/jobs/{job_id}/cancel")
+
+    def delete(self, job_id: str) -> None:
+        """Deletes a finished job and its results (``ClientError`` 409 for a job still queued
+        or running: cancel it first)."""
+        self._request("DELETE", f"/jobs/{job_id}")
 
     def job(self, job_id: str) -> dict[str, Any]:
         """The job as the API shows it (``state``, ``progress``, ``error``, …)."""
@@ -100,25 +141,38 @@ class Client:
         samples = {key: np.ascontiguousarray(rows[:, i]) for i, key in enumerate(table["columns"])}
         return Run(summary["scenario"], samples, summary, summary["trajectory_hash"])
 
-    def sweep_result(self, job_id: str) -> dict[str, Any]:
-        """A succeeded sweep job's rows as ``grasplab.sweep`` gives them (its column types)."""
+    def sweep_result(self, job_id: str, frame: bool | None = None) -> Any:
+        """A succeeded sweep job's rows as ``grasplab.sweep`` gives them (a DataFrame when
+        pandas is there, else a dict of columns; ``frame`` as for ``grasplab.sweep``)."""
         table = self._request("GET", f"/jobs/{job_id}/samples.json")
-        return {
+        columns = {
             key: _column(key, [row[i] for row in table["rows"]])
             for i, key in enumerate(table["columns"])
         }
+        return sweep_table(columns, frame)
 
-    def run(self, scenario: _inputs.ScenarioLike, progress: Progress | None = None) -> Run:
+    def run(
+        self,
+        scenario: _inputs.ScenarioLike,
+        progress: Progress | None = None,
+        idempotency_key: str | None = None,
+    ) -> Run:
         """Submit, wait, fetch: ``grasplab.run`` on the server."""
-        job_id = self.submit(scenario)
+        job_id = self.submit(scenario, idempotency_key)
         self.wait(job_id, progress)
         return self.result(job_id)
 
-    def sweep(self, sweep: _inputs.SweepLike, progress: Progress | None = None) -> dict[str, Any]:
+    def sweep(
+        self,
+        sweep: _inputs.SweepLike,
+        progress: Progress | None = None,
+        idempotency_key: str | None = None,
+        frame: bool | None = None,
+    ) -> Any:
         """Submit, wait, fetch: ``grasplab.sweep`` on the server."""
-        job_id = self.submit_sweep(sweep)
+        job_id = self.submit_sweep(sweep, idempotency_key)
         self.wait(job_id, progress)
-        return self.sweep_result(job_id)
+        return self.sweep_result(job_id, frame)
 
 
 def _scenario_body(scenario: _inputs.ScenarioLike) -> dict[str, Any]:

@@ -1,9 +1,23 @@
 """Type stubs of ``grasplab._grasplab``, the native module (PyO3 over sim-core and
 grasplab-outputs). Units: SI in the data (m, rad, N, s), degrees only in ``_deg`` keys."""
 
-from typing import Any, Optional
+from typing import Any, Optional, final
 
 __version__: str
+__all__ = [
+    "ScenarioError",
+    "__version__",
+    "Scenario",
+    "Sim",
+    "presets",
+    "preset_json",
+    "scenario_schema",
+    "sweep_schema",
+    "columns",
+    "run",
+    "equilibrium",
+    "sweep",
+]
 
 class ScenarioError(ValueError):
     """A scenario or sweep that does not read, validate or start.
@@ -15,6 +29,7 @@ class ScenarioError(ValueError):
     field: str
     reason: str
 
+@final
 class Scenario:
     """A validated scenario (a scenario file's contents); immutable, pickles as its JSON."""
 
@@ -29,13 +44,14 @@ class Scenario:
         """The scenario's name."""
     def to_json(self) -> str:
         """The scenario as pretty JSON text; ``from_json`` reads it back exactly."""
-    def __eq__(self, other: object) -> bool: ...
+    def __eq__(self, other: object, /) -> bool: ...
 
+@final
 class Sim:
     """A live run (sim-core's ``LiveSimulation``); the run sits behind a mutex."""
 
-    def __init__(self, scenario: Scenario, history: int = 100000) -> None:
-        """Starts ``scenario``, keeping its newest ``history`` sample rows."""
+    def __new__(cls, scenario: Scenario, history: int = ...) -> Sim:
+        """Starts ``scenario``, keeping its newest ``history`` sample rows (default 100,000)."""
     def advance(self, t_secs: float) -> str:
         """Runs to simulated time ``t_secs`` (s) with the interpreter released; the status."""
     def advance_by(self, span_secs: float) -> str:

@@ -6,7 +6,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 create_exception!(
-    _grasplab,
+    grasplab._grasplab,
     ScenarioError,
     PyValueError,
     "A scenario or sweep that does not read, validate or start. `field` is the path of the \

@@ -53,8 +53,8 @@ def test_a_sweep_job_gives_the_local_sweep(server):
             {"path": "duration_secs", "values": [0.5]},
         ],
     }
-    remote = grasplab.Client(server, token="t0k").sweep(sweep)
-    local = grasplab.sweep(sweep)
+    remote = grasplab.Client(server, token="t0k").sweep(sweep, frame=False)
+    local = grasplab.sweep(sweep, frame=False)
     assert list(remote) == list(local)
     for key, values in local.items():
         if isinstance(values, np.ndarray):
@@ -74,3 +74,36 @@ def test_refusals_carry_the_services_field_and_status(server):
     with pytest.raises(grasplab.ClientError) as refused:
         grasplab.Client(server).submit("fig7_shaping_90")  # no token
     assert refused.value.status == 401
+
+
+def test_an_idempotency_key_makes_a_retry_the_same_job(server):
+    client = grasplab.Client(server, token="t0k")
+    first = client.submit("fig7_shaping_90", idempotency_key="py-retry-1")
+    again = client.submit("fig7_shaping_90", idempotency_key="py-retry-1")
+    assert again == first
+    other = client.submit("fig7_shaping_90")
+    assert other != first
+    # The same key with other content is refused, not silently answered with the first job.
+    with pytest.raises(grasplab.ClientError) as refused:
+        client.submit("fig4_tactile", idempotency_key="py-retry-1")
+    assert refused.value.status == 409
+    assert first in [job["id"] for job in client.jobs()]
+
+
+def test_cancel_then_delete_removes_a_job(server):
+    client = grasplab.Client(server, token="t0k")
+    long_run = json.loads(grasplab.preset_json("fig7_shaping_90"))
+    long_run["duration_secs"] = 600.0  # the server's limit: seconds of work here
+    job_id = client.submit(long_run)
+    # A queued or running job cannot be deleted; a canceled one can.
+    with pytest.raises(grasplab.ClientError) as refused:
+        client.delete(job_id)
+    assert refused.value.status == 409
+    assert client.cancel(job_id)["state"] == "canceled"
+    assert job_id in [job["id"] for job in client.jobs(state="canceled")]
+    with pytest.raises(RuntimeError, match="canceled"):
+        client.wait(job_id)
+    client.delete(job_id)
+    with pytest.raises(grasplab.ClientError) as gone:
+        client.job(job_id)
+    assert gone.value.status == 404

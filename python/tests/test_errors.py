@@ -2,6 +2,7 @@
 the reason, as sim-core words them; nothing panics."""
 
 import json
+import pickle
 
 import pytest
 
@@ -69,3 +70,13 @@ def test_unknown_presets_and_files_are_not_scenario_errors():
              "parameters": [{"path": "controller.gamma_s_deg", "values": [90]}]},
             shard="3/3",
         )
+
+
+def test_a_scenario_error_pickles_with_its_field_and_reason():
+    # Errors cross process boundaries (multiprocessing, concurrent.futures) by pickle.
+    with pytest.raises(grasplab.ScenarioError) as caught:
+        grasplab.load_scenario(paper(name=3))
+    back = pickle.loads(pickle.dumps(caught.value))
+    assert type(back) is grasplab.ScenarioError
+    assert (back.field, back.reason, str(back)) == (
+        caught.value.field, caught.value.reason, str(caught.value))

@@ -66,7 +66,7 @@ def assert_rows_equal(columns, header, rows):
 
 def test_a_sweep_equals_the_clis_csv_row_for_row(cli_csv):
     header, rows = cli_csv
-    columns = grasplab.sweep(SWEEP, workers=2)
+    columns = grasplab.sweep(SWEEP, workers=2, frame=False)
     assert len(rows) == 12
     assert_rows_equal(columns, header, rows)
     assert columns["index"].dtype == np.int64
@@ -75,16 +75,33 @@ def test_a_sweep_equals_the_clis_csv_row_for_row(cli_csv):
 
 def test_a_shard_is_the_rows_of_its_indices(cli_csv):
     header, rows = cli_csv
-    shard = grasplab.sweep(SWEEP, workers=1, shard="1/5")
+    shard = grasplab.sweep(SWEEP, workers=1, shard="1/5", frame=False)
     assert list(shard["index"]) == [1, 6, 11]
     assert_rows_equal(shard, header, [rows[i] for i in (1, 6, 11)])
 
 
-def test_sweep_frame_is_the_same_table():
+def test_with_pandas_a_sweep_is_a_dataframe_of_the_same_columns():
     pandas = pytest.importorskip("pandas")
-    frame = grasplab.sweep_frame(SWEEP, shard=(0, 6))
+    columns = grasplab.sweep(SWEEP, shard=(0, 6), frame=False)
+    frame = grasplab.sweep(SWEEP, shard=(0, 6))
     assert isinstance(frame, pandas.DataFrame)
+    assert list(frame) == list(columns)
     assert list(frame["index"]) == [0, 6]
+    for key, values in columns.items():
+        if isinstance(values, np.ndarray):  # NaN equals NaN here (an empty cell)
+            np.testing.assert_array_equal(frame[key].to_numpy(), values, err_msg=key)
+        else:
+            assert [None if pandas.isna(v) else v for v in frame[key]] == values, key
+
+
+def test_without_pandas_a_sweep_is_its_columns(monkeypatch):
+    # `import pandas` raises ImportError while sys.modules holds None for it.
+    monkeypatch.setitem(sys.modules, "pandas", None)
+    columns = grasplab.sweep(SWEEP, shard=(0, 6))
+    assert isinstance(columns, dict)
+    assert list(columns["index"]) == [0, 6]
+    with pytest.raises(ImportError, match="frame=True needs pandas"):
+        grasplab.sweep(SWEEP, shard=(0, 6), frame=True)
 
 
 def test_the_interpreter_runs_other_threads_during_a_sweep():
