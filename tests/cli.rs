@@ -399,6 +399,7 @@ fn bench_json_reports_evaluations_and_every_preset() {
             "/evaluations_ms",
             "/unsampled_ms",
             "/record_ms",
+            "/run_json_ms",
             "/row_full_ms",
             "/row_ms",
         ] {

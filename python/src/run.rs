@@ -9,7 +9,7 @@ use std::ops::ControlFlow;
 use grasplab_outputs::equilibrium::EquilibriumSummary;
 use grasplab_outputs::record::{RunRecord, record_until};
 use grasplab_outputs::summary::Summary;
-use numpy::IntoPyArray;
+use numpy::{IntoPyArray, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use sim_core::columns::ColumnTable;
@@ -49,10 +49,14 @@ pub fn run<'py>(py: Python<'py>, scenario: &Scenario) -> PyResult<Bound<'py, PyD
         })?;
     let summary = Summary::of(&record);
     let table = ColumnTable::new(record.n_joints);
-    let (keys, columns) = py.detach(|| columns_of(&table, &record));
+    let keys: Vec<&str> = table.samples().iter().map(|c| c.key.as_str()).collect();
+    let n = record.samples.len();
+    let values = py.detach(|| table.sample_columns(&record.samples));
+    // One buffer, `(columns, samples)`; each key's array is a row of it (a view, no copy).
+    let buffer = values.into_pyarray(py).reshape([keys.len(), n])?;
     let samples = PyDict::new(py);
-    for (key, column) in keys.iter().zip(columns) {
-        samples.set_item(key, column.into_pyarray(py))?;
+    for (i, key) in keys.iter().enumerate() {
+        samples.set_item(key, buffer.as_any().get_item(i)?)?;
     }
     let out = PyDict::new(py);
     out.set_item("name", &record.name)?;
@@ -61,21 +65,6 @@ pub fn run<'py>(py: Python<'py>, scenario: &Scenario) -> PyResult<Bound<'py, PyD
     out.set_item("trajectory_hash", summary.trajectory_hash.clone())?;
     out.set_item("summary", serialize(py, &summary)?)?;
     Ok(out)
-}
-
-/// The samples of `record` column by column, under the table's keys.
-fn columns_of(table: &ColumnTable, record: &RunRecord) -> (Vec<String>, Vec<Vec<f64>>) {
-    let keys: Vec<String> = table.samples().iter().map(|c| c.key.clone()).collect();
-    let mut columns = vec![Vec::with_capacity(record.samples.len()); keys.len()];
-    let mut row = Vec::with_capacity(keys.len());
-    for o in &record.samples {
-        row.clear();
-        table.sample_values(o, &mut row);
-        for (column, value) in columns.iter_mut().zip(&row) {
-            column.push(*value);
-        }
-    }
-    (keys, columns)
 }
 
 /// The predicted equilibrium of `scenario` (shaping controller): a dict with `final` (the

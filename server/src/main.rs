@@ -215,19 +215,27 @@ fn run(cli: Cli) -> Result<()> {
                 }
                 println!(
                     "\nper preset, best of {repeat} (ms): evaluations alone (estimated), the run \
-                     unsampled, a full run, a sweep row the old way and the new way"
+                     unsampled, a full run, `run --json` in process, a sweep row the old way and the new way"
                 );
                 println!(
-                    "{:<26} {:>9} {:>9} {:>9} {:>9} {:>9} {:>8}  same",
-                    "preset", "evals", "unsampled", "run", "row old", "row new", "speed-up"
+                    "{:<26} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>8}  same",
+                    "preset",
+                    "evals",
+                    "unsampled",
+                    "run",
+                    "run json",
+                    "row old",
+                    "row new",
+                    "speed-up"
                 );
                 for p in &report.presets {
                     println!(
-                        "{:<26} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>7.3}×  {}",
+                        "{:<26} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>7.3}×  {}",
                         p.preset,
                         p.evaluations_ms,
                         p.unsampled_ms,
                         p.record_ms,
+                        p.run_json_ms,
                         p.row_full_ms,
                         p.row_ms,
                         p.row_speedup,

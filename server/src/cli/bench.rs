@@ -12,6 +12,7 @@ use sim_core::scenario::{Scenario, presets};
 use sim_core::simulation::Simulation;
 
 use crate::outputs::record::record;
+use crate::outputs::summary::Summary;
 
 /// One preset's timing.
 #[derive(Clone, Debug, Serialize)]
@@ -40,6 +41,11 @@ pub struct PresetTiming {
     /// A full `run`, best of the repetitions (ms): the record with every sample's observables,
     /// the report, the scenes, the events and the trajectory hash.
     pub record_ms: f64,
+    /// `grasplab run PRESET --json` in process, best of the repetitions (ms): the scenario built
+    /// and started, the full run ([`PresetTiming::record_ms`]'s), its summary and the summary's
+    /// JSON text — what a Rust caller pays for a run, and what `grasplab.run` in Python is
+    /// compared with (`scripts/bench-python.py`).
+    pub run_json_ms: f64,
     /// A sweep row the old way, best of the repetitions (ms): stages 1–4 and every observable at
     /// every sample into the run checks ([`RunEnd::observing_every_sample`]).
     pub row_full_ms: f64,
@@ -156,7 +162,7 @@ fn time_preset(
 ) -> Result<PresetTiming> {
     let mut unsampled = scenario.clone();
     unsampled.sample_interval_secs = unsampled.duration_secs;
-    let mut best = [f64::INFINITY; 5];
+    let mut best = [f64::INFINITY; 6];
     let mut last = None;
     let mut rows_identical = true;
     for _ in 0..repeat {
@@ -172,6 +178,10 @@ fn time_preset(
         let t0 = Instant::now();
         black_box(record(name, sim, &mut |_| ()));
         let full_run = t0.elapsed().as_secs_f64();
+        let t0 = Instant::now();
+        let run = record(name, scenario.build()?.start()?, &mut |_| ());
+        black_box(serde_json::to_string(&Summary::of(&run))?);
+        let run_json = t0.elapsed().as_secs_f64();
         let (old_row, old) = timed(scenario, |sim| {
             let end = RunEnd::observing_every_sample(sim);
             row_text(&end, sim)
@@ -183,13 +193,13 @@ fn time_preset(
         rows_identical &= old == new;
         for (b, t) in best
             .iter_mut()
-            .zip([wall, bare, full_run, old_row, new_row])
+            .zip([wall, bare, full_run, run_json, old_row, new_row])
         {
             *b = b.min(t);
         }
     }
     let (status, stats, t) = last.ok_or_else(|| anyhow::anyhow!("no repetition"))?;
-    let [wall, bare, full_run, old_row, new_row] = best.map(|s| s * 1e3);
+    let [wall, bare, full_run, run_json, old_row, new_row] = best.map(|s| s * 1e3);
     Ok(PresetTiming {
         preset: name.to_owned(),
         simulated_secs: t,
@@ -201,6 +211,7 @@ fn time_preset(
         evaluations_ms: stats.rhs_evals as f64 * ns_per_evaluation * 1e-6,
         unsampled_ms: bare,
         record_ms: full_run,
+        run_json_ms: run_json,
         row_full_ms: old_row,
         row_ms: new_row,
         row_speedup: old_row / new_row,

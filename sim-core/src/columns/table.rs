@@ -142,6 +142,35 @@ impl ColumnTable {
         }));
     }
 
+    /// The values of every sample of `samples`, column by column in one buffer:
+    /// `out[c * samples.len() + r]` is column `c`'s value (in the order of
+    /// [`ColumnTable::samples`]) at sample `r`, the transpose of [`ColumnTable::sample_values`]'s
+    /// rows. One allocation; each column is a contiguous slice (a row view of a 2-D array).
+    pub fn sample_columns(&self, samples: &[Observables]) -> Vec<f64> {
+        let n = samples.len();
+        if n == 0 {
+            return Vec::new();
+        }
+        let places: Vec<_> = self
+            .samples
+            .iter()
+            .map(|c| match c.quantity.place {
+                Place::Sample(place) => Some((place, c.indices())),
+                Place::Run(_) => None,
+            })
+            .collect();
+        let mut out = vec![f64::NAN; places.len() * n];
+        for (r, o) in samples.iter().enumerate() {
+            let mut copy = *o;
+            for (column, place) in out.chunks_exact_mut(n).zip(&places) {
+                if let Some((place, (i, k))) = place {
+                    column[r] = *place(&mut copy, *i, *k);
+                }
+            }
+        }
+        out
+    }
+
     /// Appends the run-wide values of `checks` in the order of [`ColumnTable::run_wide`].
     pub fn run_values(&self, checks: &RunChecks, out: &mut Vec<f64>) {
         let mut copy = *checks;

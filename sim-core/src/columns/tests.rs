@@ -92,6 +92,29 @@ fn every_key_follows_the_scheme_and_is_unique() {
 }
 
 #[test]
+fn the_columns_are_the_rows_transposed_bit_for_bit() {
+    let samples = fig7_samples(0.05);
+    let table = ColumnTable::new([3, 3]);
+    let columns = table.sample_columns(&samples);
+    let n = samples.len();
+    assert!(n > 1);
+    assert_eq!(columns.len(), table.samples().len() * n);
+    let mut row = Vec::new();
+    for (r, o) in samples.iter().enumerate() {
+        row.clear();
+        table.sample_values(o, &mut row);
+        for (c, v) in row.iter().enumerate() {
+            assert_eq!(
+                columns[c * n + r].to_bits(),
+                v.to_bits(),
+                "column {c}, sample {r}"
+            );
+        }
+    }
+    assert!(table.sample_columns(&[]).is_empty());
+}
+
+#[test]
 fn a_row_carries_every_value_and_gives_the_sample_back_bit_for_bit() {
     let samples = fig7_samples(0.05);
     let o = samples.last().expect("samples");
