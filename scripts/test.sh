@@ -51,6 +51,15 @@ step "tests (with the wasm/native parity, the browser tests in chromium and the 
 GRASPLAB_REQUIRE_WASM=1 GRASPLAB_REQUIRE_BROWSER=1 GRASPLAB_REQUIRE_SLURM=1 \
   GRASPLAB_REQUIRE_KUBERNETES_VALIDATE=1 cargo test --workspace --locked --release
 
+step "unit tests in debug (overflow checks on), without debug info"
+# Release builds wrap on overflow; the debug profile panics, so an overflow in the crates' own
+# code fails here (e.g. sim-core's `SampleHistory` at the largest capacities). Unit tests only:
+# the physics end-to-end tests are slow in debug and run in release above.
+CARGO_PROFILE_DEV_DEBUG=0 cargo test --workspace --locked --lib --bins
+# …and the wasm bindings' readers at their largest arguments (a short run each).
+CARGO_PROFILE_DEV_DEBUG=0 cargo test -p grasplab-wasm --locked --test parity -- \
+  readers_have_the_documented_layouts the_largest_counts_do_not_overflow
+
 step "the Python package (pip install ./python into target/python-venv; pytest against it)"
 # After the release tests: maturin's release build reuses their sim-core and grasplab-outputs,
 # and the parity tests compare with their target/release/grasplab.

@@ -1,12 +1,12 @@
 //! What the package describes of itself: the presets, the JSON Schemas of scenario and sweep
-//! files (schemars, as the service's `/api/v1/schema/*.json`), and the column table
+//! files (sim-core's, as the service's `/api/v1/schema/*.json`), and the column table
 //! (`/api/v1/schema/columns.json`).
 
 use grasplab_outputs::sweep_rows::hand_joints;
 use pyo3::exceptions::PyKeyError;
 use pyo3::prelude::*;
 use sim_core::columns::ColumnTable;
-use sim_core::scenario::{Sweep, presets as builtin};
+use sim_core::scenario::{presets as builtin, schema};
 
 use crate::json::serialize;
 use crate::scenario::Scenario;
@@ -32,16 +32,16 @@ pub fn preset_json(name: &str) -> PyResult<String> {
         .ok_or_else(|| unknown_preset(name))
 }
 
-/// The JSON Schema (2020-12) of a scenario file, as a dict.
+/// The JSON Schema (2020-12) of a scenario file, as a dict (the service's, `$id` included).
 #[pyfunction]
 pub fn scenario_schema(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
-    serialize(py, &schemars::schema_for!(sim_core::scenario::Scenario))
+    serialize(py, &schema::scenario_schema())
 }
 
-/// The JSON Schema (2020-12) of a sweep file, as a dict.
+/// The JSON Schema (2020-12) of a sweep file, as a dict (the service's, `$id` included).
 #[pyfunction]
 pub fn sweep_schema(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
-    serialize(py, &schemars::schema_for!(Sweep))
+    serialize(py, &schema::sweep_schema())
 }
 
 /// The column table document of `scenario`'s hand (the paper's hand by default).

@@ -48,8 +48,11 @@
 //! Degrees appear only here, in `_deg` fields; everything built is in radians.
 
 mod build;
+mod editor_schema;
 mod json;
 pub mod presets;
+#[cfg(feature = "schema")]
+pub mod schema;
 mod sweep;
 #[cfg(test)]
 mod tests;
@@ -66,6 +69,7 @@ pub use build::{
     BuiltScenario, MAX_ANGLE_DEG, MAX_DURATION_SECS, MAX_GAIN, MAX_INERTIA_KG_M2, MAX_LENGTH_M,
     MAX_MASS_KG, MAX_POINTS, MAX_RK4_STEPS, MAX_SAMPLES, MAX_SPEED, MIN_RTOL,
 };
+pub use editor_schema::EditorSchema;
 pub use sweep::{MAX_RUNS, PRESET_PATH, Sweep, SweepMode, SweepParameter, SweepPlan, SweepRun};
 
 /// Why a scenario (or a sweep) was refused. Every variant carries the path of the offending
@@ -144,6 +148,10 @@ impl ScenarioError {
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
+    /// The file's JSON Schema, for editors (a URL or path, e.g.
+    /// `/api/v1/schema/scenario.json`; any string). Optional; ignored: never written back.
+    #[serde(rename = "$schema", default, skip_serializing)]
+    pub schema: EditorSchema,
     /// A short name (not empty), e.g. `fig7_shaping_90`.
     pub name: String,
     /// Free text. Optional.

@@ -276,7 +276,7 @@ impl Sim {
     /// tangents t_ci (2), normal parts f_i n_ci (2), tangential parts λ_i t_ci (2)]`,
     /// every point or vector as `x, y`, in the world frame. A finger's points run from its base
     /// to its fingertip centre; the contour (counter-clockwise, closed) has `contour_points`
-    /// points (at least 3).
+    /// points (at least 3, at most sim-core's `MAX_CONTOUR_POINTS`, 65,536).
     pub fn scene(&self, contour_points: usize) -> Vec<f64> {
         flat_scene(&self.run.simulation().view(), contour_points)
     }

@@ -144,6 +144,24 @@ fn readers_have_the_documented_layouts() {
     assert_eq!(s.advance(-1.0), 0);
 }
 
+/// A caller may pass any count: the largest ones are read as "all" or cut to a bound, never
+/// overflowed (the debug profile checks for overflow) nor allocated.
+#[test]
+fn the_largest_counts_do_not_overflow() {
+    let mut s = sim("fig7_shaping_90");
+    s.set_history_limit(usize::MAX);
+    let new = s.advance(0.01);
+    assert!(new > 0);
+    assert_eq!(s.samples_since(0).len(), new * s.column_count(), "all kept");
+    assert!(s.samples_since(usize::MAX).is_empty());
+    let scene = s.scene(usize::MAX);
+    let m = sim_core::observe::MAX_CONTOUR_POINTS;
+    assert_eq!(scene[4], m as f64, "the contour's count, cut to the bound");
+    assert_eq!(scene.len(), 5 + 2 * (4 + 4 + m + 1 + 2 * 6));
+    assert!(s.scene_at(usize::MAX, 8).is_err(), "no such sample");
+    assert!(s.scene_at(0, usize::MAX).is_ok());
+}
+
 #[test]
 fn errors_carry_the_field_path() {
     let err = |r: Result<Sim, grasplab_wasm::Error>| r.expect_err("refused").0;

@@ -268,8 +268,25 @@ mod tests {
         let (_, _, schema) = call(&app, get("/api/v1/schema/scenario.json")).await;
         assert_eq!(schema["type"], "object");
         assert!(schema["properties"]["object"].is_object());
+        assert_eq!(
+            schema["$id"], "/api/v1/schema/scenario.json",
+            "its own path"
+        );
+        let file = include_str!("../../../schemas/scenario.schema.json");
+        assert_eq!(
+            schema,
+            serde_json::from_str::<serde_json::Value>(file).unwrap(),
+            "the committed file"
+        );
         let (_, _, schema) = call(&app, get("/api/v1/schema/sweep.json")).await;
         assert!(schema["properties"]["parameters"].is_object());
+        assert_eq!(schema["$id"], "/api/v1/schema/sweep.json", "its own path");
+        let file = include_str!("../../../schemas/sweep.schema.json");
+        assert_eq!(
+            schema,
+            serde_json::from_str::<serde_json::Value>(file).unwrap(),
+            "the committed file"
+        );
         let (_, _, doc) = call(&app, get("/api/v1/openapi.json")).await;
         assert!(doc["openapi"].as_str().unwrap().starts_with("3."));
         for path in [

@@ -47,7 +47,9 @@ impl SampleHistory {
     pub fn set_capacity(&mut self, rows: usize) {
         self.capacity = rows.max(1);
         self.trim();
-        self.values.shrink_to(self.capacity * self.width);
+        // Saturating: a capacity of `usize::MAX` rows ("keep everything") must not overflow.
+        self.values
+            .shrink_to(self.capacity.saturating_mul(self.width));
     }
 
     /// Rows kept.
@@ -92,7 +94,9 @@ impl SampleHistory {
         let w = self.width;
         if self.values.len() + w > self.values.capacity() {
             // Grow by doubling, but never past the capacity (and the row that comes and goes).
-            let rows = (2 * self.len()).max(MIN_GROWTH_ROWS).min(self.capacity + 1);
+            let rows = (2 * self.len())
+                .max(MIN_GROWTH_ROWS)
+                .min(self.capacity.saturating_add(1));
             let target = rows.max(self.len() + 1) * w;
             self.values
                 .reserve_exact(target.saturating_sub(self.values.len()));
@@ -177,6 +181,24 @@ mod tests {
         let mut out = Vec::new();
         let (from, count) = h.copy_since(k, columns, &mut out);
         (from, count, out)
+    }
+
+    #[test]
+    fn the_largest_capacities_do_not_overflow() {
+        // `Sim::setHistoryLimit(n)` passes any count a caller gives; in debug builds
+        // `capacity * width` and `capacity + 1` overflowed for `usize::MAX`.
+        let mut h = SampleHistory::new(3, usize::MAX);
+        h.set_capacity(usize::MAX);
+        for k in 0..100 {
+            h.push(&[f64::from(k); 3]);
+        }
+        assert_eq!((h.first(), h.end(), h.len()), (0, 100, 100));
+        assert_eq!(rows_of(&h, u64::MAX, None), (100, 0, vec![]));
+        let (from, count, out) = rows_of(&h, 99, Some(&[2, 7]));
+        assert_eq!((from, count, out[0]), (99, 1, 99.0));
+        assert!(out[1].is_nan(), "a column past the width is NaN");
+        h.set_capacity(usize::MAX - 1);
+        assert_eq!(h.len(), 100);
     }
 
     #[test]

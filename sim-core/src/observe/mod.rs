@@ -14,7 +14,7 @@ mod scene;
 pub use checks::{CheckValues, ChecksTracker, RunChecks};
 pub use report::{EquilibriumCheck, EquilibriumReport, SettleBands};
 pub use run_end::RunEnd;
-pub use scene::Scene;
+pub use scene::{MAX_CONTOUR_POINTS, Scene};
 
 /// Everything the paper plots, at one sample. Angles in rad, lengths in m, forces in N.
 /// Quantities a law does not define (φ and ΔN without γs, V without a potential) are NaN.

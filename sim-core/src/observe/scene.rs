@@ -25,8 +25,13 @@ pub struct Scene {
     pub normals: [Vec2; 2],
 }
 
+/// Most contour points a [`Scene`] has: a caller's larger count (a viewer's argument, e.g.
+/// `usize::MAX`) is cut to this, rather than filling memory.
+pub const MAX_CONTOUR_POINTS: usize = 65_536;
+
 impl Scene {
-    /// The scene of a sample, with the contour sampled at `contour_points` boundary parameters.
+    /// The scene of a sample, with the contour sampled at `contour_points` boundary parameters
+    /// (at least 3, at most [`MAX_CONTOUR_POINTS`]).
     pub fn from_view(view: &SampleView<'_>, contour_points: usize) -> Self {
         use crate::geometry::ConvexShape;
         let model = view.model;
@@ -36,7 +41,7 @@ impl Scene {
         let theta = view.state.x[o + 2];
         let shape = model.shape();
         let period = shape.period();
-        let n = contour_points.max(3);
+        let n = contour_points.clamp(3, MAX_CONTOUR_POINTS);
         let contour_m = (0..n)
             .map(|k| {
                 p_o + shape

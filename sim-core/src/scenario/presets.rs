@@ -8,9 +8,9 @@
 use crate::paper;
 
 use super::{
-    ControllerConfig, Dopri5Config, EstimatorConfig, FingerConfig, FingerStart, HalfDiskConfig,
-    HandConfig, InitialConfig, IntegratorConfig, LinkConfig, ObjectConfig, ObjectStart, PerFinger,
-    Scenario, SensorConfig, ShapeConfig, ShapingConfig, TactileConfig,
+    ControllerConfig, Dopri5Config, EditorSchema, EstimatorConfig, FingerConfig, FingerStart,
+    HalfDiskConfig, HandConfig, InitialConfig, IntegratorConfig, LinkConfig, ObjectConfig,
+    ObjectStart, PerFinger, Scenario, SensorConfig, ShapeConfig, ShapingConfig, TactileConfig,
 };
 
 /// The preset names, in the paper's figure order.
@@ -127,6 +127,7 @@ fn paper_scenario(
         qdot_rad_per_s: None,
     };
     Scenario {
+        schema: EditorSchema,
         name: name.to_owned(),
         description: Some(description.to_owned()),
         hand: HandConfig {

@@ -9,30 +9,27 @@ use axum::extract::{Path, Query};
 use axum::response::Response;
 use serde::Serialize;
 use sim_core::columns::ColumnTable;
-use sim_core::scenario::{Scenario, Sweep, presets};
+use sim_core::scenario::{presets, schema};
 
 use crate::outputs::sweep_rows::hand_joints;
 
 use super::json_text;
 use crate::service::error::{ApiError, ErrorBody};
 
-pub(super) fn schema_text<T: schemars::JsonSchema>() -> Response {
-    let schema = schemars::schema_for!(T);
-    json_text(serde_json::to_string_pretty(&schema).unwrap_or_default())
-}
-
-/// JSON Schema (2020-12) of a scenario file.
+/// JSON Schema (2020-12) of a scenario file, `$id` this path (the committed
+/// `schemas/scenario.schema.json`, byte for byte).
 #[utoipa::path(get, path = "/api/v1/schema/scenario.json", tag = "schemas",
     responses((status = 200, description = "JSON Schema of a scenario", body = Object)))]
 pub(super) async fn scenario_schema() -> Response {
-    schema_text::<Scenario>()
+    json_text(schema::schema_text(&schema::scenario_schema()))
 }
 
-/// JSON Schema (2020-12) of a sweep file.
+/// JSON Schema (2020-12) of a sweep file, `$id` this path (the committed
+/// `schemas/sweep.schema.json`, byte for byte).
 #[utoipa::path(get, path = "/api/v1/schema/sweep.json", tag = "schemas",
     responses((status = 200, description = "JSON Schema of a sweep", body = Object)))]
 pub(super) async fn sweep_schema() -> Response {
-    schema_text::<Sweep>()
+    json_text(schema::schema_text(&schema::sweep_schema()))
 }
 
 /// The column table (sim-core's `TableDocument`): every per-sample column's key, unit, label,

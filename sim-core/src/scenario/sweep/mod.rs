@@ -25,7 +25,7 @@
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use super::{Scenario, ScenarioError, json, presets};
+use super::{EditorSchema, Scenario, ScenarioError, json, presets};
 
 mod path;
 mod plan;
@@ -46,6 +46,10 @@ pub const PRESET_PATH: &str = "preset";
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Sweep {
+    /// The file's JSON Schema, for editors (a URL or path, e.g. `/api/v1/schema/sweep.json`;
+    /// any string). Optional; ignored: never written back.
+    #[serde(rename = "$schema", default, skip_serializing)]
+    pub schema: EditorSchema,
     /// The base scenario, inline. Give exactly one of `base` and `preset`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub base: Option<Scenario>,
