@@ -3,11 +3,6 @@
 //! toolchain: no input breaks a property or panics. Each target has its folder and its
 //! `fuzz/fuzz_targets/TARGET.rs`, and its corpus holds both accepted and refused inputs.
 
-#![expect(
-    clippy::expect_used,
-    reason = "tests: a failed expectation is a failed test, with its message"
-)]
-
 #[expect(
     dead_code,
     reason = "this test uses only `repo()` of the shared helpers"

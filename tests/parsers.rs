@@ -115,7 +115,9 @@ fn vocabulary(docs: &[Value]) -> (Vec<String>, Vec<String>) {
         }
     }
     let (mut keys, mut strings) = (BTreeSet::new(), BTreeSet::new());
-    docs.iter().for_each(|d| walk(d, &mut keys, &mut strings));
+    for d in docs {
+        walk(d, &mut keys, &mut strings);
+    }
     for tag in [
         "circle",
         "ellipse",

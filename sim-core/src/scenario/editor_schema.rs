@@ -43,11 +43,6 @@ impl schemars::JsonSchema for EditorSchema {
 
 #[cfg(test)]
 mod tests {
-    #![expect(
-        clippy::expect_used,
-        reason = "tests: a failed expectation is a failed test"
-    )]
-
     use crate::scenario::{Scenario, ScenarioError, Sweep, presets};
 
     /// `text` with `"$schema": schema` as its first key.

@@ -22,7 +22,7 @@ pub fn sweep_schema() -> Value {
     with_id(schemars::schema_for!(Sweep), SWEEP_SCHEMA_ID)
 }
 
-/// A schema as the text served and committed: pretty JSON (serde_json's two-space form)
+/// A schema as the text served and committed: pretty JSON (`serde_json`'s two-space form)
 /// ending in a newline.
 pub fn schema_text(schema: &Value) -> String {
     let mut text = serde_json::to_string_pretty(schema).unwrap_or_default();
