@@ -104,21 +104,32 @@ pub fn sweep_file(data: &[u8]) -> Result<Outcome, Violation> {
 ///
 /// # Errors
 /// The [`Violation`] of a refusal of `{"scenario": …}` or `{"sweep": …}` without a field in
-/// the document, or of an accepted body that does not read back equal.
+/// the document, or of an accepted body that does not read back equal; an accepted scenario
+/// is built and started, an accepted sweep planned, as admission does.
 pub fn job_body(data: &[u8]) -> Result<Outcome, Violation> {
     const TARGET: &str = "job_body";
     let doc = serde_json::from_slice::<Value>(data).ok();
     match parse_job_input(data) {
         Ok(input) => {
-            match input {
+            // Then what admission checks (without the server's limits): the scenario builds
+            // and starts, the sweep plans; a refusal is at its field under the body's key.
+            let admitted = match input {
                 JobInput::Scenario(s) => {
                     round_trip(TARGET, &*s, Scenario::to_json_pretty, Scenario::from_json)?;
+                    s.build()
+                        .and_then(BuiltScenario::start)
+                        .map(drop)
+                        .map_err(|e| e.under("scenario"))
                 }
                 JobInput::Sweep(s) => {
                     round_trip(TARGET, &*s, Sweep::to_json_pretty, Sweep::from_json)?;
+                    s.plan().map(drop).map_err(|e| e.under("sweep"))
                 }
+            };
+            match admitted {
+                Ok(()) => Ok(Outcome::Accepted),
+                Err(e) => check_field(TARGET, doc.as_ref(), Some(e.field()), &e),
             }
-            Ok(Outcome::Accepted)
         }
         // An unknown preset is a 404 naming it.
         Err(ApiError::NotFound { .. }) => Ok(Outcome::Refused(Some("preset".into()))),
@@ -201,6 +212,20 @@ pub fn resolves(doc: &Value, path: &str) -> bool {
         return true;
     }
     match doc {
+        Value::Object(map) if path.starts_with('"') => {
+            // A quoted key (one that is not a plain name): its JSON string, then the rest.
+            let mut keys = serde_json::Deserializer::from_str(path).into_iter::<String>();
+            let Some(Ok(key)) = keys.next() else {
+                return false;
+            };
+            let rest = &path[keys.byte_offset()..];
+            match (map.get(&key), rest) {
+                (_, "") => true,
+                (Some(value), rest) if rest.starts_with('[') => resolves(value, rest),
+                (Some(value), rest) => rest.strip_prefix('.').is_some_and(|r| resolves(value, r)),
+                (None, _) => false,
+            }
+        }
         Value::Object(map) => {
             let in_map = map
                 .iter()
@@ -227,7 +252,9 @@ pub fn resolves(doc: &Value, path: &str) -> bool {
     }
 }
 
-/// `value` written by `write` and read back by `read` is `value` again.
+/// `value` written by `write` and read back by `read` is `value` again, or writes the same
+/// text (the writer's one normalisation: `-0` is written `0`, which a listed JSON value
+/// keeps as the integer 0).
 fn round_trip<T: PartialEq + core::fmt::Debug>(
     target: &'static str,
     value: &T,
@@ -236,7 +263,7 @@ fn round_trip<T: PartialEq + core::fmt::Debug>(
 ) -> Result<(), Violation> {
     let text = write(value);
     match read(&text) {
-        Ok(back) if back == *value => Ok(()),
+        Ok(back) if back == *value || write(&back) == text => Ok(()),
         Ok(back) => Err(violation(
             target,
             format!("read back differently: {value:?} became {back:?}"),
@@ -269,6 +296,8 @@ mod tests {
             "hand.fingers[0].base_m",
             "object",
             "a.b.c",
+            r#""a.b".c"#,
+            r#""""#,
             "$schema",
         ] {
             assert!(resolves(&doc, path), "{path}");
@@ -279,6 +308,8 @@ mod tests {
             "object.mass_kg",
             "hand.fingers.x",
             "hand.fingers[x]",
+            r#""a.b".d.e"#,
+            r#""x"[0]"#,
         ] {
             assert!(!resolves(&doc, path), "{path}");
         }

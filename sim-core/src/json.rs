@@ -36,11 +36,12 @@ impl PathError {
             .message
             .strip_prefix("unknown field `")?
             .split_once('`')?;
+        let field = key_segment(field);
         let at_itself = self.path == field || self.path.ends_with(&format!(".{field}"));
         Some(if at_itself {
             self.path.clone()
         } else {
-            join_path(&self.path, field)
+            join_path(&self.path, &field)
         })
     }
 }
@@ -61,14 +62,6 @@ pub fn join_path(a: &str, b: &str) -> String {
 /// The full path and message of an error met at `path`: unwraps a marked inner path, and
 /// moves the field of `missing field` messages into the path.
 fn normalize(path: &str, message: &str) -> (String, String) {
-    // serde_path_to_error writes `?` for a key it did not get to read (e.g. at an EOF).
-    let known: Vec<&str> = path.split('.').filter(|p| *p != "?").collect();
-    let path = if known.is_empty() {
-        ".".to_owned()
-    } else {
-        known.join(".")
-    };
-    let path = path.as_str();
     if let Some(rest) = message.strip_prefix(MARK)
         && let Some((inner, msg)) = rest.split_once(MARK)
     {
@@ -104,8 +97,40 @@ pub fn error_at<E: de::Error>(path: &str, message: &str) -> E {
     E::custom(format!("{MARK}{path}{MARK}{message}"))
 }
 
+/// A tracked path as the errors write it: keys joined by `.`, indices as `[i]`, `.` for the
+/// root; a key that is not a plain name (empty, or with a character such as `.`, `[` or a
+/// space) is written as its JSON string (`object."a.b"`); a key the tracker did not get to
+/// read (`?`, at an early end) is left out.
+fn render(path: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut out = String::new();
+    for segment in path.iter() {
+        let next = match segment {
+            Segment::Seq { index } => format!("[{index}]"),
+            Segment::Map { key } => key_segment(key),
+            Segment::Enum { variant } => variant.clone(),
+            Segment::Unknown => continue,
+        };
+        out = join_path(&out, &next);
+    }
+    if out.is_empty() { ".".to_owned() } else { out }
+}
+
+/// A key as a path segment: itself when it is a plain name, else its JSON string.
+fn key_segment(key: &str) -> String {
+    let plain = !key.is_empty()
+        && key
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '$' | '-'));
+    if plain {
+        key.to_owned()
+    } else {
+        Value::String(key.to_owned()).to_string()
+    }
+}
+
 fn path_error<E: core::fmt::Display>(e: &serde_path_to_error::Error<E>, syntax: bool) -> PathError {
-    let (path, message) = normalize(&e.path().to_string(), &e.inner().to_string());
+    let (path, message) = normalize(&render(e.path()), &e.inner().to_string());
     PathError {
         path,
         message,

@@ -649,3 +649,12 @@ fn a_built_preset_runs() {
         assert_eq!(sim.run_to_end(|_| ()).0, Status::Finished, "{name}");
     }
 }
+
+#[test]
+fn the_empty_key_is_refused_at_a_path_that_names_it() {
+    // Found by tests/parsers.rs: the path was empty, naming no field.
+    let e = Scenario::from_json(r#"{"": null}"#).expect_err("an unknown field");
+    assert_eq!(e.field(), r#""""#, "{e}");
+    let e = Scenario::from_json(r#"{"object": {"": 1}}"#).expect_err("an unknown field");
+    assert_eq!(e.field(), r#"object."""#, "{e}");
+}

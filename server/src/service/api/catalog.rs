@@ -16,16 +16,18 @@ use crate::outputs::sweep_rows::hand_joints;
 use super::json_text;
 use crate::service::error::{ApiError, ErrorBody};
 
-/// JSON Schema (2020-12) of a scenario file, `$id` this path (the committed
-/// `schemas/scenario.schema.json`, byte for byte).
+/// JSON Schema (2020-12) of a scenario file.
+///
+/// Its `$id` is this path; it is the committed `schemas/scenario.schema.json`, byte for byte.
 #[utoipa::path(get, path = "/api/v1/schema/scenario.json", tag = "schemas",
     responses((status = 200, description = "JSON Schema of a scenario", body = Object)))]
 pub(super) async fn scenario_schema() -> Response {
     json_text(schema::schema_text(&schema::scenario_schema()))
 }
 
-/// JSON Schema (2020-12) of a sweep file, `$id` this path (the committed
-/// `schemas/sweep.schema.json`, byte for byte).
+/// JSON Schema (2020-12) of a sweep file.
+///
+/// Its `$id` is this path; it is the committed `schemas/sweep.schema.json`, byte for byte.
 #[utoipa::path(get, path = "/api/v1/schema/sweep.json", tag = "schemas",
     responses((status = 200, description = "JSON Schema of a sweep", body = Object)))]
 pub(super) async fn sweep_schema() -> Response {

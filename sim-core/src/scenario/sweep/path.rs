@@ -64,6 +64,23 @@ impl Path {
         under(field, &self.text) || under(&self.text, field)
     }
 
+    /// Whether `root` has a value at this path (before [`Path::set`] creates a last field).
+    pub(super) fn is_in(&self, root: &Value) -> bool {
+        let mut at = root;
+        for seg in &self.segments {
+            let next = match (seg, at) {
+                (Segment::Key(key), Value::Object(map)) => map.get(key),
+                (Segment::Index(i), Value::Array(items)) => items.get(*i),
+                _ => None,
+            };
+            let Some(next) = next else {
+                return false;
+            };
+            at = next;
+        }
+        true
+    }
+
     /// Replaces the value at this path in `root` by `v`; the last field may be created in an
     /// existing object.
     pub(super) fn set(&self, root: &mut Value, v: Value) -> Result<(), String> {

@@ -152,9 +152,35 @@ impl SweepPlan {
             preset_parameter,
             resolved,
         };
-        plan.run(0)?;
+        plan.run(0).map_err(|e| plan.refused_run_zero(&e))?;
         plan.check_listed_values()?;
         Ok(plan)
+    }
+
+    /// Run 0's error, at the field of the sweep document that made it: the value (or `from`) of
+    /// the parameter that sets the scenario's refused field; the scenario's own path, which is
+    /// not a field of the sweep file, stays in the message; the parameter's path when it names a
+    /// field the base does not have. Unchanged when no parameter sets the field.
+    fn refused_run_zero(&self, e: &ScenarioError) -> ScenarioError {
+        let picks = self.assignment(0);
+        let field = e.field();
+        let Some((k, p)) =
+            (self.parameters.iter().enumerate()).find(|(_, p)| p.path.overlaps(field))
+        else {
+            return e.clone();
+        };
+        if field == p.path.as_str() && !self.bases.iter().all(|b| p.path.is_in(b)) {
+            // The path names a field the base does not have: the path is at fault.
+            return ScenarioError::invalid(format!("parameters[{k}].path"), e.to_string());
+        }
+        let at = match &p.values {
+            Values::List(list) => list.iter().position(|v| *v == picks[k]).map_or_else(
+                || format!("parameters[{k}].values"),
+                |i| format!("parameters[{k}].values[{i}]"),
+            ),
+            Values::Steps { .. } | Values::Range { .. } => format!("parameters[{k}].from"),
+        };
+        ScenarioError::invalid(at, format!("gives an invalid scenario (run 0): {e}"))
     }
 
     /// Each listed value that is not a number, with the other parameters at run 0's values,

@@ -114,7 +114,7 @@ fn bad_sweeps_are_refused_with_their_path() {
     let cases = [
         (
             r#"{"preset": "fig7_shaping_90", "parameters": [{"path": "controller.gama_s_deg", "values": [1]}]}"#,
-            "controller.gama_s_deg",
+            "parameters[0].path",
         ),
         (
             r#"{"preset": "fig7_shaping_90", "parameters": [{"path": "contoller.kv", "values": [1]}]}"#,
@@ -122,7 +122,7 @@ fn bad_sweeps_are_refused_with_their_path() {
         ),
         (
             r#"{"preset": "fig7_shaping_90", "parameters": [{"path": "name", "values": [1]}]}"#,
-            "name",
+            "parameters[0].values[0]",
         ),
         (
             r#"{"preset": "fig7_shaping_90", "parameters": [{"path": "hand.fingers[2].base_m[0]", "values": [1]}]}"#,
@@ -130,7 +130,7 @@ fn bad_sweeps_are_refused_with_their_path() {
         ),
         (
             r#"{"preset": "fig7_shaping_90", "parameters": [{"path": "hand.fingers", "values": [1]}]}"#,
-            "hand.fingers",
+            "parameters[0].values[0]",
         ),
         (
             r#"{"preset": "fig7_shaping_90", "parameters": [{"path": "duration_secs[0]", "values": [1]}]}"#,
@@ -194,6 +194,14 @@ fn bad_sweeps_are_refused_with_their_path() {
             .expect_err(text);
         assert!(e.field().contains(path), "{text}: {e}");
     }
+    // A value run 0 refuses is named in the sweep file; the scenario's field in the message.
+    let e = Sweep::from_json(
+        r#"{"preset": "fig7_shaping_90", "parameters": [{"path": "controller.gamma_s_deg", "values": ["0", 45]}]}"#,
+    )
+    .and_then(|s| s.plan())
+    .expect_err("a string for a number");
+    assert_eq!(e.field(), "parameters[0].values[0]", "{e}");
+    assert!(e.to_string().contains("controller.gamma_s_deg"), "{e}");
     // Parse errors inside the inline base carry the full path.
     let mut base = fig7_value();
     base["object"]["shape"]["radius_m"] = "big".into();
