@@ -104,7 +104,7 @@ pub fn error_at<E: de::Error>(path: &str, message: &str) -> E {
 fn render(path: &serde_path_to_error::Path) -> String {
     use serde_path_to_error::Segment;
     let mut out = String::new();
-    for segment in path.iter() {
+    for segment in path {
         let next = match segment {
             Segment::Seq { index } => format!("[{index}]"),
             Segment::Map { key } => key_segment(key),
