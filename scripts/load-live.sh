@@ -11,7 +11,7 @@ cd "$(dirname "$0")/.."
 cargo build --release --locked -p grasplab --bin grasplab --example load_live
 data=$(mktemp -d)
 port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
-target/release/grasplab serve --addr "127.0.0.1:$port" --data-dir "$data" >"$data/serve.log" 2>&1 &
+target/release/grasplab serve --addr "127.0.0.1:$port" --data-dir "$data" --max-live-opening 256 >"$data/serve.log" 2>&1 &
 server=$!
 trap 'kill "$server" 2>/dev/null || true; wait "$server" 2>/dev/null || true; rm -rf "$data"' EXIT
 for _ in $(seq 100); do

@@ -211,6 +211,144 @@ async fn a_run_and_a_sweep_give_what_the_command_line_gives() {
     assert!(server.terminate().success(), "graceful exit");
 }
 
+type Ws = tokio_tungstenite::WebSocketStream<
+    tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>,
+>;
+
+/// The job's events WebSocket, from the start (`after=0`), after an id, or from now (`None`).
+async fn job_events(server: &Server, id: &str, after: Option<u64>) -> Ws {
+    let query = after.map_or_else(String::new, |a| format!("?after={a}"));
+    tokio_tungstenite::connect_async(server.ws(&format!("/jobs/{id}/events{query}")))
+        .await
+        .expect("events WebSocket")
+        .0
+}
+
+/// Events until `stop` says so (true) or the server closes (false, after the close frame).
+async fn read_events(ws: &mut Ws, mut stop: impl FnMut(&Value) -> bool) -> (Vec<Value>, bool) {
+    let mut events = Vec::new();
+    let deadline = tokio::time::Instant::now() + Duration::from_mins(2);
+    while let Some(msg) = tokio::time::timeout_at(deadline, ws.next())
+        .await
+        .expect("events keep coming")
+    {
+        match msg.expect("message") {
+            Message::Text(text) => {
+                let event = json(&text);
+                let done = stop(&event);
+                events.push(event);
+                if done {
+                    return (events, false);
+                }
+            }
+            Message::Close(frame) => {
+                assert_eq!(frame.expect("close frame").code, 1000.into());
+                return (events, true);
+            }
+            _ => {}
+        }
+    }
+    panic!("the stream ended without a close frame");
+}
+
+fn ids(events: &[Value]) -> Vec<u64> {
+    events
+        .iter()
+        .map(|e| e["id"].as_u64().expect("every event has an id"))
+        .collect()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_client_that_reconnects_after_its_last_id_gets_exactly_the_events_it_missed() {
+    let dir = TempDir::new("resume");
+    let server = Server::start(&dir.path().join("data"), &["--workers", "1"]);
+    let points: Vec<u32> = (0..40).map(|k| 50 + 2 * k).collect();
+    let sweep = serde_json::json!({"sweep": {"preset": "fig7_shaping_90", "parameters": [
+        {"path": "controller.gamma_s_deg", "values": points},
+        {"path": "duration_secs", "values": [1.0]}], "mode": "grid"}});
+    let job = submit(&server, &sweep.to_string(), None);
+    let id = job["id"].as_str().expect("id").to_owned();
+
+    // From the start until the third point, then the client goes away.
+    let mut ws = job_events(&server, &id, Some(0)).await;
+    let (first, closed) = read_events(&mut ws, |e| {
+        e["type"] == "progress" && e["progress"]["done"] == 3
+    })
+    .await;
+    assert!(!closed);
+    drop(ws);
+    let last = *ids(&first).last().expect("events");
+    // Events it misses happen meanwhile.
+    let deadline = Instant::now() + Duration::from_mins(1);
+    loop {
+        let now = json(&get(&server.api(&format!("/jobs/{id}"))).1);
+        if now["progress"]["done"].as_u64() >= Some(6) {
+            break;
+        }
+        assert!(Instant::now() < deadline, "{now}");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let mut ws = job_events(&server, &id, Some(last)).await;
+    let (second, closed) = read_events(&mut ws, |_| false).await;
+    assert!(closed, "the stream closes after the final state");
+    assert_eq!(second[0]["progress"]["done"], 4, "the first missed event");
+
+    // The whole log, read again from the start once the job has finished: the two
+    // connections together got it exactly, each event once, in order.
+    let mut ws = job_events(&server, &id, Some(0)).await;
+    let (all, closed) = read_events(&mut ws, |_| false).await;
+    assert!(closed);
+    assert_eq!(ids(&all), (1..=all.len() as u64).collect::<Vec<_>>());
+    let joined: Vec<Value> = first.iter().chain(&second).cloned().collect();
+    assert_eq!(joined, all, "missed events exactly, no duplicates");
+    let states: Vec<&str> = all
+        .iter()
+        .filter(|e| e["type"] == "job")
+        .map(|e| e["job"]["state"].as_str().expect("state"))
+        .collect();
+    assert_eq!(states, ["queued", "running", "succeeded"]);
+    let done: Vec<u64> = all
+        .iter()
+        .filter(|e| e["type"] == "progress")
+        .map(|e| e["progress"]["done"].as_u64().expect("done"))
+        .collect();
+    assert_eq!(done, (1..=40).collect::<Vec<_>>(), "every point once");
+    assert!(all.iter().filter(|e| e["type"] == "progress").all(|e| e["row"].is_object()));
+
+    // Without `after`: the state now, numbered as the last event, and the end.
+    let mut ws = job_events(&server, &id, None).await;
+    let (head, closed) = read_events(&mut ws, |_| false).await;
+    assert!(closed);
+    assert_eq!(head.len(), 1);
+    assert_eq!(head[0]["job"]["state"], "succeeded");
+    assert_eq!(head[0]["id"], all.len());
+    // After the last id: nothing more.
+    let mut ws = job_events(&server, &id, Some(all.len() as u64)).await;
+    assert_eq!(read_events(&mut ws, |_| false).await, (Vec::new(), true));
+
+    // A run logs its progress (the samples themselves go only to who follows it live).
+    let run = submit(&server, r#"{"preset": "fig7_shaping_90"}"#, None);
+    let run = run["id"].as_str().expect("id");
+    wait_for_state(&server, run, &["succeeded"], Duration::from_mins(1));
+    let mut ws = job_events(&server, run, Some(0)).await;
+    let (log, closed) = read_events(&mut ws, |_| false).await;
+    assert!(closed);
+    let progress: Vec<&Value> = log.iter().filter(|e| e["type"] == "progress").collect();
+    assert!(progress.len() > 10, "{log:?}");
+    assert!(progress.iter().all(|e| e["progress"]["unit"] == "samples" && e.get("rows").is_none()));
+    assert_eq!(progress.last().expect("progress")["progress"]["done"], 5001);
+
+    // A cursor that is not an id is refused before the upgrade.
+    let refused = tokio_tungstenite::connect_async(server.ws(&format!("/jobs/{id}/events?after=x")))
+        .await
+        .expect_err("refused");
+    match refused {
+        tokio_tungstenite::tungstenite::Error::Http(r) => assert_eq!(r.status(), 422),
+        other => panic!("{other}"),
+    }
+    assert!(server.terminate().success());
+}
+
 #[test]
 fn cancel_delete_idempotency_and_the_token() {
     let dir = TempDir::new("cancel");

@@ -11,6 +11,7 @@ use std::time::Duration;
 
 use futures_util::{SinkExt, StreamExt};
 use grasplab::service::live::{FRAME_MAGIC, FrameHeader, Live, LiveLimits, routes};
+use grasplab::service::shed::{RunAccess, ShedLimits, Shedding};
 use serde_json::{Value, json};
 use sim_core::live::LiveSimulation;
 use sim_core::observe::Observables;
@@ -36,7 +37,11 @@ async fn server(limits: LiveLimits) -> Server {
     let live = Live::new(limits, rx);
     let listener = TcpListener::bind("127.0.0.1:0").await.expect("bind");
     let addr = listener.local_addr().expect("addr");
-    let app = routes(live.clone());
+    let app = routes(
+        live.clone(),
+        &Shedding::new(ShedLimits::default()),
+        &RunAccess::open(),
+    );
     tokio::spawn(async move {
         let _ = axum::serve(listener, app).await;
     });

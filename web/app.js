@@ -11,6 +11,7 @@ import { ScenarioForm } from "./controls.js";
 import { Readout } from "./readout.js";
 import { RunEvents, TimelineMarks } from "./events.js";
 import { Jobs } from "./jobs.js";
+import { bindTokenInput } from "./token.js";
 import { LivePanel } from "./live-panel.js";
 import { readUrl, writeUrl } from "./share.js";
 import { bindControls } from "./wiring.js";
@@ -492,6 +493,7 @@ async function main() {
   }
   const select = $("preset");
   select.replaceChildren(new Option("— edited scenario —", ""), ...app.core.presets.map((n) => new Option(n, n)));
+  bindTokenInput($("server-token"));
   jobs = new Jobs(
     { list: $("jobs"), editor: $("sweep-editor"), error: $("jobs-error"), submitRun: $("submit-run") },
     { getScenario: () => structuredClone(app.scenario), getPreset: () => app.preset },

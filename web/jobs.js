@@ -1,6 +1,7 @@
 // Batch jobs over REST (/api/v1/jobs): submit the current scenario or a sweep built in a small editor (the format of scenarios/sweeps/), follow progress on /jobs/{id}/events, then offer the results (summary, samples.csv/json, figures, the sweep's plot and per-run table) and "Open in Rerun".
 
 import { el } from "./controls.js";
+import { authHeaders } from "./token.js";
 
 const DEG = 180 / Math.PI;
 
@@ -14,10 +15,19 @@ const PATHS = [
 /** How long to follow one job's events before giving up on the socket (ms). */
 const FOLLOW_LIMIT_MS = 10 * 60 * 1000;
 
+/** Reconnection delays of a dropped events socket (ms): the first, doubled up to the last. */
+const RECONNECT_FIRST_MS = 250;
+const RECONNECT_MAX_MS = 8000;
+
+/** How often the job is read while its events socket is down (ms). */
+const POLL_MS = 1000;
+
+const FINAL = ["succeeded", "failed", "canceled"];
+
 async function api(path, options = {}) {
   const response = await fetch(path, {
     ...options,
-    headers: { "content-type": "application/json", ...(options.headers ?? {}) },
+    headers: { "content-type": "application/json", ...authHeaders(), ...(options.headers ?? {}) },
   });
   const text = await response.text();
   let body = null;
@@ -35,9 +45,11 @@ async function api(path, options = {}) {
   return body;
 }
 
-function eventsUrl(id) {
+/** The job's events socket: from its state now, or after the event id `after`. */
+function eventsUrl(id, after) {
   const u = new URL(`/api/v1/jobs/${id}/events`, location.href);
   u.protocol = u.protocol === "https:" ? "wss:" : "ws:";
+  if (after != null) u.searchParams.set("after", String(after));
   return u.href;
 }
 
@@ -175,14 +187,30 @@ export class Jobs {
     item.detail.textContent = `${p.done} / ${p.total ?? item.total ?? "?"} ${p.unit}`;
   }
 
-  /** Follows the job's events until its final state, then shows its results. */
+  /**
+   * Follows the job's events until its final state, then shows its results. A dropped socket
+   * is opened again after the last event's id (`?after=`: the server sends what was missed),
+   * with a doubling delay; meanwhile the job itself is read every POLL_MS, so the item keeps
+   * moving. `data-events` on the item says how: `open`, `down` (polling) or `closed`.
+   */
   follow(job, item) {
-    const ws = new WebSocket(eventsUrl(job.id));
+    const started = Date.now();
+    let last = null; // the id of the last event received
     let final = false;
+    let ws = null;
+    let attempt = 0;
+    let retry = null;
+    let poller = null;
+    const mark = (how) => {
+      item.li.dataset.events = how;
+    };
     const done = async () => {
       if (final) return;
       final = true;
-      clearTimeout(timer);
+      clearTimeout(retry);
+      clearInterval(poller);
+      ws?.close();
+      mark("closed");
       try {
         const now = await api(`/api/v1/jobs/${job.id}`);
         this.setState(item, now);
@@ -191,21 +219,56 @@ export class Jobs {
         item.detail.textContent = e.message;
       }
     };
-    const timer = setTimeout(() => {
-      ws.close();
-      done();
-    }, FOLLOW_LIMIT_MS);
-    ws.onmessage = (m) => {
-      const event = JSON.parse(m.data);
-      if (event.type === "job") {
-        this.setState(item, event.job);
-        if (["succeeded", "failed", "canceled"].includes(event.job.state)) done();
-      } else if (event.progress) {
-        this.setProgress(item, event.progress);
+    const poll = async () => {
+      try {
+        const now = await api(`/api/v1/jobs/${job.id}`);
+        if (final) return;
+        this.setState(item, now);
+        if (FINAL.includes(now.state)) done();
+      } catch {
+        // The server is away too: the socket's next attempt will tell.
       }
     };
-    ws.onclose = () => done();
-    ws.onerror = () => done();
+    const connect = () => {
+      if (final) return;
+      if (Date.now() - started > FOLLOW_LIMIT_MS) {
+        done();
+        return;
+      }
+      const socket = new WebSocket(eventsUrl(job.id, last));
+      ws = socket;
+      socket.onopen = () => {
+        attempt = 0;
+        clearInterval(poller);
+        poller = null;
+        mark("open");
+      };
+      socket.onmessage = (m) => {
+        const event = JSON.parse(m.data);
+        if (Number.isInteger(event.id)) {
+          last = event.id;
+          item.li.dataset.lastEvent = String(last);
+        }
+        if (event.type === "job") {
+          this.setState(item, event.job);
+          if (FINAL.includes(event.job.state)) done();
+        } else if (event.progress) {
+          this.setProgress(item, event.progress);
+        }
+      };
+      socket.onclose = () => {
+        if (final || ws !== socket) return;
+        mark("down");
+        if (!poller) {
+          poll();
+          poller = setInterval(poll, POLL_MS);
+        }
+        const delay = Math.min(RECONNECT_FIRST_MS * 2 ** attempt, RECONNECT_MAX_MS);
+        attempt += 1;
+        retry = setTimeout(connect, delay);
+      };
+    };
+    connect();
   }
 
   async results(job, item) {

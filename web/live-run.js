@@ -1,6 +1,7 @@
 // A run on the server: a live session over the /api/v1/live WebSocket (docs/live-protocol.md) whose frames carry every sample since the previous frame, as binary frames read in place into Float64Arrays (rows of the subscribed columns, mapped by the names `started` gives onto the page's columns); its health events handed over as the WASM run's are; its states drawn through a wasm Geometry of the session's scenario (built when `started` accepts it).
 
 import { Geometry } from "./pkg/grasplab_wasm.js";
+import { withToken } from "./token.js";
 
 /** Frames per wall-clock second asked of the server. */
 export const LIVE_RATE_HZ = 30;
@@ -101,7 +102,7 @@ export class LiveRun {
     if (this.ws && this.ws.readyState === WebSocket.OPEN) return Promise.resolve();
     this.phase = "connecting";
     return new Promise((resolve, reject) => {
-      const ws = new WebSocket(liveUrl());
+      const ws = new WebSocket(withToken(liveUrl()));
       ws.binaryType = "arraybuffer";
       this.ws = ws;
       const timer = setTimeout(() => {
@@ -114,7 +115,7 @@ export class LiveRun {
       };
       ws.onerror = () => {
         clearTimeout(timer);
-        reject(new Error(`live: cannot connect to ${liveUrl()}`));
+        reject(new Error(`live: cannot connect to ${liveUrl()} (a server started with --token needs it: the server token field)`));
       };
       ws.onmessage = (e) => {
         if (typeof e.data === "string") this.receive(JSON.parse(e.data));

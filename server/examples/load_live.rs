@@ -23,6 +23,7 @@ use std::time::{Duration, Instant};
 use axum::serve::ListenerExt as _;
 use futures_util::{SinkExt, StreamExt};
 use grasplab::service::live::{FrameHeader, Live, LiveLimits, routes};
+use grasplab::service::shed::{RunAccess, ShedLimits, Shedding};
 use serde_json::{Value, json};
 use sim_core::scenario::presets;
 use tokio_tungstenite::tungstenite::Message;
@@ -216,7 +217,11 @@ async fn in_process(sessions: usize) -> (String, Live) {
         .await
         .expect("bind");
     let url = format!("ws://{}/live", listener.local_addr().expect("addr"));
-    let app = routes(live.clone());
+    let shed = Shedding::new(ShedLimits {
+        live_opening: sessions + 16,
+        ..ShedLimits::default()
+    });
+    let app = routes(live.clone(), &shed, &RunAccess::open());
     // As `grasplab serve`: no Nagle on the accepted sockets.
     let listener = listener.tap_io(|tcp| {
         let _ = tcp.set_nodelay(true);

@@ -20,6 +20,7 @@ use tower_http::trace::TraceLayer;
 
 use crate::service::error::ApiError;
 use crate::service::metrics::Gauges;
+use crate::service::shed::{RunAccess, ShedLimits, Shedding};
 use crate::service::state::AppState;
 
 /// Everything `app()` needs besides the state.
@@ -30,6 +31,10 @@ pub struct AppOptions {
     pub cors_origins: Vec<String>,
     /// Time limit until a response starts.
     pub request_timeout: Duration,
+    /// Bounds of the costly requests.
+    pub shed: ShedLimits,
+    /// Whether `/live` and `POST /equilibrium` go without the token.
+    pub anonymous_live: bool,
 }
 
 /// Request ids: a random prefix per process and a counter.
@@ -89,6 +94,24 @@ async fn record_latency(State(state): State<AppState>, req: Request, next: Next)
     response
 }
 
+/// The URI as logged: an `access_token` query parameter's value hidden.
+fn logged_uri(uri: &axum::http::Uri) -> String {
+    let Some(query) = uri.query() else {
+        return uri.to_string();
+    };
+    let query: Vec<&str> = query
+        .split('&')
+        .map(|pair| {
+            if pair.starts_with("access_token=") {
+                "access_token=[hidden]"
+            } else {
+                pair
+            }
+        })
+        .collect();
+    format!("{}?{}", uri.path(), query.join("&"))
+}
+
 /// The whole router over `state`.
 pub fn app(state: &AppState, options: &AppOptions) -> Router {
     let request_id = HeaderName::from_static("x-request-id");
@@ -118,9 +141,18 @@ pub fn app(state: &AppState, options: &AppOptions) -> Router {
                 ]),
         )
     };
-    let api = crate::service::api::routes()
+    let shed = Shedding::new(options.shed);
+    let access = RunAccess {
+        token: state.token.clone(),
+        anonymous: options.anonymous_live,
+    };
+    let api = crate::service::api::routes(&shed, &access)
         .with_state(state.clone())
-        .merge(crate::service::live::routes(state.live.clone()));
+        .merge(crate::service::live::routes(
+            state.live.clone(),
+            &shed,
+            &access,
+        ));
     let operations = Router::new()
         .route("/healthz", get(healthz))
         .route("/readyz", get(readyz))
@@ -144,7 +176,7 @@ pub fn app(state: &AppState, options: &AppOptions) -> Router {
                     .get("x-request-id")
                     .and_then(|v| v.to_str().ok())
                     .unwrap_or("-");
-                tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %id)
+                tracing::info_span!("request", method = %req.method(), uri = %logged_uri(req.uri()), request_id = %id)
             })
             // Failed requests are logged once, by `ApiError` where it becomes a response.
             .on_failure(()),
@@ -207,6 +239,8 @@ mod tests {
                 web_dir: web_dir.to_path_buf(),
                 cors_origins: Vec::new(),
                 request_timeout: Duration::from_secs(10),
+                shed: ShedLimits::default(),
+                anonymous_live: false,
             },
         )
     }

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use crate::service::jobs::JobLimits;
+use crate::service::shed::ShedLimits;
 
 /// Options of `grasplab serve` (each also a `GRASPLAB_*` environment variable).
 #[derive(Clone, Debug, clap::Args)]
@@ -19,9 +20,14 @@ pub struct ServeConfig {
     /// Jobs run at once (default: the number of cores).
     #[arg(long, env = "GRASPLAB_WORKERS")]
     pub workers: Option<usize>,
-    /// Bearer token required to create, cancel or delete jobs (reading stays open).
+    /// Bearer token required to create, cancel or delete jobs, to open live sessions and to
+    /// call the equilibrium predictor (reading stays open).
     #[arg(long, env = "GRASPLAB_TOKEN", hide_env_values = true)]
     pub token: Option<String>,
+    /// With a token: live sessions and the equilibrium predictor stay open to anyone (within
+    /// their own limits); only jobs need the token.
+    #[arg(long, env = "GRASPLAB_ANONYMOUS_LIVE")]
+    pub anonymous_live: bool,
     /// Origins allowed by CORS, comma-separated (default: CORS off).
     #[arg(long, env = "GRASPLAB_CORS_ORIGINS", value_delimiter = ',')]
     pub cors_origins: Vec<String>,
@@ -46,6 +52,18 @@ pub struct ServeConfig {
     /// Most live WebSocket sessions at once.
     #[arg(long, env = "GRASPLAB_MAX_LIVE_SESSIONS", default_value_t = 256, value_parser = clap::value_parser!(u64).range(1..))]
     pub max_live_sessions: u64,
+    /// Most `POST /api/v1/equilibrium` requests at once; more are refused with 503 and
+    /// `Retry-After`.
+    #[arg(long, env = "GRASPLAB_MAX_EQUILIBRIUM_REQUESTS", default_value_t = 4, value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_equilibrium_requests: u64,
+    /// Most figure, plot and `recording.rrd` requests at once; more are refused with 503 and
+    /// `Retry-After`.
+    #[arg(long, env = "GRASPLAB_MAX_RENDER_REQUESTS", default_value_t = 4, value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_render_requests: u64,
+    /// Most live sessions being opened at once (the upgrade); more are refused with 503 and
+    /// `Retry-After`.
+    #[arg(long, env = "GRASPLAB_MAX_LIVE_OPENING", default_value_t = 64, value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_live_opening: u64,
     /// Largest WebSocket message from a client (bytes).
     #[arg(long, env = "GRASPLAB_MAX_WS_MESSAGE_BYTES", default_value_t = 256 << 10, value_parser = clap::value_parser!(u64).range(1..))]
     pub max_ws_message_bytes: u64,
@@ -121,6 +139,15 @@ impl ServeConfig {
     /// Most live sessions.
     pub fn max_live_sessions(&self) -> usize {
         usize_of(self.max_live_sessions)
+    }
+
+    /// The bounds of the costly requests.
+    pub fn shed_limits(&self) -> ShedLimits {
+        ShedLimits {
+            equilibrium: usize_of(self.max_equilibrium_requests),
+            renders: usize_of(self.max_render_requests),
+            live_opening: usize_of(self.max_live_opening),
+        }
     }
 
     /// Largest WebSocket message.

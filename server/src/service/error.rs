@@ -11,6 +11,7 @@ use sim_core::scenario::ScenarioError;
 use crate::outputs::sweep_plot::PlotError;
 use crate::service::jobs::error::JobError;
 use crate::service::live::error::LiveError;
+use crate::service::shed::{Overloaded, RETRY_AFTER_SECS};
 use crate::service::store::StoreError;
 
 /// Why a request failed. The variant decides the status; the message is safe to show (no
@@ -52,7 +53,8 @@ pub enum ApiError {
         /// The limit.
         limit_bytes: usize,
     },
-    /// 503 with `Retry-After`: the queue (or the live-session pool) is full.
+    /// 503 with `Retry-After`: the queue, the live-session pool or the bound of a costly kind
+    /// of request is full.
     #[error("{what} is full; retry in {retry_after_secs} s")]
     Busy {
         /// What is full, e.g. `the job queue (1000 jobs)`.
@@ -244,6 +246,16 @@ impl From<PlotError> for ApiError {
                 reason: e.to_string(),
             },
             None => Self::internal(e),
+        }
+    }
+}
+
+/// The one place a shed request becomes a response: 503 with `Retry-After`.
+impl From<Overloaded> for ApiError {
+    fn from(e: Overloaded) -> Self {
+        Self::Busy {
+            what: e.what(),
+            retry_after_secs: RETRY_AFTER_SECS,
         }
     }
 }

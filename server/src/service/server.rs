@@ -102,6 +102,8 @@ impl Service {
                 web_dir: config.web_dir.clone(),
                 cors_origins: config.cors_origins.clone(),
                 request_timeout: config.request_timeout(),
+                shed: config.shed_limits(),
+                anonymous_live: config.anonymous_live,
             },
         );
         let listener = tokio::net::TcpListener::bind(config.addr).await?;

@@ -49,7 +49,8 @@ pub(super) async fn list_figures(
            ("file" = String, Path, description = "`<name>.svg`, a name from `/figures`")),
     responses((status = 200, description = "SVG", content_type = "image/svg+xml", body = String),
               (status = 404, description = "No such job or figure", body = ErrorBody),
-              (status = 409, description = "Not a succeeded run", body = ErrorBody)))]
+              (status = 409, description = "Not a succeeded run", body = ErrorBody),
+              (status = 503, description = "Too many of these at once (`Retry-After`)", body = ErrorBody)))]
 pub(super) async fn get_figure(
     State(state): State<AppState>,
     Path((id, file)): Path<(String, String)>,
@@ -120,7 +121,8 @@ impl IntoResponse for RrdFile {
     params(("id" = String, Path, description = "Job id")),
     responses((status = 200, description = "The recording", content_type = "application/octet-stream", body = RrdFile),
               (status = 404, description = "No such job", body = ErrorBody),
-              (status = 409, description = "Not a succeeded run", body = ErrorBody))))]
+              (status = 409, description = "Not a succeeded run", body = ErrorBody),
+              (status = 503, description = "Too many of these at once (`Retry-After`)", body = ErrorBody))))]
 pub(super) async fn get_recording(
     State(state): State<AppState>,
     Path(id): Path<String>,

@@ -24,10 +24,15 @@ impl FromRequestParts<AppState> for WriteAccess {
             .and_then(|v| v.to_str().ok())
             .and_then(|v| v.strip_prefix("Bearer "));
         match given {
-            Some(given) if constant_time_eq(given.as_bytes(), token.as_bytes()) => Ok(Self),
+            Some(given) if bearer_matches(given, token) => Ok(Self),
             _ => Err(ApiError::Unauthorized),
         }
     }
+}
+
+/// Whether a bearer token given by a client is the server's (compared in constant time).
+pub fn bearer_matches(given: &str, token: &str) -> bool {
+    constant_time_eq(given.as_bytes(), token.as_bytes())
 }
 
 /// Compares without an early exit, so timing does not tell how much of a guess was right.

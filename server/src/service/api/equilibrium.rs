@@ -20,7 +20,10 @@ use crate::service::state::AppState;
     request_body(content = JobRequest, description = "`{\"scenario\": …}` or `{\"preset\": …}` with the shaping controller"),
     responses((status = 200, description = "The predicted equilibrium", body = Object),
               (status = 400, description = "Malformed body", body = ErrorBody),
-              (status = 422, description = "Invalid scenario, or not the shaping controller", body = ErrorBody)))]
+              (status = 401, description = "Token required (a server with `--token`, without `--anonymous-live`)", body = ErrorBody),
+              (status = 422, description = "Invalid scenario, or not the shaping controller", body = ErrorBody),
+              (status = 503, description = "Too many of these at once (`Retry-After`)", body = ErrorBody)),
+    security((), ("bearer" = [])))]
 pub(super) async fn equilibrium(
     State(state): State<AppState>,
     body: Result<Bytes, BytesRejection>,

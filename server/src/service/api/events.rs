@@ -1,103 +1,191 @@
-//! The job events WebSocket (`GET /jobs/{id}/events`): the current state, then progress,
-//! samples and state changes until the final state.
+//! The job events WebSocket (`GET /jobs/{id}/events[?after=ID]`): the current state, or the
+//! logged events after the client's last id, then progress, samples and state changes until
+//! the final state.
 
+use std::collections::HashMap;
+use std::sync::Arc;
 use std::time::Duration;
 
 use axum::body::Bytes;
+use axum::extract::rejection::QueryRejection;
 use axum::extract::ws::{CloseFrame, Message, WebSocket, WebSocketUpgrade};
-use axum::extract::{Path, State};
+use axum::extract::{Path, Query, State};
 use axum::response::Response;
+use tokio::sync::broadcast::error::RecvError;
 
 use crate::service::error::{ApiError, ErrorBody};
-use crate::service::jobs::JobEventMessage;
+use crate::service::jobs::{JobEvent, Jobs, Subscription};
 use crate::service::state::AppState;
 
 /// Interval of WebSocket pings on event streams.
-pub(super) const PING_EVERY: Duration = Duration::from_secs(20);
+const PING_EVERY: Duration = Duration::from_secs(20);
 
-/// A job's events as they happen (WebSocket, JSON text messages): first `{"type":"job"}` with
-/// the current state, then `progress` / `samples` (a run's new samples with their columns) and
-/// `job` on every state change; `lagged` when a slow reader missed events. Closes (1000) after
-/// the final state.
+/// Logged events read from the store at a time (a resuming or slow client).
+const PAGE: u32 = 500;
+
+/// A job's events as they happen (WebSocket, JSON text messages, each with its `id`, numbered
+/// per job from 1). Without `after`: first `{"type":"job"}` with the current state (its `id`
+/// the last logged event's), then `progress` / `samples` (a run's new samples with their
+/// columns) and `job` on every state change. With `after=ID` (the id of the last event a
+/// client got): every logged event after it (state changes and progress; a run's samples as
+/// their `progress`), then the same. A slow reader catches up from the log. Closes (1000)
+/// after the final state.
 #[utoipa::path(get, path = "/api/v1/jobs/{id}/events", tag = "jobs",
-    params(("id" = String, Path, description = "Job id")),
+    params(("id" = String, Path, description = "Job id"),
+           ("after" = Option<u64>, Query, description = "Resume after this event id (the `id` of the last event received)")),
     responses((status = 101, description = "WebSocket upgrade"),
-              (status = 404, description = "No such job", body = ErrorBody)))]
+              (status = 404, description = "No such job", body = ErrorBody),
+              (status = 422, description = "Bad query", body = ErrorBody)))]
 pub(super) async fn job_events(
     State(state): State<AppState>,
     Path(id): Path<String>,
+    query: Result<Query<HashMap<String, String>>, QueryRejection>,
     ws: WebSocketUpgrade,
 ) -> Result<Response, ApiError> {
-    let sub = state.jobs.subscribe(&id).await?;
-    let shutdown = state.shutdown.clone();
+    let Query(q) = query.map_err(|e| ApiError::Malformed {
+        message: e.body_text(),
+    })?;
+    if let Some(k) = q.keys().find(|k| k.as_str() != "after") {
+        return Err(ApiError::InvalidField {
+            field: k.clone(),
+            reason: "unknown query parameter (after)".into(),
+        });
+    }
+    let after = q
+        .get("after")
+        .map(|a| {
+            a.parse::<u64>().map_err(|_| ApiError::InvalidField {
+                field: "after".into(),
+                reason: format!("must be the id of an event, a whole number, got {a:?}"),
+            })
+        })
+        .transpose()?;
+    let sub = state.jobs.subscribe(&id, after).await?;
+    let follow = Follow {
+        jobs: Arc::clone(&state.jobs),
+        id,
+        shutdown: state.shutdown.clone(),
+    };
     Ok(ws
         .max_message_size(state.max_ws_message_bytes)
-        .on_upgrade(move |socket| follow_job(socket, sub, shutdown)))
+        .on_upgrade(move |socket| follow.run(socket, sub)))
 }
 
-pub(super) fn close(code: u16, reason: &'static str) -> Message {
+fn close(code: u16, reason: &'static str) -> Message {
     Message::Close(Some(CloseFrame {
         code,
         reason: reason.into(),
     }))
 }
 
-pub(super) async fn follow_job(
-    mut socket: WebSocket,
-    sub: crate::service::jobs::Subscription,
-    mut shutdown: tokio::sync::watch::Receiver<bool>,
-) {
-    if socket
-        .send(Message::Text(sub.current.text.to_string().into()))
-        .await
-        .is_err()
-    {
-        return;
+/// Whether the stream goes on after a send.
+enum Sent {
+    More,
+    Final,
+    Gone,
+}
+
+/// One client following one job.
+struct Follow {
+    jobs: Arc<Jobs>,
+    id: String,
+    shutdown: tokio::sync::watch::Receiver<bool>,
+}
+
+impl Follow {
+    async fn send(socket: &mut WebSocket, event: &JobEvent, cursor: &mut u64) -> Sent {
+        if socket
+            .send(Message::Text(event.text.to_string().into()))
+            .await
+            .is_err()
+        {
+            return Sent::Gone;
+        }
+        *cursor = event.id;
+        if event.is_final {
+            let _ = socket.send(close(1000, "the job has finished")).await;
+            Sent::Final
+        } else {
+            Sent::More
+        }
     }
-    let Some(mut events) = sub.events else {
-        let _ = socket.send(close(1000, "the job has finished")).await;
-        return;
-    };
-    let mut ping = tokio::time::interval(PING_EVERY);
-    ping.tick().await;
-    let stopping = async move {
-        let _ = shutdown.wait_for(|s| *s).await;
-    };
-    tokio::pin!(stopping);
-    loop {
-        tokio::select! {
-            event = events.recv() => match event {
-                Ok(event) => {
-                    if socket.send(Message::Text(event.text.to_string().into())).await.is_err() {
-                        return;
-                    }
-                    if event.is_final {
-                        let _ = socket.send(close(1000, "the job has finished")).await;
-                        return;
-                    }
+
+    /// Sends the logged events after `cursor`, a page at a time.
+    async fn catch_up(&self, socket: &mut WebSocket, cursor: &mut u64) -> Sent {
+        loop {
+            let page = match self.jobs.events_after(&self.id, *cursor, PAGE).await {
+                Ok(page) => page,
+                Err(e) => {
+                    tracing::error!(job = %self.id, error = %e, "cannot read the job's events");
+                    let _ = socket.send(close(1011, "cannot read the job's events")).await;
+                    return Sent::Gone;
                 }
-                Err(tokio::sync::broadcast::error::RecvError::Lagged(missed)) => {
-                    let text = JobEventMessage::Lagged { missed }.to_text();
-                    if socket.send(Message::Text(text.into())).await.is_err() {
-                        return;
-                    }
-                }
-                Err(tokio::sync::broadcast::error::RecvError::Closed) => {
-                    let _ = socket.send(close(1000, "the job has finished")).await;
-                    return;
-                }
-            },
-            incoming = socket.recv() => match incoming {
-                Some(Ok(Message::Close(_)) | Err(_)) | None => return,
-                Some(Ok(_)) => {}
-            },
-            _ = ping.tick() => {
-                if socket.send(Message::Ping(Bytes::new())).await.is_err() {
-                    return;
+            };
+            let full = page.len() == PAGE as usize;
+            for event in &page {
+                match Self::send(socket, event, cursor).await {
+                    Sent::More => {}
+                    done => return done,
                 }
             }
-            () = &mut stopping => {
-                let _ = socket.send(close(1001, "the server is shutting down")).await;
+            if !full {
+                return Sent::More;
+            }
+        }
+    }
+
+    async fn run(self, mut socket: WebSocket, sub: Subscription) {
+        let mut cursor = sub.after;
+        if let Some(head) = &sub.head
+            && !matches!(Self::send(&mut socket, head, &mut cursor).await, Sent::More)
+        {
+            return;
+        }
+        if !matches!(self.catch_up(&mut socket, &mut cursor).await, Sent::More) {
+            return;
+        }
+        let Some(mut events) = sub.events else {
+            let _ = socket.send(close(1000, "the job has finished")).await;
+            return;
+        };
+        let mut ping = tokio::time::interval(PING_EVERY);
+        ping.tick().await;
+        let mut shutdown = self.shutdown.clone();
+        let stopping = async move {
+            let _ = shutdown.wait_for(|s| *s).await;
+        };
+        tokio::pin!(stopping);
+        loop {
+            let sent = tokio::select! {
+                event = events.recv() => match event {
+                    // Already sent from the log.
+                    Ok(event) if event.id <= cursor => Sent::More,
+                    Ok(event) => Self::send(&mut socket, &event, &mut cursor).await,
+                    Err(RecvError::Lagged(_)) => self.catch_up(&mut socket, &mut cursor).await,
+                    Err(RecvError::Closed) => {
+                        if let Sent::More = self.catch_up(&mut socket, &mut cursor).await {
+                            let _ = socket.send(close(1000, "the job has finished")).await;
+                        }
+                        Sent::Gone
+                    }
+                },
+                incoming = socket.recv() => match incoming {
+                    Some(Ok(Message::Close(_)) | Err(_)) | None => Sent::Gone,
+                    Some(Ok(_)) => Sent::More,
+                },
+                _ = ping.tick() => {
+                    if socket.send(Message::Ping(Bytes::new())).await.is_err() {
+                        Sent::Gone
+                    } else {
+                        Sent::More
+                    }
+                }
+                () = &mut stopping => {
+                    let _ = socket.send(close(1001, "the server is shutting down")).await;
+                    Sent::Gone
+                }
+            };
+            if !matches!(sent, Sent::More) {
                 return;
             }
         }

@@ -13,7 +13,7 @@ mod openapi;
 mod results;
 mod sweep_plot;
 
-pub use auth::WriteAccess;
+pub use auth::{WriteAccess, bearer_matches};
 pub use body::parse_job_input;
 pub use openapi::{ApiDoc, openapi_doc};
 
@@ -22,6 +22,7 @@ use axum::response::{IntoResponse, Response};
 use axum::{Router, routing};
 
 use crate::service::error::ApiError;
+use crate::service::shed::{Costly, RunAccess, Shedding};
 use crate::service::state::AppState;
 use artifacts::{get_figure, get_recording, list_figures};
 use catalog::{columns_schema, get_preset, list_presets, scenario_schema, sweep_schema};
@@ -31,9 +32,11 @@ use openapi::openapi;
 use results::{job_summary, samples_csv, samples_json};
 use sweep_plot::{plot_png, plot_svg};
 
-/// The API's routes, to be nested under `/api/v1`.
-pub fn routes() -> Router<AppState> {
+/// The API's routes, to be nested under `/api/v1`; the costly ones bounded by `shed`, the
+/// equilibrium predictor behind `access`.
+pub fn routes(shed: &Shedding, access: &RunAccess) -> Router<AppState> {
     use routing::{get, post};
+    let render = |route| shed.limit(Costly::Render, route);
     Router::new()
         .route("/openapi.json", get(openapi))
         .route("/schema/scenario.json", get(scenario_schema))
@@ -48,12 +51,15 @@ pub fn routes() -> Router<AppState> {
         .route("/jobs/{id}/samples.csv", get(samples_csv))
         .route("/jobs/{id}/samples.json", get(samples_json))
         .route("/jobs/{id}/figures", get(list_figures))
-        .route("/jobs/{id}/figures/{file}", get(get_figure))
-        .route("/jobs/{id}/recording.rrd", get(get_recording))
-        .route("/jobs/{id}/plot.svg", get(plot_svg))
-        .route("/jobs/{id}/plot.png", get(plot_png))
+        .route("/jobs/{id}/figures/{file}", render(get(get_figure)))
+        .route("/jobs/{id}/recording.rrd", render(get(get_recording)))
+        .route("/jobs/{id}/plot.svg", render(get(plot_svg)))
+        .route("/jobs/{id}/plot.png", render(get(plot_png)))
         .route("/jobs/{id}/events", get(job_events))
-        .route("/equilibrium", post(equilibrium::equilibrium))
+        .route(
+            "/equilibrium",
+            access.guard(shed.limit(Costly::Equilibrium, post(equilibrium::equilibrium))),
+        )
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
 }

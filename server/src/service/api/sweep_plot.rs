@@ -128,7 +128,8 @@ async fn plot(
     responses((status = 200, description = "SVG", content_type = "image/svg+xml", body = String),
               (status = 404, description = "No such job", body = ErrorBody),
               (status = 409, description = "Not a succeeded sweep", body = ErrorBody),
-              (status = 422, description = "A column the sweep does not have (the field says which, the message lists those it has)", body = ErrorBody)))]
+              (status = 422, description = "A column the sweep does not have (the field says which, the message lists those it has)", body = ErrorBody),
+              (status = 503, description = "Too many of these at once (`Retry-After`)", body = ErrorBody)))]
 pub(super) async fn plot_svg(
     State(state): State<AppState>,
     Path(id): Path<String>,
@@ -146,7 +147,8 @@ pub(super) async fn plot_svg(
     responses((status = 200, description = "PNG", content_type = "image/png", body = Vec<u8>),
               (status = 404, description = "No such job", body = ErrorBody),
               (status = 409, description = "Not a succeeded sweep", body = ErrorBody),
-              (status = 422, description = "A column the sweep does not have", body = ErrorBody)))]
+              (status = 422, description = "A column the sweep does not have", body = ErrorBody),
+              (status = 503, description = "Too many of these at once (`Retry-After`)", body = ErrorBody)))]
 pub(super) async fn plot_png(
     State(state): State<AppState>,
     Path(id): Path<String>,

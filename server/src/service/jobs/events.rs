@@ -1,14 +1,22 @@
 //! A job's events: the messages of `/jobs/{id}/events` (one tagged enum, [`JobEventMessage`]),
-//! their JSON text as sent to subscribers, and a subscription (the current state first, then
-//! what happens).
+//! numbered per job; the log that stores each (state changes and progress, in the job store)
+//! before it is sent, so a client that reconnects gets what it missed after its last id; and a
+//! subscription (where to start, then what happens).
+//!
+//! Invariant: an event is in the store before any subscriber gets it, and subscribers get a
+//! job's events in id order (one emitter at a time per job). A client that subscribes and
+//! then reads the log after its id therefore misses nothing and, skipping ids it has, gets
+//! nothing twice. A run's `samples` rows are the one exception: they go to the subscribers of
+//! the moment only; the log keeps the same id as a `progress` event.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use serde::Serialize;
 use serde_json::Value;
 use tokio::sync::broadcast;
 
 use super::view::Job;
+use crate::service::store::{JobStore, StoreError, StoredEvent};
 
 /// A message of the job events WebSocket, tagged by `"type"`.
 #[derive(Clone, Debug, Serialize)]
@@ -19,7 +27,7 @@ pub enum JobEventMessage<'a> {
         /// The job as the API shows it.
         job: &'a Job,
     },
-    /// A run's new samples.
+    /// A run's new samples (to the subscribers of the moment; the log keeps a `progress`).
     Samples {
         /// Index of the first row.
         from: usize,
@@ -30,17 +38,13 @@ pub enum JobEventMessage<'a> {
         /// Samples done.
         progress: EventProgress,
     },
-    /// A sweep's new point.
+    /// How far the job got: a sweep's new point (with its row), or a run's samples done.
     Progress {
-        /// Runs done, of all.
+        /// Units done (of all, for a sweep).
         progress: EventProgress,
-        /// The point's row (as in the sweep's summary).
-        row: &'a Value,
-    },
-    /// A slow reader missed events.
-    Lagged {
-        /// How many.
-        missed: u64,
+        /// A sweep point's row (as in the sweep's summary).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        row: Option<&'a Value>,
     },
 }
 
@@ -56,16 +60,26 @@ pub struct EventProgress {
     pub unit: &'static str,
 }
 
+/// A message with its id: `{"id": N, "type": …, …}`.
+#[derive(Serialize)]
+struct Numbered<'a> {
+    id: u64,
+    #[serde(flatten)]
+    message: &'a JobEventMessage<'a>,
+}
+
 impl JobEventMessage<'_> {
-    /// The JSON text of the message.
-    pub fn to_text(&self) -> String {
-        serde_json::to_string(self).unwrap_or_default()
+    /// The JSON text of the message as the job's event `id`.
+    pub fn to_text(&self, id: u64) -> String {
+        serde_json::to_string(&Numbered { id, message: self }).unwrap_or_default()
     }
 }
 
 /// One event of a job, as the JSON text sent to subscribers.
 #[derive(Clone, Debug)]
 pub struct JobEvent {
+    /// Its number in the job's log, from 1 (the cursor of `?after=`).
+    pub id: u64,
     /// The message.
     pub text: Arc<str>,
     /// True for the job's final state: nothing follows it.
@@ -73,27 +87,101 @@ pub struct JobEvent {
 }
 
 impl JobEvent {
-    /// A progress or samples event.
-    pub(super) fn progress(event: &JobEventMessage<'_>) -> Self {
+    /// The job's state as event `id`.
+    pub(super) fn state(id: u64, job: &Job) -> Self {
         Self {
-            text: Arc::from(event.to_text()),
-            is_final: false,
-        }
-    }
-
-    /// The job's state.
-    pub(super) fn state(job: &Job) -> Self {
-        Self {
-            text: Arc::from(JobEventMessage::Job { job }.to_text()),
+            id,
+            text: Arc::from(JobEventMessage::Job { job }.to_text(id)),
             is_final: job.state.is_final(),
         }
     }
 }
 
-/// A job's event stream: the current state first, then what happens.
+impl From<StoredEvent> for JobEvent {
+    fn from(e: StoredEvent) -> Self {
+        Self {
+            id: e.id,
+            text: Arc::from(e.text),
+            is_final: e.is_final,
+        }
+    }
+}
+
+/// Events a slow subscriber may fall behind by before it reads the rest from the log.
+const EVENT_BUFFER: usize = 256;
+
+/// A job's event log while it may change: stored first, then sent to its subscribers.
+pub(super) struct EventLog {
+    store: Arc<dyn JobStore>,
+    job: String,
+    sender: broadcast::Sender<JobEvent>,
+    /// Held from storing an event until it is sent, so subscribers get ids in order.
+    order: Mutex<()>,
+}
+
+impl EventLog {
+    pub(super) fn new(store: Arc<dyn JobStore>, job: &str) -> Self {
+        Self {
+            store,
+            job: job.to_owned(),
+            sender: broadcast::channel(EVENT_BUFFER).0,
+            order: Mutex::new(()),
+        }
+    }
+
+    /// Whether anyone follows the job now.
+    pub(super) fn followed(&self) -> bool {
+        self.sender.receiver_count() > 0
+    }
+
+    /// The events from now on.
+    pub(super) fn subscribe(&self) -> broadcast::Receiver<JobEvent> {
+        self.sender.subscribe()
+    }
+
+    /// Stores `stored` as the job's next event, then sends it, or `live` in its place with the
+    /// same id (a run's samples), to the subscribers. Blocking (the store). Returns its id.
+    ///
+    /// # Errors
+    /// Storage failure (nothing is sent).
+    pub(super) fn emit(
+        &self,
+        stored: &JobEventMessage<'_>,
+        is_final: bool,
+        live: Option<&JobEventMessage<'_>>,
+    ) -> Result<Option<u64>, StoreError> {
+        let _order = self.order.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut text = None;
+        let Some(id) = self.store.append_event(&self.job, is_final, &mut |id| {
+            let t = stored.to_text(id);
+            text = Some(t.clone());
+            t
+        })?
+        else {
+            return Ok(None);
+        };
+        if self.followed() {
+            let text = match live {
+                Some(live) => live.to_text(id),
+                None => text.unwrap_or_default(),
+            };
+            let _ = self.sender.send(JobEvent {
+                id,
+                text: Arc::from(text),
+                is_final,
+            });
+        }
+        Ok(Some(id))
+    }
+}
+
+/// A job's event stream: where it starts, then what happens.
 pub struct Subscription {
-    /// The job as it is now (JSON event text).
-    pub current: JobEvent,
-    /// Later events; `None` when the job had already finished.
+    /// The job's state as of event `after`, when the client gave no `?after` (then the stream
+    /// goes on from there).
+    pub head: Option<JobEvent>,
+    /// The id after which the log is read (the client's `?after`, or the head's id).
+    pub after: u64,
+    /// Later events; `None` when the job had already finished (the log has them all).
     pub events: Option<broadcast::Receiver<JobEvent>>,
 }

@@ -1,8 +1,9 @@
-//! Executing a job on a blocking thread: a run (samples streamed to subscribers) or a sweep
-//! (one row per point), checking its cancel and requeue flags as it goes.
+//! Executing a job on a blocking thread: a run (samples streamed to subscribers, its progress
+//! logged) or a sweep (one row per point, logged), checking its cancel and requeue flags as it
+//! goes.
 
 use super::error::JobError;
-use super::events::{EventProgress, JobEvent, JobEventMessage};
+use super::events::{EventLog, EventProgress, JobEventMessage};
 
 use std::ops::ControlFlow;
 use std::sync::Arc;
@@ -10,13 +11,12 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use sim_core::columns::ColumnTable;
 use sim_core::scenario::{Scenario, Sweep};
-use tokio::sync::broadcast;
 
 use crate::outputs::csv::json_number;
 use crate::outputs::record::{RecordProgress, record_until};
 use crate::outputs::summary::Summary;
 use crate::outputs::sweep_rows::SweepColumns;
-use crate::service::store::{JobKind, JobResults, ResultRows, StoredJob};
+use crate::service::store::{JobKind, JobResults, JobStore, ResultRows, StoredJob};
 
 /// A job that a worker may run: its cancel flags, live progress and event channel.
 pub(super) struct Active {
@@ -26,23 +26,28 @@ pub(super) struct Active {
     pub(super) requeue: AtomicBool,
     /// Units done (live; the store has it only at start and end).
     pub(super) done: AtomicU64,
-    /// Events for `/jobs/{id}/events`.
-    pub(super) events: broadcast::Sender<JobEvent>,
+    /// Its event log, for `/jobs/{id}/events`.
+    pub(super) events: EventLog,
 }
 
 impl Active {
-    pub(super) fn new() -> Arc<Self> {
+    pub(super) fn new(store: Arc<dyn JobStore>, id: &str) -> Arc<Self> {
         Arc::new(Self {
             cancel: AtomicBool::new(false),
             requeue: AtomicBool::new(false),
             done: AtomicU64::new(0),
-            events: broadcast::channel(EVENT_BUFFER).0,
+            events: EventLog::new(store, id),
         })
     }
-}
 
-/// Events a slow subscriber may fall behind by before it is told it missed some.
-pub(super) const EVENT_BUFFER: usize = 256;
+    /// Logs a progress event (and sends `live` in its place, if given); a storage failure
+    /// costs the event, not the job.
+    fn progress(&self, stored: &JobEventMessage<'_>, live: Option<&JobEventMessage<'_>>) {
+        if let Err(e) = self.events.emit(stored, false, live) {
+            tracing::warn!(error = %e, "cannot log a job's progress");
+        }
+    }
+}
 
 /// Why a run stopped before its end.
 pub(super) enum Interrupt {
@@ -100,7 +105,7 @@ pub(super) fn execute_run(spec: &str, active: &Active) -> Outcome {
     let mut rows: Vec<Vec<f64>> = Vec::new();
     let flow = record_until(&scenario.name, sim, &mut |p: RecordProgress<'_>| {
         let from = rows.len();
-        let streaming = active.events.receiver_count() > 0;
+        let streaming = active.events.followed();
         let mut batch = Vec::new();
         for o in p.new_samples {
             let mut values = Vec::with_capacity(columns.len());
@@ -113,19 +118,24 @@ pub(super) fn execute_run(spec: &str, active: &Active) -> Outcome {
             rows.push(values);
         }
         active.done.store(p.done as u64, Ordering::Relaxed);
-        if streaming {
-            let event = JobEventMessage::Samples {
-                from,
-                columns: &column_refs,
-                rows: batch,
-                progress: EventProgress {
-                    done: p.done,
-                    total: None,
-                    unit: "samples",
-                },
-            };
-            active.events.send(JobEvent::progress(&event)).ok();
-        }
+        let progress = EventProgress {
+            done: p.done,
+            total: None,
+            unit: "samples",
+        };
+        let live = streaming.then(|| JobEventMessage::Samples {
+            from,
+            columns: &column_refs,
+            rows: batch,
+            progress,
+        });
+        active.progress(
+            &JobEventMessage::Progress {
+                progress,
+                row: None,
+            },
+            live.as_ref(),
+        );
         interrupt_of(active)
     });
     let run = match flow {
@@ -162,17 +172,15 @@ pub(super) fn execute_sweep(spec: &str, active: &Active) -> Outcome {
         rows.push(layout.record(&row));
         let row = layout.to_json(&row);
         active.done.store(k as u64 + 1, Ordering::Relaxed);
-        if active.events.receiver_count() > 0 {
-            let event = JobEventMessage::Progress {
-                progress: EventProgress {
-                    done: k + 1,
-                    total: Some(plan.len()),
-                    unit: "runs",
-                },
-                row: &row,
-            };
-            active.events.send(JobEvent::progress(&event)).ok();
-        }
+        let event = JobEventMessage::Progress {
+            progress: EventProgress {
+                done: k + 1,
+                total: Some(plan.len()),
+                unit: "runs",
+            },
+            row: Some(&row),
+        };
+        active.progress(&event, None);
         table.push(row);
     }
     let summary = serde_json::json!({ "runs": table, "parameters": layout.params() });

@@ -82,7 +82,7 @@ impl Jobs {
     }
 
     fn activate(&self, id: &str) -> Arc<Active> {
-        let a = Active::new();
+        let a = Active::new(Arc::clone(&self.store), id);
         if let Ok(mut map) = self.active.lock() {
             map.insert(id.to_owned(), Arc::clone(&a));
         }
@@ -121,13 +121,21 @@ impl Jobs {
         }
     }
 
-    fn job_event(job: &Job) -> JobEvent {
-        JobEvent::state(job)
-    }
-
+    /// Logs the job's state as it is stored now, and sends it to its subscribers.
     async fn publish_state(&self, id: &str) {
-        if let (Some(a), Ok(Some(job))) = (self.active(id), self.stored(id).await) {
-            let _ = a.events.send(Self::job_event(&self.view(&job)));
+        let (Some(a), Ok(Some(job))) = (self.active(id), self.stored(id).await) else {
+            return;
+        };
+        let job = self.view(&job);
+        let logged = tokio::task::spawn_blocking(move || {
+            a.events
+                .emit(&JobEventMessage::Job { job: &job }, job.state.is_final(), None)
+        })
+        .await;
+        match logged {
+            Ok(Ok(_)) => {}
+            Ok(Err(e)) => tracing::error!(job = id, error = %e, "cannot log the job's state"),
+            Err(e) => tracing::error!(job = id, error = %e, "cannot log the job's state"),
         }
     }
 
@@ -171,6 +179,7 @@ impl Jobs {
             Inserted::Existing(job) => Ok((self.view(&job), false)),
             Inserted::New(job) => {
                 self.enqueue(&job.id);
+                self.publish_state(&job.id).await;
                 self.metrics.job_submitted();
                 Ok((self.view(&job), true))
             }
@@ -192,6 +201,7 @@ impl Jobs {
         let ids = self.db(|s| s.recover()).await?;
         for id in &ids {
             self.enqueue(id);
+            self.publish_state(id).await;
         }
         Ok(ids.len())
     }
@@ -311,19 +321,59 @@ impl Jobs {
         Arc::clone(&self.store)
     }
 
-    /// Subscribes to a job's events.
+    /// Subscribes to a job's events: after the client's last id `after`, read from the log;
+    /// or, without one, from the job's state now (the head, numbered as the log's last event).
+    /// A finished job whose log lacks its final state (a crash between storing the state and
+    /// logging it, or a job of an older schema) gets it logged now.
     ///
     /// # Errors
-    /// 404 unknown.
-    pub async fn subscribe(&self, id: &str) -> Result<Subscription, JobError> {
-        // Subscribe before reading the state, so nothing between the two is missed.
+    /// 404 unknown, 500 store.
+    pub async fn subscribe(&self, id: &str, after: Option<u64>) -> Result<Subscription, JobError> {
+        // Subscribe, then read the log's end, then the state: each is at least as new as the
+        // one before, so nothing between them is missed.
         let events = self.active(id).map(|a| a.events.subscribe());
+        let key = id.to_owned();
+        let (mut last, logged_final) = self.db(move |s| s.event_log_end(&key)).await?;
         let job = self.get(id).await?;
+        if job.state.is_final() && !logged_final {
+            let (key, view) = (id.to_owned(), job.clone());
+            let appended = self
+                .db(move |s| {
+                    s.append_event(&key, true, &mut |n| {
+                        JobEventMessage::Job { job: &view }.to_text(n)
+                    })
+                })
+                .await?;
+            last = appended.unwrap_or(last);
+        }
         let events = if job.state.is_final() { None } else { events };
-        Ok(Subscription {
-            current: Self::job_event(&job),
-            events,
+        Ok(match after {
+            Some(after) => Subscription {
+                head: None,
+                after,
+                events,
+            },
+            None => Subscription {
+                head: Some(JobEvent::state(last, &job)),
+                after: last,
+                events,
+            },
         })
+    }
+
+    /// Up to `limit` logged events of a job after the id `after`.
+    ///
+    /// # Errors
+    /// 500 store.
+    pub async fn events_after(
+        &self,
+        id: &str,
+        after: u64,
+        limit: u32,
+    ) -> Result<Vec<JobEvent>, JobError> {
+        let key = id.to_owned();
+        let events = self.db(move |s| s.events_after(&key, after, limit)).await?;
+        Ok(events.into_iter().map(JobEvent::from).collect())
     }
 
     /// Number of jobs waiting and running (for metrics and readiness).

@@ -1,27 +1,49 @@
 //! JSON snapshots (insta) of every job event kind: `job` (ids and times redacted), a run's
-//! `samples`, a sweep's `progress` with its row, `lagged`.
+//! `samples` as sent and its `progress` as logged, a sweep's `progress` with its row.
+
+use std::sync::Arc;
 
 use serde_json::{Value, json};
 use sim_core::scenario::presets;
 
-use super::events::{JobEvent, JobEventMessage};
+use super::events::JobEvent;
 use super::execute::{Active, execute_run, execute_sweep};
 use super::view::Job;
+use crate::service::store::{JobKind, JobStore, NewJob, SqliteStore};
 
-fn value(event: &JobEvent) -> Value {
-    serde_json::from_str(&event.text).expect("JSON")
+fn value(text: &str) -> Value {
+    serde_json::from_str(text).expect("JSON")
 }
 
-/// The events a job sends to a subscriber while it executes.
-fn events_of(run: impl FnOnce(&Active)) -> Vec<Value> {
-    let active = Active::new();
+/// The events a job sends to a subscriber while it executes, and those it logs.
+fn events_of(run: impl FnOnce(&Active)) -> (Vec<Value>, Vec<Value>) {
+    let store = Arc::new(SqliteStore::in_memory().expect("a store"));
+    store
+        .insert(&NewJob {
+            id: "j".into(),
+            kind: JobKind::Run,
+            spec: "{}".into(),
+            content_hash: "h".into(),
+            idempotency_key: None,
+            total: 1,
+            created_at: "t".into(),
+        })
+        .expect("a job");
+    let active = Active::new(Arc::clone(&store) as Arc<dyn JobStore>, "j");
     let mut rx = active.events.subscribe();
     run(&active);
-    let mut out = Vec::new();
+    let mut sent = Vec::new();
     while let Ok(event) = rx.try_recv() {
-        out.push(value(&event));
+        sent.push(value(&event.text));
     }
-    out
+    let logged = store.events_after("j", 0, 1000).expect("the log");
+    let logged: Vec<Value> = logged.iter().map(|e| value(&e.text)).collect();
+    let ids = |events: &[Value]| -> Vec<u64> {
+        events.iter().map(|e| e["id"].as_u64().expect("an id")).collect()
+    };
+    assert_eq!(ids(&sent), ids(&logged), "each event sent is logged, with its id");
+    assert_eq!(ids(&logged), (1..=logged.len() as u64).collect::<Vec<_>>());
+    (sent, logged)
 }
 
 #[test]
@@ -38,9 +60,9 @@ fn job_state() {
         "content_hash": "fnv1a64:0123456789abcdef",
     }))
     .expect("a job");
-    let event = JobEvent::state(&job);
+    let event = JobEvent::state(7, &job);
     assert!(!event.is_final);
-    insta::assert_json_snapshot!("job", value(&event), {
+    insta::assert_json_snapshot!("job", value(&event.text), {
         ".job.id" => "[id]",
         ".job.created_at" => "[time]",
         ".job.started_at" => "[time]",
@@ -54,14 +76,16 @@ fn run_samples() {
     sc.duration_secs = 0.004;
     sc.sample_interval_secs = 0.002;
     let spec = sc.to_json_pretty();
-    let events = events_of(|active| {
+    let (sent, logged) = events_of(|active| {
         let _ = execute_run(&spec, active);
     });
-    let samples = events
+    let samples = sent
         .iter()
         .find(|e| e["type"] == "samples")
         .expect("a samples event");
     insta::assert_json_snapshot!("samples", samples);
+    let progress = logged.iter().find(|e| e["id"] == samples["id"]).expect("logged");
+    insta::assert_json_snapshot!("run_progress", progress);
 }
 
 #[test]
@@ -69,16 +93,10 @@ fn sweep_progress() {
     let spec = r#"{"preset": "fig7_shaping_90", "parameters": [
         {"path": "duration_secs", "values": [0.01]},
         {"path": "controller.gamma_s_deg", "values": [0, 90]}], "mode": "grid"}"#;
-    let events = events_of(|active| {
+    let (sent, logged) = events_of(|active| {
         let _ = execute_sweep(spec, active);
     });
-    assert_eq!(events.len(), 2, "{events:?}");
-    insta::assert_json_snapshot!("progress", events[1]);
-}
-
-#[test]
-fn lagged() {
-    let text = JobEventMessage::Lagged { missed: 3 }.to_text();
-    let v: Value = serde_json::from_str(&text).expect("JSON");
-    insta::assert_json_snapshot!("lagged", v);
+    assert_eq!(sent.len(), 2, "{sent:?}");
+    assert_eq!(sent, logged, "a sweep's events are logged as sent");
+    insta::assert_json_snapshot!("progress", sent[1]);
 }

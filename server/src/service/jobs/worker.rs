@@ -98,26 +98,32 @@ impl Jobs {
             Outcome::Done(results) => {
                 self.metrics
                     .job_finished(JobState::Succeeded, clock.elapsed());
-                self.db(move |s| s.succeed(&key, &at, &results)).await
+                self.db(move |s| s.succeed(&key, &at, &results))
+                    .await
+                    .map(|()| true)
             }
             Outcome::Failed(e) => {
                 self.metrics.job_finished(JobState::Failed, clock.elapsed());
                 // A failed job keeps the error body its failure would have as a response.
                 let detail = ApiError::from(e).body().error;
                 let text = serde_json::to_string(&detail).unwrap_or_default();
-                self.db(move |s| s.fail(&key, &at, &text)).await
+                self.db(move |s| s.fail(&key, &at, &text)).await.map(|()| true)
             }
             Outcome::Interrupted(Interrupt::Canceled) => {
+                // `cancel` stored and logged the final state.
                 self.metrics
                     .job_finished(JobState::Canceled, clock.elapsed());
-                Ok(())
+                Ok(false)
             }
-            Outcome::Interrupted(Interrupt::Requeue) => self.db(move |s| s.requeue(&key)).await,
+            Outcome::Interrupted(Interrupt::Requeue) => {
+                self.db(move |s| s.requeue(&key)).await.map(|()| true)
+            }
         };
-        if let Err(e) = stored {
-            tracing::error!(job = id, error = %e, "cannot store the job's outcome");
+        match stored {
+            Ok(false) => {}
+            Ok(true) => self.publish_state(id).await,
+            Err(e) => tracing::error!(job = id, error = %e, "cannot store the job's outcome"),
         }
-        self.publish_state(id).await;
         tracing::info!(job = id, secs = clock.elapsed().as_secs_f64(), "job ended");
         self.deactivate(id);
         self.running.fetch_sub(1, Ordering::Relaxed);

@@ -77,6 +77,7 @@ use axum::routing::get;
 use tokio::sync::{OwnedSemaphorePermit, Semaphore, watch};
 
 use crate::service::error::ApiError;
+use crate::service::shed::{Costly, RunAccess, Shedding};
 use session::session;
 
 /// The live-session service: limits, the shutdown signal and counters, shared by every session.
@@ -175,9 +176,11 @@ impl Drop for Slot {
     }
 }
 
-/// The routes of the live service: `GET /live` (a WebSocket upgrade).
-pub fn routes(live: Live) -> Router {
-    Router::new().route("/live", get(upgrade)).with_state(live)
+/// The routes of the live service: `GET /live` (a WebSocket upgrade), its opening bounded by
+/// `shed`, behind `access`.
+pub fn routes(live: Live, shed: &Shedding, access: &RunAccess) -> Router {
+    let route = access.guard(shed.limit(Costly::LiveOpening, get(upgrade)));
+    Router::new().route("/live", route).with_state(live)
 }
 
 /// Seconds a refused client should wait.

@@ -4,6 +4,7 @@
 //! or all. Results are typed data ([`table`]): the answers, CSV or JSON, are made from them on
 //! the way out; a database of an older schema is converted when it is opened (`schema.rs`).
 
+mod events;
 mod schema;
 mod sqlite;
 pub mod table;
@@ -160,6 +161,17 @@ pub struct JobResults {
     pub columns: Vec<String>,
     /// The rows: samples for a run job, sweep points for a sweep job.
     pub rows: ResultRows,
+}
+
+/// One event of a job's log, as stored.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct StoredEvent {
+    /// Its number in the job's log, from 1.
+    pub id: u64,
+    /// The JSON text a client gets.
+    pub text: String,
+    /// True for the job's final state.
+    pub is_final: bool,
 }
 
 /// Inserting a job: new, or the one already stored under the same idempotency key.
@@ -324,4 +336,25 @@ pub trait JobStore: Send + Sync {
     /// # Errors
     /// Storage failure.
     fn put_artifact(&self, id: &str, name: &str, bytes: &[u8]) -> StoreResult<()>;
+    /// Appends the job's next event (state changes and progress) and returns its id, one more
+    /// than the last one's; `message` makes its text from the id. `None` for an unknown job.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn append_event(
+        &self,
+        id: &str,
+        is_final: bool,
+        message: &mut dyn FnMut(u64) -> String,
+    ) -> StoreResult<Option<u64>>;
+    /// Up to `limit` of the job's events with an id above `after`, in order.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn events_after(&self, id: &str, after: u64, limit: u32) -> StoreResult<Vec<StoredEvent>>;
+    /// The id of the job's last event (0 for none) and whether its final state is logged.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn event_log_end(&self, id: &str) -> StoreResult<(u64, bool)>;
 }

@@ -9,7 +9,9 @@
 //! samples as little-endian `f64` in chunks of [`CHUNK_ROWS`] rows (`samples`), a sweep's points
 //! one row each (`sweep_rows`). 3 adds `sweep_rows.parameters_json`, the parameters of a row
 //! whose swept values are not all numbers (NULL otherwise): additive, so a version-2 binary's
-//! rows read as they are.
+//! rows read as they are. 4 adds `job_events`, each job's log of state changes and progress
+//! (additive: older databases gain the empty table; their jobs' logs start when they are next
+//! followed, `jobs/events.rs`).
 
 use rusqlite::{Connection, OptionalExtension, TransactionBehavior};
 use sim_core::columns::{Renamed, current_sample_key, current_sweep_key};
@@ -22,7 +24,7 @@ use super::{JobKind, StoreError, StoreResult};
 use crate::outputs::csv::{cells as csv_cells, json_number};
 
 /// The schema this binary writes and reads.
-pub const VERSION: i64 = 3;
+pub const VERSION: i64 = 4;
 
 /// Rows of a run's samples per stored chunk (a range of rows reads a few chunks). Part of
 /// schema version 2: another value needs another version.
@@ -83,6 +85,18 @@ CREATE TABLE sweep_rows (
 ) WITHOUT ROWID;
 ";
 
+/// The event log of version 4: per job, its events numbered from 1 (`id`), the JSON text sent
+/// to a client that resumes (`message`), and whether it is the job's final state (`is_final`).
+const EVENTS: &str = "
+CREATE TABLE job_events (
+    job_seq INTEGER NOT NULL REFERENCES jobs(seq) ON DELETE CASCADE,
+    id INTEGER NOT NULL,
+    is_final INTEGER NOT NULL,
+    message TEXT NOT NULL,
+    PRIMARY KEY (job_seq, id)
+) WITHOUT ROWID;
+";
+
 /// Old column key → current key, with the factor that converts its old values (sim-core's
 /// list of renamed keys: a run's samples kept their units; a sweep's angles were degrees and are
 /// now radians). Every column key of a converted database passes through here once, when its
@@ -129,6 +143,7 @@ pub(super) fn upgrade(conn: &mut Connection, database: &str) -> StoreResult<()> 
         }
         1 => convert_v1(&tx)?,
         2 => tx.execute_batch("ALTER TABLE sweep_rows ADD COLUMN parameters_json TEXT;")?,
+        3 => {}
         found => {
             return Err(StoreError::TooNew {
                 database: database.to_owned(),
@@ -137,6 +152,7 @@ pub(super) fn upgrade(conn: &mut Connection, database: &str) -> StoreResult<()> 
             });
         }
     }
+    tx.execute_batch(EVENTS)?;
     tx.pragma_update(None, "user_version", VERSION)?;
     tx.commit()?;
     Ok(())
@@ -518,6 +534,25 @@ mod tests {
     }
 
     #[test]
+    fn a_version_3_database_gains_the_event_log_and_keeps_its_jobs() {
+        let folder = Folder::with_fixture("v3");
+        drop(SqliteStore::open(&folder.0).unwrap());
+        {
+            // What a version-3 binary left: no `job_events`.
+            let conn = folder.connection();
+            conn.execute_batch("DROP TABLE job_events; PRAGMA user_version = 3;")
+                .unwrap();
+        }
+        let store = SqliteStore::open(&folder.0).unwrap();
+        assert_serves_the_saved_answers(&store);
+        let conn = folder.connection();
+        assert_eq!(version_of(&conn).unwrap(), VERSION);
+        assert!(has_table(&conn, "job_events"));
+        let run = ids()["run"].as_str().unwrap().to_owned();
+        assert_eq!(store.event_log_end(&run).unwrap(), (0, false), "an empty log");
+    }
+
+    #[test]
     fn a_version_2_database_gains_the_json_parameters_and_keeps_its_rows() {
         let folder = Folder::with_fixture("v2");
         drop(SqliteStore::open(&folder.0).unwrap());
@@ -614,6 +649,7 @@ mod tests {
         let conn = folder.connection();
         assert_eq!(version_of(&conn).unwrap(), VERSION);
         assert!(has_table(&conn, "samples") && has_table(&conn, "sweep_rows"));
+        assert!(has_table(&conn, "job_events"));
         drop(conn);
         drop(SqliteStore::open(&folder.0).unwrap());
     }

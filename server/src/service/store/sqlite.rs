@@ -7,12 +7,14 @@ use std::sync::Mutex;
 
 use rusqlite::{Connection, OptionalExtension, params};
 
+use super::events;
 use super::schema::{CHUNK_ROWS, upgrade};
 use super::table::{
     ResultRows, SweepRecord, decode_f64s, decode_parameters, encode_f64s, encode_parameters,
 };
 use super::{
-    Inserted, JobKind, JobResults, JobState, JobStore, NewJob, StoreError, StoreResult, StoredJob,
+    Inserted, JobKind, JobResults, JobState, JobStore, NewJob, StoreError, StoreResult,
+    StoredEvent, StoredJob,
 };
 
 /// The embedded SQLite store (one file, WAL journal: a committed job survives `kill -9`).
@@ -92,7 +94,7 @@ impl SqliteStore {
         })
     }
 
-    fn conn(&self) -> StoreResult<std::sync::MutexGuard<'_, Connection>> {
+    pub(super) fn conn(&self) -> StoreResult<std::sync::MutexGuard<'_, Connection>> {
         self.conn.lock().map_err(|_| StoreError::Poisoned)
     }
 
@@ -517,6 +519,23 @@ impl JobStore for SqliteStore {
             params![seq, name, bytes],
         )?;
         Ok(())
+    }
+
+    fn append_event(
+        &self,
+        id: &str,
+        is_final: bool,
+        message: &mut dyn FnMut(u64) -> String,
+    ) -> StoreResult<Option<u64>> {
+        events::append(&self.conn()?, id, is_final, message)
+    }
+
+    fn events_after(&self, id: &str, after: u64, limit: u32) -> StoreResult<Vec<StoredEvent>> {
+        events::after(&self.conn()?, id, after, limit)
+    }
+
+    fn event_log_end(&self, id: &str) -> StoreResult<(u64, bool)> {
+        events::end(&self.conn()?, id)
     }
 }
 
