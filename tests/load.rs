@@ -11,6 +11,10 @@
     reason = "test helpers: a failed expectation is a failed test, with its message"
 )]
 
+#[expect(
+    dead_code,
+    reason = "the load tests use only the temporary folders of the shared helpers"
+)]
 mod common;
 #[path = "common/server.rs"]
 #[expect(

@@ -31,6 +31,15 @@ async function ownServer(args) {
   };
 }
 
+/** Waits until `condition()` holds (at most `ms`). */
+async function until(condition, what, ms = 30_000) {
+  const deadline = Date.now() + ms;
+  while (!condition()) {
+    if (Date.now() > deadline) throw new Error(`timed out: ${what}`);
+    await new Promise((resolve) => setTimeout(resolve, 50));
+  }
+}
+
 try {
   const { page, errors } = browser;
 
@@ -42,7 +51,7 @@ try {
       sockets.push(seen);
       if (sockets.length > 1 && !allow) {
         seen.refused = true;
-        ws.close({ code: 1011, reason: "refused by the test" });
+        ws.close({ code: 4000, reason: "refused by the test" });
         return;
       }
       const server = ws.connectToServer();
@@ -51,7 +60,7 @@ try {
         ws.send(message);
         // The first connection is cut after three events.
         if (sockets.length === 1 && seen.ids.length === 3) {
-          ws.close({ code: 1011, reason: "dropped by the test" });
+          ws.close({ code: 4000, reason: "dropped by the test" });
           server.close();
         }
       });
@@ -69,7 +78,8 @@ try {
     const before = Number(await job.locator("progress").getAttribute("value"));
     await page.waitForFunction(([s, b]) => Number(document.querySelector(`${s} progress`).value) > b, [sel, before], { timeout: 60_000 });
     assert((await job.getAttribute("data-events")) === "down", "it moved while the socket was down");
-    assert(sockets.length >= 2 && sockets.slice(1).every((s) => s.refused), `the page tried again (${sockets.length - 1} attempts so far)`);
+    await until(() => sockets.length >= 2, "the page tries the socket again");
+    assert(sockets.slice(1).every((s) => s.refused), `every attempt so far refused (${sockets.length - 1})`);
     allow = true;
     await page.waitForSelector(`${sel}[data-events="open"], ${sel}[data-events="closed"]`, { timeout: 30_000 });
     await job.locator('[data-testid="sweep-table"]').waitFor({ timeout: 180_000 });
@@ -112,6 +122,7 @@ try {
       const ws = await live;
       assert(new URL(ws.url()).searchParams.get("access_token") === "browser-t0ken", "the live session carries the token");
       await ws.waitForEvent("framereceived", { predicate: (f) => typeof f.payload === "string" && JSON.parse(f.payload).type === "started", timeout: 20_000 });
+      await page.goto("about:blank");
     } finally {
       await server.stop();
     }

@@ -36,7 +36,7 @@ use sweep_plot::{plot_png, plot_svg};
 /// equilibrium predictor behind `access`.
 pub fn routes(shed: &Shedding, access: &RunAccess) -> Router<AppState> {
     use routing::{get, post};
-    let render = |route| shed.limit(Costly::Render, route);
+    let render = |route: routing::MethodRouter<AppState>| shed.limit(Costly::Render, route);
     Router::new()
         .route("/openapi.json", get(openapi))
         .route("/schema/scenario.json", get(scenario_schema))

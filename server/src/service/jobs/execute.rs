@@ -172,15 +172,17 @@ pub(super) fn execute_sweep(spec: &str, active: &Active) -> Outcome {
         rows.push(layout.record(&row));
         let row = layout.to_json(&row);
         active.done.store(k as u64 + 1, Ordering::Relaxed);
-        let event = JobEventMessage::Progress {
-            progress: EventProgress {
-                done: k + 1,
-                total: Some(plan.len()),
-                unit: "runs",
+        active.progress(
+            &JobEventMessage::Progress {
+                progress: EventProgress {
+                    done: k + 1,
+                    total: Some(plan.len()),
+                    unit: "runs",
+                },
+                row: Some(&row),
             },
-            row: Some(&row),
-        };
-        active.progress(&event, None);
+            None,
+        );
         table.push(row);
     }
     let summary = serde_json::json!({ "runs": table, "parameters": layout.params() });

@@ -130,12 +130,13 @@ impl Jobs {
         let logged = tokio::task::spawn_blocking(move || {
             a.events
                 .emit(&JobEventMessage::Job { job: &job }, job.state.is_final(), None)
+                .map_err(|e| e.to_string())
         })
-        .await;
-        match logged {
-            Ok(Ok(_)) => {}
-            Ok(Err(e)) => tracing::error!(job = id, error = %e, "cannot log the job's state"),
-            Err(e) => tracing::error!(job = id, error = %e, "cannot log the job's state"),
+        .await
+        .map_err(|e| e.to_string())
+        .and_then(|r| r);
+        if let Err(e) = logged {
+            tracing::error!(job = id, error = %e, "cannot log the job's state");
         }
     }
 

@@ -560,7 +560,8 @@ mod tests {
             // What a version-2 binary left: no `parameters_json`.
             let conn = folder.connection();
             conn.execute_batch(
-                "ALTER TABLE sweep_rows DROP COLUMN parameters_json; PRAGMA user_version = 2;",
+                "ALTER TABLE sweep_rows DROP COLUMN parameters_json; DROP TABLE job_events; \
+                 PRAGMA user_version = 2;",
             )
             .unwrap();
         }

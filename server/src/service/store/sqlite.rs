@@ -527,15 +527,15 @@ impl JobStore for SqliteStore {
         is_final: bool,
         message: &mut dyn FnMut(u64) -> String,
     ) -> StoreResult<Option<u64>> {
-        events::append(&self.conn()?, id, is_final, message)
+        events::append(&*self.conn()?, id, is_final, message)
     }
 
     fn events_after(&self, id: &str, after: u64, limit: u32) -> StoreResult<Vec<StoredEvent>> {
-        events::after(&self.conn()?, id, after, limit)
+        events::after(&*self.conn()?, id, after, limit)
     }
 
     fn event_log_end(&self, id: &str) -> StoreResult<(u64, bool)> {
-        events::end(&self.conn()?, id)
+        events::end(&*self.conn()?, id)
     }
 }
 
