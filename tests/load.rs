@@ -150,7 +150,7 @@ fn saturated_costly_endpoints_shed_load_while_health_and_submission_stay_prompt(
     let (eq_threads, eq) = saturate(&stop, move || {
         post(&equilibrium_url, r#"{"preset": "fig6_shaping_0"}"#, None)
     });
-    let plot_url = server.api(&format!("/jobs/{id}/plot.svg?x=controller.gamma_s_deg"));
+    let plot_url = server.api(&format!("/jobs/{id}/plot.svg?x=controller.gamma_s_deg&value=phi0_rad"));
     let (plot_threads, plots) = saturate(&stop, move || get(&plot_url));
 
     // Meanwhile: health checks and job submissions, each answered promptly.
@@ -181,7 +181,7 @@ fn saturated_costly_endpoints_shed_load_while_health_and_submission_stay_prompt(
             "{name}: {} answered, {} shed with Retry-After",
             t.ok, t.shed
         );
-        assert!(t.other.is_empty(), "{name}: {:?}", t.other);
+        assert!(t.other.is_empty(), "{name}: {} others, first {:?}", t.other.len(), t.other.first());
         assert_eq!(t.shed_without_retry_after, 0, "{name}: every 503 has Retry-After");
         assert!(t.ok > 0, "{name}: some are answered");
         assert!(t.shed > 0, "{name}: beyond the bound of 2, some are shed");
