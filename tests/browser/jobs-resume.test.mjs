@@ -1,4 +1,4 @@
-// A sweep job followed by the playground while its events socket drops: the test cuts the socket after a few events and refuses the next attempts, so the page falls back to reading the job (its progress keeps moving), then lets it reconnect: the page asks for the events after the last id it got (`?after=`), gets the missed ones from the next id on, and the job reaches its results. Then a server with a token: the page sends the token the user gives (jobs and the live session), and without it the job is refused.
+// A long sweep job followed by the playground while its events socket drops: the test cuts the socket after a few events and refuses the next attempts, so the page falls back to reading the job (its progress keeps moving), then lets it reconnect: the page asks for the events after the last id it got (`?after=`), gets the missed ones from the next id on, and the job reaches its results. Then a server with a token: the page sends the token the user gives (jobs and the live session), and without it the job is refused.
 import { spawn } from "node:child_process";
 import { mkdtempSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
@@ -6,8 +6,10 @@ import { join } from "node:path";
 import { createInterface } from "node:readline";
 import { assert, env, launch, openPlayground, shot, suite } from "./lib.mjs";
 
-/** Points of the sweep: enough runs that it is still running when the page reconnects. */
-const POINTS = 40;
+/** Points of the sweep, each SECS of simulated time (about 0.6 s of work on the 2-core
+ * development machine): long enough that it is still running when the page reconnects. */
+const POINTS = 30;
+const SECS = 300;
 
 const browser = await launch({ viewport: { width: 1280, height: 800 } });
 const { test, fail, finish } = suite();
@@ -15,7 +17,7 @@ const { test, fail, finish } = suite();
 /** A `grasplab serve` of this test's own (with `args`), on a free port; `stop()` ends it. */
 async function ownServer(args) {
   const data = mkdtempSync(join(tmpdir(), "grasplab-resume-"));
-  const child = spawn(env().bin, ["serve", "--addr", "127.0.0.1:0", "--data-dir", data, "--web-dir", "web", ...args], { stdio: ["ignore", "pipe", "inherit"] });
+  const child = spawn(env().bin, ["serve", "--addr", "127.0.0.1:0", "--data-dir", data, "--web-dir", "web", ...args], { stdio: ["ignore", "pipe", "inherit"], env: { ...process.env, RUST_LOG: "warn" } });
   const line = await new Promise((resolve, reject) => {
     createInterface({ input: child.stdout }).once("line", resolve);
     child.once("exit", (code) => reject(new Error(`grasplab serve exited (${code})`)));
@@ -68,6 +70,9 @@ try {
     await openPlayground(page, "?preset=fig7_shaping_90");
     await page.fill('[data-testid="sweep-path"]', "controller.gamma_s_deg");
     await page.fill('[data-testid="sweep-values"]', `40:140:${POINTS}`);
+    await page.click("text=+ parameter");
+    await page.locator('[data-testid="sweep-path"]').nth(1).fill("duration_secs");
+    await page.locator('[data-testid="sweep-values"]').nth(1).fill(String(SECS));
     await page.click('[data-testid="submit-sweep"]');
     const job = page.locator('li.job[data-kind="sweep"]').first();
     const sel = `li.job[data-job-id="${await job.getAttribute("data-job-id")}"]`;
