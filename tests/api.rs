@@ -211,9 +211,8 @@ async fn a_run_and_a_sweep_give_what_the_command_line_gives() {
     assert!(server.terminate().success(), "graceful exit");
 }
 
-type Ws = tokio_tungstenite::WebSocketStream<
-    tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>,
->;
+type Ws =
+    tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
 
 /// The job's events WebSocket, from the start (`after=0`), after an id, or from now (`None`).
 async fn job_events(server: &Server, id: &str, after: Option<u64>) -> Ws {
@@ -313,7 +312,11 @@ async fn a_client_that_reconnects_after_its_last_id_gets_exactly_the_events_it_m
         .map(|e| e["progress"]["done"].as_u64().expect("done"))
         .collect();
     assert_eq!(done, (1..=40).collect::<Vec<_>>(), "every point once");
-    assert!(all.iter().filter(|e| e["type"] == "progress").all(|e| e["row"].is_object()));
+    assert!(
+        all.iter()
+            .filter(|e| e["type"] == "progress")
+            .all(|e| e["row"].is_object())
+    );
 
     // Without `after`: the state now, numbered as the last event, and the end.
     let mut ws = job_events(&server, &id, None).await;
@@ -335,13 +338,18 @@ async fn a_client_that_reconnects_after_its_last_id_gets_exactly_the_events_it_m
     assert!(closed);
     let progress: Vec<&Value> = log.iter().filter(|e| e["type"] == "progress").collect();
     assert!(progress.len() > 10, "{log:?}");
-    assert!(progress.iter().all(|e| e["progress"]["unit"] == "samples" && e.get("rows").is_none()));
+    assert!(
+        progress
+            .iter()
+            .all(|e| e["progress"]["unit"] == "samples" && e.get("rows").is_none())
+    );
     assert_eq!(progress.last().expect("progress")["progress"]["done"], 5001);
 
     // A cursor that is not an id is refused before the upgrade.
-    let refused = tokio_tungstenite::connect_async(server.ws(&format!("/jobs/{id}/events?after=x")))
-        .await
-        .expect_err("refused");
+    let refused =
+        tokio_tungstenite::connect_async(server.ws(&format!("/jobs/{id}/events?after=x")))
+            .await
+            .expect_err("refused");
     match refused {
         tokio_tungstenite::tungstenite::Error::Http(r) => assert_eq!(r.status(), 422),
         other => panic!("{other}"),

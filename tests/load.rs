@@ -63,9 +63,7 @@ fn answer(mut r: ureq::http::Response<ureq::Body>) -> (u16, Option<String>, Stri
 }
 
 fn post(url: &str, body: &str, token: Option<&str>) -> (u16, Option<String>, String) {
-    let mut req = agent()
-        .post(url)
-        .header("content-type", "application/json");
+    let mut req = agent().post(url).header("content-type", "application/json");
     if let Some(t) = token {
         req = req.header("authorization", &format!("Bearer {t}"));
     }
@@ -140,7 +138,10 @@ fn saturated_costly_endpoints_shed_load_while_health_and_submission_stay_prompt(
     let job: serde_json::Value = serde_json::from_str(&job).expect("JSON");
     let id = job["id"].as_str().expect("id").to_owned();
     let deadline = Instant::now() + Duration::from_mins(1);
-    while !get(&server.api(&format!("/jobs/{id}"))).2.contains("\"succeeded\"") {
+    while !get(&server.api(&format!("/jobs/{id}")))
+        .2
+        .contains("\"succeeded\"")
+    {
         assert!(Instant::now() < deadline, "the sweep did not finish");
         std::thread::sleep(Duration::from_millis(20));
     }
@@ -150,7 +151,9 @@ fn saturated_costly_endpoints_shed_load_while_health_and_submission_stay_prompt(
     let (eq_threads, eq) = saturate(&stop, move || {
         post(&equilibrium_url, r#"{"preset": "fig6_shaping_0"}"#, None)
     });
-    let plot_url = server.api(&format!("/jobs/{id}/plot.svg?x=controller.gamma_s_deg&value=phi0_rad"));
+    let plot_url = server.api(&format!(
+        "/jobs/{id}/plot.svg?x=controller.gamma_s_deg&value=phi0_rad"
+    ));
     let (plot_threads, plots) = saturate(&stop, move || get(&plot_url));
 
     // Meanwhile: health checks and job submissions, each answered promptly.
@@ -181,8 +184,16 @@ fn saturated_costly_endpoints_shed_load_while_health_and_submission_stay_prompt(
             "{name}: {} answered, {} shed with Retry-After",
             t.ok, t.shed
         );
-        assert!(t.other.is_empty(), "{name}: {} others, first {:?}", t.other.len(), t.other.first());
-        assert_eq!(t.shed_without_retry_after, 0, "{name}: every 503 has Retry-After");
+        assert!(
+            t.other.is_empty(),
+            "{name}: {} others, first {:?}",
+            t.other.len(),
+            t.other.first()
+        );
+        assert_eq!(
+            t.shed_without_retry_after, 0,
+            "{name}: every 503 has Retry-After"
+        );
         assert!(t.ok > 0, "{name}: some are answered");
         assert!(t.shed > 0, "{name}: beyond the bound of 2, some are shed");
     }
@@ -228,7 +239,10 @@ fn with_a_token_live_sessions_and_the_equilibrium_need_it_unless_anonymous_live(
     assert_eq!(live_status(&server, "", Some("t0ken")), 101);
     assert_eq!(live_status(&server, "?access_token=t0ken", None), 101);
     assert_eq!(post(&server.api("/equilibrium"), equilibrium, None).0, 401);
-    assert_eq!(post(&server.api("/equilibrium"), equilibrium, Some("t0ken")).0, 200);
+    assert_eq!(
+        post(&server.api("/equilibrium"), equilibrium, Some("t0ken")).0,
+        200
+    );
     assert!(server.terminate().success());
 
     let server = Server::start(
@@ -238,6 +252,10 @@ fn with_a_token_live_sessions_and_the_equilibrium_need_it_unless_anonymous_live(
     assert_eq!(live_status(&server, "", None), 101);
     assert_eq!(post(&server.api("/equilibrium"), equilibrium, None).0, 200);
     let job = r#"{"preset": "fig7_shaping_90"}"#;
-    assert_eq!(post(&server.api("/jobs"), job, None).0, 401, "jobs still need it");
+    assert_eq!(
+        post(&server.api("/jobs"), job, None).0,
+        401,
+        "jobs still need it"
+    );
     assert!(server.terminate().success());
 }

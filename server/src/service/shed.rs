@@ -201,7 +201,11 @@ mod tests {
     use super::*;
 
     /// A route whose requests wait at `gate` until the test opens it; each says when it is in.
-    fn gated(shed: &Shedding, gate: &Arc<Semaphore>, entered: &tokio::sync::mpsc::UnboundedSender<()>) -> Router {
+    fn gated(
+        shed: &Shedding,
+        gate: &Arc<Semaphore>,
+        entered: &tokio::sync::mpsc::UnboundedSender<()>,
+    ) -> Router {
         let (gate, entered) = (Arc::clone(gate), entered.clone());
         let handler = move || {
             let (gate, entered) = (Arc::clone(&gate), entered.clone());
@@ -237,11 +241,16 @@ mod tests {
             let response = call(app.clone()).await;
             assert_eq!(response.status(), StatusCode::SERVICE_UNAVAILABLE);
             assert_eq!(response.headers()[header::RETRY_AFTER], "1");
-            let body = axum::body::to_bytes(response.into_body(), 1 << 16).await.unwrap();
+            let body = axum::body::to_bytes(response.into_body(), 1 << 16)
+                .await
+                .unwrap();
             let body: serde_json::Value = serde_json::from_slice(&body).unwrap();
             assert_eq!(body["error"]["code"], "busy");
             let message = body["error"]["message"].as_str().unwrap();
-            assert!(message.contains("equilibrium predictor (2 requests at once)"), "{message}");
+            assert!(
+                message.contains("equilibrium predictor (2 requests at once)"),
+                "{message}"
+            );
         }
         gate.add_permits(10);
         for task in first {
@@ -275,9 +284,15 @@ mod tests {
             anonymous: false,
         });
         assert_eq!(status(&app, "/run", None).await, StatusCode::UNAUTHORIZED);
-        assert_eq!(status(&app, "/run", Some("wrong")).await, StatusCode::UNAUTHORIZED);
+        assert_eq!(
+            status(&app, "/run", Some("wrong")).await,
+            StatusCode::UNAUTHORIZED
+        );
         assert_eq!(status(&app, "/run", Some("s3cret")).await, StatusCode::OK);
-        assert_eq!(status(&app, "/run?access_token=s3cret", None).await, StatusCode::OK);
+        assert_eq!(
+            status(&app, "/run?access_token=s3cret", None).await,
+            StatusCode::OK
+        );
         assert_eq!(
             status(&app, "/run?access_token=s3cre", None).await,
             StatusCode::UNAUTHORIZED
@@ -287,6 +302,9 @@ mod tests {
             anonymous: true,
         });
         assert_eq!(status(&anonymous, "/run", None).await, StatusCode::OK);
-        assert_eq!(status(&guarded(&RunAccess::open()), "/run", None).await, StatusCode::OK);
+        assert_eq!(
+            status(&guarded(&RunAccess::open()), "/run", None).await,
+            StatusCode::OK
+        );
     }
 }

@@ -117,7 +117,9 @@ impl Follow {
                 Ok(page) => page,
                 Err(e) => {
                     tracing::error!(job = %self.id, error = %e, "cannot read the job's events");
-                    let _ = socket.send(close(1011, "cannot read the job's events")).await;
+                    let _ = socket
+                        .send(close(1011, "cannot read the job's events"))
+                        .await;
                     return Sent::Gone;
                 }
             };

@@ -150,7 +150,10 @@ impl EventLog {
         is_final: bool,
         live: Option<&JobEventMessage<'_>>,
     ) -> Result<Option<u64>, StoreError> {
-        let _order = self.order.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let _order = self
+            .order
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
         let mut text = None;
         let Some(id) = self.store.append_event(&self.job, is_final, &mut |id| {
             let t = stored.to_text(id);

@@ -129,7 +129,11 @@ impl Jobs {
         let job = self.view(&job);
         let logged = tokio::task::spawn_blocking(move || {
             a.events
-                .emit(&JobEventMessage::Job { job: &job }, job.state.is_final(), None)
+                .emit(
+                    &JobEventMessage::Job { job: &job },
+                    job.state.is_final(),
+                    None,
+                )
                 .map_err(|e| e.to_string())
         })
         .await

@@ -39,9 +39,16 @@ fn events_of(run: impl FnOnce(&Active)) -> (Vec<Value>, Vec<Value>) {
     let logged = store.events_after("j", 0, 1000).expect("the log");
     let logged: Vec<Value> = logged.iter().map(|e| value(&e.text)).collect();
     let ids = |events: &[Value]| -> Vec<u64> {
-        events.iter().map(|e| e["id"].as_u64().expect("an id")).collect()
+        events
+            .iter()
+            .map(|e| e["id"].as_u64().expect("an id"))
+            .collect()
     };
-    assert_eq!(ids(&sent), ids(&logged), "each event sent is logged, with its id");
+    assert_eq!(
+        ids(&sent),
+        ids(&logged),
+        "each event sent is logged, with its id"
+    );
     assert_eq!(ids(&logged), (1..=logged.len() as u64).collect::<Vec<_>>());
     (sent, logged)
 }
@@ -84,7 +91,10 @@ fn run_samples() {
         .find(|e| e["type"] == "samples")
         .expect("a samples event");
     insta::assert_json_snapshot!("samples", samples);
-    let progress = logged.iter().find(|e| e["id"] == samples["id"]).expect("logged");
+    let progress = logged
+        .iter()
+        .find(|e| e["id"] == samples["id"])
+        .expect("logged");
     insta::assert_json_snapshot!("run_progress", progress);
 }
 

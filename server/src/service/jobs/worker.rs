@@ -107,7 +107,9 @@ impl Jobs {
                 // A failed job keeps the error body its failure would have as a response.
                 let detail = ApiError::from(e).body().error;
                 let text = serde_json::to_string(&detail).unwrap_or_default();
-                self.db(move |s| s.fail(&key, &at, &text)).await.map(|()| true)
+                self.db(move |s| s.fail(&key, &at, &text))
+                    .await
+                    .map(|()| true)
             }
             Outcome::Interrupted(Interrupt::Canceled) => {
                 // `cancel` stored and logged the final state.

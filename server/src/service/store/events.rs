@@ -138,7 +138,9 @@ mod tests {
     #[test]
     fn deleting_a_job_deletes_its_log() {
         let store = store_with(&["a"]);
-        store.append_event("a", false, &mut |id| id.to_string()).unwrap();
+        store
+            .append_event("a", false, &mut |id| id.to_string())
+            .unwrap();
         store.cancel("a", "t").unwrap();
         assert!(store.delete("a").unwrap());
         let left: i64 = store

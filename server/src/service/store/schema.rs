@@ -549,7 +549,11 @@ mod tests {
         assert_eq!(version_of(&conn).unwrap(), VERSION);
         assert!(has_table(&conn, "job_events"));
         let run = ids()["run"].as_str().unwrap().to_owned();
-        assert_eq!(store.event_log_end(&run).unwrap(), (0, false), "an empty log");
+        assert_eq!(
+            store.event_log_end(&run).unwrap(),
+            (0, false),
+            "an empty log"
+        );
     }
 
     #[test]
