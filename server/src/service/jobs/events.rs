@@ -188,3 +188,51 @@ pub struct Subscription {
     /// Later events; `None` when the job had already finished (the log has them all).
     pub events: Option<broadcast::Receiver<JobEvent>>,
 }
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use crate::service::jobs::{JobLimits, Jobs};
+    use crate::service::metrics::Metrics;
+    use crate::service::store::{JobKind, JobStore, NewJob, SqliteStore};
+
+    #[tokio::test]
+    async fn a_finished_job_whose_log_lacks_its_final_state_gets_it_once_when_followed() {
+        // A job that failed with no event logged: a crash between the two writes, or a job of
+        // an older schema.
+        let store = Arc::new(SqliteStore::in_memory().unwrap());
+        store
+            .insert(&NewJob {
+                id: "old".into(),
+                kind: JobKind::Run,
+                spec: "{}".into(),
+                content_hash: "h".into(),
+                idempotency_key: None,
+                total: 1,
+                created_at: "t".into(),
+            })
+            .unwrap();
+        store.start("old", "t").unwrap();
+        let error = r#"{"code":"internal","message":"x","field":null}"#;
+        store.fail("old", "t", error).unwrap();
+        let shared: Arc<dyn JobStore> = Arc::clone(&store) as Arc<dyn JobStore>;
+        let jobs = Jobs::new(shared, JobLimits::default(), Arc::new(Metrics::default()));
+
+        let sub = jobs.subscribe("old", Some(0)).await.unwrap();
+        assert!(sub.head.is_none() && sub.events.is_none());
+        let log = jobs.events_after("old", 0, 10).await.unwrap();
+        assert_eq!(log.len(), 1);
+        assert!(log[0].is_final && log[0].id == 1);
+        let event: serde_json::Value = serde_json::from_str(&log[0].text).unwrap();
+        assert_eq!(
+            (event["id"].as_u64(), event["job"]["state"].as_str()),
+            (Some(1), Some("failed"))
+        );
+        // Followed again, from now: its state as event 1, nothing appended.
+        let sub = jobs.subscribe("old", None).await.unwrap();
+        let head = sub.head.unwrap();
+        assert!(head.is_final && head.id == 1 && sub.after == 1);
+        assert_eq!(store.event_log_end("old").unwrap(), (1, true));
+    }
+}
