@@ -1,4 +1,4 @@
-// Batch jobs over REST (/api/v1/jobs): submit the current scenario or a sweep built in a small editor (the format of scenarios/sweeps/), follow progress on /jobs/{id}/events, then offer the results (summary, samples.csv/json, figures, the sweep's plot and per-run table) and "Open in Rerun".
+// Batch jobs over REST (/api/v1/jobs): submit the current scenario or a sweep built in a small editor (the format of scenarios/sweeps/), follow progress on /jobs/{id}/events (a dropped socket reopened after the last event id, the job read meanwhile), then offer the results (summary, samples.csv/json, figures, the sweep's plot and per-run table) and "Open in Rerun".
 
 import { el } from "./controls.js";
 import { authHeaders } from "./token.js";

@@ -94,24 +94,6 @@ async fn record_latency(State(state): State<AppState>, req: Request, next: Next)
     response
 }
 
-/// The URI as logged: an `access_token` query parameter's value hidden.
-fn logged_uri(uri: &axum::http::Uri) -> String {
-    let Some(query) = uri.query() else {
-        return uri.to_string();
-    };
-    let query: Vec<&str> = query
-        .split('&')
-        .map(|pair| {
-            if pair.starts_with("access_token=") {
-                "access_token=[hidden]"
-            } else {
-                pair
-            }
-        })
-        .collect();
-    format!("{}?{}", uri.path(), query.join("&"))
-}
-
 /// The whole router over `state`.
 pub fn app(state: &AppState, options: &AppOptions) -> Router {
     let request_id = HeaderName::from_static("x-request-id");
@@ -176,7 +158,7 @@ pub fn app(state: &AppState, options: &AppOptions) -> Router {
                     .get("x-request-id")
                     .and_then(|v| v.to_str().ok())
                     .unwrap_or("-");
-                tracing::info_span!("request", method = %req.method(), uri = %logged_uri(req.uri()), request_id = %id)
+                tracing::info_span!("request", method = %req.method(), uri = %crate::service::shed::logged_uri(req.uri()), request_id = %id)
             })
             // Failed requests are logged once, by `ApiError` where it becomes a response.
             .on_failure(()),

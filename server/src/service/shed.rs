@@ -190,6 +190,24 @@ async fn require_token(
     }
 }
 
+/// The URI as logged: an `access_token` query parameter's value hidden.
+pub fn logged_uri(uri: &axum::http::Uri) -> String {
+    let Some(query) = uri.query() else {
+        return uri.to_string();
+    };
+    let query: Vec<&str> = query
+        .split('&')
+        .map(|pair| {
+            if pair.starts_with("access_token=") {
+                "access_token=[hidden]"
+            } else {
+                pair
+            }
+        })
+        .collect();
+    format!("{}?{}", uri.path(), query.join("&"))
+}
+
 #[cfg(test)]
 mod tests {
     use axum::Router;
@@ -274,6 +292,17 @@ mod tests {
             .await
             .unwrap()
             .status()
+    }
+
+    #[test]
+    fn the_log_hides_a_token_in_the_query() {
+        let uri: axum::http::Uri = "/api/v1/live?a=1&access_token=s3cret&b=2".parse().unwrap();
+        assert_eq!(
+            logged_uri(&uri),
+            "/api/v1/live?a=1&access_token=[hidden]&b=2"
+        );
+        let uri: axum::http::Uri = "/api/v1/jobs?limit=5".parse().unwrap();
+        assert_eq!(logged_uri(&uri), "/api/v1/jobs?limit=5");
     }
 
     #[tokio::test]
