@@ -261,10 +261,12 @@ fn ids(events: &[Value]) -> Vec<u64> {
 async fn a_client_that_reconnects_after_its_last_id_gets_exactly_the_events_it_missed() {
     let dir = TempDir::new("resume");
     let server = Server::start(&dir.path().join("data"), &["--workers", "1"]);
+    // 40 runs of 60 simulated seconds (about 0.12 s of work each): one progress event per run,
+    // and usually still running when the client comes back (the log serves it either way).
     let points: Vec<u32> = (0..40).map(|k| 50 + 2 * k).collect();
     let sweep = serde_json::json!({"sweep": {"preset": "fig7_shaping_90", "parameters": [
         {"path": "controller.gamma_s_deg", "values": points},
-        {"path": "duration_secs", "values": [1.0]}], "mode": "grid"}});
+        {"path": "duration_secs", "values": [60.0]}], "mode": "grid"}});
     let job = submit(&server, &sweep.to_string(), None);
     let id = job["id"].as_str().expect("id").to_owned();
 
