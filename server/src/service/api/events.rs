@@ -138,12 +138,13 @@ impl Follow {
 
     async fn run(self, mut socket: WebSocket, sub: Subscription) {
         let mut cursor = sub.after;
-        if let Some(head) = &sub.head
-            && !matches!(Self::send(&mut socket, head, &mut cursor).await, Sent::More)
-        {
-            return;
-        }
-        if !matches!(self.catch_up(&mut socket, &mut cursor).await, Sent::More) {
+        let caught_up = match &sub.head {
+            // Every event after the head's id came after the subscription: the live ones have
+            // them all, a run's samples with their rows.
+            Some(head) => Self::send(&mut socket, head, &mut cursor).await,
+            None => self.catch_up(&mut socket, &mut cursor).await,
+        };
+        if !matches!(caught_up, Sent::More) {
             return;
         }
         let Some(mut events) = sub.events else {
