@@ -111,6 +111,13 @@ pub enum ShapeError {
         /// The total turning of the tangent (rad).
         turning_rad: f64,
     },
+    /// The points' convex hull has fewer than three vertices: they lie on one line (or
+    /// coincide), enclosing no area.
+    #[error("{field}: the points lie on one line; their hull encloses no area")]
+    Collinear {
+        /// The offending list.
+        field: &'static str,
+    },
     /// A fillet radius is negative or not finite.
     #[error("{field}[{vertex}]: must be finite and >= 0, got {value}")]
     InvalidFillet {

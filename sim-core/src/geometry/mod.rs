@@ -89,6 +89,7 @@ pub trait ConvexShape: core::fmt::Debug + Send + Sync {
 }
 
 mod circle;
+pub mod convex_fit;
 mod ellipse;
 mod error;
 mod half_disk;
@@ -103,6 +104,7 @@ mod support;
 mod tests_common;
 
 pub use circle::Circle;
+pub use convex_fit::{Concavity, ConvexFit, convex_hull, default_tolerance_m, fit_convex};
 pub use ellipse::Ellipse;
 pub use error::ShapeError;
 pub use half_disk::HalfDisk;
