@@ -24,9 +24,9 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked
 step "dependency rule: sim-core and grasplab-outputs are pure"
 scripts/check-deps.sh
 
-step "sim-core and grasplab-outputs build for wasm32-unknown-unknown"
-cargo build -p sim-core -p grasplab-outputs --target wasm32-unknown-unknown --release --locked
-cargo clippy -p sim-core -p grasplab-outputs -p grasplab-wasm --target wasm32-unknown-unknown --locked -- -D warnings
+step "sim-core, grasplab-outputs and grasplab-import build for wasm32-unknown-unknown"
+cargo build -p sim-core -p grasplab-outputs -p grasplab-import --target wasm32-unknown-unknown --release --locked
+cargo clippy -p sim-core -p grasplab-outputs -p grasplab-import -p grasplab-wasm --target wasm32-unknown-unknown --locked -- -D warnings
 
 step "system packages for the browser tests (chromium; node and npm come with build-web.sh)"
 command -v chromium >/dev/null ||

@@ -14,6 +14,7 @@ import { Jobs } from "./jobs.js";
 import { LivePanel } from "./live-panel.js";
 import { readUrl, writeUrl } from "./share.js";
 import { bindControls } from "./wiring.js";
+import { ShapePanel } from "./shape-panel.js";
 
 const $ = (id) => document.getElementById(id);
 
@@ -496,6 +497,7 @@ async function main() {
     { list: $("jobs"), editor: $("sweep-editor"), error: $("jobs-error"), submitRun: $("submit-run") },
     { getScenario: () => structuredClone(app.scenario), getPreset: () => app.preset },
   );
+  new ShapePanel($("panel-shape"), { getScenario: () => structuredClone(app.scenario), useScenario: (s) => loadScenario(s, { fit: true }) });
   bindControls({ app, viewer, livePanel, loadScenario, presetScenario, setMode, toggle, step, reset, render, isServer });
   const asked = readUrl();
   if (asked.mode) setModeQuiet(asked.mode);

@@ -46,7 +46,11 @@ fn svg_user_units_become_metres_with_y_up() {
     let r = 1e-3 * (1.0 + core::f64::consts::SQRT_2);
     let m = shape.area_moments();
     let area = 0.03 * 0.02 - (4.0 - PI) * r * r;
-    assert!((m.area_m2 - area).abs() <= 2e-7 * area, "{} {area}", m.area_m2);
+    assert!(
+        (m.area_m2 - area).abs() <= 2e-7 * area,
+        "{} {area}",
+        m.area_m2
+    );
     assert!(m.centroid_m.norm() <= 1e-15, "centred: {:?}", m.centroid_m);
     assert!((report.centroid_m[0] - 0.025).abs() <= 2.4e-9);
     assert!((report.centroid_m[1] + 0.020).abs() <= 2.4e-9);
@@ -69,7 +73,11 @@ fn svg_without_units_is_in_css_pixels_and_curves_are_flattened() {
     let report = import("c.svg", svg.as_bytes(), None).unwrap();
     assert!(report.convex, "{:?}", report.pockets);
     let m = polygon(&report).area_moments();
-    assert!((m.area_m2 - PI * 4e-4).abs() <= 0.01 * PI * 4e-4, "{}", m.area_m2);
+    assert!(
+        (m.area_m2 - PI * 4e-4).abs() <= 0.01 * PI * 4e-4,
+        "{}",
+        m.area_m2
+    );
 }
 
 #[test]
@@ -101,11 +109,26 @@ fn csv_points_and_their_errors_by_line() {
     assert_eq!(Format::of("points", good.as_bytes()), Format::Csv);
     assert_eq!(Format::of("drawing", b"  <svg/>"), Format::Svg);
     let cases = [
-        ("x,y\n1,2\n", "e.csv line 1: the header must be `x_m,y_m`, got `x,y`"),
-        ("x_m,y_m\n0,0\n1,abc\n", "e.csv line 3: y_m is not a finite number: `abc`"),
-        ("x_m,y_m\n0,0\nNaN,1\n", "e.csv line 3: x_m is not a finite number: `NaN`"),
-        ("x_m,y_m\n0,0\n1,2,3\n", "e.csv line 3: needs 2 values (x_m,y_m), got 3"),
-        ("x_m,y_m\n0,0\n1,0\n", "e.csv: points: needs at least 3 points, got 2"),
+        (
+            "x,y\n1,2\n",
+            "e.csv line 1: the header must be `x_m,y_m`, got `x,y`",
+        ),
+        (
+            "x_m,y_m\n0,0\n1,abc\n",
+            "e.csv line 3: y_m is not a finite number: `abc`",
+        ),
+        (
+            "x_m,y_m\n0,0\nNaN,1\n",
+            "e.csv line 3: x_m is not a finite number: `NaN`",
+        ),
+        (
+            "x_m,y_m\n0,0\n1,2,3\n",
+            "e.csv line 3: needs 2 values (x_m,y_m), got 3",
+        ),
+        (
+            "x_m,y_m\n0,0\n1,0\n",
+            "e.csv: points: needs at least 3 points, got 2",
+        ),
     ];
     for (text, says) in cases {
         let e = import("e.csv", text.as_bytes(), None).unwrap_err();

@@ -1,4 +1,4 @@
-//! The `grasplab` command line: `run`, `reproduce`, `sweep`, `bench` and `presets`.
+//! The `grasplab` command line: `run`, `reproduce`, `sweep`, `shape`, `bench` and `presets`.
 
 use std::fs;
 use std::io::{BufWriter, IsTerminal};
@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use grasplab::cli::{bench, load_scenario, reproduce, sweep};
+use grasplab::cli::{bench, load_scenario, reproduce, shape, sweep};
 use grasplab::outputs::csv;
 use grasplab::outputs::record::{RunRecord, record};
 use grasplab::outputs::rerun_target::Target;
@@ -63,6 +63,9 @@ enum Command {
         #[arg(long, default_value_t = 3)]
         repeat: usize,
     },
+    /// Import a shape: `grasplab shape import FILE --out shape.json` (an SVG's first closed
+    /// path or a CSV of points, as a smooth convex `object.shape`).
+    Shape(shape::ShapeArgs),
     /// List the built-in presets.
     Presets,
     /// Run the service: REST API, WebSocket live sessions, batch jobs and the playground.
@@ -240,6 +243,7 @@ fn run(cli: Cli) -> Result<()> {
                 );
             }
         }
+        Command::Shape(args) => println!("{}", shape::main(args)?),
         Command::Presets => {
             for name in sim_core::scenario::presets::names() {
                 println!("{name}");

@@ -18,6 +18,8 @@
 //! sim.trajectoryHash(); // 16 hex digits, equal to the native hash of the same run
 //! const g = new Geometry(scenarioJsonText);       // the model only (e.g. a server session's)
 //! g.sceneOf(t, x, [f1, f2, λ1, λ2], 64);          // what to draw at any state x (as sim.sceneOf)
+//! JSON.parse(importShape("cup.svg", bytes));       // a dropped file: {shape, convex, pockets, …}
+//! JSON.parse(fitContour([x0, y0, x1, y1, …]));     // a drawn contour, the same report
 //! ```
 //!
 //! Errors are thrown as JS `Error`s whose message is sim-core's, starting with the field path
@@ -27,13 +29,16 @@
 //! `Error`), so the native tests call the very same API.
 //!
 //! Modules: `sim` (the [`Sim`] class), `scene` (the flat scene layout and [`Geometry`]),
+//! `shape` (the shape importer and the convex fit of a drawn contour: [`import_shape`], [`fit_contour`]),
 //! `json` (the JSON texts of events and checks).
 
 mod json;
 mod scene;
+mod shape;
 mod sim;
 
 pub use scene::Geometry;
+pub use shape::{fit_contour, import_shape};
 pub use sim::{DEFAULT_HISTORY_LIMIT, Sim};
 
 use sim_core::columns::ColumnTable;

@@ -1,9 +1,10 @@
 //! The command line's subcommands that are more than a call: `reproduce`, `sweep` (the parallel
-//! runner), `sweep plot` (a sweep's picture) and `bench`, and how `run` finds its scenario ([`load_scenario`]). `main.rs` parses
+//! runner), `sweep plot` (a sweep's picture), `shape import` and `bench`, and how `run` finds its scenario ([`load_scenario`]). `main.rs` parses
 //! the flags and prints.
 
 pub mod bench;
 pub mod reproduce;
+pub mod shape;
 pub mod sweep;
 pub mod sweep_plot;
 

@@ -65,7 +65,11 @@ fn hull_holds_every_point_and_is_strictly_convex() {
     let at = |k: usize| points[hull[k % h]];
     for k in 0..h {
         let (a, b, c) = (at(k), at(k + 1), at(k + 2));
-        assert!((b - a).cross(c - b) > 0.0, "hull vertex {} is a left turn", k + 1);
+        assert!(
+            (b - a).cross(c - b) > 0.0,
+            "hull vertex {} is a left turn",
+            k + 1
+        );
         let lid = (b - a) / (b - a).norm();
         for p in &points {
             assert!(lid.cross(*p - a) >= -1e-17, "{p:?} outside edge {k}");
@@ -104,7 +108,11 @@ fn a_square_gets_fillets_that_pass_its_corners_at_the_tolerance() {
     // closed form's cancellation leaves ~4e-12 of it).
     let m = fit.shape.area_moments();
     let area = s * s - (4.0 - PI) * r * r;
-    assert!((m.area_m2 - area).abs() <= 1e-13 * area, "{} {area}", m.area_m2);
+    assert!(
+        (m.area_m2 - area).abs() <= 1e-13 * area,
+        "{} {area}",
+        m.area_m2
+    );
     assert!((m.centroid_m - c).norm() <= 1e-14);
     // One cut-out corner piece, placed at the corner (h, h) with h = s/2: the r × r square at
     // [h − r, h]² minus the quarter disk centred at (h − r, h − r); its polar moment about the
@@ -149,7 +157,10 @@ fn a_dense_noisy_circle_is_convex_within_the_tolerance_and_close_to_the_circle()
     }
     for &i in &fit.hull {
         let d = fit.shape.closest_point(points[i], None).signed_distance_m;
-        assert!((0.0..=tol * (1.0 + 1e-12)).contains(&d), "hull point {i}: {d}");
+        assert!(
+            (0.0..=tol * (1.0 + 1e-12)).contains(&d),
+            "hull point {i}: {d}"
+        );
     }
     // The area is the circle's to within the noise band: |A − πR²| ≤ 2πR · 2·noise.
     let m = fit.shape.area_moments();
@@ -184,10 +195,17 @@ fn pockets_are_reported_where_the_contour_leaves_its_hull() {
     assert!(!fit.hull.contains(&5) && !fit.hull.contains(&15));
     let reversed: Vec<Vec2> = points.iter().rev().copied().collect();
     let back = fit_convex(&reversed, tol).unwrap();
-    let mut deepest: Vec<usize> = back.concavities.iter().map(|c| 23 - c.deepest_point).collect();
+    let mut deepest: Vec<usize> = back
+        .concavities
+        .iter()
+        .map(|c| 23 - c.deepest_point)
+        .collect();
     deepest.sort_unstable();
     assert_eq!(deepest[0], 5);
-    assert_eq!(back.shape.area_moments().area_m2, fit.shape.area_moments().area_m2);
+    assert_eq!(
+        back.shape.area_moments().area_m2,
+        fit.shape.area_moments().area_m2
+    );
     // A shallower dent than the tolerance is no pocket.
     let mut slight = ring(24, Vec2::ZERO, r);
     slight[5] = slight[5] * (1.0 - 0.5 * tol / r);
@@ -198,24 +216,38 @@ fn pockets_are_reported_where_the_contour_leaves_its_hull() {
 fn errors_name_the_field_and_the_reason() {
     let pts = ring(6, Vec2::ZERO, 0.05);
     let cases: [(Vec<Vec2>, f64, &str); 6] = [
-        (pts[..2].to_vec(), 1e-3, "points: needs at least 3 points, got 2"),
+        (
+            pts[..2].to_vec(),
+            1e-3,
+            "points: needs at least 3 points, got 2",
+        ),
         (
             vec![Vec2::ZERO, Vec2::new(0.01, 0.01), Vec2::new(0.03, 0.03)],
             1e-3,
             "points: the points lie on one line",
         ),
-        (vec![Vec2::new(0.1, 0.1); 5], 1e-3, "points: the points lie on one line"),
+        (
+            vec![Vec2::new(0.1, 0.1); 5],
+            1e-3,
+            "points: the points lie on one line",
+        ),
         (
             vec![Vec2::ZERO, Vec2::new(f64::NAN, 0.0), Vec2::new(0.0, 1.0)],
             1e-3,
             "points[1]: coordinates must be finite",
         ),
         (pts.clone(), 0.0, "tolerance_m: must be > 0, got 0"),
-        (pts.clone(), f64::INFINITY, "tolerance_m: must be finite, got inf"),
+        (
+            pts.clone(),
+            f64::INFINITY,
+            "tolerance_m: must be finite, got inf",
+        ),
     ];
     for (points, tol, says) in cases {
         let e = fit_convex(&points, tol).unwrap_err();
         assert!(e.to_string().starts_with(says), "{e}");
     }
-    assert!((default_tolerance_m(&pts) - 0.01 * libm::sqrt(0.1 * 0.1 + 0.1 * 0.1 * 0.75)).abs() < 1e-15);
+    assert!(
+        (default_tolerance_m(&pts) - 0.01 * libm::sqrt(0.1 * 0.1 + 0.1 * 0.1 * 0.75)).abs() < 1e-15
+    );
 }
