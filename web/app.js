@@ -14,6 +14,7 @@ import { Jobs } from "./jobs.js";
 import { LivePanel } from "./live-panel.js";
 import { readUrl, writeUrl } from "./share.js";
 import { bindControls } from "./wiring.js";
+import { Compare } from "./compare.js";
 
 const $ = (id) => document.getElementById(id);
 
@@ -54,6 +55,7 @@ let readout;
 let marks;
 let jobs;
 let livePanel;
+let compare;
 
 // ---------- scenario ----------
 
@@ -496,6 +498,7 @@ async function main() {
     { list: $("jobs"), editor: $("sweep-editor"), error: $("jobs-error"), submitRun: $("submit-run") },
     { getScenario: () => structuredClone(app.scenario), getPreset: () => app.preset },
   );
+  compare = new Compare({ controls: $("compare-controls"), view: $("compare"), getScenario: () => structuredClone(app.scenario), onStart: pause });
   bindControls({ app, viewer, livePanel, loadScenario, presetScenario, setMode, toggle, step, reset, render, isServer });
   const asked = readUrl();
   if (asked.mode) setModeQuiet(asked.mode);
@@ -514,7 +517,7 @@ async function main() {
     app.lastFrame = t;
     frame(t);
   });
-  window.grasplab = { app, viewer, plots, play, pause, step, reset, setMode, loadScenario, scrubTo };
+  window.grasplab = { app, viewer, plots, compare, play, pause, step, reset, setMode, loadScenario, scrubTo };
   document.body.dataset.ready = "true";
 }
 

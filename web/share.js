@@ -49,9 +49,9 @@ export function writeUrl(state) {
   if (href !== location.href) history.replaceState(null, "", href);
 }
 
-/** Offers `text` as a file download. */
+/** Offers `text` (or a Blob) as a file download. */
 export function download(name, text, type) {
-  const url = URL.createObjectURL(new Blob([text], { type }));
+  const url = URL.createObjectURL(text instanceof Blob ? text : new Blob([text], { type }));
   const a = document.createElement("a");
   a.href = url;
   a.download = name;

@@ -48,6 +48,7 @@
 //! Degrees appear only here, in `_deg` fields; everything built is in radians.
 
 mod build;
+mod comparison;
 mod json;
 pub mod presets;
 mod sweep;
@@ -66,6 +67,7 @@ pub use build::{
     BuiltScenario, MAX_ANGLE_DEG, MAX_DURATION_SECS, MAX_GAIN, MAX_INERTIA_KG_M2, MAX_LENGTH_M,
     MAX_MASS_KG, MAX_POINTS, MAX_RK4_STEPS, MAX_SAMPLES, MAX_SPEED, MIN_RTOL,
 };
+pub use comparison::{COMPARED_LAWS, COMPARED_PATH, ComparisonConfig, DEFAULT_GAMMA_S_DEG};
 pub use sweep::{MAX_RUNS, PRESET_PATH, Sweep, SweepMode, SweepParameter, SweepPlan, SweepRun};
 
 /// Why a scenario (or a sweep) was refused. Every variant carries the path of the offending

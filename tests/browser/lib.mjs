@@ -38,13 +38,14 @@ export const CHROMIUM_FLAGS = [
 /** Launches chromium with a fresh user-data-dir; `close()` also removes the profile. Console
  * errors, uncaught page errors and failed loads (HTTP >= 400) are collected in `errors`; a
  * test that expects a failed request should take it out of `errors` itself. */
-export async function launch({ viewport = { width: 1280, height: 800 } } = {}) {
+export async function launch({ viewport = { width: 1280, height: 800 }, hasTouch = false } = {}) {
   const profile = mkdtempSync(join(tmpdir(), "grasplab-chromium-"));
   const context = await chromium.launchPersistentContext(profile, {
     executablePath: env().chromium,
     headless: true,
     args: CHROMIUM_FLAGS,
     viewport,
+    hasTouch,
     acceptDownloads: true,
   });
   const page = context.pages()[0] ?? (await context.newPage());

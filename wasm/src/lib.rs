@@ -3,7 +3,7 @@
 //! The JS API (`wasm-bindgen --target web`; every method is documented on its Rust item):
 //!
 //! ```js
-//! import init, { Sim, Geometry, presets, presetJson, columnNames } from "./pkg/grasplab_wasm.js";
+//! import init, { Sim, Geometry, presets, presetJson, columnNames, comparisonScenarios, comparisonSweep } from "./pkg/grasplab_wasm.js";
 //! await init();
 //! const sim = Sim.fromPreset("fig7_shaping_90");   // or new Sim(scenarioJsonText)
 //! while (sim.status() === "running") sim.advance(1 / 60);
@@ -18,6 +18,8 @@
 //! sim.trajectoryHash(); // 16 hex digits, equal to the native hash of the same run
 //! const g = new Geometry(scenarioJsonText);       // the model only (e.g. a server session's)
 //! g.sceneOf(t, x, [f1, f2, λ1, λ2], 64);          // what to draw at any state x (as sim.sceneOf)
+//! comparisonScenarios(text, '{"gamma_s_deg": 90, "sensor_error_deg": [5, -5]}'); // the three laws' scenarios
+//! comparisonSweep(text, "{}");                    // the same as a sweep file (grasplab sweep runs it)
 //! ```
 //!
 //! Errors are thrown as JS `Error`s whose message is sim-core's, starting with the field path
@@ -27,12 +29,15 @@
 //! `Error`), so the native tests call the very same API.
 //!
 //! Modules: `sim` (the [`Sim`] class), `scene` (the flat scene layout and [`Geometry`]),
-//! `json` (the JSON texts of events and checks).
+//! `comparison` (the three controllers' scenarios of one scenario: [`comparison_sweep`],
+//! [`comparison_scenarios`]), `json` (the JSON texts of events and checks).
 
+mod comparison;
 mod json;
 mod scene;
 mod sim;
 
+pub use comparison::{compared_laws, comparison_scenarios, comparison_sweep};
 pub use scene::Geometry;
 pub use sim::{DEFAULT_HISTORY_LIMIT, Sim};
 
