@@ -3,7 +3,7 @@
 # samples CSV and sweep rows, on top of sim-core) and grasplab-import (the shape importer:
 # sim-core and usvg) depend on no async runtime, web framework, wasm
 # binding or I/O crate; the Python extension (grasplab-python) depends on sim-core and
-# grasplab-outputs, never on the server, the figures, the wasm bindings or a runtime (PyO3,
+# grasplab-outputs, never on the server, the figures, the importer, the wasm bindings or a runtime (PyO3,
 # numpy and rayon are its own). Fails listing the offending crates of each.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -21,7 +21,7 @@ for package in sim-core grasplab-outputs grasplab-import; do
   echo "$package dependencies:"
   printf '  %s\n' "$deps"
 done
-python_forbidden='^(grasplab|grasplab-figures|grasplab-wasm|rerun|re_[a-z_]+|tokio|axum|hyper|tower|mio|wasm-bindgen|js-sys|web-sys|reqwest|async-std|futures|indicatif|rusqlite|sqlx|plotters)( |$)'
+python_forbidden='^(grasplab|grasplab-figures|grasplab-import|grasplab-wasm|rerun|re_[a-z_]+|tokio|axum|hyper|tower|mio|wasm-bindgen|js-sys|web-sys|reqwest|async-std|futures|indicatif|rusqlite|sqlx|plotters)( |$)'
 deps=$(cargo tree -p grasplab-python -e normal,build --prefix none --locked | sed 's/ (\*)$//' | sort -u)
 bad=$(printf '%s\n' "$deps" | grep -E "$python_forbidden" || true)
 if [ -n "$bad" ]; then

@@ -21,7 +21,7 @@ cargo clippy --workspace --all-targets --locked -- -D warnings
 step "cargo doc (-D warnings)"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked
 
-step "dependency rule: sim-core and grasplab-outputs are pure"
+step "dependency rule: sim-core, grasplab-outputs and grasplab-import are pure"
 scripts/check-deps.sh
 
 step "sim-core, grasplab-outputs and grasplab-import build for wasm32-unknown-unknown"

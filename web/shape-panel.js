@@ -23,6 +23,7 @@ export class ShapePanel {
    * `useScenario(s)`: loads a scenario (false, with the form's message, when refused).
    */
   constructor(root, { getScenario, useScenario }) {
+    this.root = root;
     this.getScenario = getScenario;
     this.useScenario = useScenario;
     this.report = null;
@@ -111,6 +112,7 @@ export class ShapePanel {
     this.hullButton.hidden = true;
     this.json.textContent = "";
     this.message.textContent = "";
+    this.root.dataset.convex = "";
   }
 
   show(report, note = "") {
@@ -121,8 +123,7 @@ export class ShapePanel {
     this.json.textContent = report ? JSON.stringify(report.shape, null, 2) : "";
     this.useButton.disabled = !report || !report.convex;
     this.hullButton.hidden = !report || report.convex;
-    const root = this.json.closest("section, details, div");
-    root?.setAttribute("data-convex", report ? String(report.convex) : "");
+    this.root.dataset.convex = report ? String(report.convex) : "";
     if (!report) {
       this.message.textContent = note;
       return;

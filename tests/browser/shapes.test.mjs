@@ -1,8 +1,8 @@
-// The object shape panel in the browser: a contour drawn with synthetic pointer events is fitted by wasm, used in the scenario and run to the native trajectory hash; an SVG and a CSV imported in the page give the shape `grasplab shape import` writes for the same file; a non-convex drawing gets the hull offer; editing and undo; a bad file gets the importer's message; a 390×844 touch screen draws with touch events. Screenshots of each state.
+// The object shape panel in the browser: a contour drawn with synthetic pointer events is fitted by wasm, used in the scenario (the share link carries it inline, Save gives its JSON) and run to the native trajectory hash, in the page and as a batch job; an SVG dropped and a CSV opened in the page give the shape `grasplab shape import` writes for the same file; a non-convex drawing gets the hull offer; editing and undo; a bad file gets the importer's message; a 390×844 touch screen draws with touch events. Screenshots of each state.
 import { execFileSync } from "node:child_process";
 import { mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
-import { join } from "node:path";
+import { basename, join } from "node:path";
 import { assert, env, launch, nativeRun, openPlayground, shot, suite, value } from "./lib.mjs";
 
 const FIXTURES = "tests/data/shapes";
@@ -36,6 +36,18 @@ async function drawWithMouse(page, points) {
   await page.mouse.up();
 }
 
+/** Drops the file at `path` on the shape canvas (a drop event carrying it, as a drag from the
+ * desktop does). */
+async function dropFile(page, path) {
+  const bytes = [...readFileSync(path)];
+  await page.evaluate(([name, data]) => {
+    const transfer = new DataTransfer();
+    transfer.items.add(new File([new Uint8Array(data)], name));
+    const canvas = document.querySelector('[data-testid="shape-canvas"]');
+    canvas.dispatchEvent(new DragEvent("drop", { dataTransfer: transfer, bubbles: true, cancelable: true }));
+  }, [basename(path), bytes]);
+}
+
 const shownShape = async (page) => JSON.parse(await page.textContent('[data-testid="shape-json"]'));
 const convexFlag = (page) => page.getAttribute('[data-testid="panel-shape"]', "data-convex");
 const same = (a, b) => JSON.stringify(a) === JSON.stringify(b);
@@ -47,6 +59,7 @@ async function waitEnded(page) {
 
 const { test, fail, finish } = suite();
 const browser = await launch({ viewport: { width: 1280, height: 800 } });
+let drawn = null;
 try {
   const { page, errors } = browser;
   await openPlayground(page, "?preset=fig7_shaping_90");
@@ -65,6 +78,11 @@ try {
     assert(scenario.initial.placement === "auto" && scenario.object.mass_from_density_kg_per_m2 > 0, "placed automatically, mass from the density");
     const link = await page.evaluate(() => location.hash);
     assert(link.startsWith("#s="), `the share link carries the scenario inline (${link.slice(0, 12)}…)`);
+    const linked = JSON.parse(Buffer.from(link.slice(3), "base64url").toString("utf8"));
+    assert(same(linked.object.shape, shape), "the share link's scenario has the drawn shape inline");
+    const [saved] = await Promise.all([page.waitForEvent("download", { timeout: 15_000 }), page.click('[data-testid="shape-save"]')]);
+    assert(saved.suggestedFilename() === "shape.json", saved.suggestedFilename());
+    assert(same(JSON.parse(readFileSync(await saved.path(), "utf8")), shape), "the saved JSON is the shape");
     await page.selectOption('[data-testid="speed"]', "max");
     await page.click('[data-testid="play"]');
     await waitEnded(page);
@@ -74,6 +92,21 @@ try {
     const hash = await value(page, "hash");
     assert(hash === native.trajectory_hash, `page hash ${hash} vs grasplab run ${native.trajectory_hash} (${native.status})`);
     console.log(`     ${native.status}, hash ${hash} = native; ${await shot(page, "shapes-drawn-run-1280x800")}`);
+    drawn = { hash, status: native.status };
+  });
+
+  await test("the drawn shape submitted as a batch job runs on the server to the same hash", async () => {
+    await page.click('[data-testid="submit-run"]');
+    const job = page.locator('li.job[data-kind="run"]').first();
+    await job.locator('[data-testid="job-final"]').waitFor({ timeout: 120_000 });
+    assert((await job.getAttribute("data-state")) === "succeeded", `the job succeeded (${await job.getAttribute("data-state")})`);
+    const id = await job.getAttribute("data-job-id");
+    const summary = await page.evaluate(async (i) => (await fetch(`/api/v1/jobs/${i}/summary`)).json(), id);
+    assert(summary.trajectory_hash === drawn.hash, `the job's hash ${summary.trajectory_hash} vs the page's ${drawn.hash}`);
+    assert(summary.status === drawn.status, `the job's status ${summary.status} vs ${drawn.status}`);
+    await job.scrollIntoViewIfNeeded();
+    console.log(`     job ${id.slice(0, 8)}: ${summary.status}, hash ${summary.trajectory_hash}; ${await shot(page, "shapes-drawn-job-1280x800")}`);
+    await page.locator('[data-testid="panel-shape"]').scrollIntoViewIfNeeded();
   });
 
   await test("editing: drag a point, undo restores it; delete a point", async () => {
@@ -111,9 +144,10 @@ try {
     assert(same(scenario.object.shape, shape), "the hull is the scenario's object");
   });
 
-  for (const name of ["egg.svg", "rounded.csv", "notched.csv"]) {
-    await test(`${name} imported in the page equals grasplab shape import`, async () => {
-      await page.setInputFiles('[data-testid="shape-file"]', join(FIXTURES, name));
+  for (const [name, how] of [["egg.svg", "dropped"], ["rounded.csv", "opened"], ["notched.csv", "opened"]]) {
+    await test(`${name} ${how} in the page equals grasplab shape import`, async () => {
+      if (how === "dropped") await dropFile(page, join(FIXTURES, name));
+      else await page.setInputFiles('[data-testid="shape-file"]', join(FIXTURES, name));
       await page.waitForFunction((n) => document.querySelector('[data-testid="shape-message"]').textContent.includes(n), name);
       const cli = cliImport(join(FIXTURES, name), name === "notched.csv" ? ["--hull"] : []);
       const shown = await shownShape(page);
