@@ -92,8 +92,14 @@ fn an_imported_shape_runs_in_a_scenario() {
                 .as_f64()
                 .unwrap_or_else(|| panic!("{name}: no checks.{key} in {summary}"))
         };
-        assert!(check("max_constraint_residual_m") < 1e-7, "{name}: {summary}");
-        assert!(check("energy_balance_rel_err").abs() < 1e-5, "{name}: {summary}");
+        assert!(
+            check("max_constraint_residual_m") < 1e-7,
+            "{name}: {summary}"
+        );
+        assert!(
+            check("energy_balance_rel_err").abs() < 1e-5,
+            "{name}: {summary}"
+        );
         // The two rounder shapes are held for the whole run; the egg rolls on the tips until
         // a contact leaves a fingertip's hemisphere (measured: at 1.17 s), a located stop.
         let want = if name == "egg.svg" {

@@ -34,10 +34,11 @@ impl Format {
     /// The format of `file_name` by its ending (`.svg`, `.csv`, any case), else by its first
     /// non-blank byte (`<` is SVG, anything else CSV).
     pub fn of(file_name: &str, bytes: &[u8]) -> Self {
-        let lower = file_name.to_ascii_lowercase();
-        if lower.ends_with(".svg") {
+        let ending = std::path::Path::new(file_name).extension();
+        let is = |e: &str| ending.is_some_and(|x| x.eq_ignore_ascii_case(e));
+        if is("svg") {
             Self::Svg
-        } else if lower.ends_with(".csv") {
+        } else if is("csv") {
             Self::Csv
         } else if bytes
             .iter()

@@ -32,7 +32,7 @@ pub fn import_shape(
 /// An odd number of coordinates, or sim-core's fit error naming `points` or `tolerance_m`.
 #[wasm_bindgen(js_name = fitContour)]
 pub fn fit_contour(points_m: &[f64], tolerance_m: Option<f64>) -> Result<String, Error> {
-    if points_m.len() % 2 != 0 {
+    if !points_m.len().is_multiple_of(2) {
         return Err(Error(format!(
             "points: needs x and y per point, got {} numbers",
             points_m.len()

@@ -61,7 +61,7 @@ fn hull_holds_every_point_and_is_strictly_convex() {
         .collect();
     let hull = convex_hull(&points).unwrap();
     let h = hull.len();
-    assert!(h >= 3 && h < 300);
+    assert!((3..300).contains(&h));
     let at = |k: usize| points[hull[k % h]];
     for k in 0..h {
         let (a, b, c) = (at(k), at(k + 1), at(k + 2));
@@ -118,12 +118,12 @@ fn a_square_gets_fillets_that_pass_its_corners_at_the_tolerance() {
     // [h − r, h]² minus the quarter disk centred at (h − r, h − r); its polar moment about the
     // centre, by the parallel axis theorem on both parts.
     let h = s / 2.0;
-    let sq_j = r.powi(4) / 6.0 + r * r * 2.0 * (h - r / 2.0).powi(2);
+    let sq_j = r * r * r * r / 6.0 + r * r * 2.0 * (h - r / 2.0) * (h - r / 2.0);
     let q = 4.0 / (3.0 * PI) * r; // the quarter disk's centroid offset along each axis
     let qa = PI * r * r / 4.0;
-    let q_j_own = PI * r.powi(4) / 8.0 - qa * 2.0 * q * q;
-    let q_j = q_j_own + qa * 2.0 * (h - r + q).powi(2);
-    let polar = s.powi(4) / 6.0 - 4.0 * (sq_j - q_j);
+    let q_j_own = PI * r * r * r * r / 8.0 - qa * 2.0 * q * q;
+    let q_j = q_j_own + qa * 2.0 * (h - r + q) * (h - r + q);
+    let polar = s * s * s * s / 6.0 - 4.0 * (sq_j - q_j);
     assert!(
         (m.polar_moment_m4 - polar).abs() <= 1e-11 * polar,
         "{} {polar}",
