@@ -50,6 +50,11 @@ class PanePainter extends Painter {
     ctx.restore();
   }
 
+  setPose(pose) {
+    this.pose = pose;
+    this.draw();
+  }
+
   fitTo(pose) {
     const b = boundsOf(pose);
     const w = Math.max(b[2] - b[0], 1e-4);

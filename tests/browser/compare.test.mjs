@@ -3,7 +3,7 @@ import { execFileSync } from "node:child_process";
 import { mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
-import { assert, env, launch, nativeRun, openPlayground, suite } from "./lib.mjs";
+import { assert, env, launch, nativeRun, openPlayground, suite, touchTap } from "./lib.mjs";
 
 const LAWS = ["shaping", "tactile", "estimator"];
 /** Longest wait for the three runs to end in the page (ms). */
@@ -43,7 +43,7 @@ function panes(page) {
 
 async function runSideBySide(page, { tap = false } = {}) {
   await page.selectOption('[data-testid="compare-speed"]', "max");
-  if (tap) await page.tap('[data-testid="compare-run"]');
+  if (tap) await touchTap(page, '[data-testid="compare-run"]');
   else await page.click('[data-testid="compare-run"]');
   await page.waitForSelector('[data-testid="compare"][data-state="done"]', { timeout: RUN_TIMEOUT });
   return panes(page);
@@ -56,6 +56,30 @@ function cliRun(s, name) {
   const out = join(work, name);
   execFileSync(env().bin, ["run", file, "--out", out], { encoding: "utf8" });
   return { file, summary: nativeRun(file), csv: readFileSync(join(out, "samples.csv"), "utf8") };
+}
+
+/** The cells of one CSV line; a quoted cell (the sweep's JSON parameter values) may hold
+ * commas and doubled quotes. */
+function cells(line) {
+  const out = [];
+  let cell = "";
+  let quoted = false;
+  for (let i = 0; i < line.length; i++) {
+    const c = line[i];
+    if (quoted && c === '"' && line[i + 1] === '"') {
+      cell += '"';
+      i++;
+    } else if (c === '"') {
+      quoted = !quoted;
+    } else if (c === "," && !quoted) {
+      out.push(cell);
+      cell = "";
+    } else {
+      cell += c;
+    }
+  }
+  out.push(cell);
+  return out;
 }
 
 /** Throws unless two CSV texts have the same header and the same numbers, cell for cell. */
@@ -107,10 +131,10 @@ try {
     const setFile = join(work, "set.json");
     writeFileSync(setFile, set.bytes);
     const rows = execFileSync(env().bin, ["sweep", setFile], { encoding: "utf8" }).trim().split("\n");
-    const header = rows[0].split(",");
+    const header = cells(rows[0]);
     const status = header.indexOf("status");
     assert(rows.length === 4 && status >= 0, `grasplab sweep ran the set: ${rows.length - 1} rows, header ${rows[0].slice(0, 60)}…`);
-    const swept = rows.slice(1).map((r) => r.split(",")[status]);
+    const swept = rows.slice(1).map((r) => cells(r)[status]);
     assert(swept.join() === shown.map((p) => p.status).join(), `grasplab sweep's statuses ${swept} vs the panes' ${shown.map((p) => p.status)}`);
   });
 

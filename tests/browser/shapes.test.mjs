@@ -3,7 +3,7 @@ import { execFileSync } from "node:child_process";
 import { mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { basename, join } from "node:path";
-import { assert, env, launch, nativeRun, openPlayground, shot, suite, value } from "./lib.mjs";
+import { assert, env, launch, nativeRun, openPlayground, shot, suite, touchTap, value } from "./lib.mjs";
 
 const FIXTURES = "tests/data/shapes";
 const tmp = mkdtempSync(join(tmpdir(), "grasplab-shapes-"));
@@ -182,7 +182,7 @@ try {
     const { page, context, errors } = phone;
     await openPlayground(page, "?preset=fig7_shaping_90");
     await page.locator('[data-testid="shape-canvas"]').scrollIntoViewIfNeeded();
-    await page.tap('[data-testid="shape-draw"]');
+    await touchTap(page, '[data-testid="shape-draw"]');
     const points = await curveOnCanvas(page, (a) => 0.25 + 0.02 * Math.sin(2 * a), 40);
     const cdp = await context.newCDPSession(page);
     const touch = (type, [x, y]) => cdp.send("Input.dispatchTouchEvent", { type, touchPoints: type === "touchEnd" ? [] : [{ x, y }] });
@@ -194,9 +194,15 @@ try {
     assert(box.width <= 390 && box.height > 200, `the shape canvas fits (${box.width}×${box.height})`);
     const wide = await page.evaluate(() => document.documentElement.scrollWidth);
     assert(wide <= 390, `the page is ${wide} px wide`);
-    await page.tap('[data-testid="shape-use"]');
+    await touchTap(page, '[data-testid="shape-use"]');
     const shape = await shownShape(page);
-    assert(same(await page.evaluate(() => window.grasplab.app.scenario.object.shape), shape), "the touch-drawn shape is used");
+    // The click follows the touch asynchronously: wait for it, then say what the page shows.
+    await page
+      .waitForFunction((want) => JSON.stringify(window.grasplab.app.scenario.object.shape) === want, JSON.stringify(shape), { timeout: 5000 })
+      .catch(() => {});
+    const used = await page.evaluate(() => window.grasplab.app.scenario.object.shape);
+    const refusal = await page.textContent('[data-testid="scenario-error"]');
+    assert(same(used, shape), `the touch-drawn shape is used (the page says: ${await page.textContent('[data-testid="shape-message"]')} ${refusal})`);
     console.log(`     ${await shot(page, "shapes-touch-390x844")}`);
     assert(errors.length === 0, `errors in the page: ${errors.join("; ")}`);
   });
