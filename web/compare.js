@@ -33,7 +33,11 @@ class PanePainter extends Painter {
     this.layers = { ...this.layers, angles: false, labels: false };
     this.editable = false;
     this.mark = null; // the contact point where the run stopped
-    new ResizeObserver(() => this.resize()).observe(canvas);
+    this.framed = null; // the pose the view was fitted to, fitted again when the pane resizes
+    new ResizeObserver(() => {
+      if (this.framed) this.fitTo(this.framed);
+      this.resize();
+    }).observe(canvas);
   }
 
   paint() {
@@ -55,8 +59,20 @@ class PanePainter extends Painter {
     this.draw();
   }
 
+  /** The force legend only where it does not run into the scale bar (a pane 320 px wide or more). */
+  drawForceLegend() {
+    if (this.width >= 320) super.drawForceLegend();
+  }
+
+  /** Frames the initial pose with room for the object to move by a quarter of its size each way (a
+   * grasp lifts or drops it), so no pane loses it during the run. */
   fitTo(pose) {
-    const b = boundsOf(pose);
+    this.framed = pose;
+    const xs = pose.contour.map((p) => p[0]);
+    const ys = pose.contour.map((p) => p[1]);
+    const reach = Math.max(Math.max(...xs) - Math.min(...xs), Math.max(...ys) - Math.min(...ys)) / 4;
+    const tight = boundsOf(pose);
+    const b = [tight[0] - reach, tight[1] - reach, tight[2] + reach, tight[3] + reach];
     const w = Math.max(b[2] - b[0], 1e-4);
     const h = Math.max(b[3] - b[1], 1e-4);
     this.view.scale = Math.min(this.width / (w * 1.2), (this.height - 40) / (h * 1.1));

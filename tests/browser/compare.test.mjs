@@ -149,7 +149,8 @@ try {
     for (const p of shown.filter((p) => p.status === "finished")) assert(p.event === null, `${p.law} finished and shows no stop`);
     console.log(`     [24]: ${tactile.event}`);
     await page.locator('[data-testid="compare"]').scrollIntoViewIfNeeded();
-    await shotOf(page.locator('[data-testid="compare"]'), "compare-random-shape-1280x800");
+    await shotOf(page.locator('[data-testid="compare"] .compare-panes'), "compare-random-shape-panes-1280x800");
+    await shotOf(page.locator('[data-testid="compare"] .compare-plots'), "compare-random-shape-plots-1280x800");
   });
 
   await test("each controller's samples CSV equals grasplab run --out's samples.csv, key for key and value for value", async () => {
