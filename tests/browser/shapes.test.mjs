@@ -1,4 +1,4 @@
-// The object shape panel in the browser: a contour drawn with synthetic pointer events is fitted by wasm, used in the scenario (the share link carries it inline, Save gives its JSON) and run to the native trajectory hash, in the page and as a batch job; an SVG dropped and a CSV opened in the page give the shape `grasplab shape import` writes for the same file; a non-convex drawing gets the hull offer; editing and undo; a bad file gets the importer's message; a 390×844 touch screen draws with touch events. Screenshots of each state.
+// The object shape panel in the browser: a contour drawn with synthetic pointer events is fitted by wasm, used in the scenario (the share link carries it inline, Save gives its JSON) and run to the native trajectory hash, in the page and as a batch job; an SVG dropped and a CSV opened in the page give the shape `grasplab shape import` writes for the same file; a non-convex drawing gets the hull offer; editing and undo; the three controllers side by side on an imported shape, each pane's hash the CLI's; a bad file gets the importer's message; a 390×844 touch screen draws with touch events. Screenshots of each state.
 import { execFileSync } from "node:child_process";
 import { mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
@@ -156,6 +156,31 @@ try {
       console.log(`     ${shown.vertices_m.length} vertices, equal; ${await shot(page, `shapes-import-${name.replace(".", "-")}-1280x800`)}`);
     });
   }
+
+  await test("an imported shape used, the three controllers side by side on it: each pane's hash is grasplab run's of its scenario in the exported set", async () => {
+    await page.setInputFiles('[data-testid="shape-file"]', join(FIXTURES, "rounded.csv"));
+    await page.waitForFunction(() => document.querySelector('[data-testid="panel-shape"]').dataset.convex === "true");
+    await page.click('[data-testid="shape-use"]');
+    await page.selectOption('[data-testid="compare-speed"]', "max");
+    await page.click('[data-testid="compare-run"]');
+    await page.waitForSelector('[data-testid="compare"][data-state="done"]', { timeout: 120_000 });
+    const panes = await page.$$eval('[data-testid="compare-pane"]', (ps) => ps.map((p) => ({ law: p.dataset.law, status: p.dataset.status, hash: p.dataset.hash })));
+    const [set] = await Promise.all([page.waitForEvent("download", { timeout: 15_000 }), page.click('[data-testid="compare-json"]')]);
+    const sweep = JSON.parse(readFileSync(await set.path(), "utf8"));
+    assert(same(sweep.base.object.shape, cliImport(join(FIXTURES, "rounded.csv"))), "the set's object is the CLI's import of rounded.csv");
+    const controllers = sweep.parameters[0].values;
+    assert(panes.length === 3 && controllers.length === 3, `${panes.length} panes, ${controllers.length} runs in the set`);
+    for (const [i, pane] of panes.entries()) {
+      const file = join(tmp, `rounded-${pane.law}.json`);
+      writeFileSync(file, JSON.stringify({ ...sweep.base, controller: controllers[i] }));
+      const native = nativeRun(file);
+      assert(controllers[i].law === pane.law, `run ${i} of the set is ${controllers[i].law}, the pane ${pane.law}`);
+      assert(pane.hash === native.trajectory_hash && pane.status === native.status, `${pane.law}: the pane's ${pane.status} ${pane.hash} vs grasplab run's ${native.status} ${native.trajectory_hash}`);
+      console.log(`     ${pane.law}: ${pane.status}, hash ${pane.hash} = grasplab run`);
+    }
+    await page.locator('[data-testid="compare"] .compare-panes').screenshot({ path: join(env().screenshots, "shapes-compare-rounded-csv-1280x800.png") });
+    await page.locator('[data-testid="panel-shape"]').scrollIntoViewIfNeeded();
+  });
 
   await test("a bad file gets the importer's message naming its line", async () => {
     await page.setInputFiles('[data-testid="shape-file"]', join(FIXTURES, "broken.csv"));
