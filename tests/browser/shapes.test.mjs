@@ -210,9 +210,13 @@ try {
     await touchTap(page, '[data-testid="shape-draw"]');
     const points = await curveOnCanvas(page, (a) => 0.25 + 0.02 * Math.sin(2 * a), 40);
     const cdp = await context.newCDPSession(page);
-    const touch = (type, [x, y]) => cdp.send("Input.dispatchTouchEvent", { type, touchPoints: type === "touchEnd" ? [] : [{ x, y }] });
+    const touch = (type, [x, y]) => cdp.send("Input.dispatchTouchEvent", { type, touchPoints: type === "touchEnd" ? [] : [{ x, y }], timestamp: Date.now() / 1000 });
     await touch("touchStart", points[0]);
-    for (const p of points.slice(1)) await touch("touchMove", p);
+    for (const p of [...points.slice(1), points[0]]) await touch("touchMove", p);
+    // The finger rests before it lifts: a lift in motion starts a fling, and the browser takes
+    // the next tap for the one that stops the fling (no click).
+    await new Promise((done) => setTimeout(done, 150));
+    await touch("touchMove", points[0]);
     await touch("touchEnd", points[0]);
     await page.waitForFunction(() => document.querySelector('[data-testid="panel-shape"]').dataset.convex === "true");
     const box = await page.locator('[data-testid="shape-canvas"]').boundingBox();
