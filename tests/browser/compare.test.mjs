@@ -3,7 +3,7 @@ import { execFileSync } from "node:child_process";
 import { mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
-import { assert, env, launch, nativeRun, openPlayground, suite, touchTap } from "./lib.mjs";
+import { assert, env, launch, nativeRun, openPlayground, suite } from "./lib.mjs";
 
 const LAWS = ["shaping", "tactile", "estimator"];
 /** Longest wait for the three runs to end in the page (ms). */
@@ -43,7 +43,7 @@ function panes(page) {
 
 async function runSideBySide(page, { tap = false } = {}) {
   await page.selectOption('[data-testid="compare-speed"]', "max");
-  if (tap) await touchTap(page, '[data-testid="compare-run"]');
+  if (tap) await page.tap('[data-testid="compare-run"]');
   else await page.click('[data-testid="compare-run"]');
   await page.waitForSelector('[data-testid="compare"][data-state="done"]', { timeout: RUN_TIMEOUT });
   return panes(page);

@@ -160,18 +160,3 @@ export function suite() {
     },
   };
 }
-
-/** A finger's tap on `selector`: CDP touch events stamped 50 ms apart. The browser reads a
- * tap from the stamps, so a loaded machine cannot stretch it into a long press, which gives
- * no click (as `page.tap`'s unstamped pair sometimes did here). */
-export async function touchTap(page, selector) {
-  const target = page.locator(selector);
-  await target.scrollIntoViewIfNeeded();
-  const box = await target.boundingBox();
-  const [x, y] = [box.x + box.width / 2, box.y + box.height / 2];
-  const cdp = await page.context().newCDPSession(page);
-  const t = Date.now() / 1000;
-  await cdp.send("Input.dispatchTouchEvent", { type: "touchStart", touchPoints: [{ x, y }], timestamp: t });
-  await cdp.send("Input.dispatchTouchEvent", { type: "touchEnd", touchPoints: [], timestamp: t + 0.05 });
-  await cdp.detach();
-}

@@ -3,7 +3,7 @@ import { execFileSync } from "node:child_process";
 import { mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { basename, join } from "node:path";
-import { assert, env, launch, nativeRun, openPlayground, shot, suite, touchTap, value } from "./lib.mjs";
+import { assert, env, launch, nativeRun, openPlayground, shot, suite, value } from "./lib.mjs";
 
 const FIXTURES = "tests/data/shapes";
 const tmp = mkdtempSync(join(tmpdir(), "grasplab-shapes-"));
@@ -207,7 +207,7 @@ try {
     const { page, context, errors } = phone;
     await openPlayground(page, "?preset=fig7_shaping_90");
     await page.locator('[data-testid="shape-canvas"]').scrollIntoViewIfNeeded();
-    await touchTap(page, '[data-testid="shape-draw"]');
+    await page.tap('[data-testid="shape-draw"]');
     const points = await curveOnCanvas(page, (a) => 0.25 + 0.02 * Math.sin(2 * a), 40);
     const cdp = await context.newCDPSession(page);
     const touch = (type, [x, y]) => cdp.send("Input.dispatchTouchEvent", { type, touchPoints: type === "touchEnd" ? [] : [{ x, y }], timestamp: Date.now() / 1000 });
@@ -223,7 +223,7 @@ try {
     assert(box.width <= 390 && box.height > 200, `the shape canvas fits (${box.width}×${box.height})`);
     const wide = await page.evaluate(() => document.documentElement.scrollWidth);
     assert(wide <= 390, `the page is ${wide} px wide`);
-    await touchTap(page, '[data-testid="shape-use"]');
+    await page.tap('[data-testid="shape-use"]');
     const shape = await shownShape(page);
     // The click follows the touch asynchronously: wait for it, then say what the page shows.
     await page
