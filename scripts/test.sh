@@ -51,6 +51,10 @@ step "tests (with the wasm/native parity, the browser tests in chromium and the 
 GRASPLAB_REQUIRE_WASM=1 GRASPLAB_REQUIRE_BROWSER=1 GRASPLAB_REQUIRE_SLURM=1 \
   GRASPLAB_REQUIRE_KUBERNETES_VALIDATE=1 cargo test --workspace --locked --release
 
+step "the API contract (Schemathesis in target/schemathesis-venv against a real grasplab serve)"
+# After the release tests: it uses their target/release/grasplab.
+scripts/test-contract.sh
+
 step "the Python package (pip install ./python into target/python-venv; pytest against it)"
 # After the release tests: maturin's release build reuses their sim-core and grasplab-outputs,
 # and the parity tests compare with their target/release/grasplab.

@@ -120,7 +120,8 @@ pub fn app(state: &AppState, options: &AppOptions) -> Router {
     };
     let api = crate::service::api::routes()
         .with_state(state.clone())
-        .merge(crate::service::live::routes(state.live.clone()));
+        .merge(crate::service::live::routes(state.live.clone()))
+        .method_not_allowed_fallback(crate::service::api::method_not_allowed);
     let operations = Router::new()
         .route("/healthz", get(healthz))
         .route("/readyz", get(readyz))

@@ -23,6 +23,15 @@ pub enum ApiError {
         /// What the parser said.
         message: String,
     },
+    /// 400: a request header that is missing or not of its documented form (e.g. the headers
+    /// of a WebSocket upgrade).
+    #[error("{header}: {reason}")]
+    BadHeader {
+        /// The header, e.g. `Sec-WebSocket-Key`.
+        header: String,
+        /// What it must be.
+        reason: String,
+    },
     /// 422: a well-formed scenario or sweep that sim-core's validation refused.
     #[error("{0}")]
     Invalid(#[from] ScenarioError),
@@ -34,6 +43,9 @@ pub enum ApiError {
         /// What it must be.
         reason: String,
     },
+    /// 405: a method the route does not have (the response's `Allow` header lists those it has).
+    #[error("this method is not allowed on this route")]
+    MethodNotAllowed,
     /// 404: no such job, preset or route.
     #[error("{what} not found")]
     NotFound {
@@ -73,9 +85,10 @@ impl ApiError {
     /// The HTTP status of this error.
     pub fn status(&self) -> StatusCode {
         match self {
-            Self::Malformed { .. } => StatusCode::BAD_REQUEST,
+            Self::Malformed { .. } | Self::BadHeader { .. } => StatusCode::BAD_REQUEST,
             Self::Invalid(_) | Self::InvalidField { .. } => StatusCode::UNPROCESSABLE_ENTITY,
             Self::NotFound { .. } => StatusCode::NOT_FOUND,
+            Self::MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
             Self::Conflict(_) => StatusCode::CONFLICT,
             Self::Unauthorized => StatusCode::UNAUTHORIZED,
             Self::TooLarge { .. } => StatusCode::PAYLOAD_TOO_LARGE,
@@ -89,9 +102,11 @@ impl ApiError {
     pub fn code(&self) -> &'static str {
         match self {
             Self::Malformed { .. } => "malformed",
+            Self::BadHeader { .. } => "bad_header",
             Self::Invalid(_) => "invalid_scenario",
             Self::InvalidField { .. } => "invalid_field",
             Self::NotFound { .. } => "not_found",
+            Self::MethodNotAllowed => "method_not_allowed",
             Self::Conflict(_) => "conflict",
             Self::Unauthorized => "unauthorized",
             Self::TooLarge { .. } => "too_large",
@@ -105,7 +120,7 @@ impl ApiError {
     pub fn field(&self) -> Option<&str> {
         match self {
             Self::Invalid(e) => Some(e.field()),
-            Self::InvalidField { field, .. } => Some(field),
+            Self::InvalidField { field, .. } | Self::BadHeader { header: field, .. } => Some(field),
             _ => None,
         }
     }
@@ -142,7 +157,8 @@ pub struct ErrorBody {
 /// Code, message and field of an error.
 #[derive(Clone, Debug, Serialize, serde::Deserialize, utoipa::ToSchema)]
 pub struct ErrorDetail {
-    /// Stable code: `malformed`, `invalid_scenario`, `invalid_field`, `not_found`, `conflict`,
+    /// Stable code: `malformed`, `bad_header`, `invalid_scenario`, `invalid_field`, `not_found`,
+    /// `method_not_allowed`, `conflict`,
     /// `unauthorized`, `too_large`, `busy`, `not_implemented`, `internal`.
     pub code: String,
     /// Human-readable reason.

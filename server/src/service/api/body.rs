@@ -4,24 +4,86 @@
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
 use axum::http::StatusCode;
-use serde::Serialize;
-use sim_core::scenario::{Scenario, Sweep, presets};
+use sim_core::scenario::{ControllerConfig, Scenario, Sweep, presets};
+use utoipa::openapi::schema::{AdditionalProperties, AllOfBuilder, OneOfBuilder, Schema, Type};
+use utoipa::openapi::{ObjectBuilder, Ref, RefOr};
+use utoipa::{PartialSchema, ToSchema};
 
 use crate::service::error::ApiError;
 use crate::service::jobs::JobInput;
 
-/// The body of `POST /jobs`: exactly one of the three.
-#[derive(Serialize, utoipa::ToSchema)]
-pub struct JobRequest {
-    /// A scenario (see `/api/v1/schema/scenario.json`).
-    #[schema(value_type = Option<Object>)]
-    pub(super) scenario: Option<serde_json::Value>,
-    /// A preset's name.
-    pub(super) preset: Option<String>,
-    /// A sweep (see `/api/v1/schema/sweep.json`).
-    #[schema(value_type = Option<Object>)]
-    pub(super) sweep: Option<serde_json::Value>,
+/// The body of `POST /jobs`: exactly one of `{"scenario": …}`, `{"preset": "…"}` and
+/// `{"sweep": …}` (a `oneOf` of three one-key objects; the scenario and the sweep are the
+/// schemars schemas of sim-core's types, `#/components/schemas/Scenario` and `…/Sweep`).
+pub struct JobRequest;
+
+/// The body of `POST /equilibrium`: `{"scenario": …}` or `{"preset": "…"}` (no sweep), with
+/// the shaping controller.
+pub struct EquilibriumRequest;
+
+/// `{key: schema}` with nothing else.
+fn only(key: &str, schema: impl Into<RefOr<Schema>>) -> Schema {
+    ObjectBuilder::new()
+        .property(key, schema)
+        .required(key)
+        .additional_properties(Some(AdditionalProperties::<Schema>::FreeForm(false)))
+        .into()
 }
+
+/// `{"preset": name}`, a name of the presets that `keep` keeps.
+fn preset(keep: impl Fn(&Scenario) -> bool) -> Schema {
+    let names = presets::names()
+        .iter()
+        .copied()
+        .filter(|n| presets::get(n).is_some_and(|s| keep(&s)));
+    only(
+        "preset",
+        ObjectBuilder::new()
+            .schema_type(Type::String)
+            .description(Some("A preset's name (see GET /api/v1/presets)"))
+            .enum_values(Some(names)),
+    )
+}
+
+fn is_shaping(s: &Scenario) -> bool {
+    matches!(s.controller, ControllerConfig::Shaping(_))
+}
+
+impl PartialSchema for JobRequest {
+    fn schema() -> RefOr<Schema> {
+        OneOfBuilder::new()
+            .item(only("scenario", Ref::from_schema_name("Scenario")))
+            .item(preset(|_| true))
+            .item(only("sweep", Ref::from_schema_name("Sweep")))
+            .into()
+    }
+}
+
+impl ToSchema for JobRequest {}
+
+impl PartialSchema for EquilibriumRequest {
+    fn schema() -> RefOr<Schema> {
+        // A scenario with the shaping controller: `controller.law` is `shaping`.
+        let law = ObjectBuilder::new().property(
+            "controller",
+            ObjectBuilder::new().property(
+                "law",
+                ObjectBuilder::new()
+                    .schema_type(Type::String)
+                    .enum_values(Some(["shaping"])),
+            ),
+        );
+        let shaping = AllOfBuilder::new()
+            .item(Ref::from_schema_name("Scenario"))
+            .item(law);
+        OneOfBuilder::new()
+            .item(only("scenario", shaping))
+            .item(preset(is_shaping))
+            .into()
+    }
+}
+
+impl ToSchema for EquilibriumRequest {}
 
 pub(super) fn body_bytes(
     body: Result<Bytes, BytesRejection>,

@@ -9,7 +9,7 @@ use axum::extract::rejection::BytesRejection;
 use axum::response::{IntoResponse, Response};
 use sim_core::equilibrium::EquilibriumError;
 
-use super::body::{JobRequest, body_bytes, parse_job_input};
+use super::body::{EquilibriumRequest, body_bytes, parse_job_input};
 use crate::service::error::{ApiError, ErrorBody};
 use crate::service::jobs::JobInput;
 use crate::service::state::AppState;
@@ -17,10 +17,12 @@ use crate::service::state::AppState;
 /// Predicts the final state of the shaping controller without integrating: the minimum of the
 /// closed-loop potential (eq. 30) on the contact manifold.
 #[utoipa::path(post, path = "/api/v1/equilibrium", tag = "equilibrium",
-    request_body(content = JobRequest, description = "`{\"scenario\": …}` or `{\"preset\": …}` with the shaping controller"),
+    request_body(content = EquilibriumRequest, description = "`{\"scenario\": …}` or `{\"preset\": …}` with the shaping controller"),
     responses((status = 200, description = "The predicted equilibrium", body = Object),
-              (status = 400, description = "Malformed body", body = ErrorBody),
-              (status = 422, description = "Invalid scenario, or not the shaping controller", body = ErrorBody)))]
+              (status = 400, description = "Malformed body (a sweep included)", body = ErrorBody),
+              (status = 404, description = "No such preset", body = ErrorBody),
+              (status = 413, description = "Body too large", body = ErrorBody),
+              (status = 422, description = "Invalid scenario, or not the shaping controller, or no equilibrium found", body = ErrorBody)))]
 pub(super) async fn equilibrium(
     State(state): State<AppState>,
     body: Result<Bytes, BytesRejection>,

@@ -4,10 +4,13 @@
 use std::time::Duration;
 
 use axum::body::Bytes;
+use axum::extract::ws::rejection::WebSocketUpgradeRejection;
 use axum::extract::ws::{CloseFrame, Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{Path, State};
+use axum::http::HeaderMap;
 use axum::response::Response;
 
+use super::upgrade;
 use crate::service::error::{ApiError, ErrorBody};
 use crate::service::jobs::JobEventMessage;
 use crate::service::state::AppState;
@@ -18,16 +21,19 @@ pub(super) const PING_EVERY: Duration = Duration::from_secs(20);
 /// A job's events as they happen (WebSocket, JSON text messages): first `{"type":"job"}` with
 /// the current state, then `progress` / `samples` (a run's new samples with their columns) and
 /// `job` on every state change; `lagged` when a slow reader missed events. Closes (1000) after
-/// the final state.
+/// the final state (1001 when the server shuts down).
 #[utoipa::path(get, path = "/api/v1/jobs/{id}/events", tag = "jobs",
     params(("id" = String, Path, description = "Job id")),
-    responses((status = 101, description = "WebSocket upgrade"),
+    responses((status = 101, description = "WebSocket upgrade; then the job's messages (`x-websocket-messages`)"),
+              (status = 400, description = "Not a WebSocket upgrade (the field names the header)", body = ErrorBody),
               (status = 404, description = "No such job", body = ErrorBody)))]
 pub(super) async fn job_events(
     State(state): State<AppState>,
     Path(id): Path<String>,
-    ws: WebSocketUpgrade,
+    headers: HeaderMap,
+    ws: Result<WebSocketUpgrade, WebSocketUpgradeRejection>,
 ) -> Result<Response, ApiError> {
+    let ws = upgrade::checked(&headers, ws)?;
     let sub = state.jobs.subscribe(&id).await?;
     let shutdown = state.shutdown.clone();
     Ok(ws

@@ -21,15 +21,19 @@ use crate::service::store::JobState;
 /// with an `Idempotency-Key`, a retry returns the job of the first submission.
 #[utoipa::path(post, path = "/api/v1/jobs", tag = "jobs",
     request_body(content = JobRequest, description = "`{\"scenario\": …}`, `{\"preset\": \"fig7_shaping_90\"}` or `{\"sweep\": …}`"),
-    params(("Idempotency-Key" = Option<String>, Header, description = "Makes a retried submission return the same job")),
-    responses((status = 202, description = "Accepted; `Location` is the job", body = Job),
+    params(("Idempotency-Key" = Option<String>, Header, pattern = r"^[!-~](?:[ -~]{0,198}[!-~])?$",
+             description = "Makes a retried submission return the same job: 1 to 200 visible ASCII characters (inner spaces allowed)")),
+    responses((status = 202, description = "Accepted; `Location` is the job", body = Job,
+               headers(("Location" = String, description = "The job's URL"))),
               (status = 400, description = "Malformed body", body = ErrorBody),
               (status = 401, description = "Token required", body = ErrorBody),
+              (status = 404, description = "No such preset", body = ErrorBody),
               (status = 409, description = "Idempotency key reused for other content", body = ErrorBody),
               (status = 413, description = "Body too large", body = ErrorBody),
-              (status = 422, description = "Invalid scenario or sweep (the field is named)", body = ErrorBody),
-              (status = 503, description = "Queue full (`Retry-After`)", body = ErrorBody)),
-    security((), ("bearer" = [])))]
+              (status = 422, description = "Invalid scenario or sweep (the field is named), a server limit exceeded, or a bad `Idempotency-Key`", body = ErrorBody),
+              (status = 503, description = "Queue full", body = ErrorBody,
+               headers(("Retry-After" = u32, description = "Seconds to wait")))),
+    security(("bearer" = [])))]
 pub(super) async fn submit_job(
     State(state): State<AppState>,
     _: WriteAccess,
@@ -40,11 +44,12 @@ pub(super) async fn submit_job(
     let key = match headers.get("idempotency-key") {
         None => None,
         Some(v) => {
-            let k = v.to_str().ok().filter(|k| !k.is_empty() && k.len() <= 200);
+            let k = v.to_str().ok().filter(|k| is_idempotency_key(k));
             Some(
                 k.ok_or_else(|| ApiError::InvalidField {
                     field: "Idempotency-Key".into(),
-                    reason: "must be 1 to 200 visible ASCII characters".into(),
+                    reason: "must be 1 to 200 visible ASCII characters, inner spaces allowed"
+                        .into(),
                 })?
                 .to_owned(),
             )
@@ -61,6 +66,20 @@ pub(super) async fn submit_job(
         .into_response())
 }
 
+/// Whether `key` is of the documented form: 1 to 200 characters from `' '` to `'~'`, not
+/// starting or ending with a space (`^[!-~](?:[ -~]{0,198}[!-~])?$`).
+fn is_idempotency_key(key: &str) -> bool {
+    (1..=200).contains(&key.len())
+        && key.bytes().all(|b| (b' '..=b'~').contains(&b))
+        && !key.starts_with(' ')
+        && !key.ends_with(' ')
+}
+
+/// Whether `cursor` is of the documented form of `after` (`^[0-9]{1,18}$`).
+fn is_cursor(cursor: &str) -> bool {
+    (1..=18).contains(&cursor.len()) && cursor.bytes().all(|b| b.is_ascii_digit())
+}
+
 /// A page of jobs.
 #[derive(Serialize, utoipa::ToSchema)]
 pub struct JobList {
@@ -72,11 +91,12 @@ pub struct JobList {
 
 /// Lists jobs, oldest first, optionally of one state; paginated by the `after` cursor.
 #[utoipa::path(get, path = "/api/v1/jobs", tag = "jobs",
-    params(("state" = Option<String>, Query, description = "queued, running, succeeded, failed or canceled"),
-           ("limit" = Option<u32>, Query, description = "1 to 1000, default 100"),
-           ("after" = Option<String>, Query, description = "The `next` cursor of the previous page")),
+    params(("state" = Option<JobState>, Query, description = "Only jobs in this state"),
+           ("limit" = Option<u32>, Query, minimum = 1, maximum = 1000, description = "1 to 1000, default 100"),
+           ("after" = Option<String>, Query, pattern = "^[0-9]{1,18}$", description = "The `next` cursor of the previous page")),
     responses((status = 200, description = "A page", body = JobList),
-              (status = 422, description = "Bad query", body = ErrorBody)))]
+              (status = 400, description = "A query that is not `key=value` pairs", body = ErrorBody),
+              (status = 422, description = "Bad query (the field is named)", body = ErrorBody)))]
 pub(super) async fn list_jobs(
     State(state): State<AppState>,
     query: Result<Query<HashMap<String, String>>, QueryRejection>,
@@ -109,7 +129,7 @@ pub(super) async fn list_jobs(
         .map(|l| {
             l.parse::<u32>()
                 .ok()
-                .filter(|l| (1..=1000).contains(l))
+                .filter(|n| (1..=1000).contains(n) && l.bytes().all(|b| b.is_ascii_digit()))
                 .ok_or_else(|| ApiError::InvalidField {
                     field: "limit".into(),
                     reason: format!("must be an integer from 1 to 1000, got {l:?}"),
@@ -120,10 +140,13 @@ pub(super) async fn list_jobs(
     let after = q
         .get("after")
         .map(|a| {
-            a.parse::<i64>().map_err(|_| ApiError::InvalidField {
-                field: "after".into(),
-                reason: format!("must be the `next` cursor of a previous page, got {a:?}"),
-            })
+            a.parse::<i64>()
+                .ok()
+                .filter(|_| is_cursor(a))
+                .ok_or_else(|| ApiError::InvalidField {
+                    field: "after".into(),
+                    reason: format!("must be the `next` cursor of a previous page, got {a:?}"),
+                })
         })
         .transpose()?
         .unwrap_or(0);
@@ -153,7 +176,7 @@ pub(super) async fn get_job(
               (status = 401, description = "Token required", body = ErrorBody),
               (status = 404, description = "No such job", body = ErrorBody),
               (status = 409, description = "Already finished", body = ErrorBody)),
-    security((), ("bearer" = [])))]
+    security(("bearer" = [])))]
 pub(super) async fn cancel_job(
     State(state): State<AppState>,
     _: WriteAccess,
@@ -169,7 +192,7 @@ pub(super) async fn cancel_job(
               (status = 401, description = "Token required", body = ErrorBody),
               (status = 404, description = "No such job", body = ErrorBody),
               (status = 409, description = "Not finished; cancel it first", body = ErrorBody)),
-    security((), ("bearer" = [])))]
+    security(("bearer" = [])))]
 pub(super) async fn delete_job(
     State(state): State<AppState>,
     _: WriteAccess,
@@ -177,4 +200,23 @@ pub(super) async fn delete_job(
 ) -> Result<StatusCode, ApiError> {
     state.jobs.delete(&id).await?;
     Ok(StatusCode::NO_CONTENT)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{is_cursor, is_idempotency_key};
+
+    #[test]
+    fn idempotency_keys_and_cursors_have_their_documented_forms() {
+        for ok in ["a", "retry 1", "~!", &"k".repeat(200)] {
+            assert!(is_idempotency_key(ok), "{ok}");
+        }
+        for bad in ["", " a", "a ", "tab\there", "é", &"k".repeat(201)] {
+            assert!(!is_idempotency_key(bad), "{bad}");
+        }
+        assert!(is_cursor("0") && is_cursor("123456789012345678"));
+        for bad in ["", "+5", "-1", "1.0", "1234567890123456789"] {
+            assert!(!is_cursor(bad), "{bad}");
+        }
+    }
 }

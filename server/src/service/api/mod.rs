@@ -6,16 +6,19 @@ mod artifacts;
 mod auth;
 mod body;
 mod catalog;
+mod contract;
 mod equilibrium;
 mod events;
 mod jobs;
 mod openapi;
 mod results;
 mod sweep_plot;
+mod upgrade;
 
 pub use auth::WriteAccess;
 pub use body::parse_job_input;
 pub use openapi::{ApiDoc, openapi_doc};
+pub(crate) use upgrade::checked as checked_upgrade;
 
 use axum::http::{HeaderValue, header};
 use axum::response::{IntoResponse, Response};
@@ -55,17 +58,16 @@ pub fn routes() -> Router<AppState> {
         .route("/jobs/{id}/events", get(job_events))
         .route("/equilibrium", post(equilibrium::equilibrium))
         .fallback(not_found)
-        .method_not_allowed_fallback(method_not_allowed)
 }
 
 async fn not_found() -> ApiError {
     ApiError::not_found("route")
 }
 
-async fn method_not_allowed() -> ApiError {
-    ApiError::Malformed {
-        message: "this method is not allowed on this route".into(),
-    }
+/// The answer to a method a route does not have: 405 (axum adds the `Allow` header). Set on
+/// the whole `/api/v1` router, live sessions included, once they are merged (`app`).
+pub async fn method_not_allowed() -> ApiError {
+    ApiError::MethodNotAllowed
 }
 
 pub(super) fn json_text(text: String) -> Response {

@@ -1,26 +1,30 @@
-//! The OpenAPI 3 document of the REST API, generated from the handlers' annotations (utoipa),
-//! with the recording route only in a build with the `rerun` feature.
+//! The OpenAPI 3.1 document of the API, generated from the handlers' annotations (utoipa) and
+//! completed by [`contract`](super::contract) (security, WebSocket headers and messages, links,
+//! the scenario and sweep schemas), with the recording route only in a build with the `rerun`
+//! feature.
 
+use axum::extract::State;
 use axum::response::Response;
 use utoipa::OpenApi;
 
 use super::artifacts::FigureList;
 #[cfg(feature = "rerun")]
 use super::artifacts::RrdFile;
-use super::body::JobRequest;
+use super::body::{EquilibriumRequest, JobRequest};
 use super::catalog::PresetInfo;
 use super::jobs::JobList;
 use super::json_text;
-use super::{artifacts, catalog, equilibrium, events, jobs, results, sweep_plot};
+use super::{artifacts, catalog, contract, equilibrium, events, jobs, results, sweep_plot};
 use crate::service::error::ErrorBody;
-use crate::service::jobs::Job;
+use crate::service::jobs::{Job, JobEventMessage};
+use crate::service::state::AppState;
 
 /// The OpenAPI document.
 #[derive(OpenApi)]
 #[openapi(
     info(
         title = "grasplab",
-        description = "Simulation service for the sensorless two-finger grasp of `shared/paper.md`: batch jobs (runs and sweeps), results, figures, the equilibrium predictor. Live sessions: the WebSocket `GET /api/v1/live` (see docs/live-protocol.md).",
+        description = "Simulation service for the sensorless two-finger grasp of `shared/paper.md`: batch jobs (runs and sweeps), results, figures, the equilibrium predictor, live sessions (the WebSocket `GET /api/v1/live`, docs/live-protocol.md). Every failure answers `ErrorBody`; a method a path does not have answers 405 with `Allow`; a request that takes longer than the server's request timeout answers 408.",
     ),
     paths(
         catalog::list_presets,
@@ -41,9 +45,19 @@ use crate::service::jobs::Job;
         sweep_plot::plot_svg,
         sweep_plot::plot_png,
         events::job_events,
-        equilibrium::equilibrium
+        equilibrium::equilibrium,
+        crate::service::live::upgrade
     ),
-    components(schemas(Job, ErrorBody, PresetInfo, JobList, JobRequest, FigureList))
+    components(schemas(
+        Job,
+        ErrorBody,
+        PresetInfo,
+        JobList,
+        JobRequest,
+        EquilibriumRequest,
+        FigureList,
+        JobEventMessage
+    ))
 )]
 pub struct ApiDoc;
 
@@ -54,28 +68,40 @@ pub struct ApiDoc;
 pub(super) struct RerunApiDoc;
 
 /// The OpenAPI document of this build (with the recording route when it has the `rerun`
-/// feature).
-pub fn openapi_doc() -> utoipa::openapi::OpenApi {
-    #[cfg_attr(
-        not(feature = "rerun"),
-        expect(unused_mut, reason = "merged with the feature")
-    )]
+/// feature), for a server with a token (`token_required`) or without one.
+pub fn openapi_doc(token_required: bool) -> serde_json::Value {
     let mut doc = ApiDoc::openapi();
     #[cfg(feature = "rerun")]
     doc.merge(RerunApiDoc::openapi());
-    doc
+    contract::security(&mut doc, token_required);
+    contract::websockets(&mut doc);
+    contract::to_json(&doc)
 }
 
-pub(super) async fn openapi() -> Response {
-    json_text(openapi_doc().to_pretty_json().unwrap_or_default())
+pub(super) async fn openapi(State(state): State<AppState>) -> Response {
+    let doc = openapi_doc(state.token.is_some());
+    json_text(serde_json::to_string_pretty(&doc).unwrap_or_default())
 }
 
 #[cfg(test)]
 mod tests {
-    /// The document as served at `/api/v1/openapi.json` (without the `rerun` feature's route).
+    /// The document as a server with a token serves it at `/api/v1/openapi.json` (without the
+    /// `rerun` feature's route).
     #[cfg(not(feature = "rerun"))]
     #[test]
     fn the_openapi_document_is_pinned() {
-        insta::assert_json_snapshot!("openapi", super::openapi_doc());
+        insta::assert_json_snapshot!("openapi", super::openapi_doc(true));
+    }
+
+    /// Without a token no operation asks for one.
+    #[test]
+    fn a_server_without_a_token_asks_for_none() {
+        let doc = super::openapi_doc(false).to_string();
+        assert!(!doc.contains(r#""security""#), "{doc}");
+        assert!(
+            super::openapi_doc(true)
+                .to_string()
+                .contains(r#""security""#)
+        );
     }
 }

@@ -10,13 +10,15 @@ use tokio::sync::broadcast;
 
 use super::view::Job;
 
-/// A message of the job events WebSocket, tagged by `"type"`.
-#[derive(Clone, Debug, Serialize)]
+/// A message of the job events WebSocket, tagged by `"type"` (its schema is the document's
+/// `JobEventMessage`).
+#[derive(Clone, Debug, Serialize, utoipa::ToSchema)]
 #[serde(tag = "type", rename_all = "snake_case")]
 pub enum JobEventMessage<'a> {
     /// The job's state (first, then on every change).
     Job {
         /// The job as the API shows it.
+        #[schema(value_type = Job)]
         job: &'a Job,
     },
     /// A run's new samples.
@@ -24,8 +26,10 @@ pub enum JobEventMessage<'a> {
         /// Index of the first row.
         from: usize,
         /// The column names.
+        #[schema(value_type = Vec<String>)]
         columns: &'a [&'a str],
         /// One array of numbers per sample (`null` for NaN).
+        #[schema(value_type = Vec<Vec<Option<f64>>>)]
         rows: Vec<Value>,
         /// Samples done.
         progress: EventProgress,
@@ -35,6 +39,7 @@ pub enum JobEventMessage<'a> {
         /// Runs done, of all.
         progress: EventProgress,
         /// The point's row (as in the sweep's summary).
+        #[schema(value_type = Object)]
         row: &'a Value,
     },
     /// A slow reader missed events.
@@ -45,7 +50,7 @@ pub enum JobEventMessage<'a> {
 }
 
 /// How far a job got, as events show it.
-#[derive(Clone, Copy, Debug, Serialize)]
+#[derive(Clone, Copy, Debug, Serialize, utoipa::ToSchema)]
 pub struct EventProgress {
     /// Units done.
     pub done: usize,
@@ -53,6 +58,7 @@ pub struct EventProgress {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub total: Option<usize>,
     /// `samples` or `runs`.
+    #[schema(value_type = String)]
     pub unit: &'static str,
 }
 

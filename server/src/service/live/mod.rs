@@ -72,11 +72,13 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use axum::Router;
 use axum::extract::State;
 use axum::extract::ws::WebSocketUpgrade;
+use axum::extract::ws::rejection::WebSocketUpgradeRejection;
+use axum::http::HeaderMap;
 use axum::response::Response;
 use axum::routing::get;
 use tokio::sync::{OwnedSemaphorePermit, Semaphore, watch};
 
-use crate::service::error::ApiError;
+use crate::service::error::{ApiError, ErrorBody};
 use session::session;
 
 /// The live-session service: limits, the shutdown signal and counters, shared by every session.
@@ -183,7 +185,19 @@ pub fn routes(live: Live) -> Router {
 /// Seconds a refused client should wait.
 const RETRY_AFTER_SECS: u32 = 5;
 
-async fn upgrade(State(live): State<Live>, ws: WebSocketUpgrade) -> Result<Response, ApiError> {
+/// A live session (WebSocket, JSON text messages and binary frames; docs/live-protocol.md):
+/// start a scenario, receive its samples as it runs, change its parameters on the way.
+#[utoipa::path(get, path = "/api/v1/live", tag = "live", operation_id = "live",
+    responses((status = 101, description = "WebSocket upgrade; then the session's messages (`x-websocket-messages`, docs/live-protocol.md)"),
+              (status = 400, description = "Not a WebSocket upgrade (the field names the header)", body = ErrorBody),
+              (status = 503, description = "The session pool is full, or the server is shutting down",
+               headers(("Retry-After" = u32, description = "Seconds to wait")), body = ErrorBody)))]
+pub(crate) async fn upgrade(
+    State(live): State<Live>,
+    headers: HeaderMap,
+    ws: Result<WebSocketUpgrade, WebSocketUpgradeRejection>,
+) -> Result<Response, ApiError> {
+    let ws = crate::service::api::checked_upgrade(&headers, ws)?;
     if *live.inner.shutdown.borrow() {
         return Err(LiveError::ShuttingDown {
             retry_after_secs: RETRY_AFTER_SECS,
