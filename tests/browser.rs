@@ -50,6 +50,10 @@ fn missing(root: &Path) -> Vec<String> {
         ("node_modules/playwright-core", "npm ci"),
         ("web/pkg/grasplab_wasm.js", "scripts/build-web.sh"),
         ("web/vendor/uplot/uPlot.esm.js", "scripts/build-web.sh"),
+        (
+            "web/vendor/swagger-ui/swagger-ui-bundle.js",
+            "scripts/build-web.sh",
+        ),
     ] {
         if !root.join(path).exists() {
             missing.push(format!("{path} ({how})"));

@@ -14,7 +14,7 @@ use tower_http::cors::{AllowOrigin, CorsLayer};
 use tower_http::request_id::{
     MakeRequestId, PropagateRequestIdLayer, RequestId, SetRequestIdLayer,
 };
-use tower_http::services::ServeDir;
+use tower_http::services::{ServeDir, ServeFile};
 use tower_http::timeout::TimeoutLayer;
 use tower_http::trace::TraceLayer;
 
@@ -129,6 +129,11 @@ pub fn app(state: &AppState, options: &AppOptions) -> Router {
         .with_state(state.clone());
     let mut router = Router::new()
         .nest("/api/v1", api)
+        // Swagger UI over `/api/v1/openapi.json` (web/api-docs.html, web/vendor/swagger-ui).
+        .route_service(
+            "/api/docs",
+            ServeFile::new(options.web_dir.join("api-docs.html")),
+        )
         .merge(operations)
         .fallback_service(ServeDir::new(&options.web_dir).append_index_html_on_directories(true))
         .layer(DefaultBodyLimit::max(state.max_body_bytes))
@@ -501,6 +506,11 @@ mod tests {
         assert_eq!(response.status(), StatusCode::OK);
         let body = response.into_body().collect().await.unwrap().to_bytes();
         assert_eq!(&body[..], b"<h1>playground</h1>");
+        std::fs::write(web.join("api-docs.html"), "<h1>API</h1>").unwrap();
+        let response = app.clone().oneshot(get("/api/docs")).await.unwrap();
+        assert_eq!(response.status(), StatusCode::OK, "/api/docs");
+        let body = response.into_body().collect().await.unwrap().to_bytes();
+        assert_eq!(&body[..], b"<h1>API</h1>", "/api/docs is web/api-docs.html");
         for uri in [
             "/../secret.txt",
             "/%2e%2e/secret.txt",
