@@ -9,8 +9,13 @@
     reason = "test helpers: a failed expectation is a failed test, with its message"
 )]
 
+#[expect(
+    dead_code,
+    reason = "this test uses only `TempDir` of the shared helpers"
+)]
 mod common;
 #[path = "common/server.rs"]
+#[expect(dead_code, reason = "this test uses only part of the server helper")]
 mod server;
 
 use std::time::Duration;
@@ -80,7 +85,9 @@ fn every_path_answers_a_method_it_lacks_with_405_and_allow() {
     let server = Server::start(dir.path(), &["--token", TOKEN]);
     let doc = document(&server);
     let paths = doc["paths"].as_object().expect("paths");
-    assert!(paths.len() >= 20, "{} paths", paths.len());
+    for path in ["/api/v1/jobs", "/api/v1/jobs/{id}/events", "/api/v1/live"] {
+        assert!(paths.contains_key(path), "{path} is not documented");
+    }
     for (path, item) in paths {
         let has: Vec<String> = item
             .as_object()
@@ -117,6 +124,21 @@ fn every_path_answers_a_method_it_lacks_with_405_and_allow() {
     }
 }
 
+/// A request and what the server must answer to it.
+struct Case<'a> {
+    /// Lower-case, as in the document.
+    method: &'a str,
+    /// The documented path.
+    path: &'a str,
+    /// The URL path under `/api/v1`.
+    url: String,
+    headers: Vec<(&'a str, &'a str)>,
+    body: Option<&'a str>,
+    status: u16,
+    /// The `error.field` of the answer, if it must name one.
+    field: Option<&'a str>,
+}
+
 #[test]
 fn refusals_have_documented_statuses_and_name_the_field() {
     let dir = TempDir::new("contract-statuses");
@@ -131,157 +153,157 @@ fn refusals_have_documented_statuses_and_name_the_field() {
     ];
     let long_key = "k".repeat(201);
     let preset = Some(r#"{"preset":"fig7_shaping_90"}"#);
-    // (method, documented path, URL path, headers, body, status, field)
-    let cases: Vec<(
-        &str,
-        &str,
-        String,
-        Vec<(&str, &str)>,
-        Option<&str>,
-        u16,
-        Option<&str>,
-    )> = vec![
-        (
-            "get",
-            "/api/v1/jobs",
-            "/jobs?limit=0".into(),
-            vec![],
-            None,
-            422,
-            Some("limit"),
-        ),
-        (
-            "get",
-            "/api/v1/jobs",
-            "/jobs?limit=1001".into(),
-            vec![],
-            None,
-            422,
-            Some("limit"),
-        ),
-        (
-            "get",
-            "/api/v1/jobs",
-            "/jobs?after=%2B5".into(),
-            vec![],
-            None,
-            422,
-            Some("after"),
-        ),
-        (
-            "get",
-            "/api/v1/jobs",
-            "/jobs?limit=1000&after=0".into(),
-            vec![],
-            None,
-            200,
-            None,
-        ),
-        (
-            "post",
-            "/api/v1/jobs",
-            "/jobs".into(),
-            vec![],
-            preset,
-            401,
-            None,
-        ),
-        (
-            "post",
-            "/api/v1/jobs",
-            "/jobs".into(),
-            vec![auth[0], ("idempotency-key", &long_key)],
-            preset,
-            422,
-            Some("Idempotency-Key"),
-        ),
-        (
-            "post",
-            "/api/v1/jobs",
-            "/jobs".into(),
-            auth.to_vec(),
-            Some("{}"),
-            400,
-            None,
-        ),
-        (
-            "post",
-            "/api/v1/jobs",
-            "/jobs".into(),
-            auth.to_vec(),
-            Some(r#"{"preset":"nope"}"#),
-            404,
-            None,
-        ),
-        (
-            "post",
-            "/api/v1/equilibrium",
-            "/equilibrium".into(),
-            vec![],
-            Some(r#"{"sweep":{}}"#),
-            400,
-            None,
-        ),
-        (
-            "post",
-            "/api/v1/equilibrium",
-            "/equilibrium".into(),
-            vec![],
-            Some(r#"{"preset":"fig4_tactile"}"#),
-            422,
-            Some("scenario.controller.law"),
-        ),
-        (
-            "post",
-            "/api/v1/equilibrium",
-            "/equilibrium".into(),
-            vec![],
-            preset,
-            200,
-            None,
-        ),
-        (
-            "get",
-            "/api/v1/jobs/{id}/events",
-            "/jobs/x/events".into(),
-            vec![],
-            None,
-            400,
-            Some("Connection"),
-        ),
-        (
-            "get",
-            "/api/v1/jobs/{id}/events",
-            "/jobs/x/events".into(),
-            [&upgrade[..], &[("sec-websocket-key", "short")]].concat(),
-            None,
-            400,
-            Some("Sec-WebSocket-Key"),
-        ),
-        (
-            "get",
-            "/api/v1/jobs/{id}/events",
-            "/jobs/x/events".into(),
-            [
+    let cases = vec![
+        Case {
+            method: "get",
+            path: "/api/v1/jobs",
+            url: "/jobs?limit=0".into(),
+            headers: vec![],
+            body: None,
+            status: 422,
+            field: Some("limit"),
+        },
+        Case {
+            method: "get",
+            path: "/api/v1/jobs",
+            url: "/jobs?limit=1001".into(),
+            headers: vec![],
+            body: None,
+            status: 422,
+            field: Some("limit"),
+        },
+        Case {
+            method: "get",
+            path: "/api/v1/jobs",
+            url: "/jobs?after=%2B5".into(),
+            headers: vec![],
+            body: None,
+            status: 422,
+            field: Some("after"),
+        },
+        Case {
+            method: "get",
+            path: "/api/v1/jobs",
+            url: "/jobs?limit=1000&after=0".into(),
+            headers: vec![],
+            body: None,
+            status: 200,
+            field: None,
+        },
+        Case {
+            method: "post",
+            path: "/api/v1/jobs",
+            url: "/jobs".into(),
+            headers: vec![],
+            body: preset,
+            status: 401,
+            field: None,
+        },
+        Case {
+            method: "post",
+            path: "/api/v1/jobs",
+            url: "/jobs".into(),
+            headers: vec![auth[0], ("idempotency-key", &long_key)],
+            body: preset,
+            status: 422,
+            field: Some("Idempotency-Key"),
+        },
+        Case {
+            method: "post",
+            path: "/api/v1/jobs",
+            url: "/jobs".into(),
+            headers: auth.to_vec(),
+            body: Some("{}"),
+            status: 400,
+            field: None,
+        },
+        Case {
+            method: "post",
+            path: "/api/v1/jobs",
+            url: "/jobs".into(),
+            headers: auth.to_vec(),
+            body: Some(r#"{"preset":"nope"}"#),
+            status: 404,
+            field: None,
+        },
+        Case {
+            method: "post",
+            path: "/api/v1/equilibrium",
+            url: "/equilibrium".into(),
+            headers: vec![],
+            body: Some(r#"{"sweep":{}}"#),
+            status: 400,
+            field: None,
+        },
+        Case {
+            method: "post",
+            path: "/api/v1/equilibrium",
+            url: "/equilibrium".into(),
+            headers: vec![],
+            body: Some(r#"{"preset":"fig4_tactile"}"#),
+            status: 422,
+            field: Some("scenario.controller.law"),
+        },
+        Case {
+            method: "post",
+            path: "/api/v1/equilibrium",
+            url: "/equilibrium".into(),
+            headers: vec![],
+            body: preset,
+            status: 200,
+            field: None,
+        },
+        Case {
+            method: "get",
+            path: "/api/v1/jobs/{id}/events",
+            url: "/jobs/x/events".into(),
+            headers: vec![],
+            body: None,
+            status: 400,
+            field: Some("Connection"),
+        },
+        Case {
+            method: "get",
+            path: "/api/v1/jobs/{id}/events",
+            url: "/jobs/x/events".into(),
+            headers: [&upgrade[..], &[("sec-websocket-key", "short")]].concat(),
+            body: None,
+            status: 400,
+            field: Some("Sec-WebSocket-Key"),
+        },
+        Case {
+            method: "get",
+            path: "/api/v1/jobs/{id}/events",
+            url: "/jobs/x/events".into(),
+            headers: [
                 &upgrade[..],
                 &[("sec-websocket-key", "dGhlIHNhbXBsZSBub25jZQ==")],
             ]
             .concat(),
-            None,
-            404,
-            None,
-        ),
-        (
-            "get",
-            "/api/v1/live",
-            "/live".into(),
-            vec![("connection", "Upgrade"), ("upgrade", "WebSocket")],
-            None,
-            400,
-            Some("Upgrade"),
-        ),
+            body: None,
+            status: 404,
+            field: None,
+        },
+        Case {
+            method: "get",
+            path: "/api/v1/live",
+            url: "/live".into(),
+            headers: vec![("connection", "Upgrade"), ("upgrade", "WebSocket")],
+            body: None,
+            status: 400,
+            field: Some("Upgrade"),
+        },
     ];
-    for (method, path, url, headers, body, status, field) in cases {
+    for Case {
+        method,
+        path,
+        url,
+        headers,
+        body,
+        status,
+        field,
+    } in cases
+    {
         let (got, _, json) = call(&method.to_uppercase(), &server.api(&url), &headers, body);
         assert_eq!(got, status, "{method} {url}: {json}");
         assert!(

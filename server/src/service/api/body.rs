@@ -107,6 +107,29 @@ pub(super) fn body_bytes(
 /// 400 for a body that is not a JSON object with one of these keys; 422 (with the field path
 /// inside the scenario or sweep) for one that does not validate; 404 for an unknown preset.
 pub fn parse_job_input(body: &[u8]) -> Result<JobInput, ApiError> {
+    parse_input(body, true)
+}
+
+/// Parses the body of `POST /equilibrium`: `{"scenario": {...}}` or `{"preset": "name"}`.
+///
+/// # Errors
+/// As [`parse_job_input`]; 400 for a sweep, before it is parsed.
+pub(super) fn parse_scenario_input(body: &[u8]) -> Result<Box<Scenario>, ApiError> {
+    match parse_input(body, false)? {
+        JobInput::Scenario(s) => Ok(s),
+        JobInput::Sweep(_) => Err(no_sweep()),
+    }
+}
+
+fn no_sweep() -> ApiError {
+    ApiError::Malformed {
+        message: "the body must have `scenario` or `preset` (a sweep has no single equilibrium)"
+            .into(),
+    }
+}
+
+/// [`parse_job_input`], with `{"sweep": …}` refused unless `sweeps`.
+fn parse_input(body: &[u8], sweeps: bool) -> Result<JobInput, ApiError> {
     let value: serde_json::Value =
         serde_json::from_slice(body).map_err(|e| ApiError::Malformed {
             message: format!("the body is not JSON: {e}"),
@@ -135,6 +158,7 @@ pub fn parse_job_input(body: &[u8]) -> Result<JobInput, ApiError> {
                 presets::get(name).ok_or_else(|| ApiError::not_found(format!("preset {name}")))?;
             Ok(JobInput::Scenario(Box::new(s)))
         }
+        ["sweep"] if !sweeps => Err(no_sweep()),
         ["sweep"] => {
             let text = map["sweep"].to_string();
             let s = Sweep::from_json(&text).map_err(|e| ApiError::Invalid(e.under("sweep")))?;
@@ -170,5 +194,10 @@ mod tests {
             parse_job_input(b"{\"preset\":\"fig7_shaping_90\"}"),
             Ok(JobInput::Scenario(_))
         ));
+        assert!(matches!(
+            parse_scenario_input(b"{\"sweep\":{}}"),
+            Err(ApiError::Malformed { .. })
+        ));
+        assert!(parse_scenario_input(b"{\"preset\":\"fig7_shaping_90\"}").is_ok());
     }
 }

@@ -9,9 +9,8 @@ use axum::extract::rejection::BytesRejection;
 use axum::response::{IntoResponse, Response};
 use sim_core::equilibrium::EquilibriumError;
 
-use super::body::{EquilibriumRequest, body_bytes, parse_job_input};
+use super::body::{EquilibriumRequest, body_bytes, parse_scenario_input};
 use crate::service::error::{ApiError, ErrorBody};
-use crate::service::jobs::JobInput;
 use crate::service::state::AppState;
 
 /// Predicts the final state of the shaping controller without integrating: the minimum of the
@@ -28,11 +27,7 @@ pub(super) async fn equilibrium(
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ApiError> {
     let body = body_bytes(body, state.max_body_bytes)?;
-    let JobInput::Scenario(scenario) = parse_job_input(&body)? else {
-        return Err(ApiError::Malformed {
-            message: "the body must have `scenario` or `preset`".into(),
-        });
-    };
+    let scenario = parse_scenario_input(&body)?;
     let response = tokio::task::spawn_blocking(move || -> Result<EquilibriumSummary, ApiError> {
         let built = scenario.build()?;
         EquilibriumSummary::predict(&built).map_err(|e| match e {
