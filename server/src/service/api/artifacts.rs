@@ -8,10 +8,28 @@ use axum::extract::{Path, State};
 use axum::http::{HeaderValue, header};
 use axum::response::{IntoResponse, Response};
 use serde::Serialize;
+use utoipa::openapi::RefOr;
+use utoipa::openapi::schema::{ObjectBuilder, Schema, Type};
+use utoipa::{PartialSchema, ToSchema};
 
 use crate::service::error::{ApiError, ErrorBody};
 use crate::service::jobs::artifacts;
 use crate::service::state::AppState;
+
+/// The file name of a figure: `<name>.svg` for each name of [`artifacts::names`] (an `enum`
+/// in the document, so that a client, Schemathesis included, can ask for a real one).
+pub struct FigureFile;
+
+impl PartialSchema for FigureFile {
+    fn schema() -> RefOr<Schema> {
+        ObjectBuilder::new()
+            .schema_type(Type::String)
+            .enum_values(Some(artifacts::names().map(|n| format!("{n}.svg"))))
+            .into()
+    }
+}
+
+impl ToSchema for FigureFile {}
 
 /// The figures a run job offers.
 #[derive(Serialize, utoipa::ToSchema)]
@@ -46,7 +64,7 @@ pub(super) async fn list_figures(
 /// One figure of a run, as SVG (rendered on first request, then kept).
 #[utoipa::path(get, path = "/api/v1/jobs/{id}/figures/{file}", tag = "results",
     params(("id" = String, Path, description = "Job id"),
-           ("file" = String, Path, description = "`<name>.svg`, a name from `/figures`")),
+           ("file" = FigureFile, Path, description = "`<name>.svg`, a name from `/figures`")),
     responses((status = 200, description = "SVG", content_type = "image/svg+xml", body = String),
               (status = 404, description = "No such job or figure", body = ErrorBody),
               (status = 409, description = "Not a succeeded run", body = ErrorBody)))]

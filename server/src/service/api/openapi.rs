@@ -7,9 +7,9 @@ use axum::extract::State;
 use axum::response::Response;
 use utoipa::OpenApi;
 
-use super::artifacts::FigureList;
 #[cfg(feature = "rerun")]
 use super::artifacts::RrdFile;
+use super::artifacts::{FigureFile, FigureList};
 use super::body::{EquilibriumRequest, JobRequest};
 use super::catalog::PresetInfo;
 use super::jobs::JobList;
@@ -56,6 +56,7 @@ use crate::service::state::AppState;
         JobRequest,
         EquilibriumRequest,
         FigureList,
+        FigureFile,
         JobEventMessage
     ))
 )]
