@@ -20,6 +20,7 @@ use tower_http::trace::TraceLayer;
 
 use crate::service::error::ApiError;
 use crate::service::metrics::Gauges;
+use crate::service::shed::{RunAccess, ShedLimits, Shedding};
 use crate::service::state::AppState;
 
 /// Everything `app()` needs besides the state.
@@ -30,6 +31,10 @@ pub struct AppOptions {
     pub cors_origins: Vec<String>,
     /// Time limit until a response starts.
     pub request_timeout: Duration,
+    /// Bounds of the costly requests.
+    pub shed: ShedLimits,
+    /// Whether `/live` and `POST /equilibrium` go without the token.
+    pub anonymous_live: bool,
 }
 
 /// Request ids: a random prefix per process and a counter.
@@ -118,9 +123,18 @@ pub fn app(state: &AppState, options: &AppOptions) -> Router {
                 ]),
         )
     };
-    let api = crate::service::api::routes()
+    let shed = Shedding::new(options.shed);
+    let access = RunAccess {
+        token: state.token.clone(),
+        anonymous: options.anonymous_live,
+    };
+    let api = crate::service::api::routes(&shed, &access)
         .with_state(state.clone())
-        .merge(crate::service::live::routes(state.live.clone()))
+        .merge(crate::service::live::routes(
+            state.live.clone(),
+            &shed,
+            &access,
+        ))
         .method_not_allowed_fallback(crate::service::api::method_not_allowed);
     let operations = Router::new()
         .route("/healthz", get(healthz))
@@ -150,7 +164,7 @@ pub fn app(state: &AppState, options: &AppOptions) -> Router {
                     .get("x-request-id")
                     .and_then(|v| v.to_str().ok())
                     .unwrap_or("-");
-                tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %id)
+                tracing::info_span!("request", method = %req.method(), uri = %crate::service::shed::logged_uri(req.uri()), request_id = %id)
             })
             // Failed requests are logged once, by `ApiError` where it becomes a response.
             .on_failure(()),
@@ -213,6 +227,8 @@ mod tests {
                 web_dir: web_dir.to_path_buf(),
                 cors_origins: Vec::new(),
                 request_timeout: Duration::from_secs(10),
+                shed: ShedLimits::default(),
+                anonymous_live: false,
             },
         )
     }

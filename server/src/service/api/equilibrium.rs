@@ -19,9 +19,13 @@ use crate::service::state::AppState;
     request_body(content = EquilibriumRequest, description = "`{\"scenario\": …}` or `{\"preset\": …}` with the shaping controller"),
     responses((status = 200, description = "The predicted equilibrium", body = Object),
               (status = 400, description = "Malformed body (a sweep included)", body = ErrorBody),
+              (status = 401, description = "Token required (a server with `--token`, without `--anonymous-live`)", body = ErrorBody),
               (status = 404, description = "No such preset", body = ErrorBody),
               (status = 413, description = "Body too large", body = ErrorBody),
-              (status = 422, description = "Invalid scenario, or not the shaping controller, or no equilibrium found", body = ErrorBody)))]
+              (status = 422, description = "Invalid scenario, or not the shaping controller, or no equilibrium found", body = ErrorBody),
+              (status = 503, description = "Too many of these at once", body = ErrorBody,
+               headers(("Retry-After" = u32, description = "Seconds to wait")))),
+    security((), ("bearer" = [])))]
 pub(super) async fn equilibrium(
     State(state): State<AppState>,
     body: Result<Bytes, BytesRejection>,
