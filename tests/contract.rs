@@ -154,6 +154,16 @@ fn refusals_have_documented_statuses_and_name_the_field() {
     let long_key = "k".repeat(201);
     let preset = Some(r#"{"preset":"fig7_shaping_90"}"#);
     let cases = vec![
+        // With a token, the equilibrium predictor needs it (no `--anonymous-live`).
+        Case {
+            method: "post",
+            path: "/api/v1/equilibrium",
+            url: "/equilibrium".into(),
+            headers: vec![],
+            body: preset,
+            status: 401,
+            field: None,
+        },
         Case {
             method: "get",
             path: "/api/v1/jobs",
@@ -230,7 +240,7 @@ fn refusals_have_documented_statuses_and_name_the_field() {
             method: "post",
             path: "/api/v1/equilibrium",
             url: "/equilibrium".into(),
-            headers: vec![],
+            headers: auth.to_vec(),
             body: Some(r#"{"sweep":{}}"#),
             status: 400,
             field: None,
@@ -239,7 +249,7 @@ fn refusals_have_documented_statuses_and_name_the_field() {
             method: "post",
             path: "/api/v1/equilibrium",
             url: "/equilibrium".into(),
-            headers: vec![],
+            headers: auth.to_vec(),
             body: Some(r#"{"preset":"fig4_tactile"}"#),
             status: 422,
             field: Some("scenario.controller.law"),
@@ -248,7 +258,7 @@ fn refusals_have_documented_statuses_and_name_the_field() {
             method: "post",
             path: "/api/v1/equilibrium",
             url: "/equilibrium".into(),
-            headers: vec![],
+            headers: auth.to_vec(),
             body: preset,
             status: 200,
             field: None,
@@ -288,7 +298,7 @@ fn refusals_have_documented_statuses_and_name_the_field() {
             method: "get",
             path: "/api/v1/live",
             url: "/live".into(),
-            headers: vec![("connection", "Upgrade"), ("upgrade", "WebSocket")],
+            headers: vec![auth[0], ("connection", "Upgrade"), ("upgrade", "WebSocket")],
             body: None,
             status: 400,
             field: Some("Upgrade"),
