@@ -7,7 +7,7 @@
 use serde_json::{Map, Value, json};
 use sim_core::scenario::{Scenario, Sweep};
 use utoipa::openapi::path::{Operation, ParameterBuilder, ParameterIn};
-use utoipa::openapi::security::{Http, HttpAuthScheme, SecurityScheme};
+use utoipa::openapi::security::{Http, HttpAuthScheme, SecurityRequirement, SecurityScheme};
 use utoipa::openapi::{ObjectBuilder, OpenApi, Required, Type};
 
 use super::upgrade::UPGRADE_HEADERS;
@@ -27,8 +27,10 @@ const WEBSOCKETS: [(&str, &str, &str); 2] = [
     ),
 ];
 
-/// The bearer scheme; on a server without a token, no operation asks for it.
-pub(super) fn security(doc: &mut OpenApi, token_required: bool) {
+/// The bearer scheme; on a server without a token, no operation asks for it. The operations
+/// that start runs (`/live`, `POST /equilibrium`) are annotated "none or bearer": on a server
+/// with a token and without `--anonymous-live` (`anonymous_runs`) they need the token.
+pub(super) fn security(doc: &mut OpenApi, token_required: bool, anonymous_runs: bool) {
     let components = doc.components.get_or_insert_with(Default::default);
     let mut http = Http::new(HttpAuthScheme::Bearer);
     http.description = Some(if token_required {
@@ -37,9 +39,11 @@ pub(super) fn security(doc: &mut OpenApi, token_required: bool) {
         "This server has no token: no operation needs one".into()
     });
     components.add_security_scheme("bearer", SecurityScheme::Http(http));
-    if !token_required {
-        for operation in operations(doc) {
+    for operation in operations(doc) {
+        if !token_required {
             operation.security = None;
+        } else if !anonymous_runs && let Some(security) = &mut operation.security {
+            security.retain(|requirement| *requirement != SecurityRequirement::default());
         }
     }
 }

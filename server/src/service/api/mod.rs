@@ -40,8 +40,12 @@ use sweep_plot::{plot_png, plot_svg};
 pub fn routes(shed: &Shedding, access: &RunAccess) -> Router<AppState> {
     use routing::{get, post};
     let render = |route: routing::MethodRouter<AppState>| shed.limit(Costly::Render, route);
+    let anonymous_runs = access.token.is_none() || access.anonymous;
     Router::new()
-        .route("/openapi.json", get(openapi))
+        .route(
+            "/openapi.json",
+            get(move |state| openapi(state, anonymous_runs)),
+        )
         .route("/schema/scenario.json", get(scenario_schema))
         .route("/schema/sweep.json", get(sweep_schema))
         .route("/schema/columns.json", get(columns_schema))

@@ -69,18 +69,20 @@ pub struct ApiDoc;
 pub(super) struct RerunApiDoc;
 
 /// The OpenAPI document of this build (with the recording route when it has the `rerun`
-/// feature), for a server with a token (`token_required`) or without one.
-pub fn openapi_doc(token_required: bool) -> serde_json::Value {
+/// feature), for a server with a token (`token_required`) or without one, and that lets anyone
+/// start runs (`anonymous_runs`, `--anonymous-live`) or not.
+pub fn openapi_doc(token_required: bool, anonymous_runs: bool) -> serde_json::Value {
     let mut doc = ApiDoc::openapi();
     #[cfg(feature = "rerun")]
     doc.merge(RerunApiDoc::openapi());
-    contract::security(&mut doc, token_required);
+    contract::security(&mut doc, token_required, anonymous_runs);
     contract::websockets(&mut doc);
     contract::to_json(&doc)
 }
 
-pub(super) async fn openapi(State(state): State<AppState>) -> Response {
-    let doc = openapi_doc(state.token.is_some());
+/// `/openapi.json` of a server that lets anyone start runs (`anonymous_runs`) or not.
+pub(super) async fn openapi(State(state): State<AppState>, anonymous_runs: bool) -> Response {
+    let doc = openapi_doc(state.token.is_some(), anonymous_runs);
     json_text(serde_json::to_string_pretty(&doc).unwrap_or_default())
 }
 
@@ -91,18 +93,20 @@ mod tests {
     #[cfg(not(feature = "rerun"))]
     #[test]
     fn the_openapi_document_is_pinned() {
-        insta::assert_json_snapshot!("openapi", super::openapi_doc(true));
+        insta::assert_json_snapshot!("openapi", super::openapi_doc(true, false));
     }
 
-    /// Without a token no operation asks for one.
+    /// Without a token no operation asks for one; with one, runs need it unless anyone may
+    /// start them.
     #[test]
     fn a_server_without_a_token_asks_for_none() {
-        let doc = super::openapi_doc(false).to_string();
+        let doc = super::openapi_doc(false, true).to_string();
         assert!(!doc.contains(r#""security""#), "{doc}");
-        assert!(
-            super::openapi_doc(true)
-                .to_string()
-                .contains(r#""security""#)
-        );
+        let security = |anonymous: bool| {
+            super::openapi_doc(true, anonymous)["paths"]["/api/v1/equilibrium"]["post"]["security"]
+                .clone()
+        };
+        assert_eq!(security(false), serde_json::json!([{ "bearer": [] }]));
+        assert_eq!(security(true), serde_json::json!([{}, { "bearer": [] }]));
     }
 }
