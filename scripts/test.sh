@@ -60,6 +60,10 @@ CARGO_PROFILE_DEV_DEBUG=0 cargo test --workspace --locked --lib --bins
 CARGO_PROFILE_DEV_DEBUG=0 cargo test -p grasplab-wasm --locked --test parity -- \
   readers_have_the_documented_layouts the_largest_counts_do_not_overflow
 
+step "the API contract (Schemathesis in target/schemathesis-venv against a real grasplab serve)"
+# After the release tests: it uses their target/release/grasplab.
+scripts/test-contract.sh
+
 step "the Python package (pip install ./python into target/python-venv; pytest against it)"
 # After the release tests: maturin's release build reuses their sim-core and grasplab-outputs,
 # and the parity tests compare with their target/release/grasplab.

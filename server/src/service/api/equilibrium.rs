@@ -9,31 +9,29 @@ use axum::extract::rejection::BytesRejection;
 use axum::response::{IntoResponse, Response};
 use sim_core::equilibrium::EquilibriumError;
 
-use super::body::{JobRequest, body_bytes, parse_job_input};
+use super::body::{EquilibriumRequest, body_bytes, parse_scenario_input};
 use crate::service::error::{ApiError, ErrorBody};
-use crate::service::jobs::JobInput;
 use crate::service::state::AppState;
 
 /// Predicts the final state of the shaping controller without integrating: the minimum of the
 /// closed-loop potential (eq. 30) on the contact manifold.
 #[utoipa::path(post, path = "/api/v1/equilibrium", tag = "equilibrium",
-    request_body(content = JobRequest, description = "`{\"scenario\": …}` or `{\"preset\": …}` with the shaping controller"),
+    request_body(content = EquilibriumRequest, description = "`{\"scenario\": …}` or `{\"preset\": …}` with the shaping controller"),
     responses((status = 200, description = "The predicted equilibrium", body = Object),
-              (status = 400, description = "Malformed body", body = ErrorBody),
+              (status = 400, description = "Malformed body (a sweep included)", body = ErrorBody),
               (status = 401, description = "Token required (a server with `--token`, without `--anonymous-live`)", body = ErrorBody),
-              (status = 422, description = "Invalid scenario, or not the shaping controller", body = ErrorBody),
-              (status = 503, description = "Too many of these at once (`Retry-After`)", body = ErrorBody)),
+              (status = 404, description = "No such preset", body = ErrorBody),
+              (status = 413, description = "Body too large", body = ErrorBody),
+              (status = 422, description = "Invalid scenario, or not the shaping controller, or no equilibrium found", body = ErrorBody),
+              (status = 503, description = "Too many of these at once", body = ErrorBody,
+               headers(("Retry-After" = u32, description = "Seconds to wait")))),
     security((), ("bearer" = [])))]
 pub(super) async fn equilibrium(
     State(state): State<AppState>,
     body: Result<Bytes, BytesRejection>,
 ) -> Result<Response, ApiError> {
     let body = body_bytes(body, state.max_body_bytes)?;
-    let JobInput::Scenario(scenario) = parse_job_input(&body)? else {
-        return Err(ApiError::Malformed {
-            message: "the body must have `scenario` or `preset`".into(),
-        });
-    };
+    let scenario = parse_scenario_input(&body)?;
     let response = tokio::task::spawn_blocking(move || -> Result<EquilibriumSummary, ApiError> {
         let built = scenario.build()?;
         EquilibriumSummary::predict(&built).map_err(|e| match e {

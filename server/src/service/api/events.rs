@@ -8,11 +8,14 @@ use std::time::Duration;
 
 use axum::body::Bytes;
 use axum::extract::rejection::QueryRejection;
+use axum::extract::ws::rejection::WebSocketUpgradeRejection;
 use axum::extract::ws::{CloseFrame, Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{Path, Query, State};
+use axum::http::HeaderMap;
 use axum::response::Response;
 use tokio::sync::broadcast::error::RecvError;
 
+use super::upgrade;
 use crate::service::error::{ApiError, ErrorBody};
 use crate::service::jobs::{JobEvent, Jobs, Subscription};
 use crate::service::state::AppState;
@@ -29,19 +32,22 @@ const PAGE: u32 = 500;
 /// columns) and `job` on every state change. With `after=ID` (the id of the last event a
 /// client got): every logged event after it (state changes and progress; a run's samples as
 /// their `progress`), then the same. A slow reader catches up from the log. Closes (1000)
-/// after the final state.
+/// after the final state (1001 when the server shuts down).
 #[utoipa::path(get, path = "/api/v1/jobs/{id}/events", tag = "jobs",
     params(("id" = String, Path, description = "Job id"),
            ("after" = Option<u64>, Query, description = "Resume after this event id (the `id` of the last event received)")),
-    responses((status = 101, description = "WebSocket upgrade"),
+    responses((status = 101, description = "WebSocket upgrade; then the job's messages (`x-websocket-messages`)"),
+              (status = 400, description = "Not a WebSocket upgrade (the field names the header)", body = ErrorBody),
               (status = 404, description = "No such job", body = ErrorBody),
               (status = 422, description = "Bad query", body = ErrorBody)))]
 pub(super) async fn job_events(
     State(state): State<AppState>,
     Path(id): Path<String>,
     query: Result<Query<HashMap<String, String>>, QueryRejection>,
-    ws: WebSocketUpgrade,
+    headers: HeaderMap,
+    ws: Result<WebSocketUpgrade, WebSocketUpgradeRejection>,
 ) -> Result<Response, ApiError> {
+    let ws = upgrade::checked(&headers, ws)?;
     let Query(q) = query.map_err(|e| ApiError::Malformed {
         message: e.body_text(),
     })?;

@@ -18,13 +18,15 @@ use tokio::sync::broadcast;
 use super::view::Job;
 use crate::service::store::{JobStore, StoreError, StoredEvent};
 
-/// A message of the job events WebSocket, tagged by `"type"`.
-#[derive(Clone, Debug, Serialize)]
+/// A message of the job events WebSocket, tagged by `"type"` (its schema is the document's
+/// `JobEventMessage`).
+#[derive(Clone, Debug, Serialize, utoipa::ToSchema)]
 #[serde(tag = "type", rename_all = "snake_case")]
 pub enum JobEventMessage<'a> {
     /// The job's state (first, then on every change).
     Job {
         /// The job as the API shows it.
+        #[schema(value_type = Job)]
         job: &'a Job,
     },
     /// A run's new samples (to the subscribers of the moment; the log keeps a `progress`).
@@ -32,8 +34,10 @@ pub enum JobEventMessage<'a> {
         /// Index of the first row.
         from: usize,
         /// The column names.
+        #[schema(value_type = Vec<String>)]
         columns: &'a [&'a str],
         /// One array of numbers per sample (`null` for NaN).
+        #[schema(value_type = Vec<Vec<Option<f64>>>)]
         rows: Vec<Value>,
         /// Samples done.
         progress: EventProgress,
@@ -44,12 +48,13 @@ pub enum JobEventMessage<'a> {
         progress: EventProgress,
         /// A sweep point's row (as in the sweep's summary).
         #[serde(skip_serializing_if = "Option::is_none")]
+        #[schema(value_type = Option<Object>)]
         row: Option<&'a Value>,
     },
 }
 
 /// How far a job got, as events show it.
-#[derive(Clone, Copy, Debug, Serialize)]
+#[derive(Clone, Copy, Debug, Serialize, utoipa::ToSchema)]
 pub struct EventProgress {
     /// Units done.
     pub done: usize,
@@ -57,6 +62,7 @@ pub struct EventProgress {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub total: Option<usize>,
     /// `samples` or `runs`.
+    #[schema(value_type = String)]
     pub unit: &'static str,
 }
 
