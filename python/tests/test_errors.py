@@ -33,7 +33,7 @@ def test_a_wrong_type_and_an_unknown_field_name_their_paths():
     with pytest.raises(grasplab.ScenarioError) as caught:
         grasplab.run(paper(unknown_field=1))
     assert caught.value.field == "unknown_field"
-    assert "expected one of `name`" in caught.value.reason
+    assert "expected one of `$schema`, `name`" in caught.value.reason
 
 
 def test_json_that_does_not_parse_is_refused_where_it_stops():
@@ -47,8 +47,10 @@ def test_a_sweep_with_a_bad_path_names_the_parameter():
     sweep = {"preset": "fig7_shaping_90", "parameters": [{"path": "controller.nope", "values": [1]}]}
     with pytest.raises(grasplab.ScenarioError) as caught:
         grasplab.sweep(sweep)
-    # The scenario's field, and the sweep's parameter that set it.
-    assert caught.value.field == "controller.nope"
+    # The sweep file's field (the path names a field the scenario lacks); the scenario's field
+    # and the parameter that set it in the reason.
+    assert caught.value.field == "parameters[0].path"
+    assert "controller.nope: unknown field `nope`" in caught.value.reason
     assert "set by parameters[0] `controller.nope`" in caught.value.reason
 
 
