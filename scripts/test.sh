@@ -36,6 +36,10 @@ step "system packages for the Slurm example's test (slurm-wlm, munge; tests/clus
 { command -v slurmctld && command -v slurmd && command -v munged; } >/dev/null ||
   scripts/apt-install.sh "the Slurm example's test" slurm-wlm munge
 
+step "system packages for the PostgreSQL store's tests (postgresql; tests/store.rs starts its own cluster)"
+compgen -G '/usr/lib/postgresql/*/bin/initdb' >/dev/null ||
+  scripts/apt-install.sh "the PostgreSQL store's tests" postgresql
+
 step "the Kubernetes manifests' validator (pip install kubernetes-validate into target/cluster-venv)"
 scripts/test-cluster.sh venv
 
@@ -47,9 +51,9 @@ shopt -s nullglob
 for f in web/*.js tests/browser/*.mjs tests/wasm/*.mjs; do node --check "$f"; done
 shopt -u nullglob
 
-step "tests (with the wasm/native parity, the browser tests in chromium and the cluster examples)"
+step "tests (with the wasm/native parity, the browser tests in chromium, the cluster examples and PostgreSQL)"
 GRASPLAB_REQUIRE_WASM=1 GRASPLAB_REQUIRE_BROWSER=1 GRASPLAB_REQUIRE_SLURM=1 \
-  GRASPLAB_REQUIRE_KUBERNETES_VALIDATE=1 cargo test --workspace --locked --release
+  GRASPLAB_REQUIRE_KUBERNETES_VALIDATE=1 GRASPLAB_REQUIRE_POSTGRES=1 cargo test --workspace --locked --release
 
 step "the Python package (pip install ./python into target/python-venv; pytest against it)"
 # After the release tests: maturin's release build reuses their sim-core and grasplab-outputs,

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use crate::service::jobs::JobLimits;
+use crate::service::store::Database;
 
 /// Options of `grasplab serve` (each also a `GRASPLAB_*` environment variable).
 #[derive(Clone, Debug, clap::Args)]
@@ -13,9 +14,15 @@ pub struct ServeConfig {
     /// Address to listen on (port 0: any free port; the URL is printed).
     #[arg(long, env = "GRASPLAB_ADDR", default_value = "127.0.0.1:8080")]
     pub addr: SocketAddr,
-    /// Folder of the embedded database (jobs and their results).
+    /// Folder of the embedded database (jobs and their results) unless `--database` names
+    /// another.
     #[arg(long, env = "GRASPLAB_DATA_DIR", default_value = "grasplab-data")]
     pub data_dir: PathBuf,
+    /// Database of the jobs: `sqlite://PATH` (a file of the embedded store) or
+    /// `postgres://USER[:PASSWORD]@HOST:PORT/NAME` (a shared PostgreSQL database); default:
+    /// `grasplab.sqlite3` in `--data-dir`.
+    #[arg(long, env = "GRASPLAB_DATABASE_URL", hide_env_values = true)]
+    pub database: Option<String>,
     /// Jobs run at once (default: the number of cores).
     #[arg(long, env = "GRASPLAB_WORKERS")]
     pub workers: Option<usize>,
@@ -106,6 +113,20 @@ impl ServeConfig {
             max_samples: self.max_samples,
             max_sweep_runs: usize_of(self.max_sweep_runs),
         })
+    }
+
+    /// The database of the jobs: `--database`, or the SQLite file in `--data-dir`.
+    ///
+    /// # Errors
+    /// A URL of no store this binary has (the message shows it without its password).
+    pub fn database(&self) -> Result<Database, ConfigError> {
+        match &self.database {
+            None => Ok(Database::in_data_dir(&self.data_dir)),
+            Some(url) => Database::parse(url).map_err(|e| ConfigError {
+                flag: "database",
+                reason: e.to_string(),
+            }),
+        }
     }
 
     /// The request timeout.

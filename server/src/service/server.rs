@@ -15,7 +15,7 @@ use crate::service::jobs::Jobs;
 use crate::service::live::{Live, LiveLimits};
 use crate::service::metrics::Metrics;
 use crate::service::state::AppState;
-use crate::service::store::{JobStore, SqliteStore};
+use crate::service::store::JobStore;
 
 /// SIGTERM or Ctrl-C, registered when made: a signal that arrives after [`Signals::new`] is
 /// never lost to the default action, even before [`Signals::recv`] is first polled.
@@ -68,9 +68,10 @@ impl Service {
     /// Bad configuration, the store cannot be opened, or the address cannot be bound.
     pub async fn start(config: &ServeConfig) -> anyhow::Result<Self> {
         let limits = config.job_limits()?;
-        let data_dir = config.data_dir.clone();
-        let store: Arc<dyn JobStore> =
-            Arc::new(tokio::task::spawn_blocking(move || SqliteStore::open(&data_dir)).await??);
+        let database = config.database()?;
+        let opened = database.clone();
+        let store: Arc<dyn JobStore> = tokio::task::spawn_blocking(move || opened.open()).await??;
+        tracing::info!(database = %database.redacted(), "job store opened");
         let metrics = Arc::new(Metrics::default());
         let jobs = Jobs::new(store, limits, Arc::clone(&metrics));
         let recovered = jobs.recover().await?;

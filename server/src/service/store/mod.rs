@@ -1,15 +1,25 @@
-//! Durable jobs: the `JobStore` trait and its embedded-SQLite implementation. Invariant: a job
+//! Durable jobs: the `JobStore` trait and its two implementations, embedded SQLite (the
+//! default) and a shared PostgreSQL database ([`Database`] picks one from `--database`). Invariant: a job
 //! is in the store before it is acknowledged, and its results (summary and result table) land
 //! in one transaction together with its `succeeded` state, so a crash leaves either no result
 //! or all. Results are typed data ([`table`]): the answers, CSV or JSON, are made from them on
-//! the way out; a database of an older schema is converted when it is opened (`schema.rs`).
+//! the way out. Both databases get their tables from versioned migrations at start-up
+//! (`migrate.rs`); a SQLite database of the older hand-rolled schema is converted first
+//! (`schema.rs`).
 
+mod database;
+mod migrate;
+mod postgres;
+mod rows;
 mod schema;
 mod sqlite;
 pub mod table;
 
+pub use database::Database;
+pub use migrate::{HISTORY as MIGRATION_HISTORY, LATEST as MIGRATION_VERSION};
+pub use postgres::PostgresStore;
 pub use schema::{VERSION as SCHEMA_VERSION, current_key};
-pub use sqlite::SqliteStore;
+pub use sqlite::{FILE_NAME as SQLITE_FILE_NAME, SqliteStore};
 pub use table::{ResultRows, Row, SweepRecord};
 
 use serde::{Deserialize, Serialize};
@@ -177,6 +187,52 @@ pub enum StoreError {
     /// SQLite refused an operation.
     #[error("job store: {0}")]
     Sqlite(#[from] rusqlite::Error),
+    /// PostgreSQL refused an operation.
+    #[error("job store: {0}")]
+    Postgres(#[from] ::postgres::Error),
+    /// No connection of the pool could be had in time.
+    #[error("job store: no database connection: {0}")]
+    Pool(#[from] r2d2::Error),
+    /// The database cannot be reached at start-up.
+    #[error("job store: cannot connect to {url}: {reason}")]
+    Connect {
+        /// The database URL, without its password.
+        url: String,
+        /// Why, as the client said it.
+        reason: String,
+    },
+    /// `--database` is not a URL of a store this binary has.
+    #[error("job store: {url}: {reason}")]
+    Url {
+        /// The URL given, without its password.
+        url: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A migration failed (its transaction is rolled back).
+    #[error("job store: migration: {0}")]
+    Migration(#[from] refinery::Error),
+    /// The database has a migration applied that this binary does not have.
+    #[error(
+        "job store: {database} has migration version {found} applied, and this grasplab knows \
+         versions up to {supported}: use a grasplab at least as new as the one that migrated it"
+    )]
+    MigrationTooNew {
+        /// The database.
+        database: String,
+        /// Its newest applied migration.
+        found: i64,
+        /// The newest migration of this binary.
+        supported: i64,
+    },
+    /// The lock held while migrating cannot be taken.
+    #[error("job store: cannot lock {}: {source}", path.display())]
+    Lock {
+        /// The lock file.
+        path: std::path::PathBuf,
+        /// The operating system's reason.
+        source: std::io::Error,
+    },
     /// The data folder cannot be created.
     #[error("job store: cannot create {}: {source}", path.display())]
     CreateDir {
@@ -185,6 +241,9 @@ pub enum StoreError {
         /// The operating system's reason.
         source: std::io::Error,
     },
+    /// The store is being closed (its connections are gone).
+    #[error("job store: closed")]
+    Closed,
     /// A thread panicked while it held the database.
     #[error("job store: a thread panicked while holding the database")]
     Poisoned,
@@ -239,8 +298,7 @@ pub enum StoreError {
 /// Result of the store's operations.
 pub type StoreResult<T> = Result<T, StoreError>;
 
-/// Where jobs and their results live. Synchronous: call it from blocking threads. A shared
-/// database (several server instances) would implement the same trait.
+/// Where jobs and their results live. Synchronous: call it from blocking threads.
 pub trait JobStore: Send + Sync {
     /// Inserts a job, or returns the existing one with the same idempotency key.
     ///

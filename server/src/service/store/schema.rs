@@ -1,7 +1,8 @@
-//! The database's schema and its versions (`PRAGMA user_version`), and the conversion of an
-//! older database when it is opened. Invariant: an opened database has the current schema
-//! ([`VERSION`]); a conversion happens in one transaction (a failure leaves the database as it
-//! was), and a database newer than this binary is refused, untouched.
+//! The SQLite store's hand-rolled schema versions from before versioned migrations (`PRAGMA
+//! user_version`), and the conversion of such a database when it is opened. Invariant: a
+//! database of these versions is brought to the last of them ([`VERSION`], which is migration 1
+//! of `migrate.rs`); a conversion happens in one transaction (a failure leaves the database as
+//! it was), and a database newer than this binary is refused, untouched.
 //!
 //! Versions: 1 is the store of the binaries before typed results (they left `user_version` at 0;
 //! results as CSV text, one line per row in `rows`, the CSV header in `jobs.header`). 2 stores
@@ -14,6 +15,7 @@
 use rusqlite::{Connection, OptionalExtension, TransactionBehavior};
 use sim_core::columns::{Renamed, current_sample_key, current_sweep_key};
 
+use super::migrate::sqlite_has_history;
 use super::sqlite::insert_rows;
 #[cfg(test)]
 use super::table::Row;
@@ -27,34 +29,6 @@ pub const VERSION: i64 = 3;
 /// Rows of a run's samples per stored chunk (a range of rows reads a few chunks). Part of
 /// schema version 2: another value needs another version.
 pub const CHUNK_ROWS: usize = 100;
-
-/// The tables of jobs and their artifacts, as every version has them (without results).
-const JOBS: &str = "
-CREATE TABLE jobs (
-    seq INTEGER PRIMARY KEY AUTOINCREMENT,
-    id TEXT NOT NULL UNIQUE,
-    kind TEXT NOT NULL,
-    state TEXT NOT NULL,
-    spec TEXT NOT NULL,
-    content_hash TEXT NOT NULL,
-    idempotency_key TEXT UNIQUE,
-    progress_done INTEGER NOT NULL DEFAULT 0,
-    progress_total INTEGER NOT NULL,
-    error TEXT,
-    created_at TEXT NOT NULL,
-    started_at TEXT,
-    finished_at TEXT,
-    summary TEXT,
-    columns TEXT
-);
-CREATE INDEX jobs_state ON jobs(state, seq);
-CREATE TABLE artifacts (
-    job_seq INTEGER NOT NULL REFERENCES jobs(seq) ON DELETE CASCADE,
-    name TEXT NOT NULL,
-    content BLOB NOT NULL,
-    PRIMARY KEY (job_seq, name)
-) WITHOUT ROWID;
-";
 
 /// The result tables of version 2. `samples.vals`: `n_rows` rows of little-endian `f64`, one
 /// per column, row after row; chunk `k` holds rows `k * CHUNK_ROWS ..`. `sweep_rows`: the
@@ -112,21 +86,23 @@ fn version_of(conn: &Connection) -> StoreResult<i64> {
     Ok(i64::from(has_jobs))
 }
 
-/// Brings the database to [`VERSION`]: creates an empty one, converts an older one, or refuses
-/// a newer one; in one transaction that holds the write lock from the start (two servers
-/// opening the same folder convert it once). Opening again is a no-op.
+/// Brings a database of the hand-rolled versions (before migrations, `migrate.rs`) to the last
+/// of them, [`VERSION`]: converts an older one or refuses a newer one, in one transaction that
+/// holds the write lock from the start. Returns true for a database of the hand-rolled versions
+/// (its migration 1 is then to be marked applied: the baseline); false for an empty database
+/// or one that migrations manage. Opening again is a no-op.
 ///
 /// # Errors
 /// [`StoreError::TooNew`] for a newer database, [`StoreError::Convert`] for results that do not
 /// read as their version's, or SQLite's failure; the database is then unchanged.
-pub(super) fn upgrade(conn: &mut Connection, database: &str) -> StoreResult<()> {
+pub(super) fn upgrade(conn: &mut Connection, database: &str) -> StoreResult<bool> {
+    if sqlite_has_history(conn)? {
+        return Ok(false);
+    }
     let tx = conn.transaction_with_behavior(TransactionBehavior::Immediate)?;
     match version_of(&tx)? {
-        VERSION => return Ok(()),
-        0 => {
-            tx.execute_batch(JOBS)?;
-            tx.execute_batch(RESULTS)?;
-        }
+        0 => return Ok(false),
+        VERSION => return Ok(true),
         1 => convert_v1(&tx)?,
         2 => tx.execute_batch("ALTER TABLE sweep_rows ADD COLUMN parameters_json TEXT;")?,
         found => {
@@ -139,7 +115,7 @@ pub(super) fn upgrade(conn: &mut Connection, database: &str) -> StoreResult<()> 
     }
     tx.pragma_update(None, "user_version", VERSION)?;
     tx.commit()?;
-    Ok(())
+    Ok(true)
 }
 
 /// Version 1 → 2: each succeeded job's CSV header and lines are read once into typed rows.
@@ -505,6 +481,7 @@ mod tests {
 
         let conn = folder.connection();
         assert_eq!(version_of(&conn).unwrap(), VERSION);
+        assert_eq!(migrations(&conn), [1], "the baseline: migration 1 marked applied");
         assert!(!has_table(&conn, "rows"), "the CSV text is gone");
         assert!(
             conn.prepare("SELECT header FROM jobs").is_err(),
@@ -517,16 +494,54 @@ mod tests {
         assert_eq!(store.list(None, 0, 100).unwrap().len(), 3);
     }
 
+    /// The versions in refinery's history, oldest first.
+    fn migrations(conn: &Connection) -> Vec<i64> {
+        conn.prepare(&format!(
+            "SELECT version FROM {} ORDER BY version",
+            super::super::migrate::HISTORY
+        ))
+        .unwrap()
+        .query_map([], |r| r.get(0))
+        .unwrap()
+        .collect::<Result<_, _>>()
+        .unwrap()
+    }
+
+    #[test]
+    fn a_database_of_the_last_hand_rolled_version_gets_the_baseline_and_keeps_its_jobs() {
+        let folder = Folder::with_fixture("baseline");
+        drop(SqliteStore::open(&folder.0).unwrap());
+        {
+            // What the last binary before migrations left: version 3, no history.
+            let conn = folder.connection();
+            conn.execute_batch(&format!(
+                "DROP TABLE {};",
+                super::super::migrate::HISTORY
+            ))
+            .unwrap();
+            assert_eq!(version_of(&conn).unwrap(), VERSION);
+        }
+        let store = SqliteStore::open(&folder.0).unwrap();
+        assert_serves_the_saved_answers(&store);
+        assert_eq!(store.list(None, 0, 100).unwrap().len(), 3);
+        drop(store);
+        let conn = folder.connection();
+        assert_eq!(migrations(&conn), [1]);
+        assert_eq!(version_of(&conn).unwrap(), VERSION, "old binaries still open it");
+    }
+
     #[test]
     fn a_version_2_database_gains_the_json_parameters_and_keeps_its_rows() {
         let folder = Folder::with_fixture("v2");
         drop(SqliteStore::open(&folder.0).unwrap());
         {
-            // What a version-2 binary left: no `parameters_json`.
+            // What a version-2 binary left: no `parameters_json`, and no migrations' history.
             let conn = folder.connection();
-            conn.execute_batch(
-                "ALTER TABLE sweep_rows DROP COLUMN parameters_json; PRAGMA user_version = 2;",
-            )
+            conn.execute_batch(&format!(
+                "ALTER TABLE sweep_rows DROP COLUMN parameters_json; PRAGMA user_version = 2; \
+                 DROP TABLE {};",
+                super::super::migrate::HISTORY
+            ))
             .unwrap();
         }
         let store = SqliteStore::open(&folder.0).unwrap();
@@ -540,6 +555,7 @@ mod tests {
             conn.prepare("SELECT parameters_json FROM sweep_rows")
                 .is_ok()
         );
+        assert_eq!(migrations(&conn), [1], "then the baseline");
     }
 
     #[test]
@@ -614,6 +630,7 @@ mod tests {
         let conn = folder.connection();
         assert_eq!(version_of(&conn).unwrap(), VERSION);
         assert!(has_table(&conn, "samples") && has_table(&conn, "sweep_rows"));
+        assert_eq!(migrations(&conn), [1], "made by migration 1, not by the hand-rolled code");
         drop(conn);
         drop(SqliteStore::open(&folder.0).unwrap());
     }

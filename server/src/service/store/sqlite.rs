@@ -1,16 +1,21 @@
 //! The embedded SQLite implementation of [`JobStore`]: one file in WAL mode, foreign keys so
 //! that deleting a job deletes its results and artifacts, results written in one transaction
-//! with the `succeeded` state. The tables and their versions are in [`super::schema`].
+//! with the `succeeded` state. The tables are migration 1 of [`super::migrate`]; a database of
+//! the hand-rolled versions before migrations is converted by [`super::schema`].
 
-use std::path::Path;
+use std::fs::File;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use rusqlite::{Connection, OptionalExtension, params};
 
-use super::schema::{CHUNK_ROWS, upgrade};
-use super::table::{
-    ResultRows, SweepRecord, decode_f64s, decode_parameters, encode_f64s, encode_parameters,
+use super::migrate;
+use super::rows::{
+    SampleChunk, StoredSweepRow, check_fits, chunks_of_range, sample_chunks, samples_in_range,
+    to_i64, to_u64,
 };
+use super::schema::upgrade;
+use super::table::{ResultRows, SweepRecord};
 use super::{
     Inserted, JobKind, JobResults, JobState, JobStore, NewJob, StoreError, StoreResult, StoredJob,
 };
@@ -20,16 +25,11 @@ pub struct SqliteStore {
     conn: Mutex<Connection>,
 }
 
+/// The database file's name in a data folder.
+pub const FILE_NAME: &str = "grasplab.sqlite3";
+
 const COLUMNS: &str = "seq, id, kind, state, spec, content_hash, idempotency_key, progress_done, \
                        progress_total, error, created_at, started_at, finished_at";
-
-fn to_u64(v: i64) -> u64 {
-    u64::try_from(v).unwrap_or(0)
-}
-
-fn to_i64(v: u64) -> i64 {
-    i64::try_from(v).unwrap_or(i64::MAX)
-}
 
 fn job_of(row: &rusqlite::Row<'_>) -> rusqlite::Result<StoredJob> {
     let kind: String = row.get(2)?;
@@ -61,14 +61,42 @@ impl SqliteStore {
     /// Opens (or creates) `grasplab.sqlite3` in `data_dir`.
     ///
     /// # Errors
-    /// The folder or the database cannot be created or opened.
+    /// The folder or the database cannot be created or opened, or its migrations fail.
     pub fn open(data_dir: &Path) -> StoreResult<Self> {
-        std::fs::create_dir_all(data_dir).map_err(|source| StoreError::CreateDir {
-            path: data_dir.to_path_buf(),
+        Self::open_file(&data_dir.join(FILE_NAME))
+    }
+
+    /// Opens (or creates) the database file `file` (and its folder), and migrates it holding
+    /// an exclusive lock on `<file>.lock` beside it: stores opening one file at once migrate it
+    /// once.
+    ///
+    /// # Errors
+    /// The folder, the lock or the database cannot be created or opened, or its migrations
+    /// fail.
+    pub fn open_file(file: &Path) -> StoreResult<Self> {
+        if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|source| StoreError::CreateDir {
+                path: dir.to_path_buf(),
+                source,
+            })?;
+        }
+        let mut lock_path = file.as_os_str().to_owned();
+        lock_path.push(".lock");
+        let lock_path = PathBuf::from(lock_path);
+        let lock_failed = |source| StoreError::Lock {
+            path: lock_path.clone(),
             source,
-        })?;
-        let file = data_dir.join("grasplab.sqlite3");
-        Self::with(Connection::open(&file)?, &file.display().to_string())
+        };
+        let lock = File::options()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock_path)
+            .map_err(lock_failed)?;
+        lock.lock().map_err(lock_failed)?;
+        let store = Self::with(Connection::open(file)?, &file.display().to_string());
+        drop(lock);
+        store
     }
 
     /// An in-memory store (tests).
@@ -82,11 +110,12 @@ impl SqliteStore {
     fn with(mut conn: Connection, database: &str) -> StoreResult<Self> {
         // WAL + NORMAL: a committed transaction survives a killed process; foreign keys make
         // deleting a job delete its rows and artifacts.
+        conn.busy_timeout(std::time::Duration::from_secs(5))?;
         conn.pragma_update(None, "journal_mode", "WAL")?;
         conn.pragma_update(None, "synchronous", "NORMAL")?;
         conn.pragma_update(None, "foreign_keys", "ON")?;
-        conn.busy_timeout(std::time::Duration::from_secs(5))?;
-        upgrade(&mut conn, database)?;
+        let baseline = upgrade(&mut conn, database)?;
+        migrate::sqlite(&mut conn, database, baseline)?;
         Ok(Self {
             conn: Mutex::new(conn),
         })
@@ -121,32 +150,8 @@ impl SqliteStore {
     }
 }
 
-/// Results fit their job: rows of its kind, each with a cell per column.
-fn check_fits(id: &str, kind: JobKind, results: &JobResults) -> StoreResult<()> {
-    let mismatch = |reason: String| StoreError::Mismatch {
-        id: id.to_owned(),
-        reason,
-    };
-    let of_kind = match &results.rows {
-        ResultRows::Samples(_) => JobKind::Run,
-        ResultRows::Sweep(_) => JobKind::Sweep,
-    };
-    if of_kind != kind {
-        return Err(mismatch(format!(
-            "rows of a {} for a {} job",
-            of_kind.key(),
-            kind.key()
-        )));
-    }
-    let width = results.columns.len();
-    match results.rows.iter().position(|r| r.width() != width) {
-        Some(k) => Err(mismatch(format!("row {k} is not {width} cells wide"))),
-        None => Ok(()),
-    }
-}
-
 /// Writes rows `first ..` of a job's result table. A run's samples are written in chunks of
-/// [`CHUNK_ROWS`], so `first` is a multiple of it.
+/// [`super::schema::CHUNK_ROWS`], so `first` is a multiple of it.
 pub(super) fn insert_rows(
     conn: &Connection,
     seq: i64,
@@ -155,19 +160,11 @@ pub(super) fn insert_rows(
 ) -> StoreResult<()> {
     match rows {
         ResultRows::Samples(rows) => {
-            let chunk_rows = CHUNK_ROWS as u64;
-            debug_assert_eq!(first % chunk_rows, 0, "samples are written in whole chunks");
             let mut insert = conn.prepare_cached(
                 "INSERT INTO samples (job_seq, chunk, n_rows, vals) VALUES (?1, ?2, ?3, ?4)",
             )?;
-            for (k, chunk) in rows.chunks(CHUNK_ROWS).enumerate() {
-                let bytes: Vec<u8> = chunk.iter().flat_map(|r| encode_f64s(r)).collect();
-                insert.execute(params![
-                    seq,
-                    to_i64(first / chunk_rows + k as u64),
-                    to_i64(chunk.len() as u64),
-                    bytes
-                ])?;
+            for c in sample_chunks(first, rows) {
+                insert.execute(params![seq, c.index, c.n_rows, c.vals])?;
             }
         }
         ResultRows::Sweep(rows) => {
@@ -177,18 +174,18 @@ pub(super) fn insert_rows(
                  VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)",
             )?;
             for (k, r) in rows.iter().enumerate() {
-                let (parameters, parameters_json) = encode_parameters(&r.parameters);
+                let r = StoredSweepRow::of(first + k as u64, r);
                 insert.execute(params![
                     seq,
-                    to_i64(first + k as u64),
-                    to_i64(r.index),
-                    parameters,
+                    r.idx,
+                    r.point,
+                    r.parameters,
                     r.status,
-                    r.stop_time_s.map(|t| encode_f64s(&[t])),
-                    to_i64(r.warnings),
+                    r.stop_time_s,
+                    r.warnings,
                     r.error,
-                    encode_f64s(&r.values),
-                    parameters_json,
+                    r.final_values,
+                    r.parameters_json,
                 ])?;
             }
         }
@@ -204,50 +201,23 @@ fn read_samples(
     from: u64,
     limit: u32,
 ) -> StoreResult<Vec<Vec<f64>>> {
-    let chunk_rows = CHUNK_ROWS as u64;
-    let end = from.saturating_add(u64::from(limit));
-    if end == from {
+    let Some((first, last)) = chunks_of_range(from, limit) else {
         return Ok(Vec::new());
-    }
+    };
     let mut stmt = conn.prepare_cached(
         "SELECT chunk, n_rows, vals FROM samples WHERE job_seq = ?1 AND chunk >= ?2 \
          AND chunk <= ?3 ORDER BY chunk",
     )?;
-    let chunks = stmt.query_map(
-        params![
-            seq,
-            to_i64(from / chunk_rows),
-            to_i64((end - 1) / chunk_rows)
-        ],
-        |r| {
-            Ok((
-                r.get::<_, i64>(0)?,
-                r.get::<_, i64>(1)?,
-                r.get::<_, Vec<u8>>(2)?,
-            ))
-        },
-    )?;
-    let damaged = |reason: String| StoreError::Damaged {
-        id: id.to_owned(),
-        reason,
-    };
-    let mut rows = Vec::new();
-    for chunk in chunks {
-        let (chunk, n_rows, bytes) = chunk?;
-        let (chunk, n_rows) = (to_u64(chunk), to_u64(n_rows));
-        let values = decode_f64s(&bytes)
-            .filter(|v| n_rows > 0 && (v.len() as u64).is_multiple_of(n_rows))
-            .ok_or_else(|| damaged(format!("samples chunk {chunk}: {} bytes", bytes.len())))?;
-        let width = values.len() / usize::try_from(n_rows).unwrap_or(usize::MAX);
-        let first = chunk * chunk_rows;
-        for (k, row) in values.chunks_exact(width.max(1)).enumerate() {
-            let index = first + k as u64;
-            if (from..end).contains(&index) {
-                rows.push(row.to_vec());
-            }
-        }
-    }
-    Ok(rows)
+    let chunks = stmt
+        .query_map(params![seq, first, last], |r| {
+            Ok(SampleChunk {
+                index: r.get(0)?,
+                n_rows: r.get(1)?,
+                vals: r.get(2)?,
+            })
+        })?
+        .collect::<Result<Vec<_>, _>>()?;
+    samples_in_range(id, chunks, from, limit)
 }
 
 /// Rows `from .. from + limit` of a sweep's table.
@@ -262,43 +232,22 @@ fn read_sweep(
         "SELECT idx, point, parameters, status, stop_time_s, warnings, error, final_values, \
          parameters_json FROM sweep_rows WHERE job_seq = ?1 AND idx >= ?2 ORDER BY idx LIMIT ?3",
     )?;
-    let rows = stmt.query_map(params![seq, to_i64(from), limit], |r| {
-        Ok((
-            r.get::<_, i64>(0)?,
-            r.get::<_, i64>(1)?,
-            r.get::<_, Vec<u8>>(2)?,
-            r.get::<_, String>(3)?,
-            r.get::<_, Option<Vec<u8>>>(4)?,
-            r.get::<_, i64>(5)?,
-            r.get::<_, Option<String>>(6)?,
-            r.get::<_, Vec<u8>>(7)?,
-            r.get::<_, Option<String>>(8)?,
-        ))
-    })?;
-    let mut out = Vec::new();
-    for row in rows {
-        let (idx, point, parameters, status, stop, warnings, error, values, parameters_json) = row?;
-        let damaged = |what: &str| StoreError::Damaged {
-            id: id.to_owned(),
-            reason: format!("sweep row {idx}: {what}"),
-        };
-        let stop_time_s = match stop.map(|b| decode_f64s(&b)) {
-            None => None,
-            Some(Some(v)) if v.len() == 1 => Some(v[0]),
-            Some(_) => return Err(damaged("stop_time_s")),
-        };
-        out.push(SweepRecord {
-            index: to_u64(point),
-            parameters: decode_parameters(&parameters, parameters_json.as_deref())
-                .ok_or_else(|| damaged("parameters"))?,
-            status,
-            stop_time_s,
-            warnings: to_u64(warnings),
-            error,
-            values: decode_f64s(&values).ok_or_else(|| damaged("final values"))?,
-        });
-    }
-    Ok(out)
+    let rows = stmt
+        .query_map(params![seq, to_i64(from), limit], |r| {
+            Ok(StoredSweepRow {
+                idx: r.get(0)?,
+                point: r.get(1)?,
+                parameters: r.get(2)?,
+                status: r.get(3)?,
+                stop_time_s: r.get(4)?,
+                warnings: r.get(5)?,
+                error: r.get(6)?,
+                final_values: r.get(7)?,
+                parameters_json: r.get(8)?,
+            })
+        })?
+        .collect::<Result<Vec<_>, _>>()?;
+    rows.into_iter().map(|r| r.record(id)).collect()
 }
 
 impl JobStore for SqliteStore {
@@ -522,6 +471,7 @@ impl JobStore for SqliteStore {
 
 #[cfg(test)]
 mod tests {
+    use super::super::schema::CHUNK_ROWS;
     use super::*;
 
     fn new_job(id: &str, key: Option<&str>) -> NewJob {

@@ -1,0 +1,456 @@
+//! The PostgreSQL implementation of [`JobStore`]: a shared database that several `grasplab
+//! serve` replicas can use, through the blocking `postgres` client and a small `r2d2` pool of
+//! its connections (the trait is synchronous and called from blocking threads). Same
+//! semantics as the SQLite store, statement for statement: a job's results land in one
+//! transaction with its `succeeded` state, deleting a job deletes its results and artifacts
+//! (foreign keys), and the result bytes are those of [`super::rows`]. An idempotency key is
+//! taken with `ON CONFLICT DO NOTHING`, so two replicas inserting one key at once get one job.
+
+use std::str::FromStr;
+use std::time::Duration;
+
+use ::postgres::{Config, GenericClient, NoTls, Row};
+use r2d2::{Pool, PooledConnection};
+use r2d2_postgres::PostgresConnectionManager;
+
+use super::database::redact;
+use super::migrate;
+use super::rows::{
+    SampleChunk, StoredSweepRow, check_fits, chunks_of_range, sample_chunks, samples_in_range,
+    to_i64, to_u64,
+};
+use super::table::{ResultRows, SweepRecord};
+use super::{
+    Inserted, JobKind, JobResults, JobState, JobStore, NewJob, StoreError, StoreResult, StoredJob,
+};
+
+/// Connections kept open at most, per store (a replica). PostgreSQL's default limit is 100
+/// connections, so a handful of replicas fit.
+const POOL_SIZE: u32 = 16;
+
+/// How long a new connection may take (an unreachable host fails after this).
+const CONNECT_TIMEOUT: Duration = Duration::from_secs(5);
+
+/// How long an operation waits for a free connection of the pool.
+const CHECKOUT_TIMEOUT: Duration = Duration::from_secs(30);
+
+const COLUMNS: &str = "seq, id, kind, state, spec, content_hash, idempotency_key, progress_done, \
+                       progress_total, error, created_at, started_at, finished_at";
+
+type Connection = PooledConnection<PostgresConnectionManager<NoTls>>;
+
+/// The PostgreSQL store.
+pub struct PostgresStore {
+    /// Always `Some` but in `drop`, which takes it.
+    pool: Option<Pool<PostgresConnectionManager<NoTls>>>,
+}
+
+impl Drop for PostgresStore {
+    /// Closes the connections on a thread of their own: the blocking client closes one with a
+    /// runtime of its own, which cannot start on a tokio worker thread (where the service's
+    /// last handle on the store may be dropped).
+    fn drop(&mut self) {
+        if let Some(pool) = self.pool.take() {
+            if tokio::runtime::Handle::try_current().is_ok() {
+                let _ = std::thread::spawn(move || drop(pool)).join();
+            } else {
+                drop(pool);
+            }
+        }
+    }
+}
+
+fn job_of(row: &Row) -> StoreResult<StoredJob> {
+    let id: String = row.try_get(1)?;
+    let kind: String = row.try_get(2)?;
+    let state: String = row.try_get(3)?;
+    let damaged = |what: &str, v: &str| StoreError::Damaged {
+        id: id.clone(),
+        reason: format!("{what} {v:?}"),
+    };
+    Ok(StoredJob {
+        seq: row.try_get(0)?,
+        kind: JobKind::from_key(&kind).ok_or_else(|| damaged("kind", &kind))?,
+        state: JobState::from_key(&state).ok_or_else(|| damaged("state", &state))?,
+        spec: row.try_get(4)?,
+        content_hash: row.try_get(5)?,
+        idempotency_key: row.try_get(6)?,
+        progress: (to_u64(row.try_get(7)?), to_u64(row.try_get(8)?)),
+        error: row.try_get(9)?,
+        created_at: row.try_get(10)?,
+        started_at: row.try_get(11)?,
+        finished_at: row.try_get(12)?,
+        id,
+    })
+}
+
+fn seq_kind_of(c: &mut impl GenericClient, id: &str) -> StoreResult<Option<(i64, JobKind)>> {
+    let Some(row) = c.query_opt("SELECT seq, kind FROM jobs WHERE id = $1", &[&id])? else {
+        return Ok(None);
+    };
+    let kind: String = row.try_get(1)?;
+    let kind = JobKind::from_key(&kind).ok_or_else(|| StoreError::Damaged {
+        id: id.to_owned(),
+        reason: format!("kind {kind:?}"),
+    })?;
+    Ok(Some((row.try_get(0)?, kind)))
+}
+
+/// Writes a job's whole result table (rows from 0).
+fn insert_rows(c: &mut impl GenericClient, seq: i64, rows: &ResultRows) -> StoreResult<()> {
+    match rows {
+        ResultRows::Samples(rows) => {
+            let insert = c.prepare(
+                "INSERT INTO samples (job_seq, chunk, n_rows, vals) VALUES ($1, $2, $3, $4)",
+            )?;
+            for k in sample_chunks(0, rows) {
+                c.execute(&insert, &[&seq, &k.index, &k.n_rows, &k.vals])?;
+            }
+        }
+        ResultRows::Sweep(rows) => {
+            let insert = c.prepare(
+                "INSERT INTO sweep_rows (job_seq, idx, point, parameters, status, stop_time_s, \
+                 warnings, error, final_values, parameters_json) \
+                 VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10)",
+            )?;
+            for (k, r) in rows.iter().enumerate() {
+                let r = StoredSweepRow::of(k as u64, r);
+                c.execute(
+                    &insert,
+                    &[
+                        &seq,
+                        &r.idx,
+                        &r.point,
+                        &r.parameters,
+                        &r.status,
+                        &r.stop_time_s,
+                        &r.warnings,
+                        &r.error,
+                        &r.final_values,
+                        &r.parameters_json,
+                    ],
+                )?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn read_samples(
+    c: &mut Connection,
+    id: &str,
+    seq: i64,
+    from: u64,
+    limit: u32,
+) -> StoreResult<Vec<Vec<f64>>> {
+    let Some((first, last)) = chunks_of_range(from, limit) else {
+        return Ok(Vec::new());
+    };
+    let chunks = c
+        .query(
+            "SELECT chunk, n_rows, vals FROM samples WHERE job_seq = $1 AND chunk >= $2 \
+             AND chunk <= $3 ORDER BY chunk",
+            &[&seq, &first, &last],
+        )?
+        .iter()
+        .map(|r| {
+            Ok(SampleChunk {
+                index: r.try_get(0)?,
+                n_rows: r.try_get(1)?,
+                vals: r.try_get(2)?,
+            })
+        })
+        .collect::<StoreResult<Vec<_>>>()?;
+    samples_in_range(id, chunks, from, limit)
+}
+
+fn read_sweep(
+    c: &mut Connection,
+    id: &str,
+    seq: i64,
+    from: u64,
+    limit: u32,
+) -> StoreResult<Vec<SweepRecord>> {
+    c.query(
+        "SELECT idx, point, parameters, status, stop_time_s, warnings, error, final_values, \
+         parameters_json FROM sweep_rows WHERE job_seq = $1 AND idx >= $2 ORDER BY idx LIMIT $3",
+        &[&seq, &to_i64(from), &i64::from(limit)],
+    )?
+    .iter()
+    .map(|r| {
+        StoredSweepRow {
+            idx: r.try_get(0)?,
+            point: r.try_get(1)?,
+            parameters: r.try_get(2)?,
+            status: r.try_get(3)?,
+            stop_time_s: r.try_get(4)?,
+            warnings: r.try_get(5)?,
+            error: r.try_get(6)?,
+            final_values: r.try_get(7)?,
+            parameters_json: r.try_get(8)?,
+        }
+        .record(id)
+    })
+    .collect()
+}
+
+impl PostgresStore {
+    /// Connects to the database of `url` (a `postgres://` URL or a `key=value` string),
+    /// migrates it under the advisory lock, and keeps a pool of connections to it.
+    ///
+    /// # Errors
+    /// [`StoreError::Connect`] (at once for a refused connection, after 5 s for a host that
+    /// does not answer) naming the URL without its password; a failed or refused migration.
+    pub fn connect(url: &str) -> StoreResult<Self> {
+        let shown = redact(url);
+        let failed = |reason: String| StoreError::Connect {
+            url: shown.clone(),
+            reason,
+        };
+        let mut config = Config::from_str(url).map_err(|e| failed(chain(&e)))?;
+        if config.get_connect_timeout().is_none() {
+            config.connect_timeout(CONNECT_TIMEOUT);
+        }
+        let mut client = config.connect(NoTls).map_err(|e| failed(chain(&e)))?;
+        migrate::postgres(&mut client, &shown)?;
+        drop(client);
+        let pool = Pool::builder()
+            .max_size(POOL_SIZE)
+            .min_idle(Some(1))
+            .connection_timeout(CHECKOUT_TIMEOUT)
+            .build(PostgresConnectionManager::new(config, NoTls))?;
+        Ok(Self { pool: Some(pool) })
+    }
+
+    fn conn(&self) -> StoreResult<Connection> {
+        match &self.pool {
+            Some(pool) => Ok(pool.get()?),
+            None => Err(StoreError::Closed),
+        }
+    }
+}
+
+/// An error and its causes, `: `-separated (the client's top error alone says little, e.g.
+/// "error connecting to server").
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        text.push_str(": ");
+        text.push_str(&c.to_string());
+        cause = c.source();
+    }
+    text
+}
+
+impl JobStore for PostgresStore {
+    fn insert(&self, job: &NewJob) -> StoreResult<Inserted> {
+        let mut c = self.conn()?;
+        let inserted = c.query_opt(
+            &format!(
+                "INSERT INTO jobs (id, kind, state, spec, content_hash, idempotency_key, \
+                 progress_total, created_at) VALUES ($1, $2, 'queued', $3, $4, $5, $6, $7) \
+                 ON CONFLICT (idempotency_key) DO NOTHING RETURNING {COLUMNS}"
+            ),
+            &[
+                &job.id,
+                &job.kind.key(),
+                &job.spec,
+                &job.content_hash,
+                &job.idempotency_key,
+                &to_i64(job.total),
+                &job.created_at,
+            ],
+        )?;
+        if let Some(row) = inserted {
+            return Ok(Inserted::New(job_of(&row)?));
+        }
+        let existing = c.query_one(
+            &format!("SELECT {COLUMNS} FROM jobs WHERE idempotency_key = $1"),
+            &[&job.idempotency_key],
+        )?;
+        Ok(Inserted::Existing(job_of(&existing)?))
+    }
+
+    fn get(&self, id: &str) -> StoreResult<Option<StoredJob>> {
+        self.conn()?
+            .query_opt(&format!("SELECT {COLUMNS} FROM jobs WHERE id = $1"), &[&id])?
+            .map(|r| job_of(&r))
+            .transpose()
+    }
+
+    fn list(&self, state: Option<JobState>, after: i64, limit: u32) -> StoreResult<Vec<StoredJob>> {
+        self.conn()?
+            .query(
+                &format!(
+                    "SELECT {COLUMNS} FROM jobs WHERE seq > $1 AND ($2::TEXT IS NULL OR \
+                     state = $2) ORDER BY seq LIMIT $3"
+                ),
+                &[&after, &state.map(JobState::key), &i64::from(limit)],
+            )?
+            .iter()
+            .map(job_of)
+            .collect()
+    }
+
+    fn count_by_state(&self) -> StoreResult<Vec<(JobState, u64)>> {
+        let counted: Vec<(String, i64)> = self
+            .conn()?
+            .query("SELECT state, COUNT(*) FROM jobs GROUP BY state", &[])?
+            .iter()
+            .map(|r| Ok((r.try_get(0)?, r.try_get(1)?)))
+            .collect::<StoreResult<_>>()?;
+        Ok(JobState::ALL
+            .into_iter()
+            .map(|s| {
+                let n = counted
+                    .iter()
+                    .find(|(k, _)| k == s.key())
+                    .map_or(0, |(_, n)| to_u64(*n));
+                (s, n)
+            })
+            .collect())
+    }
+
+    fn start(&self, id: &str, at: &str) -> StoreResult<bool> {
+        let n = self.conn()?.execute(
+            "UPDATE jobs SET state = 'running', started_at = $2, progress_done = 0 \
+             WHERE id = $1 AND state = 'queued'",
+            &[&id, &at],
+        )?;
+        Ok(n == 1)
+    }
+
+    fn succeed(&self, id: &str, at: &str, results: &JobResults) -> StoreResult<()> {
+        let mut c = self.conn()?;
+        let mut tx = c.transaction()?;
+        let (seq, kind) =
+            seq_kind_of(&mut tx, id)?.ok_or_else(|| StoreError::Vanished { id: id.to_owned() })?;
+        check_fits(id, kind, results)?;
+        insert_rows(&mut tx, seq, &results.rows)?;
+        tx.execute(
+            "UPDATE jobs SET state = 'succeeded', finished_at = $2, summary = $3, columns = $4, \
+             progress_done = progress_total WHERE seq = $1",
+            &[
+                &seq,
+                &at,
+                &results.summary,
+                &serde_json::Value::from(results.columns.clone()).to_string(),
+            ],
+        )?;
+        tx.commit()?;
+        Ok(())
+    }
+
+    fn fail(&self, id: &str, at: &str, error_json: &str) -> StoreResult<()> {
+        self.conn()?.execute(
+            "UPDATE jobs SET state = 'failed', finished_at = $2, error = $3 WHERE id = $1",
+            &[&id, &at, &error_json],
+        )?;
+        Ok(())
+    }
+
+    fn cancel(&self, id: &str, at: &str) -> StoreResult<bool> {
+        let n = self.conn()?.execute(
+            "UPDATE jobs SET state = 'canceled', finished_at = $2 \
+             WHERE id = $1 AND state IN ('queued', 'running')",
+            &[&id, &at],
+        )?;
+        Ok(n == 1)
+    }
+
+    fn requeue(&self, id: &str) -> StoreResult<()> {
+        self.conn()?.execute(
+            "UPDATE jobs SET state = 'queued', started_at = NULL, progress_done = 0 \
+             WHERE id = $1 AND state = 'running'",
+            &[&id],
+        )?;
+        Ok(())
+    }
+
+    fn delete(&self, id: &str) -> StoreResult<bool> {
+        let n = self.conn()?.execute(
+            "DELETE FROM jobs WHERE id = $1 AND state IN ('succeeded', 'failed', 'canceled')",
+            &[&id],
+        )?;
+        Ok(n == 1)
+    }
+
+    fn recover(&self) -> StoreResult<Vec<String>> {
+        let mut c = self.conn()?;
+        let mut tx = c.transaction()?;
+        tx.execute(
+            "UPDATE jobs SET state = 'queued', started_at = NULL, progress_done = 0 \
+             WHERE state = 'running'",
+            &[],
+        )?;
+        let ids = tx
+            .query("SELECT id FROM jobs WHERE state = 'queued' ORDER BY seq", &[])?
+            .iter()
+            .map(|r| r.try_get(0))
+            .collect::<Result<Vec<String>, _>>()?;
+        tx.commit()?;
+        Ok(ids)
+    }
+
+    fn summary(&self, id: &str) -> StoreResult<Option<String>> {
+        match self
+            .conn()?
+            .query_opt("SELECT summary FROM jobs WHERE id = $1", &[&id])?
+        {
+            Some(row) => Ok(row.try_get(0)?),
+            None => Ok(None),
+        }
+    }
+
+    fn columns(&self, id: &str) -> StoreResult<Option<Vec<String>>> {
+        let text: Option<String> = match self
+            .conn()?
+            .query_opt("SELECT columns FROM jobs WHERE id = $1", &[&id])?
+        {
+            Some(row) => row.try_get(0)?,
+            None => None,
+        };
+        text.map(|t| {
+            serde_json::from_str(&t).map_err(|e| StoreError::Damaged {
+                id: id.to_owned(),
+                reason: format!("column keys: {e}"),
+            })
+        })
+        .transpose()
+    }
+
+    fn rows(&self, id: &str, from: u64, limit: u32) -> StoreResult<ResultRows> {
+        let mut c = self.conn()?;
+        Ok(match seq_kind_of(&mut *c, id)? {
+            None => ResultRows::Samples(Vec::new()),
+            Some((seq, JobKind::Run)) => {
+                ResultRows::Samples(read_samples(&mut c, id, seq, from, limit)?)
+            }
+            Some((seq, JobKind::Sweep)) => {
+                ResultRows::Sweep(read_sweep(&mut c, id, seq, from, limit)?)
+            }
+        })
+    }
+
+    fn artifact(&self, id: &str, name: &str) -> StoreResult<Option<Vec<u8>>> {
+        match self.conn()?.query_opt(
+            "SELECT a.content FROM artifacts a JOIN jobs j ON a.job_seq = j.seq \
+             WHERE j.id = $1 AND a.name = $2",
+            &[&id, &name],
+        )? {
+            Some(row) => Ok(Some(row.try_get(0)?)),
+            None => Ok(None),
+        }
+    }
+
+    fn put_artifact(&self, id: &str, name: &str, bytes: &[u8]) -> StoreResult<()> {
+        self.conn()?.execute(
+            "INSERT INTO artifacts (job_seq, name, content) \
+             SELECT seq, $2, $3 FROM jobs WHERE id = $1 \
+             ON CONFLICT (job_seq, name) DO UPDATE SET content = EXCLUDED.content",
+            &[&id, &name, &bytes],
+        )?;
+        Ok(())
+    }
+}
