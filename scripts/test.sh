@@ -21,12 +21,12 @@ cargo clippy --workspace --all-targets --locked -- -D warnings
 step "cargo doc (-D warnings)"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked
 
-step "dependency rule: sim-core and grasplab-outputs are pure"
+step "dependency rule: sim-core, grasplab-outputs and grasplab-import are pure"
 scripts/check-deps.sh
 
-step "sim-core and grasplab-outputs build for wasm32-unknown-unknown"
-cargo build -p sim-core -p grasplab-outputs --target wasm32-unknown-unknown --release --locked
-cargo clippy -p sim-core -p grasplab-outputs -p grasplab-wasm --target wasm32-unknown-unknown --locked -- -D warnings
+step "sim-core, grasplab-outputs and grasplab-import build for wasm32-unknown-unknown"
+cargo build -p sim-core -p grasplab-outputs -p grasplab-import --target wasm32-unknown-unknown --release --locked
+cargo clippy -p sim-core -p grasplab-outputs -p grasplab-import -p grasplab-wasm --target wasm32-unknown-unknown --locked -- -D warnings
 
 step "system packages for the browser tests (chromium; node and npm come with build-web.sh)"
 command -v chromium >/dev/null ||
@@ -54,6 +54,19 @@ shopt -u nullglob
 step "tests (with the wasm/native parity, the browser tests in chromium, the cluster examples and PostgreSQL)"
 GRASPLAB_REQUIRE_WASM=1 GRASPLAB_REQUIRE_BROWSER=1 GRASPLAB_REQUIRE_SLURM=1 \
   GRASPLAB_REQUIRE_KUBERNETES_VALIDATE=1 GRASPLAB_REQUIRE_POSTGRES=1 cargo test --workspace --locked --release
+
+step "unit tests in debug (overflow checks on), without debug info"
+# Release builds wrap on overflow; the debug profile panics, so an overflow in the crates' own
+# code fails here (e.g. sim-core's `SampleHistory` at the largest capacities). Unit tests only:
+# the physics end-to-end tests are slow in debug and run in release above.
+CARGO_PROFILE_DEV_DEBUG=0 cargo test --workspace --locked --lib --bins
+# …and the wasm bindings' readers at their largest arguments (a short run each).
+CARGO_PROFILE_DEV_DEBUG=0 cargo test -p grasplab-wasm --locked --test parity -- \
+  readers_have_the_documented_layouts the_largest_counts_do_not_overflow
+
+step "the API contract (Schemathesis in target/schemathesis-venv against a real grasplab serve)"
+# After the release tests: it uses their target/release/grasplab.
+scripts/test-contract.sh
 
 step "the Python package (pip install ./python into target/python-venv; pytest against it)"
 # After the release tests: maturin's release build reuses their sim-core and grasplab-outputs,

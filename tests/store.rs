@@ -29,12 +29,12 @@ use std::sync::{Arc, Barrier};
 use std::time::{Duration, Instant};
 
 use common::TempDir;
-use serde_json::Value;
-use server::{BIN, Server};
 use grasplab::service::store::{
     JobStore, MIGRATION_HISTORY, MIGRATION_VERSION, PostgresStore, SqliteStore, StoreError,
 };
 use postgres_cluster::Cluster;
+use serde_json::Value;
+use server::{BIN, Server};
 
 #[test]
 fn the_sqlite_store_passes_the_store_suite() {
@@ -283,7 +283,10 @@ fn assert_refused(database_flag: Option<&str>, database_env: Option<&str>, says:
         "took {elapsed:?} to fail: {stderr}"
     );
     assert!(stderr.contains(says), "{stderr}");
-    assert!(!stderr.contains("hunter2"), "the password is shown: {stderr}");
+    assert!(
+        !stderr.contains("hunter2"),
+        "the password is shown: {stderr}"
+    );
     assert!(
         !dir.path().join("grasplab.sqlite3").exists(),
         "no SQLite store was made instead"
@@ -329,7 +332,11 @@ fn serve_on_postgres_runs_jobs_whose_results_any_server_on_it_reads_back() {
     for body in [run, sweep] {
         let want = results(&reference, &submit(&reference, body));
         let id = submit(&first, body);
-        assert_eq!(results(&first, &id), want, "{body}: as the SQLite server serves it");
+        assert_eq!(
+            results(&first, &id),
+            want,
+            "{body}: as the SQLite server serves it"
+        );
         ids.push((id, want));
     }
     assert!(first.terminate().success(), "graceful exit");
@@ -340,10 +347,18 @@ fn serve_on_postgres_runs_jobs_whose_results_any_server_on_it_reads_back() {
     // Another server on the same database (another data folder) serves the same jobs.
     let second = Server::start(second_dir.path(), &["--database", &url]);
     for (id, want) in &ids {
-        assert_eq!(&results(&second, id), want, "job {id} from the second server");
+        assert_eq!(
+            &results(&second, id),
+            want,
+            "job {id} from the second server"
+        );
     }
     let (_, list) = get(&second.api("/jobs"));
-    assert_eq!(json(&list)["jobs"].as_array().map(Vec::len), Some(2), "{list}");
+    assert_eq!(
+        json(&list)["jobs"].as_array().map(Vec::len),
+        Some(2),
+        "{list}"
+    );
     let jobs: i64 = cluster
         .client("serve")
         .query_one("SELECT COUNT(*) FROM jobs WHERE state = 'succeeded'", &[])

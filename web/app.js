@@ -11,9 +11,12 @@ import { ScenarioForm } from "./controls.js";
 import { Readout } from "./readout.js";
 import { RunEvents, TimelineMarks } from "./events.js";
 import { Jobs } from "./jobs.js";
+import { bindTokenInput } from "./token.js";
 import { LivePanel } from "./live-panel.js";
 import { readUrl, writeUrl } from "./share.js";
 import { bindControls } from "./wiring.js";
+import { ShapePanel } from "./shape-panel.js";
+import { Compare } from "./compare.js";
 
 const $ = (id) => document.getElementById(id);
 
@@ -54,6 +57,7 @@ let readout;
 let marks;
 let jobs;
 let livePanel;
+let compare;
 
 // ---------- scenario ----------
 
@@ -492,10 +496,13 @@ async function main() {
   }
   const select = $("preset");
   select.replaceChildren(new Option("— edited scenario —", ""), ...app.core.presets.map((n) => new Option(n, n)));
+  bindTokenInput($("server-token"));
   jobs = new Jobs(
     { list: $("jobs"), editor: $("sweep-editor"), error: $("jobs-error"), submitRun: $("submit-run") },
     { getScenario: () => structuredClone(app.scenario), getPreset: () => app.preset },
   );
+  new ShapePanel($("panel-shape"), { getScenario: () => structuredClone(app.scenario), useScenario: (s) => loadScenario(s, { fit: true }) });
+  compare = new Compare({ controls: $("compare-controls"), view: $("compare"), getScenario: () => structuredClone(app.scenario), onStart: pause });
   bindControls({ app, viewer, livePanel, loadScenario, presetScenario, setMode, toggle, step, reset, render, isServer });
   const asked = readUrl();
   if (asked.mode) setModeQuiet(asked.mode);
@@ -514,7 +521,7 @@ async function main() {
     app.lastFrame = t;
     frame(t);
   });
-  window.grasplab = { app, viewer, plots, play, pause, step, reset, setMode, loadScenario, scrubTo };
+  window.grasplab = { app, viewer, plots, compare, play, pause, step, reset, setMode, loadScenario, scrubTo };
   document.body.dataset.ready = "true";
 }
 

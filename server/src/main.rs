@@ -1,4 +1,4 @@
-//! The `grasplab` command line: `run`, `reproduce`, `sweep`, `bench` and `presets`.
+//! The `grasplab` command line: `run`, `reproduce`, `sweep`, `shape`, `bench` and `presets`.
 
 use std::fs;
 use std::io::{BufWriter, IsTerminal};
@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
-use grasplab::cli::{bench, load_scenario, reproduce, sweep};
+use grasplab::cli::{bench, load_scenario, reproduce, shape, sweep};
 use grasplab::outputs::csv;
 use grasplab::outputs::record::{RunRecord, record};
 use grasplab::outputs::rerun_target::Target;
@@ -63,6 +63,9 @@ enum Command {
         #[arg(long, default_value_t = 3)]
         repeat: usize,
     },
+    /// Import a shape: `grasplab shape import FILE --out shape.json` (an SVG's first closed
+    /// path or a CSV of points, as a smooth convex `object.shape`).
+    Shape(shape::ShapeArgs),
     /// List the built-in presets.
     Presets,
     /// Run the service: REST API, WebSocket live sessions, batch jobs and the playground.
@@ -215,19 +218,27 @@ fn run(cli: Cli) -> Result<()> {
                 }
                 println!(
                     "\nper preset, best of {repeat} (ms): evaluations alone (estimated), the run \
-                     unsampled, a full run, a sweep row the old way and the new way"
+                     unsampled, a full run, `run --json` in process, a sweep row the old way and the new way"
                 );
                 println!(
-                    "{:<26} {:>9} {:>9} {:>9} {:>9} {:>9} {:>8}  same",
-                    "preset", "evals", "unsampled", "run", "row old", "row new", "speed-up"
+                    "{:<26} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>8}  same",
+                    "preset",
+                    "evals",
+                    "unsampled",
+                    "run",
+                    "run json",
+                    "row old",
+                    "row new",
+                    "speed-up"
                 );
                 for p in &report.presets {
                     println!(
-                        "{:<26} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>7.3}×  {}",
+                        "{:<26} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>7.3}×  {}",
                         p.preset,
                         p.evaluations_ms,
                         p.unsampled_ms,
                         p.record_ms,
+                        p.run_json_ms,
                         p.row_full_ms,
                         p.row_ms,
                         p.row_speedup,
@@ -240,6 +251,7 @@ fn run(cli: Cli) -> Result<()> {
                 );
             }
         }
+        Command::Shape(args) => println!("{}", shape::main(args)?),
         Command::Presets => {
             for name in sim_core::scenario::presets::names() {
                 println!("{name}");

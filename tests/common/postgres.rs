@@ -1,7 +1,7 @@
 //! A throw-away PostgreSQL cluster for the tests (../shared/RECIPES.md): `initdb` in a temporary
 //! folder (as the `postgres` user when the tests run as root: initdb refuses root), started on
-//! a free 127.0.0.1 port with its own socket folder, stopped on drop (`pg_ctl stop -m immediate`). Without PostgreSQL's
-//! binaries a test is skipped with a message, unless `GRASPLAB_REQUIRE_POSTGRES=1` (the README's
+//! a free 127.0.0.1 port with its own socket folder, stopped on drop (`pg_ctl stop -m
+//! immediate`). Without PostgreSQL's binaries a test is skipped with a message, unless `GRASPLAB_REQUIRE_POSTGRES=1` (the README's
 //! test command sets it and installs Debian's `postgresql` when missing): then it fails.
 
 use std::net::TcpListener;
@@ -74,8 +74,7 @@ fn run(program: &Path, args: &[&str]) {
 fn free_port() -> u16 {
     TcpListener::bind("127.0.0.1:0")
         .and_then(|l| l.local_addr())
-        .map(|a| a.port())
-        .unwrap_or_else(|e| panic!("no free port: {e}"))
+        .map_or_else(|e| panic!("no free port: {e}"), |a| a.port())
 }
 
 impl Cluster {

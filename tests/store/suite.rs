@@ -5,8 +5,7 @@ use std::collections::BTreeSet;
 use std::sync::Arc;
 
 use grasplab::service::store::{
-    Inserted, JobKind, JobResults, JobState, JobStore, NewJob, ResultRows, StoreError,
-    SweepRecord,
+    Inserted, JobKind, JobResults, JobState, JobStore, NewJob, ResultRows, StoreError, SweepRecord,
 };
 use serde_json::json;
 
@@ -15,17 +14,29 @@ pub type Check = fn(&dyn JobStore);
 
 /// Every check, by name (the name is also the check's database on PostgreSQL).
 pub const CHECKS: [(&str, Check); 12] = [
-    ("life", a_job_goes_through_its_life_and_its_results_land_with_succeeded),
+    (
+        "life",
+        a_job_goes_through_its_life_and_its_results_land_with_succeeded,
+    ),
     ("idempotency", the_idempotency_key_returns_the_first_job),
-    ("idempotency_at_once", one_key_inserted_at_once_makes_one_job),
+    (
+        "idempotency_at_once",
+        one_key_inserted_at_once_makes_one_job,
+    ),
     ("paging", lists_page_in_insertion_order_and_filter_by_state),
     ("cancel", cancel_stops_queued_and_running_jobs_only),
-    ("recovery", recovery_and_requeue_put_running_jobs_back_in_order),
+    (
+        "recovery",
+        recovery_and_requeue_put_running_jobs_back_in_order,
+    ),
     ("samples", samples_come_back_bit_for_bit_from_any_range),
     ("sweep", sweep_rows_come_back_bit_for_bit),
     ("mismatch", results_that_do_not_fit_their_job_are_refused),
     ("fail", a_failed_job_keeps_its_error),
-    ("delete", delete_removes_finished_jobs_with_their_results_only),
+    (
+        "delete",
+        delete_removes_finished_jobs_with_their_results_only,
+    ),
     ("unknown", an_unknown_job_has_nothing),
 ];
 
@@ -98,17 +109,28 @@ fn a_job_goes_through_its_life_and_its_results_land_with_succeeded(store: &dyn J
     let job = inserted(store, &new_job("a", None));
     assert_eq!(job.state, JobState::Queued);
     assert_eq!(job.progress, (0, 10));
-    assert_eq!((job.spec.as_str(), job.content_hash.as_str()), ("{\"preset\":\"a\"}", "hash-a"));
+    assert_eq!(
+        (job.spec.as_str(), job.content_hash.as_str()),
+        ("{\"preset\":\"a\"}", "hash-a")
+    );
     assert_eq!(job.started_at, None);
     assert_eq!(store.get("a").expect("get"), Some(job));
     assert!(store.start("a", "t1").expect("start"));
-    assert!(!store.start("a", "t1").expect("start"), "only a queued job starts");
+    assert!(
+        !store.start("a", "t1").expect("start"),
+        "only a queued job starts"
+    );
     let running = store.get("a").expect("get").expect("job");
-    assert_eq!((running.state, running.started_at.as_deref()), (JobState::Running, Some("t1")));
+    assert_eq!(
+        (running.state, running.started_at.as_deref()),
+        (JobState::Running, Some("t1"))
+    );
     assert_eq!(store.summary("a").expect("summary"), None);
     assert_eq!(store.columns("a").expect("columns"), None);
     let rows: Vec<Vec<f64>> = (0..5).map(|i| vec![f64::from(i), 4.0]).collect();
-    store.succeed("a", "t2", &samples(rows, 2)).expect("succeed");
+    store
+        .succeed("a", "t2", &samples(rows, 2))
+        .expect("succeed");
     let done = store.get("a").expect("get").expect("job");
     assert_eq!(done.state, JobState::Succeeded);
     assert_eq!(done.progress, (10, 10));
@@ -125,12 +147,20 @@ fn a_job_goes_through_its_life_and_its_results_land_with_succeeded(store: &dyn J
         store.rows("a", 3, 10).expect("rows"),
         ResultRows::Samples(vec![vec![3.0, 4.0], vec![4.0, 4.0]])
     );
-    assert!(!store.cancel("a", "t3").expect("cancel"), "a finished job is not canceled");
+    assert!(
+        !store.cancel("a", "t3").expect("cancel"),
+        "a finished job is not canceled"
+    );
     assert_eq!(state(store, "a"), JobState::Succeeded);
     assert_eq!(store.artifact("a", "fig.svg").expect("artifact"), None);
     store.put_artifact("a", "fig.svg", b"<svg/>").expect("put");
-    assert_eq!(store.artifact("a", "fig.svg").expect("artifact").as_deref(), Some(&b"<svg/>"[..]));
-    store.put_artifact("a", "fig.svg", b"<svg>2</svg>").expect("replace");
+    assert_eq!(
+        store.artifact("a", "fig.svg").expect("artifact").as_deref(),
+        Some(&b"<svg/>"[..])
+    );
+    store
+        .put_artifact("a", "fig.svg", b"<svg>2</svg>")
+        .expect("replace");
     assert_eq!(
         store.artifact("a", "fig.svg").expect("artifact").as_deref(),
         Some(&b"<svg>2</svg>"[..]),
@@ -160,11 +190,16 @@ fn one_key_inserted_at_once_makes_one_job(store: &dyn JobStore) {
                 let barrier = Arc::clone(&barrier);
                 s.spawn(move || {
                     barrier.wait();
-                    store.insert(&new_job(&format!("j{k}"), Some("same"))).expect("insert")
+                    store
+                        .insert(&new_job(&format!("j{k}"), Some("same")))
+                        .expect("insert")
                 })
             })
             .collect();
-        handles.into_iter().map(|h| h.join().expect("thread")).collect()
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("thread"))
+            .collect()
     });
     let new: Vec<&str> = results
         .iter()
@@ -180,7 +215,11 @@ fn one_key_inserted_at_once_makes_one_job(store: &dyn JobStore) {
             Inserted::New(j) | Inserted::Existing(j) => j.id.as_str(),
         })
         .collect();
-    assert_eq!(ids, BTreeSet::from([new[0]]), "every insert answers the one job");
+    assert_eq!(
+        ids,
+        BTreeSet::from([new[0]]),
+        "every insert answers the one job"
+    );
     assert_eq!(store.list(None, 0, 100).expect("list").len(), 1);
 }
 
@@ -210,7 +249,9 @@ fn lists_page_in_insertion_order_and_filter_by_state(store: &dyn JobStore) {
         .collect();
     assert_eq!(running, ["p1", "p4"]);
     let first = store.list(Some(JobState::Queued), 0, 2).expect("list");
-    let rest = store.list(Some(JobState::Queued), first[1].seq, 10).expect("list");
+    let rest = store
+        .list(Some(JobState::Queued), first[1].seq, 10)
+        .expect("list");
     let queued: Vec<&str> = first.iter().chain(&rest).map(|j| j.id.as_str()).collect();
     assert_eq!(queued, ["p0", "p2", "p3", "p6"]);
     assert!(store.list(None, 0, 0).expect("list").is_empty());
@@ -231,13 +272,28 @@ fn cancel_stops_queued_and_running_jobs_only(store: &dyn JobStore) {
     for id in ["q", "r", "s"] {
         inserted(store, &new_job(id, None));
     }
-    assert!(store.cancel("q", "t1").expect("cancel"), "a queued job is canceled");
-    assert!(!store.start("q", "t2").expect("start"), "a canceled job does not start");
+    assert!(
+        store.cancel("q", "t1").expect("cancel"),
+        "a queued job is canceled"
+    );
+    assert!(
+        !store.start("q", "t2").expect("start"),
+        "a canceled job does not start"
+    );
     assert!(store.start("r", "t").expect("start"));
-    assert!(store.cancel("r", "t3").expect("cancel"), "a running job is canceled");
+    assert!(
+        store.cancel("r", "t3").expect("cancel"),
+        "a running job is canceled"
+    );
     let r = store.get("r").expect("get").expect("job");
-    assert_eq!((r.state, r.finished_at.as_deref()), (JobState::Canceled, Some("t3")));
-    assert!(!store.cancel("r", "t4").expect("cancel"), "twice is a no-op");
+    assert_eq!(
+        (r.state, r.finished_at.as_deref()),
+        (JobState::Canceled, Some("t3"))
+    );
+    assert!(
+        !store.cancel("r", "t4").expect("cancel"),
+        "twice is a no-op"
+    );
     assert!(!store.cancel("nobody", "t").expect("cancel"));
     assert_eq!(state(store, "s"), JobState::Queued);
 }
@@ -250,13 +306,20 @@ fn recovery_and_requeue_put_running_jobs_back_in_order(store: &dyn JobStore) {
     store.requeue("b").expect("requeue");
     let b = store.get("b").expect("get").expect("job");
     assert_eq!((b.state, b.started_at), (JobState::Queued, None));
-    store.requeue("a").expect("requeueing a queued job is a no-op");
+    store
+        .requeue("a")
+        .expect("requeueing a queued job is a no-op");
     assert_eq!(state(store, "a"), JobState::Queued);
     assert!(store.start("b", "t").expect("start"));
-    assert!(!store.delete("b").expect("delete"), "a running job is not deleted");
+    assert!(
+        !store.delete("b").expect("delete"),
+        "a running job is not deleted"
+    );
     assert!(store.cancel("c", "t").expect("cancel"));
     assert!(store.start("d", "t").expect("start"));
-    store.succeed("d", "t", &samples(Vec::new(), 1)).expect("succeed");
+    store
+        .succeed("d", "t", &samples(Vec::new(), 1))
+        .expect("succeed");
     assert_eq!(store.recover().expect("recover"), ["a", "b"]);
     assert_eq!(state(store, "b"), JobState::Queued);
     assert_eq!(state(store, "c"), JobState::Canceled);
@@ -312,7 +375,15 @@ fn sweep_rows_come_back_bit_for_bit(store: &dyn JobStore) {
             values: SPECIAL.to_vec(),
         })
         .collect();
-    let mut columns = vec!["index", "p", "q", "status", "stop_time_s", "warnings", "error"];
+    let mut columns = vec![
+        "index",
+        "p",
+        "q",
+        "status",
+        "stop_time_s",
+        "warnings",
+        "error",
+    ];
     columns.extend(["v"; SPECIAL.len()]);
     let results = JobResults {
         summary: "{\"runs\":[]}".into(),
@@ -329,7 +400,11 @@ fn sweep_rows_come_back_bit_for_bit(store: &dyn JobStore) {
         assert_eq!((&g.status, &g.error), (&r.status, &r.error));
         assert_eq!(g.parameters, r.parameters);
     }
-    assert!(got[0].parameters[0].as_f64().is_some_and(f64::is_sign_negative));
+    assert!(
+        got[0].parameters[0]
+            .as_f64()
+            .is_some_and(f64::is_sign_negative)
+    );
     assert_eq!(got[1].stop_time_s, None);
     assert_eq!(
         bits(&store.rows("s", 2, 1).expect("rows")),
@@ -347,7 +422,10 @@ fn results_that_do_not_fit_their_job_are_refused(store: &dyn JobStore) {
         rows: ResultRows::Samples(vec![vec![0.0], vec![1.0, 2.0]]),
     };
     let e = store.succeed("a", "t", &wrong_width).expect_err("refused");
-    assert!(matches!(e, StoreError::Mismatch { .. }) && e.to_string().contains("row 1"), "{e}");
+    assert!(
+        matches!(e, StoreError::Mismatch { .. }) && e.to_string().contains("row 1"),
+        "{e}"
+    );
     let wrong_kind = JobResults {
         summary: "{}".into(),
         columns: Vec::new(),
@@ -358,7 +436,10 @@ fn results_that_do_not_fit_their_job_are_refused(store: &dyn JobStore) {
         Err(StoreError::Mismatch { .. })
     ));
     assert_eq!(state(store, "a"), JobState::Running);
-    assert!(store.rows("a", 0, 10).expect("rows").is_empty(), "no row landed");
+    assert!(
+        store.rows("a", 0, 10).expect("rows").is_empty(),
+        "no row landed"
+    );
     assert!(matches!(
         store.succeed("gone", "t", &samples(Vec::new(), 1)),
         Err(StoreError::Vanished { .. })
@@ -384,8 +465,13 @@ fn delete_removes_finished_jobs_with_their_results_only(store: &dyn JobStore) {
     store
         .succeed("done", "t", &samples(vec![vec![1.0]; 150], 1))
         .expect("succeed");
-    store.put_artifact("done", "fig.svg", b"<svg/>").expect("put");
-    assert!(!store.delete("queued").expect("delete"), "a queued job is not deleted");
+    store
+        .put_artifact("done", "fig.svg", b"<svg/>")
+        .expect("put");
+    assert!(
+        !store.delete("queued").expect("delete"),
+        "a queued job is not deleted"
+    );
     assert!(store.delete("done").expect("delete"));
     assert!(!store.delete("done").expect("delete"), "twice is a no-op");
     assert!(store.get("done").expect("get").is_none());
@@ -405,8 +491,16 @@ fn an_unknown_job_has_nothing(store: &dyn JobStore) {
     assert_eq!(store.columns("x").expect("columns"), None);
     assert!(store.rows("x", 0, 10).expect("rows").is_empty());
     assert_eq!(store.artifact("x", "a").expect("artifact"), None);
-    store.put_artifact("x", "a", b"1").expect("an artifact of no job is dropped");
+    store
+        .put_artifact("x", "a", b"1")
+        .expect("an artifact of no job is dropped");
     assert_eq!(store.artifact("x", "a").expect("artifact"), None);
     assert!(store.recover().expect("recover").is_empty());
-    assert!(store.count_by_state().expect("counts").iter().all(|(_, n)| *n == 0));
+    assert!(
+        store
+            .count_by_state()
+            .expect("counts")
+            .iter()
+            .all(|(_, n)| *n == 0)
+    );
 }

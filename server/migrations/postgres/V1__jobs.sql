@@ -46,3 +46,10 @@ CREATE TABLE sweep_rows (
     parameters_json TEXT,
     PRIMARY KEY (job_seq, idx)
 );
+CREATE TABLE job_events (
+    job_seq BIGINT NOT NULL REFERENCES jobs(seq) ON DELETE CASCADE,
+    id BIGINT NOT NULL,
+    is_final BOOLEAN NOT NULL,
+    message TEXT NOT NULL,
+    PRIMARY KEY (job_seq, id)
+);

@@ -1,5 +1,5 @@
--- Version 1 of the SQLite store: the schema of the hand-rolled version 3 (PRAGMA user_version
--- 3, which this migration also sets, so a binary from before migrations opens the database as
+-- Version 1 of the SQLite store: the schema of the hand-rolled version 4 (PRAGMA user_version
+-- 4, which this migration also sets, so a binary from before migrations opens the database as
 -- its own). Never edit a migration that has shipped: refinery keeps its checksum and refuses a
 -- database whose applied migration differs; add the next version instead (additive only).
 CREATE TABLE jobs (
@@ -46,4 +46,11 @@ CREATE TABLE sweep_rows (
     parameters_json TEXT,
     PRIMARY KEY (job_seq, idx)
 ) WITHOUT ROWID;
-PRAGMA user_version = 3;
+CREATE TABLE job_events (
+    job_seq INTEGER NOT NULL REFERENCES jobs(seq) ON DELETE CASCADE,
+    id INTEGER NOT NULL,
+    is_final INTEGER NOT NULL,
+    message TEXT NOT NULL,
+    PRIMARY KEY (job_seq, id)
+) WITHOUT ROWID;
+PRAGMA user_version = 4;

@@ -14,12 +14,13 @@ use tower_http::cors::{AllowOrigin, CorsLayer};
 use tower_http::request_id::{
     MakeRequestId, PropagateRequestIdLayer, RequestId, SetRequestIdLayer,
 };
-use tower_http::services::ServeDir;
+use tower_http::services::{ServeDir, ServeFile};
 use tower_http::timeout::TimeoutLayer;
 use tower_http::trace::TraceLayer;
 
 use crate::service::error::ApiError;
 use crate::service::metrics::Gauges;
+use crate::service::shed::{RunAccess, ShedLimits, Shedding};
 use crate::service::state::AppState;
 
 /// Everything `app()` needs besides the state.
@@ -30,6 +31,10 @@ pub struct AppOptions {
     pub cors_origins: Vec<String>,
     /// Time limit until a response starts.
     pub request_timeout: Duration,
+    /// Bounds of the costly requests.
+    pub shed: ShedLimits,
+    /// Whether `/live` and `POST /equilibrium` go without the token.
+    pub anonymous_live: bool,
 }
 
 /// Request ids: a random prefix per process and a counter.
@@ -118,9 +123,19 @@ pub fn app(state: &AppState, options: &AppOptions) -> Router {
                 ]),
         )
     };
-    let api = crate::service::api::routes()
+    let shed = Shedding::new(options.shed);
+    let access = RunAccess {
+        token: state.token.clone(),
+        anonymous: options.anonymous_live,
+    };
+    let api = crate::service::api::routes(&shed, &access)
         .with_state(state.clone())
-        .merge(crate::service::live::routes(state.live.clone()));
+        .merge(crate::service::live::routes(
+            state.live.clone(),
+            &shed,
+            &access,
+        ))
+        .method_not_allowed_fallback(crate::service::api::method_not_allowed);
     let operations = Router::new()
         .route("/healthz", get(healthz))
         .route("/readyz", get(readyz))
@@ -128,6 +143,11 @@ pub fn app(state: &AppState, options: &AppOptions) -> Router {
         .with_state(state.clone());
     let mut router = Router::new()
         .nest("/api/v1", api)
+        // Swagger UI over `/api/v1/openapi.json` (web/api-docs.html, web/vendor/swagger-ui).
+        .route_service(
+            "/api/docs",
+            ServeFile::new(options.web_dir.join("api-docs.html")),
+        )
         .merge(operations)
         .fallback_service(ServeDir::new(&options.web_dir).append_index_html_on_directories(true))
         .layer(DefaultBodyLimit::max(state.max_body_bytes))
@@ -144,7 +164,7 @@ pub fn app(state: &AppState, options: &AppOptions) -> Router {
                     .get("x-request-id")
                     .and_then(|v| v.to_str().ok())
                     .unwrap_or("-");
-                tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %id)
+                tracing::info_span!("request", method = %req.method(), uri = %crate::service::shed::logged_uri(req.uri()), request_id = %id)
             })
             // Failed requests are logged once, by `ApiError` where it becomes a response.
             .on_failure(()),
@@ -207,6 +227,8 @@ mod tests {
                 web_dir: web_dir.to_path_buf(),
                 cors_origins: Vec::new(),
                 request_timeout: Duration::from_secs(10),
+                shed: ShedLimits::default(),
+                anonymous_live: false,
             },
         )
     }
@@ -268,8 +290,25 @@ mod tests {
         let (_, _, schema) = call(&app, get("/api/v1/schema/scenario.json")).await;
         assert_eq!(schema["type"], "object");
         assert!(schema["properties"]["object"].is_object());
+        assert_eq!(
+            schema["$id"], "/api/v1/schema/scenario.json",
+            "its own path"
+        );
+        let file = include_str!("../../../schemas/scenario.schema.json");
+        assert_eq!(
+            schema,
+            serde_json::from_str::<serde_json::Value>(file).unwrap(),
+            "the committed file"
+        );
         let (_, _, schema) = call(&app, get("/api/v1/schema/sweep.json")).await;
         assert!(schema["properties"]["parameters"].is_object());
+        assert_eq!(schema["$id"], "/api/v1/schema/sweep.json", "its own path");
+        let file = include_str!("../../../schemas/sweep.schema.json");
+        assert_eq!(
+            schema,
+            serde_json::from_str::<serde_json::Value>(file).unwrap(),
+            "the committed file"
+        );
         let (_, _, doc) = call(&app, get("/api/v1/openapi.json")).await;
         assert!(doc["openapi"].as_str().unwrap().starts_with("3."));
         for path in [
@@ -483,6 +522,11 @@ mod tests {
         assert_eq!(response.status(), StatusCode::OK);
         let body = response.into_body().collect().await.unwrap().to_bytes();
         assert_eq!(&body[..], b"<h1>playground</h1>");
+        std::fs::write(web.join("api-docs.html"), "<h1>API</h1>").unwrap();
+        let response = app.clone().oneshot(get("/api/docs")).await.unwrap();
+        assert_eq!(response.status(), StatusCode::OK, "/api/docs");
+        let body = response.into_body().collect().await.unwrap().to_bytes();
+        assert_eq!(&body[..], b"<h1>API</h1>", "/api/docs is web/api-docs.html");
         for uri in [
             "/../secret.txt",
             "/%2e%2e/secret.txt",

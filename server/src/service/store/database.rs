@@ -95,7 +95,9 @@ pub fn redact(url: &str) -> String {
     let mut from = 0;
     while let Some(k) = out[from..].find("password=").map(|k| k + from) {
         let start = k + "password=".len();
-        let end = out[start..].find(['&', ' ']).map_or(out.len(), |e| e + start);
+        let end = out[start..]
+            .find(['&', ' '])
+            .map_or(out.len(), |e| e + start);
         out.replace_range(start..end, "***");
         from = start + 3;
     }

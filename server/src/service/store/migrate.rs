@@ -5,7 +5,7 @@
 //! taken by [`super::sqlite`]; PostgreSQL: a session's `pg_advisory_lock`); a database with a
 //! migration newer than this binary's is refused, untouched.
 //!
-//! Version 1 is the schema of the hand-rolled SQLite version 3 (`schema.rs`), the last before
+//! Version 1 is the schema of the hand-rolled SQLite version 4 (`schema.rs`), the last before
 //! migrations: a SQLite database of the hand-rolled versions is converted to it by `schema.rs`
 //! and then marked as having version 1 applied (the baseline) without running it.
 
@@ -113,7 +113,10 @@ pub(super) fn postgres(client: &mut postgres::Client, database: &str) -> StoreRe
             .query_one("SELECT to_regclass($1) IS NOT NULL", &[&HISTORY])?
             .try_get(0)?;
         if exists {
-            refuse_newer(&runner(&POSTGRES)?.get_applied_migrations(client)?, database)?;
+            refuse_newer(
+                &runner(&POSTGRES)?.get_applied_migrations(client)?,
+                database,
+            )?;
         }
         runner(&POSTGRES)?.run(client)?;
         Ok(())

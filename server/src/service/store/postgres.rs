@@ -4,7 +4,9 @@
 //! semantics as the SQLite store, statement for statement: a job's results land in one
 //! transaction with its `succeeded` state, deleting a job deletes its results and artifacts
 //! (foreign keys), and the result bytes are those of [`super::rows`]. An idempotency key is
-//! taken with `ON CONFLICT DO NOTHING`, so two replicas inserting one key at once get one job.
+//! taken with `ON CONFLICT DO NOTHING`, so two replicas inserting one key at once get one job;
+//! a job's next event id is taken holding its row's lock (`FOR UPDATE`), so two replicas
+//! appending to one log at once get two ids.
 
 use std::str::FromStr;
 use std::time::Duration;
@@ -21,7 +23,8 @@ use super::rows::{
 };
 use super::table::{ResultRows, SweepRecord};
 use super::{
-    Inserted, JobKind, JobResults, JobState, JobStore, NewJob, StoreError, StoreResult, StoredJob,
+    Inserted, JobKind, JobResults, JobState, JobStore, NewJob, StoreError, StoreResult,
+    StoredEvent, StoredJob,
 };
 
 /// Connections kept open at most, per store (a replica). PostgreSQL's default limit is 100
@@ -385,7 +388,10 @@ impl JobStore for PostgresStore {
             &[],
         )?;
         let ids = tx
-            .query("SELECT id FROM jobs WHERE state = 'queued' ORDER BY seq", &[])?
+            .query(
+                "SELECT id FROM jobs WHERE state = 'queued' ORDER BY seq",
+                &[],
+            )?
             .iter()
             .map(|r| r.try_get(0))
             .collect::<Result<Vec<String>, _>>()?;
@@ -452,5 +458,60 @@ impl JobStore for PostgresStore {
             &[&id, &name, &bytes],
         )?;
         Ok(())
+    }
+
+    fn append_event(
+        &self,
+        id: &str,
+        is_final: bool,
+        message: &mut dyn FnMut(u64) -> String,
+    ) -> StoreResult<Option<u64>> {
+        let mut c = self.conn()?;
+        let mut tx = c.transaction()?;
+        let Some(row) = tx.query_opt("SELECT seq FROM jobs WHERE id = $1 FOR UPDATE", &[&id])?
+        else {
+            return Ok(None);
+        };
+        let seq: i64 = row.try_get(0)?;
+        let last: i64 = tx
+            .query_one(
+                "SELECT COALESCE(MAX(id), 0) FROM job_events WHERE job_seq = $1",
+                &[&seq],
+            )?
+            .try_get(0)?;
+        let next = to_u64(last) + 1;
+        tx.execute(
+            "INSERT INTO job_events (job_seq, id, is_final, message) VALUES ($1, $2, $3, $4)",
+            &[&seq, &to_i64(next), &is_final, &message(next)],
+        )?;
+        tx.commit()?;
+        Ok(Some(next))
+    }
+
+    fn events_after(&self, id: &str, after: u64, limit: u32) -> StoreResult<Vec<StoredEvent>> {
+        self.conn()?
+            .query(
+                "SELECT e.id, e.is_final, e.message FROM job_events e JOIN jobs j \
+                 ON e.job_seq = j.seq WHERE j.id = $1 AND e.id > $2 ORDER BY e.id LIMIT $3",
+                &[&id, &to_i64(after), &i64::from(limit)],
+            )?
+            .iter()
+            .map(|r| {
+                Ok(StoredEvent {
+                    id: to_u64(r.try_get(0)?),
+                    is_final: r.try_get(1)?,
+                    text: r.try_get(2)?,
+                })
+            })
+            .collect()
+    }
+
+    fn event_log_end(&self, id: &str) -> StoreResult<(u64, bool)> {
+        let row = self.conn()?.query_one(
+            "SELECT COALESCE(MAX(e.id), 0), COALESCE(BOOL_OR(e.is_final), FALSE) \
+             FROM job_events e JOIN jobs j ON e.job_seq = j.seq WHERE j.id = $1",
+            &[&id],
+        )?;
+        Ok((to_u64(row.try_get(0)?), row.try_get(1)?))
     }
 }

@@ -10,7 +10,9 @@
 //! samples as little-endian `f64` in chunks of [`CHUNK_ROWS`] rows (`samples`), a sweep's points
 //! one row each (`sweep_rows`). 3 adds `sweep_rows.parameters_json`, the parameters of a row
 //! whose swept values are not all numbers (NULL otherwise): additive, so a version-2 binary's
-//! rows read as they are.
+//! rows read as they are. 4 adds `job_events`, each job's log of state changes and progress
+//! (additive: older databases gain the empty table; their jobs' logs start when they are next
+//! followed, `jobs/events.rs`).
 
 use rusqlite::{Connection, OptionalExtension, TransactionBehavior};
 use sim_core::columns::{Renamed, current_sample_key, current_sweep_key};
@@ -24,7 +26,7 @@ use super::{JobKind, StoreError, StoreResult};
 use crate::outputs::csv::{cells as csv_cells, json_number};
 
 /// The schema this binary writes and reads.
-pub const VERSION: i64 = 3;
+pub const VERSION: i64 = 4;
 
 /// Rows of a run's samples per stored chunk (a range of rows reads a few chunks). Part of
 /// schema version 2: another value needs another version.
@@ -54,6 +56,18 @@ CREATE TABLE sweep_rows (
     final_values BLOB NOT NULL,
     parameters_json TEXT,
     PRIMARY KEY (job_seq, idx)
+) WITHOUT ROWID;
+";
+
+/// The event log of version 4: per job, its events numbered from 1 (`id`), the JSON text sent
+/// to a client that resumes (`message`), and whether it is the job's final state (`is_final`).
+const EVENTS: &str = "
+CREATE TABLE job_events (
+    job_seq INTEGER NOT NULL REFERENCES jobs(seq) ON DELETE CASCADE,
+    id INTEGER NOT NULL,
+    is_final INTEGER NOT NULL,
+    message TEXT NOT NULL,
+    PRIMARY KEY (job_seq, id)
 ) WITHOUT ROWID;
 ";
 
@@ -105,6 +119,7 @@ pub(super) fn upgrade(conn: &mut Connection, database: &str) -> StoreResult<bool
         VERSION => return Ok(true),
         1 => convert_v1(&tx)?,
         2 => tx.execute_batch("ALTER TABLE sweep_rows ADD COLUMN parameters_json TEXT;")?,
+        3 => {}
         found => {
             return Err(StoreError::TooNew {
                 database: database.to_owned(),
@@ -113,6 +128,7 @@ pub(super) fn upgrade(conn: &mut Connection, database: &str) -> StoreResult<bool
             });
         }
     }
+    tx.execute_batch(EVENTS)?;
     tx.pragma_update(None, "user_version", VERSION)?;
     tx.commit()?;
     Ok(true)
@@ -481,7 +497,11 @@ mod tests {
 
         let conn = folder.connection();
         assert_eq!(version_of(&conn).unwrap(), VERSION);
-        assert_eq!(migrations(&conn), [1], "the baseline: migration 1 marked applied");
+        assert_eq!(
+            migrations(&conn),
+            [1],
+            "the baseline: migration 1 marked applied"
+        );
         assert!(!has_table(&conn, "rows"), "the CSV text is gone");
         assert!(
             conn.prepare("SELECT header FROM jobs").is_err(),
@@ -512,13 +532,10 @@ mod tests {
         let folder = Folder::with_fixture("baseline");
         drop(SqliteStore::open(&folder.0).unwrap());
         {
-            // What the last binary before migrations left: version 3, no history.
+            // What the last binary before migrations left: version 4, no history.
             let conn = folder.connection();
-            conn.execute_batch(&format!(
-                "DROP TABLE {};",
-                super::super::migrate::HISTORY
-            ))
-            .unwrap();
+            conn.execute_batch(&format!("DROP TABLE {};", super::super::migrate::HISTORY))
+                .unwrap();
             assert_eq!(version_of(&conn).unwrap(), VERSION);
         }
         let store = SqliteStore::open(&folder.0).unwrap();
@@ -527,7 +544,37 @@ mod tests {
         drop(store);
         let conn = folder.connection();
         assert_eq!(migrations(&conn), [1]);
-        assert_eq!(version_of(&conn).unwrap(), VERSION, "old binaries still open it");
+        assert_eq!(
+            version_of(&conn).unwrap(),
+            VERSION,
+            "old binaries still open it"
+        );
+    }
+
+    #[test]
+    fn a_version_3_database_gains_the_event_log_and_keeps_its_jobs() {
+        let folder = Folder::with_fixture("v3");
+        drop(SqliteStore::open(&folder.0).unwrap());
+        {
+            // What a version-3 binary left: no `job_events`, and no migrations' history.
+            let conn = folder.connection();
+            conn.execute_batch(&format!(
+                "DROP TABLE job_events; PRAGMA user_version = 3; DROP TABLE {};",
+                super::super::migrate::HISTORY
+            ))
+            .unwrap();
+        }
+        let store = SqliteStore::open(&folder.0).unwrap();
+        assert_serves_the_saved_answers(&store);
+        let conn = folder.connection();
+        assert_eq!(version_of(&conn).unwrap(), VERSION);
+        assert!(has_table(&conn, "job_events"));
+        let run = ids()["run"].as_str().unwrap().to_owned();
+        assert_eq!(
+            store.event_log_end(&run).unwrap(),
+            (0, false),
+            "an empty log"
+        );
     }
 
     #[test]
@@ -538,8 +585,8 @@ mod tests {
             // What a version-2 binary left: no `parameters_json`, and no migrations' history.
             let conn = folder.connection();
             conn.execute_batch(&format!(
-                "ALTER TABLE sweep_rows DROP COLUMN parameters_json; PRAGMA user_version = 2; \
-                 DROP TABLE {};",
+                "ALTER TABLE sweep_rows DROP COLUMN parameters_json; DROP TABLE job_events; \
+                 PRAGMA user_version = 2; DROP TABLE {};",
                 super::super::migrate::HISTORY
             ))
             .unwrap();
@@ -630,7 +677,12 @@ mod tests {
         let conn = folder.connection();
         assert_eq!(version_of(&conn).unwrap(), VERSION);
         assert!(has_table(&conn, "samples") && has_table(&conn, "sweep_rows"));
-        assert_eq!(migrations(&conn), [1], "made by migration 1, not by the hand-rolled code");
+        assert_eq!(
+            migrations(&conn),
+            [1],
+            "made by migration 1, not by the hand-rolled code"
+        );
+        assert!(has_table(&conn, "job_events"));
         drop(conn);
         drop(SqliteStore::open(&folder.0).unwrap());
     }

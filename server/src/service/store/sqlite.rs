@@ -9,6 +9,7 @@ use std::sync::Mutex;
 
 use rusqlite::{Connection, OptionalExtension, params};
 
+use super::events;
 use super::migrate;
 use super::rows::{
     SampleChunk, StoredSweepRow, check_fits, chunks_of_range, sample_chunks, samples_in_range,
@@ -17,7 +18,8 @@ use super::rows::{
 use super::schema::upgrade;
 use super::table::{ResultRows, SweepRecord};
 use super::{
-    Inserted, JobKind, JobResults, JobState, JobStore, NewJob, StoreError, StoreResult, StoredJob,
+    Inserted, JobKind, JobResults, JobState, JobStore, NewJob, StoreError, StoreResult,
+    StoredEvent, StoredJob,
 };
 
 /// The embedded SQLite store (one file, WAL journal: a committed job survives `kill -9`).
@@ -121,7 +123,7 @@ impl SqliteStore {
         })
     }
 
-    fn conn(&self) -> StoreResult<std::sync::MutexGuard<'_, Connection>> {
+    pub(super) fn conn(&self) -> StoreResult<std::sync::MutexGuard<'_, Connection>> {
         self.conn.lock().map_err(|_| StoreError::Poisoned)
     }
 
@@ -466,6 +468,23 @@ impl JobStore for SqliteStore {
             params![seq, name, bytes],
         )?;
         Ok(())
+    }
+
+    fn append_event(
+        &self,
+        id: &str,
+        is_final: bool,
+        message: &mut dyn FnMut(u64) -> String,
+    ) -> StoreResult<Option<u64>> {
+        events::append(&*self.conn()?, id, is_final, message)
+    }
+
+    fn events_after(&self, id: &str, after: u64, limit: u32) -> StoreResult<Vec<StoredEvent>> {
+        events::after(&*self.conn()?, id, after, limit)
+    }
+
+    fn event_log_end(&self, id: &str) -> StoreResult<(u64, bool)> {
+        events::end(&*self.conn()?, id)
     }
 }
 
