@@ -2,7 +2,9 @@
 //! store (a fresh file each) and the PostgreSQL store (a fresh database each, on a throw-away
 //! cluster of this test's own: tests/common/postgres.rs). Every `JobStore` method is covered:
 //! a job's life and its results round trip bit for bit, idempotency keys (also inserted at once
-//! from several threads), list paging, counts, cancel, requeue, recovery, delete, failures.
+//! from several threads), list paging, counts, cancel, requeue, recovery, delete, failures, and
+//! each job's event log (numbered from 1, read after an id, appended from several threads at
+//! once without a gap, deleted with the job).
 //! Then the migrations of both stores: two stores opening one database at once migrate it
 //! once, and a database newer than the binary is refused. Last, `grasplab serve --database`:
 //! a bad or unreachable database stops it at once with a clear message, and a server on

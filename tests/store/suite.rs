@@ -13,7 +13,7 @@ use serde_json::json;
 pub type Check = fn(&dyn JobStore);
 
 /// Every check, by name (the name is also the check's database on PostgreSQL).
-pub const CHECKS: [(&str, Check); 12] = [
+pub const CHECKS: [(&str, Check); 15] = [
     (
         "life",
         a_job_goes_through_its_life_and_its_results_land_with_succeeded,
@@ -38,6 +38,15 @@ pub const CHECKS: [(&str, Check); 12] = [
         delete_removes_finished_jobs_with_their_results_only,
     ),
     ("unknown", an_unknown_job_has_nothing),
+    (
+        "events",
+        events_are_numbered_per_job_and_read_back_after_an_id,
+    ),
+    (
+        "events_at_once",
+        events_appended_at_once_get_distinct_ids_in_order,
+    ),
+    ("events_delete", deleting_a_job_deletes_its_event_log),
 ];
 
 /// A run job of 10 progress units.
@@ -496,11 +505,143 @@ fn an_unknown_job_has_nothing(store: &dyn JobStore) {
         .expect("an artifact of no job is dropped");
     assert_eq!(store.artifact("x", "a").expect("artifact"), None);
     assert!(store.recover().expect("recover").is_empty());
+    assert_eq!(
+        store
+            .append_event("x", true, &mut |id| id.to_string())
+            .expect("append"),
+        None,
+        "no event for no job"
+    );
+    assert!(store.events_after("x", 0, 10).expect("events").is_empty());
+    assert_eq!(store.event_log_end("x").expect("end"), (0, false));
     assert!(
         store
             .count_by_state()
             .expect("counts")
             .iter()
             .all(|(_, n)| *n == 0)
+    );
+}
+
+/// The `(id, text, is_final)` of the job's events after `after`.
+fn events(store: &dyn JobStore, id: &str, after: u64, limit: u32) -> Vec<(u64, String, bool)> {
+    store
+        .events_after(id, after, limit)
+        .expect("events")
+        .into_iter()
+        .map(|e| (e.id, e.text, e.is_final))
+        .collect()
+}
+
+fn events_are_numbered_per_job_and_read_back_after_an_id(store: &dyn JobStore) {
+    for id in ["a", "b"] {
+        inserted(store, &new_job(id, None));
+    }
+    assert_eq!(store.event_log_end("a").expect("end"), (0, false), "empty");
+    let text = |job: &'static str| move |id: u64| format!("{{\"{job}\":{id}}}");
+    for want in 1..=3 {
+        assert_eq!(
+            store
+                .append_event("a", false, &mut text("a"))
+                .expect("append"),
+            Some(want)
+        );
+    }
+    assert_eq!(
+        store
+            .append_event("b", false, &mut text("b"))
+            .expect("append"),
+        Some(1),
+        "each job's log is numbered from 1"
+    );
+    assert_eq!(
+        store
+            .append_event("a", true, &mut text("a"))
+            .expect("append"),
+        Some(4)
+    );
+    assert_eq!(
+        events(store, "a", 1, 10),
+        [
+            (2, "{\"a\":2}".to_owned(), false),
+            (3, "{\"a\":3}".to_owned(), false),
+            (4, "{\"a\":4}".to_owned(), true)
+        ]
+    );
+    assert_eq!(events(store, "a", 0, 2).len(), 2, "a page");
+    assert_eq!(events(store, "a", 0, 2)[1].0, 2);
+    assert!(events(store, "a", 4, 10).is_empty());
+    assert_eq!(store.event_log_end("a").expect("end"), (4, true));
+    assert_eq!(store.event_log_end("b").expect("end"), (1, false));
+    assert_eq!(
+        events(store, "b", 0, 10),
+        [(1, "{\"b\":1}".to_owned(), false)]
+    );
+}
+
+fn events_appended_at_once_get_distinct_ids_in_order(store: &dyn JobStore) {
+    inserted(store, &new_job("a", None));
+    let (threads, each) = (8_u64, 10_u64);
+    let ids: Vec<u64> = std::thread::scope(|s| {
+        let barrier = Arc::new(std::sync::Barrier::new(8));
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                let barrier = Arc::clone(&barrier);
+                s.spawn(move || {
+                    barrier.wait();
+                    (0..each)
+                        .map(|k| {
+                            store
+                                .append_event("a", false, &mut |id| format!("{t}.{k}@{id}"))
+                                .expect("append")
+                                .expect("the job")
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("thread"))
+            .collect()
+    });
+    let distinct: BTreeSet<u64> = ids.iter().copied().collect();
+    assert_eq!(
+        distinct,
+        (1..=threads * each).collect::<BTreeSet<_>>(),
+        "every append got its own id, with no gap"
+    );
+    let logged = events(store, "a", 0, 1000);
+    assert_eq!(
+        logged.iter().map(|e| e.0).collect::<Vec<_>>(),
+        (1..=threads * each).collect::<Vec<_>>()
+    );
+    for (id, text, _) in &logged {
+        assert!(
+            text.ends_with(&format!("@{id}")),
+            "event {id}'s text was made from its id: {text}"
+        );
+    }
+}
+
+fn deleting_a_job_deletes_its_event_log(store: &dyn JobStore) {
+    inserted(store, &new_job("a", None));
+    store
+        .append_event("a", false, &mut |id| id.to_string())
+        .expect("append");
+    assert!(store.cancel("a", "t").expect("cancel"));
+    store
+        .append_event("a", true, &mut |id| id.to_string())
+        .expect("append");
+    assert!(store.delete("a").expect("delete"));
+    // A new job of the same id starts a log of its own, from 1.
+    inserted(store, &new_job("a", None));
+    assert_eq!(store.event_log_end("a").expect("end"), (0, false));
+    assert!(events(store, "a", 0, 10).is_empty());
+    assert_eq!(
+        store
+            .append_event("a", false, &mut |id| id.to_string())
+            .expect("append"),
+        Some(1)
     );
 }
