@@ -13,7 +13,7 @@ use serde_json::json;
 pub type Check = fn(&dyn JobStore);
 
 /// Every check, by name (the name is also the check's database on PostgreSQL).
-pub const CHECKS: [(&str, Check); 15] = [
+pub const CHECKS: [(&str, Check); 16] = [
     (
         "life",
         a_job_goes_through_its_life_and_its_results_land_with_succeeded,
@@ -47,6 +47,10 @@ pub const CHECKS: [(&str, Check); 15] = [
         events_appended_at_once_get_distinct_ids_in_order,
     ),
     ("events_delete", deleting_a_job_deletes_its_event_log),
+    (
+        "fence",
+        a_stale_worker_cannot_store_over_a_restarted_or_canceled_job,
+    ),
 ];
 
 /// A run job of 10 progress units.
@@ -124,9 +128,9 @@ fn a_job_goes_through_its_life_and_its_results_land_with_succeeded(store: &dyn J
     );
     assert_eq!(job.started_at, None);
     assert_eq!(store.get("a").expect("get"), Some(job));
-    assert!(store.start("a", "t1").expect("start"));
+    assert!(store.start("a", "t1").expect("start").is_some());
     assert!(
-        !store.start("a", "t1").expect("start"),
+        store.start("a", "t1").expect("start").is_none(),
         "only a queued job starts"
     );
     let running = store.get("a").expect("get").expect("job");
@@ -138,7 +142,7 @@ fn a_job_goes_through_its_life_and_its_results_land_with_succeeded(store: &dyn J
     assert_eq!(store.columns("a").expect("columns"), None);
     let rows: Vec<Vec<f64>> = (0..5).map(|i| vec![f64::from(i), 4.0]).collect();
     store
-        .succeed("a", "t2", &samples(rows, 2))
+        .succeed("a", 1, "t2", &samples(rows, 2))
         .expect("succeed");
     let done = store.get("a").expect("get").expect("job");
     assert_eq!(done.state, JobState::Succeeded);
@@ -247,8 +251,8 @@ fn lists_page_in_insertion_order_and_filter_by_state(store: &dyn JobStore) {
         seen.extend(page.into_iter().map(|j| j.id));
     }
     assert_eq!(seen, ids, "pages of 3 cover every job once, oldest first");
-    assert!(store.start("p1", "t").expect("start"));
-    assert!(store.start("p4", "t").expect("start"));
+    assert!(store.start("p1", "t").expect("start").is_some());
+    assert!(store.start("p4", "t").expect("start").is_some());
     assert!(store.cancel("p5", "t").expect("cancel"));
     let running: Vec<String> = store
         .list(Some(JobState::Running), 0, 10)
@@ -286,10 +290,10 @@ fn cancel_stops_queued_and_running_jobs_only(store: &dyn JobStore) {
         "a queued job is canceled"
     );
     assert!(
-        !store.start("q", "t2").expect("start"),
+        store.start("q", "t2").expect("start").is_none(),
         "a canceled job does not start"
     );
-    assert!(store.start("r", "t").expect("start"));
+    assert!(store.start("r", "t").expect("start").is_some());
     assert!(
         store.cancel("r", "t3").expect("cancel"),
         "a running job is canceled"
@@ -311,23 +315,25 @@ fn recovery_and_requeue_put_running_jobs_back_in_order(store: &dyn JobStore) {
     for id in ["a", "b", "c", "d"] {
         inserted(store, &new_job(id, None));
     }
-    assert!(store.start("b", "t").expect("start"));
-    store.requeue("b").expect("requeue");
+    assert!(store.start("b", "t").expect("start").is_some());
+    assert!(store.requeue("b", 1).expect("requeue"));
     let b = store.get("b").expect("get").expect("job");
     assert_eq!((b.state, b.started_at), (JobState::Queued, None));
-    store
-        .requeue("a")
-        .expect("requeueing a queued job is a no-op");
+    assert!(
+        !store
+            .requeue("a", 0)
+            .expect("requeueing a queued job is a no-op")
+    );
     assert_eq!(state(store, "a"), JobState::Queued);
-    assert!(store.start("b", "t").expect("start"));
+    assert!(store.start("b", "t").expect("start").is_some());
     assert!(
         !store.delete("b").expect("delete"),
         "a running job is not deleted"
     );
     assert!(store.cancel("c", "t").expect("cancel"));
-    assert!(store.start("d", "t").expect("start"));
+    assert!(store.start("d", "t").expect("start").is_some());
     store
-        .succeed("d", "t", &samples(Vec::new(), 1))
+        .succeed("d", 1, "t", &samples(Vec::new(), 1))
         .expect("succeed");
     assert_eq!(store.recover().expect("recover"), ["a", "b"]);
     assert_eq!(state(store, "b"), JobState::Queued);
@@ -349,7 +355,7 @@ fn samples_come_back_bit_for_bit_from_any_range(store: &dyn JobStore) {
         })
         .collect();
     store
-        .succeed("a", "t", &samples(rows.clone(), SPECIAL.len() + 1))
+        .succeed("a", 1, "t", &samples(rows.clone(), SPECIAL.len() + 1))
         .expect("succeed");
     let all = ResultRows::Samples(rows.clone());
     assert_eq!(bits(&store.rows("a", 0, 10_000).expect("rows")), bits(&all));
@@ -399,7 +405,7 @@ fn sweep_rows_come_back_bit_for_bit(store: &dyn JobStore) {
         columns: columns.iter().map(|c| (*c).to_owned()).collect(),
         rows: ResultRows::Sweep(rows.clone()),
     };
-    store.succeed("s", "t", &results).expect("succeed");
+    store.succeed("s", 1, "t", &results).expect("succeed");
     let got = store.rows("s", 0, 100).expect("rows");
     assert_eq!(bits(&got), bits(&ResultRows::Sweep(rows.clone())));
     let ResultRows::Sweep(got) = got else {
@@ -430,7 +436,9 @@ fn results_that_do_not_fit_their_job_are_refused(store: &dyn JobStore) {
         columns: vec!["t_s".into()],
         rows: ResultRows::Samples(vec![vec![0.0], vec![1.0, 2.0]]),
     };
-    let e = store.succeed("a", "t", &wrong_width).expect_err("refused");
+    let e = store
+        .succeed("a", 1, "t", &wrong_width)
+        .expect_err("refused");
     assert!(
         matches!(e, StoreError::Mismatch { .. }) && e.to_string().contains("row 1"),
         "{e}"
@@ -441,7 +449,7 @@ fn results_that_do_not_fit_their_job_are_refused(store: &dyn JobStore) {
         rows: ResultRows::Sweep(Vec::new()),
     };
     assert!(matches!(
-        store.succeed("a", "t", &wrong_kind),
+        store.succeed("a", 1, "t", &wrong_kind),
         Err(StoreError::Mismatch { .. })
     ));
     assert_eq!(state(store, "a"), JobState::Running);
@@ -450,7 +458,7 @@ fn results_that_do_not_fit_their_job_are_refused(store: &dyn JobStore) {
         "no row landed"
     );
     assert!(matches!(
-        store.succeed("gone", "t", &samples(Vec::new(), 1)),
+        store.succeed("gone", 1, "t", &samples(Vec::new(), 1)),
         Err(StoreError::Vanished { .. })
     ));
 }
@@ -458,7 +466,11 @@ fn results_that_do_not_fit_their_job_are_refused(store: &dyn JobStore) {
 fn a_failed_job_keeps_its_error(store: &dyn JobStore) {
     inserted(store, &new_job("a", None));
     store.start("a", "t").expect("start");
-    store.fail("a", "t2", "{\"code\":\"bad\"}").expect("fail");
+    assert!(
+        store
+            .fail("a", 1, "t2", "{\"code\":\"bad\"}")
+            .expect("fail")
+    );
     let a = store.get("a").expect("get").expect("job");
     assert_eq!(a.state, JobState::Failed);
     assert_eq!(a.error.as_deref(), Some("{\"code\":\"bad\"}"));
@@ -472,7 +484,7 @@ fn delete_removes_finished_jobs_with_their_results_only(store: &dyn JobStore) {
     }
     store.start("done", "t").expect("start");
     store
-        .succeed("done", "t", &samples(vec![vec![1.0]; 150], 1))
+        .succeed("done", 1, "t", &samples(vec![vec![1.0]; 150], 1))
         .expect("succeed");
     store
         .put_artifact("done", "fig.svg", b"<svg/>")
@@ -495,7 +507,7 @@ fn delete_removes_finished_jobs_with_their_results_only(store: &dyn JobStore) {
 
 fn an_unknown_job_has_nothing(store: &dyn JobStore) {
     assert!(store.get("x").expect("get").is_none());
-    assert!(!store.start("x", "t").expect("start"));
+    assert!(store.start("x", "t").expect("start").is_none());
     assert_eq!(store.summary("x").expect("summary"), None);
     assert_eq!(store.columns("x").expect("columns"), None);
     assert!(store.rows("x", 0, 10).expect("rows").is_empty());
@@ -644,4 +656,42 @@ fn deleting_a_job_deletes_its_event_log(store: &dyn JobStore) {
             .expect("append"),
         Some(1)
     );
+}
+
+fn a_stale_worker_cannot_store_over_a_restarted_or_canceled_job(store: &dyn JobStore) {
+    for id in ["a", "b"] {
+        inserted(store, &new_job(id, None));
+    }
+    let first = store.start("a", "t1").expect("start").expect("queued");
+    // Another server recovers the job and starts it again: a newer fencing token.
+    assert_eq!(store.recover().expect("recover"), ["a", "b"]);
+    let second = store.start("a", "t2").expect("start").expect("queued");
+    assert_eq!(second, first + 1, "each start's token is one more");
+    let results = samples(vec![vec![1.0, 2.0]; 3], 2);
+    assert!(
+        !store.succeed("a", first, "t3", &results).expect("succeed"),
+        "the stale worker's results are refused"
+    );
+    assert!(!store.fail("a", first, "t3", "{}").expect("fail"));
+    assert!(!store.requeue("a", first).expect("requeue"));
+    let a = store.get("a").expect("get").expect("job");
+    assert_eq!(
+        (a.state, a.started_at.as_deref()),
+        (JobState::Running, Some("t2"))
+    );
+    assert!(
+        store.rows("a", 0, 10).expect("rows").is_empty(),
+        "no row landed"
+    );
+    assert_eq!(store.summary("a").expect("summary"), None);
+    assert!(store.succeed("a", second, "t4", &results).expect("succeed"));
+    assert_eq!(state(store, "a"), JobState::Succeeded);
+    assert_eq!(store.rows("a", 0, 10).expect("rows").len(), 3);
+    // A job canceled while it ran keeps its cancel.
+    let fence = store.start("b", "t").expect("start").expect("queued");
+    assert!(store.cancel("b", "t").expect("cancel"));
+    assert!(!store.succeed("b", fence, "t", &results).expect("succeed"));
+    assert!(!store.fail("b", fence, "t", "{}").expect("fail"));
+    assert_eq!(state(store, "b"), JobState::Canceled);
+    assert!(store.rows("b", 0, 10).expect("rows").is_empty());
 }

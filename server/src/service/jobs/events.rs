@@ -219,9 +219,9 @@ mod tests {
                 created_at: "t".into(),
             })
             .unwrap();
-        store.start("old", "t").unwrap();
+        assert_eq!(store.start("old", "t").unwrap(), Some(1));
         let error = r#"{"code":"internal","message":"x","field":null}"#;
-        store.fail("old", "t", error).unwrap();
+        assert!(store.fail("old", 1, "t", error).unwrap());
         let shared: Arc<dyn JobStore> = Arc::clone(&store) as Arc<dyn JobStore>;
         let jobs = Jobs::new(shared, JobLimits::default(), Arc::new(Metrics::default()));
 

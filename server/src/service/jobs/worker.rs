@@ -67,18 +67,18 @@ impl Jobs {
     async fn run_one(&self, id: &str) {
         let key = id.to_owned();
         let at = now_rfc3339();
-        let started = match self.db(move |s| s.start(&key, &at)).await {
-            Ok(started) => started,
+        let fence = match self.db(move |s| s.start(&key, &at)).await {
+            Ok(fence) => fence,
             Err(e) => {
                 tracing::error!(job = id, error = %e, "cannot start job");
-                false
+                None
             }
         };
-        if !started {
+        let Some(fence) = fence else {
             // Canceled while queued.
             self.deactivate(id);
             return;
-        }
+        };
         let Ok(Some(job)) = self.stored(id).await else {
             self.deactivate(id);
             return;
@@ -98,32 +98,37 @@ impl Jobs {
             Outcome::Done(results) => {
                 self.metrics
                     .job_finished(JobState::Succeeded, clock.elapsed());
-                self.db(move |s| s.succeed(&key, &at, &results))
+                self.db(move |s| s.succeed(&key, fence, &at, &results))
                     .await
-                    .map(|()| true)
+                    .map(Some)
             }
             Outcome::Failed(e) => {
                 self.metrics.job_finished(JobState::Failed, clock.elapsed());
                 // A failed job keeps the error body its failure would have as a response.
                 let detail = ApiError::from(e).body().error;
                 let text = serde_json::to_string(&detail).unwrap_or_default();
-                self.db(move |s| s.fail(&key, &at, &text))
+                self.db(move |s| s.fail(&key, fence, &at, &text))
                     .await
-                    .map(|()| true)
+                    .map(Some)
             }
             Outcome::Interrupted(Interrupt::Canceled) => {
                 // `cancel` stored and logged the final state.
                 self.metrics
                     .job_finished(JobState::Canceled, clock.elapsed());
-                Ok(false)
+                Ok(None)
             }
             Outcome::Interrupted(Interrupt::Requeue) => {
-                self.db(move |s| s.requeue(&key)).await.map(|()| true)
+                self.db(move |s| s.requeue(&key, fence)).await.map(Some)
             }
         };
         match stored {
-            Ok(false) => {}
-            Ok(true) => self.publish_state(id).await,
+            Ok(None) => {}
+            // Canceled meanwhile, or started again under a newer fencing token: the outcome
+            // of this run is not the job's.
+            Ok(Some(false)) => {
+                tracing::info!(job = id, "outcome not stored: canceled or restarted");
+            }
+            Ok(Some(true)) => self.publish_state(id).await,
             Err(e) => tracing::error!(job = id, error = %e, "cannot store the job's outcome"),
         }
         tracing::info!(job = id, secs = clock.elapsed().as_secs_f64(), "job ended");

@@ -7,7 +7,8 @@
 //!
 //! Version 1 is the schema of the hand-rolled SQLite version 4 (`schema.rs`), the last before
 //! migrations: a SQLite database of the hand-rolled versions is converted to it by `schema.rs`
-//! and then marked as having version 1 applied (the baseline) without running it.
+//! and then marked as having version 1 applied (the baseline) without running it. Version 2
+//! adds `jobs.fence`, each job's fencing token (additive: a binary of version 1 ignores it).
 
 use refinery::{Migration, Runner, Target};
 
@@ -17,20 +18,32 @@ use super::{StoreError, StoreResult};
 pub const HISTORY: &str = "refinery_schema_history";
 
 /// The SQLite store's migrations, oldest first.
-const SQLITE: [(&str, &str); 1] = [(
-    "V1__jobs",
-    include_str!("../../../migrations/sqlite/V1__jobs.sql"),
-)];
+const SQLITE: [(&str, &str); 2] = [
+    (
+        "V1__jobs",
+        include_str!("../../../migrations/sqlite/V1__jobs.sql"),
+    ),
+    (
+        "V2__fence",
+        include_str!("../../../migrations/sqlite/V2__fence.sql"),
+    ),
+];
 
 /// The PostgreSQL store's migrations, oldest first (the same versions as SQLite's).
-const POSTGRES: [(&str, &str); 1] = [(
-    "V1__jobs",
-    include_str!("../../../migrations/postgres/V1__jobs.sql"),
-)];
+const POSTGRES: [(&str, &str); 2] = [
+    (
+        "V1__jobs",
+        include_str!("../../../migrations/postgres/V1__jobs.sql"),
+    ),
+    (
+        "V2__fence",
+        include_str!("../../../migrations/postgres/V2__fence.sql"),
+    ),
+];
 
 /// The newest migration this binary knows (both stores have the same versions, one per entry
 /// of their lists).
-pub const LATEST: i64 = 1;
+pub const LATEST: i64 = 2;
 
 /// The key of the PostgreSQL advisory lock held while migrating (any fixed number; this one
 /// is "grasplab" in ASCII, as a big-endian `i64`).

@@ -332,31 +332,38 @@ pub trait JobStore: Send + Sync {
     /// # Errors
     /// Storage failure.
     fn count_by_state(&self) -> StoreResult<Vec<(JobState, u64)>>;
-    /// Marks a queued job running; false if it was not queued (e.g. canceled meanwhile).
+    /// Marks a queued job running under a new fencing token, one more than its last, and
+    /// returns the token; `None` if it was not queued (e.g. canceled meanwhile). The worker
+    /// passes the token to [`JobStore::succeed`], [`JobStore::fail`] or [`JobStore::requeue`].
     ///
     /// # Errors
     /// Storage failure.
-    fn start(&self, id: &str, at: &str) -> StoreResult<bool>;
-    /// Stores the results and marks the job succeeded, in one transaction.
+    fn start(&self, id: &str, at: &str) -> StoreResult<Option<u64>>;
+    /// Stores the results and marks the job succeeded, in one transaction, if it still runs
+    /// under `fence`; false, with nothing written, if it was canceled or started again under
+    /// a newer token meanwhile (a stale worker).
+    ///
+    /// # Errors
+    /// [`StoreError::Vanished`] for a job that is gone, results that do not fit, or storage
+    /// failure.
+    fn succeed(&self, id: &str, fence: u64, at: &str, results: &JobResults) -> StoreResult<bool>;
+    /// Marks the job failed with the error JSON if it still runs under `fence`; false, with
+    /// nothing written, otherwise.
     ///
     /// # Errors
     /// Storage failure.
-    fn succeed(&self, id: &str, at: &str, results: &JobResults) -> StoreResult<()>;
-    /// Marks the job failed with the error JSON.
-    ///
-    /// # Errors
-    /// Storage failure.
-    fn fail(&self, id: &str, at: &str, error_json: &str) -> StoreResult<()>;
+    fn fail(&self, id: &str, fence: u64, at: &str, error_json: &str) -> StoreResult<bool>;
     /// Marks a queued or running job canceled; false if it had already finished.
     ///
     /// # Errors
     /// Storage failure.
     fn cancel(&self, id: &str, at: &str) -> StoreResult<bool>;
-    /// Puts a running job back in the queue (shutdown before it finished).
+    /// Puts a job running under `fence` back in the queue (shutdown before it finished);
+    /// false if it no longer runs under that token.
     ///
     /// # Errors
     /// Storage failure.
-    fn requeue(&self, id: &str) -> StoreResult<()>;
+    fn requeue(&self, id: &str, fence: u64) -> StoreResult<bool>;
     /// Deletes a finished job and its results; false if there was no such finished job.
     ///
     /// # Errors

@@ -315,20 +315,33 @@ impl JobStore for PostgresStore {
             .collect())
     }
 
-    fn start(&self, id: &str, at: &str) -> StoreResult<bool> {
-        let n = self.conn()?.execute(
-            "UPDATE jobs SET state = 'running', started_at = $2, progress_done = 0 \
-             WHERE id = $1 AND state = 'queued'",
-            &[&id, &at],
-        )?;
-        Ok(n == 1)
+    fn start(&self, id: &str, at: &str) -> StoreResult<Option<u64>> {
+        self.conn()?
+            .query_opt(
+                "UPDATE jobs SET state = 'running', started_at = $2, progress_done = 0, \
+                 fence = fence + 1 WHERE id = $1 AND state = 'queued' RETURNING fence",
+                &[&id, &at],
+            )?
+            .map(|r| Ok(to_u64(r.try_get(0)?)))
+            .transpose()
     }
 
-    fn succeed(&self, id: &str, at: &str, results: &JobResults) -> StoreResult<()> {
+    fn succeed(&self, id: &str, fence: u64, at: &str, results: &JobResults) -> StoreResult<bool> {
         let mut c = self.conn()?;
         let mut tx = c.transaction()?;
         let (seq, kind) =
             seq_kind_of(&mut tx, id)?.ok_or_else(|| StoreError::Vanished { id: id.to_owned() })?;
+        // The row's lock, held to the commit: a cancel or a new start waits for it.
+        let runs = tx
+            .query_opt(
+                "SELECT 1 FROM jobs WHERE seq = $1 AND state = 'running' AND fence = $2 \
+                 FOR UPDATE",
+                &[&seq, &to_i64(fence)],
+            )?
+            .is_some();
+        if !runs {
+            return Ok(false);
+        }
         check_fits(id, kind, results)?;
         insert_rows(&mut tx, seq, &results.rows)?;
         tx.execute(
@@ -342,15 +355,16 @@ impl JobStore for PostgresStore {
             ],
         )?;
         tx.commit()?;
-        Ok(())
+        Ok(true)
     }
 
-    fn fail(&self, id: &str, at: &str, error_json: &str) -> StoreResult<()> {
-        self.conn()?.execute(
-            "UPDATE jobs SET state = 'failed', finished_at = $2, error = $3 WHERE id = $1",
-            &[&id, &at, &error_json],
+    fn fail(&self, id: &str, fence: u64, at: &str, error_json: &str) -> StoreResult<bool> {
+        let n = self.conn()?.execute(
+            "UPDATE jobs SET state = 'failed', finished_at = $3, error = $4 \
+             WHERE id = $1 AND state = 'running' AND fence = $2",
+            &[&id, &to_i64(fence), &at, &error_json],
         )?;
-        Ok(())
+        Ok(n == 1)
     }
 
     fn cancel(&self, id: &str, at: &str) -> StoreResult<bool> {
@@ -362,13 +376,13 @@ impl JobStore for PostgresStore {
         Ok(n == 1)
     }
 
-    fn requeue(&self, id: &str) -> StoreResult<()> {
-        self.conn()?.execute(
+    fn requeue(&self, id: &str, fence: u64) -> StoreResult<bool> {
+        let n = self.conn()?.execute(
             "UPDATE jobs SET state = 'queued', started_at = NULL, progress_done = 0 \
-             WHERE id = $1 AND state = 'running'",
-            &[&id],
+             WHERE id = $1 AND state = 'running' AND fence = $2",
+            &[&id, &to_i64(fence)],
         )?;
-        Ok(())
+        Ok(n == 1)
     }
 
     fn delete(&self, id: &str) -> StoreResult<bool> {

@@ -499,8 +499,8 @@ mod tests {
         assert_eq!(version_of(&conn).unwrap(), VERSION);
         assert_eq!(
             migrations(&conn),
-            [1],
-            "the baseline: migration 1 marked applied"
+            [1, 2],
+            "the baseline: migration 1 marked applied, then 2 run"
         );
         assert!(!has_table(&conn, "rows"), "the CSV text is gone");
         assert!(
@@ -532,10 +532,13 @@ mod tests {
         let folder = Folder::with_fixture("baseline");
         drop(SqliteStore::open(&folder.0).unwrap());
         {
-            // What the last binary before migrations left: version 4, no history.
+            // What the last binary before migrations left: version 4, no history, no fence.
             let conn = folder.connection();
-            conn.execute_batch(&format!("DROP TABLE {};", super::super::migrate::HISTORY))
-                .unwrap();
+            conn.execute_batch(&format!(
+                "ALTER TABLE jobs DROP COLUMN fence; DROP TABLE {};",
+                super::super::migrate::HISTORY
+            ))
+            .unwrap();
             assert_eq!(version_of(&conn).unwrap(), VERSION);
         }
         let store = SqliteStore::open(&folder.0).unwrap();
@@ -543,7 +546,7 @@ mod tests {
         assert_eq!(store.list(None, 0, 100).unwrap().len(), 3);
         drop(store);
         let conn = folder.connection();
-        assert_eq!(migrations(&conn), [1]);
+        assert_eq!(migrations(&conn), [1, 2]);
         assert_eq!(
             version_of(&conn).unwrap(),
             VERSION,
@@ -559,7 +562,8 @@ mod tests {
             // What a version-3 binary left: no `job_events`, and no migrations' history.
             let conn = folder.connection();
             conn.execute_batch(&format!(
-                "DROP TABLE job_events; PRAGMA user_version = 3; DROP TABLE {};",
+                "DROP TABLE job_events; PRAGMA user_version = 3; ALTER TABLE jobs DROP COLUMN fence; \
+                 DROP TABLE {};",
                 super::super::migrate::HISTORY
             ))
             .unwrap();
@@ -586,7 +590,7 @@ mod tests {
             let conn = folder.connection();
             conn.execute_batch(&format!(
                 "ALTER TABLE sweep_rows DROP COLUMN parameters_json; DROP TABLE job_events; \
-                 PRAGMA user_version = 2; DROP TABLE {};",
+                 PRAGMA user_version = 2; ALTER TABLE jobs DROP COLUMN fence; DROP TABLE {};",
                 super::super::migrate::HISTORY
             ))
             .unwrap();
@@ -602,7 +606,7 @@ mod tests {
             conn.prepare("SELECT parameters_json FROM sweep_rows")
                 .is_ok()
         );
-        assert_eq!(migrations(&conn), [1], "then the baseline");
+        assert_eq!(migrations(&conn), [1, 2], "then the baseline");
     }
 
     #[test]
@@ -679,8 +683,8 @@ mod tests {
         assert!(has_table(&conn, "samples") && has_table(&conn, "sweep_rows"));
         assert_eq!(
             migrations(&conn),
-            [1],
-            "made by migration 1, not by the hand-rolled code"
+            [1, 2],
+            "made by the migrations, not by the hand-rolled code"
         );
         assert!(has_table(&conn, "job_events"));
         drop(conn);

@@ -152,6 +152,18 @@ impl SqliteStore {
     }
 }
 
+/// True if job `seq` runs under the fencing token `fence` (no newer start, no cancel).
+fn runs_under(conn: &Connection, seq: i64, fence: u64) -> StoreResult<bool> {
+    Ok(conn
+        .query_row(
+            "SELECT 1 FROM jobs WHERE seq = ?1 AND state = 'running' AND fence = ?2",
+            params![seq, to_i64(fence)],
+            |_| Ok(()),
+        )
+        .optional()?
+        .is_some())
+}
+
 /// Writes rows `first ..` of a job's result table. A run's samples are written in chunks of
 /// [`super::schema::CHUNK_ROWS`], so `first` is a multiple of it.
 pub(super) fn insert_rows(
@@ -329,20 +341,27 @@ impl JobStore for SqliteStore {
             .collect())
     }
 
-    fn start(&self, id: &str, at: &str) -> StoreResult<bool> {
-        let n = self.conn()?.execute(
-            "UPDATE jobs SET state = 'running', started_at = ?2, progress_done = 0 \
-             WHERE id = ?1 AND state = 'queued'",
-            params![id, at],
-        )?;
-        Ok(n == 1)
+    fn start(&self, id: &str, at: &str) -> StoreResult<Option<u64>> {
+        let fence: Option<i64> = self
+            .conn()?
+            .query_row(
+                "UPDATE jobs SET state = 'running', started_at = ?2, progress_done = 0, \
+                 fence = fence + 1 WHERE id = ?1 AND state = 'queued' RETURNING fence",
+                params![id, at],
+                |r| r.get(0),
+            )
+            .optional()?;
+        Ok(fence.map(to_u64))
     }
 
-    fn succeed(&self, id: &str, at: &str, results: &JobResults) -> StoreResult<()> {
+    fn succeed(&self, id: &str, fence: u64, at: &str, results: &JobResults) -> StoreResult<bool> {
         let mut conn = self.conn()?;
         let tx = conn.transaction()?;
         let (seq, kind) = Self::seq_kind_of(&tx, id)?
             .ok_or_else(|| StoreError::Vanished { id: id.to_owned() })?;
+        if !runs_under(&tx, seq, fence)? {
+            return Ok(false);
+        }
         check_fits(id, kind, results)?;
         insert_rows(&tx, seq, 0, &results.rows)?;
         tx.execute(
@@ -356,15 +375,16 @@ impl JobStore for SqliteStore {
             ],
         )?;
         tx.commit()?;
-        Ok(())
+        Ok(true)
     }
 
-    fn fail(&self, id: &str, at: &str, error_json: &str) -> StoreResult<()> {
-        self.conn()?.execute(
-            "UPDATE jobs SET state = 'failed', finished_at = ?2, error = ?3 WHERE id = ?1",
-            params![id, at, error_json],
+    fn fail(&self, id: &str, fence: u64, at: &str, error_json: &str) -> StoreResult<bool> {
+        let n = self.conn()?.execute(
+            "UPDATE jobs SET state = 'failed', finished_at = ?3, error = ?4 \
+             WHERE id = ?1 AND state = 'running' AND fence = ?2",
+            params![id, to_i64(fence), at, error_json],
         )?;
-        Ok(())
+        Ok(n == 1)
     }
 
     fn cancel(&self, id: &str, at: &str) -> StoreResult<bool> {
@@ -376,13 +396,13 @@ impl JobStore for SqliteStore {
         Ok(n == 1)
     }
 
-    fn requeue(&self, id: &str) -> StoreResult<()> {
-        self.conn()?.execute(
+    fn requeue(&self, id: &str, fence: u64) -> StoreResult<bool> {
+        let n = self.conn()?.execute(
             "UPDATE jobs SET state = 'queued', started_at = NULL, progress_done = 0 \
-             WHERE id = ?1 AND state = 'running'",
-            [id],
+             WHERE id = ?1 AND state = 'running' AND fence = ?2",
+            params![id, to_i64(fence)],
         )?;
-        Ok(())
+        Ok(n == 1)
     }
 
     fn delete(&self, id: &str) -> StoreResult<bool> {
@@ -512,14 +532,18 @@ mod tests {
             panic!("new job expected");
         };
         assert_eq!(job.state, JobState::Queued);
-        assert!(store.start("a", "t1").unwrap());
-        assert!(!store.start("a", "t1").unwrap(), "only a queued job starts");
+        assert_eq!(store.start("a", "t1").unwrap(), Some(1));
+        assert_eq!(
+            store.start("a", "t1").unwrap(),
+            None,
+            "only a queued job starts"
+        );
         let results = JobResults {
             summary: "{\"status\":\"finished\"}".into(),
             columns: vec!["t_s".into(), "f".into()],
             rows: ResultRows::Samples((0..5).map(|i| vec![f64::from(i), 4.0]).collect()),
         };
-        store.succeed("a", "t2", &results).unwrap();
+        assert!(store.succeed("a", 1, "t2", &results).unwrap());
         let job = store.get("a").unwrap().unwrap();
         assert_eq!(job.state, JobState::Succeeded);
         assert_eq!(job.progress, (10, 10));
@@ -590,7 +614,7 @@ mod tests {
     fn samples_come_back_bit_for_bit_from_any_range() {
         let store = SqliteStore::in_memory().unwrap();
         store.insert(&new_job("a", None)).unwrap();
-        store.start("a", "t").unwrap();
+        assert_eq!(store.start("a", "t").unwrap(), Some(1));
         // More rows than two chunks, each row a rotation of the special values.
         let n = 2 * CHUNK_ROWS + 7;
         let rows: Vec<Vec<f64>> = (0..n)
@@ -607,7 +631,7 @@ mod tests {
             columns,
             rows: ResultRows::Samples(rows.clone()),
         };
-        store.succeed("a", "t", &results).unwrap();
+        assert!(store.succeed("a", 1, "t", &results).unwrap());
         let all = ResultRows::Samples(rows.clone());
         assert_eq!(bits(&store.rows("a", 0, 10_000).unwrap()), bits(&all));
         for (from, limit) in [(0, 1), (99, 2), (100, 100), (150, 500), (n as u64 - 1, 9)] {
@@ -627,7 +651,7 @@ mod tests {
         let mut job = new_job("s", None);
         job.kind = JobKind::Sweep;
         store.insert(&job).unwrap();
-        store.start("s", "t").unwrap();
+        assert_eq!(store.start("s", "t").unwrap(), Some(1));
         let rows: Vec<SweepRecord> = (0..4_usize)
             .map(|i| SweepRecord {
                 index: i as u64,
@@ -662,7 +686,7 @@ mod tests {
             columns: columns.iter().map(|c| (*c).to_owned()).collect(),
             rows: ResultRows::Sweep(rows.clone()),
         };
-        store.succeed("s", "t", &results).unwrap();
+        assert!(store.succeed("s", 1, "t", &results).unwrap());
         let got = store.rows("s", 0, 100).unwrap();
         assert_eq!(bits(&got), bits(&ResultRows::Sweep(rows.clone())));
         let ResultRows::Sweep(got) = got else {
@@ -687,13 +711,13 @@ mod tests {
     fn results_that_do_not_fit_their_job_are_refused() {
         let store = SqliteStore::in_memory().unwrap();
         store.insert(&new_job("a", None)).unwrap();
-        store.start("a", "t").unwrap();
+        assert_eq!(store.start("a", "t").unwrap(), Some(1));
         let wrong_width = JobResults {
             summary: "{}".into(),
             columns: vec!["t_s".into()],
             rows: ResultRows::Samples(vec![vec![0.0], vec![1.0, 2.0]]),
         };
-        let e = store.succeed("a", "t", &wrong_width).unwrap_err();
+        let e = store.succeed("a", 1, "t", &wrong_width).unwrap_err();
         assert!(e.to_string().contains("row 1"), "{e}");
         let wrong_kind = JobResults {
             summary: "{}".into(),
@@ -701,7 +725,7 @@ mod tests {
             rows: ResultRows::Sweep(Vec::new()),
         };
         assert!(matches!(
-            store.succeed("a", "t", &wrong_kind),
+            store.succeed("a", 1, "t", &wrong_kind),
             Err(StoreError::Mismatch { .. })
         ));
         assert_eq!(store.get("a").unwrap().unwrap().state, JobState::Running);
@@ -727,7 +751,7 @@ mod tests {
         for id in ["a", "b", "c"] {
             store.insert(&new_job(id, None)).unwrap();
         }
-        assert!(store.start("b", "t").unwrap());
+        assert_eq!(store.start("b", "t").unwrap(), Some(1));
         assert!(!store.delete("b").unwrap());
         assert!(store.cancel("c", "t").unwrap());
         assert_eq!(store.recover().unwrap(), vec!["a", "b"]);
