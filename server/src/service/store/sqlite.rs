@@ -1,17 +1,22 @@
 //! The embedded SQLite implementation of [`JobStore`]: one file in WAL mode, foreign keys so
 //! that deleting a job deletes its results and artifacts, results written in one transaction
-//! with the `succeeded` state. The tables and their versions are in [`super::schema`].
+//! with the `succeeded` state. The tables are migration 1 of [`super::migrate`]; a database of
+//! the hand-rolled versions before migrations is converted by [`super::schema`].
 
-use std::path::Path;
+use std::fs::File;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use rusqlite::{Connection, OptionalExtension, params};
 
 use super::events;
-use super::schema::{CHUNK_ROWS, upgrade};
-use super::table::{
-    ResultRows, SweepRecord, decode_f64s, decode_parameters, encode_f64s, encode_parameters,
+use super::migrate;
+use super::rows::{
+    SampleChunk, StoredSweepRow, check_fits, chunks_of_range, sample_chunks, samples_in_range,
+    to_i64, to_u64,
 };
+use super::schema::upgrade;
+use super::table::{ResultRows, SweepRecord};
 use super::{
     Inserted, JobKind, JobResults, JobState, JobStore, NewJob, StoreError, StoreResult,
     StoredEvent, StoredJob,
@@ -22,16 +27,11 @@ pub struct SqliteStore {
     conn: Mutex<Connection>,
 }
 
+/// The database file's name in a data folder.
+pub const FILE_NAME: &str = "grasplab.sqlite3";
+
 const COLUMNS: &str = "seq, id, kind, state, spec, content_hash, idempotency_key, progress_done, \
                        progress_total, error, created_at, started_at, finished_at";
-
-fn to_u64(v: i64) -> u64 {
-    u64::try_from(v).unwrap_or(0)
-}
-
-fn to_i64(v: u64) -> i64 {
-    i64::try_from(v).unwrap_or(i64::MAX)
-}
 
 fn job_of(row: &rusqlite::Row<'_>) -> rusqlite::Result<StoredJob> {
     let kind: String = row.get(2)?;
@@ -63,14 +63,42 @@ impl SqliteStore {
     /// Opens (or creates) `grasplab.sqlite3` in `data_dir`.
     ///
     /// # Errors
-    /// The folder or the database cannot be created or opened.
+    /// The folder or the database cannot be created or opened, or its migrations fail.
     pub fn open(data_dir: &Path) -> StoreResult<Self> {
-        std::fs::create_dir_all(data_dir).map_err(|source| StoreError::CreateDir {
-            path: data_dir.to_path_buf(),
+        Self::open_file(&data_dir.join(FILE_NAME))
+    }
+
+    /// Opens (or creates) the database file `file` (and its folder), and migrates it holding
+    /// an exclusive lock on `<file>.lock` beside it: stores opening one file at once migrate it
+    /// once.
+    ///
+    /// # Errors
+    /// The folder, the lock or the database cannot be created or opened, or its migrations
+    /// fail.
+    pub fn open_file(file: &Path) -> StoreResult<Self> {
+        if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|source| StoreError::CreateDir {
+                path: dir.to_path_buf(),
+                source,
+            })?;
+        }
+        let mut lock_path = file.as_os_str().to_owned();
+        lock_path.push(".lock");
+        let lock_path = PathBuf::from(lock_path);
+        let lock_failed = |source| StoreError::Lock {
+            path: lock_path.clone(),
             source,
-        })?;
-        let file = data_dir.join("grasplab.sqlite3");
-        Self::with(Connection::open(&file)?, &file.display().to_string())
+        };
+        let lock = File::options()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock_path)
+            .map_err(lock_failed)?;
+        lock.lock().map_err(lock_failed)?;
+        let store = Self::with(Connection::open(file)?, &file.display().to_string());
+        drop(lock);
+        store
     }
 
     /// An in-memory store (tests).
@@ -84,11 +112,12 @@ impl SqliteStore {
     fn with(mut conn: Connection, database: &str) -> StoreResult<Self> {
         // WAL + NORMAL: a committed transaction survives a killed process; foreign keys make
         // deleting a job delete its rows and artifacts.
+        conn.busy_timeout(std::time::Duration::from_secs(5))?;
         conn.pragma_update(None, "journal_mode", "WAL")?;
         conn.pragma_update(None, "synchronous", "NORMAL")?;
         conn.pragma_update(None, "foreign_keys", "ON")?;
-        conn.busy_timeout(std::time::Duration::from_secs(5))?;
-        upgrade(&mut conn, database)?;
+        let baseline = upgrade(&mut conn, database)?;
+        migrate::sqlite(&mut conn, database, baseline)?;
         Ok(Self {
             conn: Mutex::new(conn),
         })
@@ -123,32 +152,20 @@ impl SqliteStore {
     }
 }
 
-/// Results fit their job: rows of its kind, each with a cell per column.
-fn check_fits(id: &str, kind: JobKind, results: &JobResults) -> StoreResult<()> {
-    let mismatch = |reason: String| StoreError::Mismatch {
-        id: id.to_owned(),
-        reason,
-    };
-    let of_kind = match &results.rows {
-        ResultRows::Samples(_) => JobKind::Run,
-        ResultRows::Sweep(_) => JobKind::Sweep,
-    };
-    if of_kind != kind {
-        return Err(mismatch(format!(
-            "rows of a {} for a {} job",
-            of_kind.key(),
-            kind.key()
-        )));
-    }
-    let width = results.columns.len();
-    match results.rows.iter().position(|r| r.width() != width) {
-        Some(k) => Err(mismatch(format!("row {k} is not {width} cells wide"))),
-        None => Ok(()),
-    }
+/// True if job `seq` runs under the fencing token `fence` (no newer start, no cancel).
+fn runs_under(conn: &Connection, seq: i64, fence: u64) -> StoreResult<bool> {
+    Ok(conn
+        .query_row(
+            "SELECT 1 FROM jobs WHERE seq = ?1 AND state = 'running' AND fence = ?2",
+            params![seq, to_i64(fence)],
+            |_| Ok(()),
+        )
+        .optional()?
+        .is_some())
 }
 
 /// Writes rows `first ..` of a job's result table. A run's samples are written in chunks of
-/// [`CHUNK_ROWS`], so `first` is a multiple of it.
+/// [`super::schema::CHUNK_ROWS`], so `first` is a multiple of it.
 pub(super) fn insert_rows(
     conn: &Connection,
     seq: i64,
@@ -157,19 +174,11 @@ pub(super) fn insert_rows(
 ) -> StoreResult<()> {
     match rows {
         ResultRows::Samples(rows) => {
-            let chunk_rows = CHUNK_ROWS as u64;
-            debug_assert_eq!(first % chunk_rows, 0, "samples are written in whole chunks");
             let mut insert = conn.prepare_cached(
                 "INSERT INTO samples (job_seq, chunk, n_rows, vals) VALUES (?1, ?2, ?3, ?4)",
             )?;
-            for (k, chunk) in rows.chunks(CHUNK_ROWS).enumerate() {
-                let bytes: Vec<u8> = chunk.iter().flat_map(|r| encode_f64s(r)).collect();
-                insert.execute(params![
-                    seq,
-                    to_i64(first / chunk_rows + k as u64),
-                    to_i64(chunk.len() as u64),
-                    bytes
-                ])?;
+            for c in sample_chunks(first, rows) {
+                insert.execute(params![seq, c.index, c.n_rows, c.vals])?;
             }
         }
         ResultRows::Sweep(rows) => {
@@ -179,18 +188,18 @@ pub(super) fn insert_rows(
                  VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10)",
             )?;
             for (k, r) in rows.iter().enumerate() {
-                let (parameters, parameters_json) = encode_parameters(&r.parameters);
+                let r = StoredSweepRow::of(first + k as u64, r);
                 insert.execute(params![
                     seq,
-                    to_i64(first + k as u64),
-                    to_i64(r.index),
-                    parameters,
+                    r.idx,
+                    r.point,
+                    r.parameters,
                     r.status,
-                    r.stop_time_s.map(|t| encode_f64s(&[t])),
-                    to_i64(r.warnings),
+                    r.stop_time_s,
+                    r.warnings,
                     r.error,
-                    encode_f64s(&r.values),
-                    parameters_json,
+                    r.final_values,
+                    r.parameters_json,
                 ])?;
             }
         }
@@ -206,50 +215,23 @@ fn read_samples(
     from: u64,
     limit: u32,
 ) -> StoreResult<Vec<Vec<f64>>> {
-    let chunk_rows = CHUNK_ROWS as u64;
-    let end = from.saturating_add(u64::from(limit));
-    if end == from {
+    let Some((first, last)) = chunks_of_range(from, limit) else {
         return Ok(Vec::new());
-    }
+    };
     let mut stmt = conn.prepare_cached(
         "SELECT chunk, n_rows, vals FROM samples WHERE job_seq = ?1 AND chunk >= ?2 \
          AND chunk <= ?3 ORDER BY chunk",
     )?;
-    let chunks = stmt.query_map(
-        params![
-            seq,
-            to_i64(from / chunk_rows),
-            to_i64((end - 1) / chunk_rows)
-        ],
-        |r| {
-            Ok((
-                r.get::<_, i64>(0)?,
-                r.get::<_, i64>(1)?,
-                r.get::<_, Vec<u8>>(2)?,
-            ))
-        },
-    )?;
-    let damaged = |reason: String| StoreError::Damaged {
-        id: id.to_owned(),
-        reason,
-    };
-    let mut rows = Vec::new();
-    for chunk in chunks {
-        let (chunk, n_rows, bytes) = chunk?;
-        let (chunk, n_rows) = (to_u64(chunk), to_u64(n_rows));
-        let values = decode_f64s(&bytes)
-            .filter(|v| n_rows > 0 && (v.len() as u64).is_multiple_of(n_rows))
-            .ok_or_else(|| damaged(format!("samples chunk {chunk}: {} bytes", bytes.len())))?;
-        let width = values.len() / usize::try_from(n_rows).unwrap_or(usize::MAX);
-        let first = chunk * chunk_rows;
-        for (k, row) in values.chunks_exact(width.max(1)).enumerate() {
-            let index = first + k as u64;
-            if (from..end).contains(&index) {
-                rows.push(row.to_vec());
-            }
-        }
-    }
-    Ok(rows)
+    let chunks = stmt
+        .query_map(params![seq, first, last], |r| {
+            Ok(SampleChunk {
+                index: r.get(0)?,
+                n_rows: r.get(1)?,
+                vals: r.get(2)?,
+            })
+        })?
+        .collect::<Result<Vec<_>, _>>()?;
+    samples_in_range(id, chunks, from, limit)
 }
 
 /// Rows `from .. from + limit` of a sweep's table.
@@ -264,43 +246,22 @@ fn read_sweep(
         "SELECT idx, point, parameters, status, stop_time_s, warnings, error, final_values, \
          parameters_json FROM sweep_rows WHERE job_seq = ?1 AND idx >= ?2 ORDER BY idx LIMIT ?3",
     )?;
-    let rows = stmt.query_map(params![seq, to_i64(from), limit], |r| {
-        Ok((
-            r.get::<_, i64>(0)?,
-            r.get::<_, i64>(1)?,
-            r.get::<_, Vec<u8>>(2)?,
-            r.get::<_, String>(3)?,
-            r.get::<_, Option<Vec<u8>>>(4)?,
-            r.get::<_, i64>(5)?,
-            r.get::<_, Option<String>>(6)?,
-            r.get::<_, Vec<u8>>(7)?,
-            r.get::<_, Option<String>>(8)?,
-        ))
-    })?;
-    let mut out = Vec::new();
-    for row in rows {
-        let (idx, point, parameters, status, stop, warnings, error, values, parameters_json) = row?;
-        let damaged = |what: &str| StoreError::Damaged {
-            id: id.to_owned(),
-            reason: format!("sweep row {idx}: {what}"),
-        };
-        let stop_time_s = match stop.map(|b| decode_f64s(&b)) {
-            None => None,
-            Some(Some(v)) if v.len() == 1 => Some(v[0]),
-            Some(_) => return Err(damaged("stop_time_s")),
-        };
-        out.push(SweepRecord {
-            index: to_u64(point),
-            parameters: decode_parameters(&parameters, parameters_json.as_deref())
-                .ok_or_else(|| damaged("parameters"))?,
-            status,
-            stop_time_s,
-            warnings: to_u64(warnings),
-            error,
-            values: decode_f64s(&values).ok_or_else(|| damaged("final values"))?,
-        });
-    }
-    Ok(out)
+    let rows = stmt
+        .query_map(params![seq, to_i64(from), limit], |r| {
+            Ok(StoredSweepRow {
+                idx: r.get(0)?,
+                point: r.get(1)?,
+                parameters: r.get(2)?,
+                status: r.get(3)?,
+                stop_time_s: r.get(4)?,
+                warnings: r.get(5)?,
+                error: r.get(6)?,
+                final_values: r.get(7)?,
+                parameters_json: r.get(8)?,
+            })
+        })?
+        .collect::<Result<Vec<_>, _>>()?;
+    rows.into_iter().map(|r| r.record(id)).collect()
 }
 
 impl JobStore for SqliteStore {
@@ -380,20 +341,27 @@ impl JobStore for SqliteStore {
             .collect())
     }
 
-    fn start(&self, id: &str, at: &str) -> StoreResult<bool> {
-        let n = self.conn()?.execute(
-            "UPDATE jobs SET state = 'running', started_at = ?2, progress_done = 0 \
-             WHERE id = ?1 AND state = 'queued'",
-            params![id, at],
-        )?;
-        Ok(n == 1)
+    fn start(&self, id: &str, at: &str) -> StoreResult<Option<u64>> {
+        let fence: Option<i64> = self
+            .conn()?
+            .query_row(
+                "UPDATE jobs SET state = 'running', started_at = ?2, progress_done = 0, \
+                 fence = fence + 1 WHERE id = ?1 AND state = 'queued' RETURNING fence",
+                params![id, at],
+                |r| r.get(0),
+            )
+            .optional()?;
+        Ok(fence.map(to_u64))
     }
 
-    fn succeed(&self, id: &str, at: &str, results: &JobResults) -> StoreResult<()> {
+    fn succeed(&self, id: &str, fence: u64, at: &str, results: &JobResults) -> StoreResult<bool> {
         let mut conn = self.conn()?;
         let tx = conn.transaction()?;
         let (seq, kind) = Self::seq_kind_of(&tx, id)?
             .ok_or_else(|| StoreError::Vanished { id: id.to_owned() })?;
+        if !runs_under(&tx, seq, fence)? {
+            return Ok(false);
+        }
         check_fits(id, kind, results)?;
         insert_rows(&tx, seq, 0, &results.rows)?;
         tx.execute(
@@ -407,15 +375,16 @@ impl JobStore for SqliteStore {
             ],
         )?;
         tx.commit()?;
-        Ok(())
+        Ok(true)
     }
 
-    fn fail(&self, id: &str, at: &str, error_json: &str) -> StoreResult<()> {
-        self.conn()?.execute(
-            "UPDATE jobs SET state = 'failed', finished_at = ?2, error = ?3 WHERE id = ?1",
-            params![id, at, error_json],
+    fn fail(&self, id: &str, fence: u64, at: &str, error_json: &str) -> StoreResult<bool> {
+        let n = self.conn()?.execute(
+            "UPDATE jobs SET state = 'failed', finished_at = ?3, error = ?4 \
+             WHERE id = ?1 AND state = 'running' AND fence = ?2",
+            params![id, to_i64(fence), at, error_json],
         )?;
-        Ok(())
+        Ok(n == 1)
     }
 
     fn cancel(&self, id: &str, at: &str) -> StoreResult<bool> {
@@ -427,13 +396,13 @@ impl JobStore for SqliteStore {
         Ok(n == 1)
     }
 
-    fn requeue(&self, id: &str) -> StoreResult<()> {
-        self.conn()?.execute(
+    fn requeue(&self, id: &str, fence: u64) -> StoreResult<bool> {
+        let n = self.conn()?.execute(
             "UPDATE jobs SET state = 'queued', started_at = NULL, progress_done = 0 \
-             WHERE id = ?1 AND state = 'running'",
-            [id],
+             WHERE id = ?1 AND state = 'running' AND fence = ?2",
+            params![id, to_i64(fence)],
         )?;
-        Ok(())
+        Ok(n == 1)
     }
 
     fn delete(&self, id: &str) -> StoreResult<bool> {
@@ -541,6 +510,7 @@ impl JobStore for SqliteStore {
 
 #[cfg(test)]
 mod tests {
+    use super::super::schema::CHUNK_ROWS;
     use super::*;
 
     fn new_job(id: &str, key: Option<&str>) -> NewJob {
@@ -562,14 +532,18 @@ mod tests {
             panic!("new job expected");
         };
         assert_eq!(job.state, JobState::Queued);
-        assert!(store.start("a", "t1").unwrap());
-        assert!(!store.start("a", "t1").unwrap(), "only a queued job starts");
+        assert_eq!(store.start("a", "t1").unwrap(), Some(1));
+        assert_eq!(
+            store.start("a", "t1").unwrap(),
+            None,
+            "only a queued job starts"
+        );
         let results = JobResults {
             summary: "{\"status\":\"finished\"}".into(),
             columns: vec!["t_s".into(), "f".into()],
             rows: ResultRows::Samples((0..5).map(|i| vec![f64::from(i), 4.0]).collect()),
         };
-        store.succeed("a", "t2", &results).unwrap();
+        assert!(store.succeed("a", 1, "t2", &results).unwrap());
         let job = store.get("a").unwrap().unwrap();
         assert_eq!(job.state, JobState::Succeeded);
         assert_eq!(job.progress, (10, 10));
@@ -640,7 +614,7 @@ mod tests {
     fn samples_come_back_bit_for_bit_from_any_range() {
         let store = SqliteStore::in_memory().unwrap();
         store.insert(&new_job("a", None)).unwrap();
-        store.start("a", "t").unwrap();
+        assert_eq!(store.start("a", "t").unwrap(), Some(1));
         // More rows than two chunks, each row a rotation of the special values.
         let n = 2 * CHUNK_ROWS + 7;
         let rows: Vec<Vec<f64>> = (0..n)
@@ -657,7 +631,7 @@ mod tests {
             columns,
             rows: ResultRows::Samples(rows.clone()),
         };
-        store.succeed("a", "t", &results).unwrap();
+        assert!(store.succeed("a", 1, "t", &results).unwrap());
         let all = ResultRows::Samples(rows.clone());
         assert_eq!(bits(&store.rows("a", 0, 10_000).unwrap()), bits(&all));
         for (from, limit) in [(0, 1), (99, 2), (100, 100), (150, 500), (n as u64 - 1, 9)] {
@@ -677,7 +651,7 @@ mod tests {
         let mut job = new_job("s", None);
         job.kind = JobKind::Sweep;
         store.insert(&job).unwrap();
-        store.start("s", "t").unwrap();
+        assert_eq!(store.start("s", "t").unwrap(), Some(1));
         let rows: Vec<SweepRecord> = (0..4_usize)
             .map(|i| SweepRecord {
                 index: i as u64,
@@ -712,7 +686,7 @@ mod tests {
             columns: columns.iter().map(|c| (*c).to_owned()).collect(),
             rows: ResultRows::Sweep(rows.clone()),
         };
-        store.succeed("s", "t", &results).unwrap();
+        assert!(store.succeed("s", 1, "t", &results).unwrap());
         let got = store.rows("s", 0, 100).unwrap();
         assert_eq!(bits(&got), bits(&ResultRows::Sweep(rows.clone())));
         let ResultRows::Sweep(got) = got else {
@@ -737,13 +711,13 @@ mod tests {
     fn results_that_do_not_fit_their_job_are_refused() {
         let store = SqliteStore::in_memory().unwrap();
         store.insert(&new_job("a", None)).unwrap();
-        store.start("a", "t").unwrap();
+        assert_eq!(store.start("a", "t").unwrap(), Some(1));
         let wrong_width = JobResults {
             summary: "{}".into(),
             columns: vec!["t_s".into()],
             rows: ResultRows::Samples(vec![vec![0.0], vec![1.0, 2.0]]),
         };
-        let e = store.succeed("a", "t", &wrong_width).unwrap_err();
+        let e = store.succeed("a", 1, "t", &wrong_width).unwrap_err();
         assert!(e.to_string().contains("row 1"), "{e}");
         let wrong_kind = JobResults {
             summary: "{}".into(),
@@ -751,7 +725,7 @@ mod tests {
             rows: ResultRows::Sweep(Vec::new()),
         };
         assert!(matches!(
-            store.succeed("a", "t", &wrong_kind),
+            store.succeed("a", 1, "t", &wrong_kind),
             Err(StoreError::Mismatch { .. })
         ));
         assert_eq!(store.get("a").unwrap().unwrap().state, JobState::Running);
@@ -777,7 +751,7 @@ mod tests {
         for id in ["a", "b", "c"] {
             store.insert(&new_job(id, None)).unwrap();
         }
-        assert!(store.start("b", "t").unwrap());
+        assert_eq!(store.start("b", "t").unwrap(), Some(1));
         assert!(!store.delete("b").unwrap());
         assert!(store.cancel("c", "t").unwrap());
         assert_eq!(store.recover().unwrap(), vec!["a", "b"]);
