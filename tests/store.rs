@@ -5,7 +5,10 @@
 //! from several threads), list paging, counts, cancel, requeue, recovery, delete, failures, and
 //! each job's event log (numbered from 1, read after an id, appended from several threads at
 //! once without a gap, deleted with the job).
-//! Then the migrations of both stores: two stores opening one database at once migrate it
+//! Then what replicas sharing one PostgreSQL database rely on: two stores over it claim every
+//! job exactly once and agree on idempotency keys; a start-up gives back only its own
+//! replica's jobs there (and every running job on SQLite, one node's store). Then the
+//! migrations of both stores: two stores opening one database at once migrate it
 //! once, and a database newer than the binary is refused. Last, `grasplab serve --database`:
 //! a bad or unreachable database stops it at once with a clear message, and a server on
 //! PostgreSQL runs jobs through the REST API whose results read back, also from another server
@@ -32,7 +35,8 @@ use std::time::{Duration, Instant};
 
 use common::TempDir;
 use grasplab::service::store::{
-    JobStore, MIGRATION_HISTORY, MIGRATION_VERSION, PostgresStore, SqliteStore, StoreError,
+    Claim, Inserted, JobState, JobStore, MIGRATION_HISTORY, MIGRATION_VERSION, PostgresStore,
+    SqliteStore, StoreError,
 };
 use postgres_cluster::Cluster;
 use serde_json::Value;
@@ -59,6 +63,153 @@ fn the_postgres_store_passes_the_store_suite() {
         eprintln!("postgres: {name}");
         check(&store);
     }
+}
+
+#[test]
+fn two_postgres_stores_over_one_database_claim_every_job_once_and_share_idempotency_keys() {
+    let Some(cluster) = Cluster::start("replicas") else {
+        return;
+    };
+    let url = cluster.create_database("replicas");
+    let stores: Vec<PostgresStore> = (0..2)
+        .map(|_| PostgresStore::connect(&url).expect("connect"))
+        .collect();
+    let n = 200;
+    for k in 0..n {
+        stores[k % 2]
+            .insert(&suite::new_job(&format!("j{k:03}"), None))
+            .expect("insert");
+    }
+    let barrier = Barrier::new(8);
+    let claimed: Vec<Claim> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..8)
+            .map(|t| {
+                let (store, barrier) = (&stores[t % 2], &barrier);
+                s.spawn(move || {
+                    let lease = suite::lease_of(&format!("replica-{t}"), 60_000);
+                    barrier.wait();
+                    let mut mine = Vec::new();
+                    while let Some(c) = store.claim(&lease, "t").expect("claim") {
+                        mine.push(c);
+                    }
+                    mine
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("thread"))
+            .collect()
+    });
+    let mut ids: Vec<&str> = claimed.iter().map(|c| c.id.as_str()).collect();
+    ids.sort_unstable();
+    ids.dedup();
+    assert_eq!(
+        (claimed.len(), ids.len()),
+        (n, n),
+        "every job claimed exactly once"
+    );
+    // One idempotency key sent to both stores at once: one job.
+    let barrier = Barrier::new(2);
+    let inserted: Vec<Inserted> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..2)
+            .map(|k| {
+                let (store, barrier) = (&stores[k], &barrier);
+                s.spawn(move || {
+                    barrier.wait();
+                    store
+                        .insert(&suite::new_job(&format!("key{k}"), Some("same")))
+                        .expect("insert")
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("thread"))
+            .collect()
+    });
+    let ids: Vec<&str> = inserted
+        .iter()
+        .map(|i| match i {
+            Inserted::New(j) | Inserted::Existing(j) => j.id.as_str(),
+        })
+        .collect();
+    assert_eq!(ids[0], ids[1], "both answer the one job");
+    assert_eq!(
+        inserted
+            .iter()
+            .filter(|i| matches!(i, Inserted::New(_)))
+            .count(),
+        1
+    );
+}
+
+#[test]
+fn a_postgres_start_gives_back_its_own_replicas_jobs_and_leases_those_from_before_leases() {
+    let Some(cluster) = Cluster::start("recover") else {
+        return;
+    };
+    let url = cluster.create_database("recover");
+    let store = PostgresStore::connect(&url).expect("connect");
+    for id in ["mine", "theirs", "old"] {
+        store.insert(&suite::new_job(id, None)).expect("insert");
+    }
+    let (mine, theirs) = (suite::lease(), suite::lease_of("replica-b", 60_000));
+    store.start("mine", &mine, "t").expect("start");
+    store.start("theirs", &theirs, "t").expect("start");
+    // A job that a binary from before leases runs: running, no lease.
+    cluster
+        .client("recover")
+        .execute(
+            "UPDATE jobs SET state = 'running', fence = 1 WHERE id = 'old'",
+            &[],
+        )
+        .expect("an old binary's start");
+    assert!(
+        store.claim(&theirs, "t").expect("claim").is_none(),
+        "a job without a lease is not claimed"
+    );
+    let restarted = suite::lease_of("replica-a", 50);
+    assert_eq!(store.recover(&restarted).expect("recover"), 1);
+    let state = |id: &str| store.get(id).expect("get").expect("job").state;
+    assert_eq!(
+        (state("mine"), state("theirs"), state("old")),
+        (JobState::Queued, JobState::Running, JobState::Running),
+        "only this replica's own job goes back; another's keeps its lease"
+    );
+    let claimed = store.claim(&theirs, "t").expect("claim").expect("mine");
+    assert_eq!(claimed.id, "mine");
+    std::thread::sleep(Duration::from_millis(100));
+    let claimed = store
+        .claim(&theirs, "t")
+        .expect("claim")
+        .expect("the old binary's job, its lease ended");
+    assert_eq!(
+        (claimed.id.as_str(), claimed.fence, claimed.expired),
+        ("old", 2, true)
+    );
+}
+
+#[test]
+fn a_sqlite_start_gives_back_every_running_job() {
+    let dir = TempDir::new("recover-sqlite");
+    let store = SqliteStore::open(dir.path()).expect("open");
+    for id in ["mine", "theirs"] {
+        store.insert(&suite::new_job(id, None)).expect("insert");
+    }
+    store.start("mine", &suite::lease(), "t").expect("start");
+    store
+        .start("theirs", &suite::lease_of("replica-b", 60_000), "t")
+        .expect("start");
+    assert_eq!(
+        store.recover(&suite::lease()).expect("recover"),
+        2,
+        "one node's store: whatever ran is gone"
+    );
+    assert_eq!(
+        store.count_by_state().expect("counts")[0],
+        (JobState::Queued, 2)
+    );
 }
 
 /// Opens two stores at once (from two threads released together); both must succeed.

@@ -3,9 +3,11 @@
 
 use std::collections::BTreeSet;
 use std::sync::Arc;
+use std::time::Duration;
 
 use grasplab::service::store::{
-    Inserted, JobKind, JobResults, JobState, JobStore, NewJob, ResultRows, StoreError, SweepRecord,
+    Claim, Inserted, JobKind, JobResults, JobState, JobStore, Lease, NewJob, ResultRows,
+    StoreError, SweepRecord,
 };
 use serde_json::json;
 
@@ -13,7 +15,7 @@ use serde_json::json;
 pub type Check = fn(&dyn JobStore);
 
 /// Every check, by name (the name is also the check's database on PostgreSQL).
-pub const CHECKS: [(&str, Check); 16] = [
+pub const CHECKS: [(&str, Check); 19] = [
     (
         "life",
         a_job_goes_through_its_life_and_its_results_land_with_succeeded,
@@ -51,7 +53,29 @@ pub const CHECKS: [(&str, Check); 16] = [
         "fence",
         a_stale_worker_cannot_store_over_a_restarted_or_canceled_job,
     ),
+    ("claims", claims_take_the_oldest_job_and_never_one_twice),
+    (
+        "claims_at_once",
+        claimers_at_once_get_every_job_exactly_once,
+    ),
+    (
+        "renew",
+        a_renewal_keeps_the_lease_and_stores_progress_until_canceled,
+    ),
 ];
+
+/// A lease of `owner` for `millis` ms.
+pub fn lease_of(owner: &str, millis: u64) -> Lease {
+    Lease {
+        owner: owner.into(),
+        duration: Duration::from_millis(millis),
+    }
+}
+
+/// This replica's lease: long enough never to end in a check.
+pub fn lease() -> Lease {
+    lease_of("replica-a", 60_000)
+}
 
 /// A run job of 10 progress units.
 pub fn new_job(id: &str, key: Option<&str>) -> NewJob {
@@ -128,9 +152,9 @@ fn a_job_goes_through_its_life_and_its_results_land_with_succeeded(store: &dyn J
     );
     assert_eq!(job.started_at, None);
     assert_eq!(store.get("a").expect("get"), Some(job));
-    assert!(store.start("a", "t1").expect("start").is_some());
+    assert!(store.start("a", &lease(), "t1").expect("start").is_some());
     assert!(
-        store.start("a", "t1").expect("start").is_none(),
+        store.start("a", &lease(), "t1").expect("start").is_none(),
         "only a queued job starts"
     );
     let running = store.get("a").expect("get").expect("job");
@@ -251,8 +275,8 @@ fn lists_page_in_insertion_order_and_filter_by_state(store: &dyn JobStore) {
         seen.extend(page.into_iter().map(|j| j.id));
     }
     assert_eq!(seen, ids, "pages of 3 cover every job once, oldest first");
-    assert!(store.start("p1", "t").expect("start").is_some());
-    assert!(store.start("p4", "t").expect("start").is_some());
+    assert!(store.start("p1", &lease(), "t").expect("start").is_some());
+    assert!(store.start("p4", &lease(), "t").expect("start").is_some());
     assert!(store.cancel("p5", "t").expect("cancel"));
     let running: Vec<String> = store
         .list(Some(JobState::Running), 0, 10)
@@ -290,10 +314,10 @@ fn cancel_stops_queued_and_running_jobs_only(store: &dyn JobStore) {
         "a queued job is canceled"
     );
     assert!(
-        store.start("q", "t2").expect("start").is_none(),
+        store.start("q", &lease(), "t2").expect("start").is_none(),
         "a canceled job does not start"
     );
-    assert!(store.start("r", "t").expect("start").is_some());
+    assert!(store.start("r", &lease(), "t").expect("start").is_some());
     assert!(
         store.cancel("r", "t3").expect("cancel"),
         "a running job is canceled"
@@ -315,7 +339,7 @@ fn recovery_and_requeue_put_running_jobs_back_in_order(store: &dyn JobStore) {
     for id in ["a", "b", "c", "d"] {
         inserted(store, &new_job(id, None));
     }
-    assert!(store.start("b", "t").expect("start").is_some());
+    assert!(store.start("b", &lease(), "t").expect("start").is_some());
     assert!(store.requeue("b", 1).expect("requeue"));
     let b = store.get("b").expect("get").expect("job");
     assert_eq!((b.state, b.started_at), (JobState::Queued, None));
@@ -325,25 +349,37 @@ fn recovery_and_requeue_put_running_jobs_back_in_order(store: &dyn JobStore) {
             .expect("requeueing a queued job is a no-op")
     );
     assert_eq!(state(store, "a"), JobState::Queued);
-    assert!(store.start("b", "t").expect("start").is_some());
+    assert!(store.start("b", &lease(), "t").expect("start").is_some());
     assert!(
         !store.delete("b").expect("delete"),
         "a running job is not deleted"
     );
     assert!(store.cancel("c", "t").expect("cancel"));
-    assert!(store.start("d", "t").expect("start").is_some());
+    assert!(store.start("d", &lease(), "t").expect("start").is_some());
     store
         .succeed("d", 1, "t", &samples(Vec::new(), 1))
         .expect("succeed");
-    assert_eq!(store.recover().expect("recover"), ["a", "b"]);
-    assert_eq!(state(store, "b"), JobState::Queued);
+    assert_eq!(
+        store.recover(&lease()).expect("recover"),
+        1,
+        "the job this replica ran goes back"
+    );
+    let queued: Vec<String> = store
+        .list(Some(JobState::Queued), 0, 10)
+        .expect("list")
+        .into_iter()
+        .map(|j| j.id)
+        .collect();
+    assert_eq!(queued, ["a", "b"], "oldest first");
+    let b = store.get("b").expect("get").expect("job");
+    assert_eq!((b.state, b.started_at), (JobState::Queued, None));
     assert_eq!(state(store, "c"), JobState::Canceled);
     assert_eq!(state(store, "d"), JobState::Succeeded);
 }
 
 fn samples_come_back_bit_for_bit_from_any_range(store: &dyn JobStore) {
     inserted(store, &new_job("a", None));
-    store.start("a", "t").expect("start");
+    store.start("a", &lease(), "t").expect("start");
     // More rows than two chunks of 100, each a rotation of the special values.
     let n = 207;
     let rows: Vec<Vec<f64>> = (0..n)
@@ -374,7 +410,7 @@ fn sweep_rows_come_back_bit_for_bit(store: &dyn JobStore) {
     let mut job = new_job("s", None);
     job.kind = JobKind::Sweep;
     inserted(store, &job);
-    store.start("s", "t").expect("start");
+    store.start("s", &lease(), "t").expect("start");
     let rows: Vec<SweepRecord> = (0..4_usize)
         .map(|i| SweepRecord {
             index: i as u64,
@@ -430,7 +466,7 @@ fn sweep_rows_come_back_bit_for_bit(store: &dyn JobStore) {
 
 fn results_that_do_not_fit_their_job_are_refused(store: &dyn JobStore) {
     inserted(store, &new_job("a", None));
-    store.start("a", "t").expect("start");
+    store.start("a", &lease(), "t").expect("start");
     let wrong_width = JobResults {
         summary: "{}".into(),
         columns: vec!["t_s".into()],
@@ -465,7 +501,7 @@ fn results_that_do_not_fit_their_job_are_refused(store: &dyn JobStore) {
 
 fn a_failed_job_keeps_its_error(store: &dyn JobStore) {
     inserted(store, &new_job("a", None));
-    store.start("a", "t").expect("start");
+    store.start("a", &lease(), "t").expect("start");
     assert!(
         store
             .fail("a", 1, "t2", "{\"code\":\"bad\"}")
@@ -482,7 +518,7 @@ fn delete_removes_finished_jobs_with_their_results_only(store: &dyn JobStore) {
     for id in ["done", "queued"] {
         inserted(store, &new_job(id, None));
     }
-    store.start("done", "t").expect("start");
+    store.start("done", &lease(), "t").expect("start");
     store
         .succeed("done", 1, "t", &samples(vec![vec![1.0]; 150], 1))
         .expect("succeed");
@@ -507,7 +543,7 @@ fn delete_removes_finished_jobs_with_their_results_only(store: &dyn JobStore) {
 
 fn an_unknown_job_has_nothing(store: &dyn JobStore) {
     assert!(store.get("x").expect("get").is_none());
-    assert!(store.start("x", "t").expect("start").is_none());
+    assert!(store.start("x", &lease(), "t").expect("start").is_none());
     assert_eq!(store.summary("x").expect("summary"), None);
     assert_eq!(store.columns("x").expect("columns"), None);
     assert!(store.rows("x", 0, 10).expect("rows").is_empty());
@@ -516,7 +552,9 @@ fn an_unknown_job_has_nothing(store: &dyn JobStore) {
         .put_artifact("x", "a", b"1")
         .expect("an artifact of no job is dropped");
     assert_eq!(store.artifact("x", "a").expect("artifact"), None);
-    assert!(store.recover().expect("recover").is_empty());
+    assert_eq!(store.recover(&lease()).expect("recover"), 0);
+    assert!(store.claim(&lease(), "t").expect("claim").is_none());
+    assert!(!store.renew("x", 1, &lease(), 1).expect("renew"));
     assert_eq!(
         store
             .append_event("x", true, &mut |id| id.to_string())
@@ -662,11 +700,32 @@ fn a_stale_worker_cannot_store_over_a_restarted_or_canceled_job(store: &dyn JobS
     for id in ["a", "b"] {
         inserted(store, &new_job(id, None));
     }
-    let first = store.start("a", "t1").expect("start").expect("queued");
-    // Another server recovers the job and starts it again: a newer fencing token.
-    assert_eq!(store.recover().expect("recover"), ["a", "b"]);
-    let second = store.start("a", "t2").expect("start").expect("queued");
-    assert_eq!(second, first + 1, "each start's token is one more");
+    let first = store
+        .start("a", &lease_of("stalled", 1), "t1")
+        .expect("start")
+        .expect("queued");
+    // The stalled replica's lease ends: another claims the job again, a newer fencing token.
+    std::thread::sleep(Duration::from_millis(20));
+    let again = store
+        .claim(&lease(), "t2")
+        .expect("claim")
+        .expect("the job whose lease ended");
+    assert_eq!(
+        again,
+        Claim {
+            id: "a".into(),
+            fence: first + 1,
+            expired: true
+        },
+        "the oldest claimable job, its token one more, counted as a lease expiry"
+    );
+    let second = again.fence;
+    assert!(
+        !store
+            .renew("a", first, &lease_of("stalled", 1), 5)
+            .expect("renew"),
+        "the stalled replica's heartbeat is refused: it stops"
+    );
     let results = samples(vec![vec![1.0, 2.0]; 3], 2);
     assert!(
         !store.succeed("a", first, "t3", &results).expect("succeed"),
@@ -688,10 +747,122 @@ fn a_stale_worker_cannot_store_over_a_restarted_or_canceled_job(store: &dyn JobS
     assert_eq!(state(store, "a"), JobState::Succeeded);
     assert_eq!(store.rows("a", 0, 10).expect("rows").len(), 3);
     // A job canceled while it ran keeps its cancel.
-    let fence = store.start("b", "t").expect("start").expect("queued");
+    let fence = store
+        .start("b", &lease(), "t")
+        .expect("start")
+        .expect("queued");
     assert!(store.cancel("b", "t").expect("cancel"));
     assert!(!store.succeed("b", fence, "t", &results).expect("succeed"));
     assert!(!store.fail("b", fence, "t", "{}").expect("fail"));
     assert_eq!(state(store, "b"), JobState::Canceled);
     assert!(store.rows("b", 0, 10).expect("rows").is_empty());
+}
+
+fn claims_take_the_oldest_job_and_never_one_twice(store: &dyn JobStore) {
+    for id in ["a", "b", "c"] {
+        inserted(store, &new_job(id, None));
+    }
+    assert!(store.cancel("a", "t").expect("cancel"));
+    let b = store.claim(&lease(), "t1").expect("claim").expect("b");
+    assert_eq!((b.id.as_str(), b.fence, b.expired), ("b", 1, false));
+    let running = store.get("b").expect("get").expect("job");
+    assert_eq!(
+        (
+            running.state,
+            running.started_at.as_deref(),
+            running.progress.0
+        ),
+        (JobState::Running, Some("t1"), 0)
+    );
+    let other = lease_of("replica-b", 60_000);
+    let c = store.claim(&other, "t2").expect("claim").expect("c");
+    assert_eq!(c.id, "c", "a running job under a live lease is not claimed");
+    assert!(
+        store.claim(&other, "t3").expect("claim").is_none(),
+        "none left"
+    );
+    // Requeued at a shutdown: its lease released, another replica claims it at once.
+    assert!(store.requeue("c", c.fence).expect("requeue"));
+    let again = store.claim(&other, "t4").expect("claim").expect("c again");
+    assert_eq!(
+        (again.id.as_str(), again.fence, again.expired),
+        ("c", 2, false)
+    );
+    assert!(
+        store
+            .succeed("c", again.fence, "t5", &samples(Vec::new(), 1))
+            .expect("succeed")
+    );
+    assert!(store.claim(&other, "t6").expect("claim").is_none());
+}
+
+fn claimers_at_once_get_every_job_exactly_once(store: &dyn JobStore) {
+    let n = 40;
+    for k in 0..n {
+        inserted(store, &new_job(&format!("j{k:02}"), None));
+    }
+    let claimed: Vec<Claim> = std::thread::scope(|s| {
+        let barrier = Arc::new(std::sync::Barrier::new(8));
+        let handles: Vec<_> = (0..8)
+            .map(|t| {
+                let barrier = Arc::clone(&barrier);
+                s.spawn(move || {
+                    let lease = lease_of(&format!("replica-{t}"), 60_000);
+                    barrier.wait();
+                    let mut mine = Vec::new();
+                    while let Some(c) = store.claim(&lease, "t").expect("claim") {
+                        mine.push(c);
+                    }
+                    mine
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("thread"))
+            .collect()
+    });
+    let ids: BTreeSet<&str> = claimed.iter().map(|c| c.id.as_str()).collect();
+    assert_eq!(claimed.len(), n, "{n} claims in all");
+    assert_eq!(ids.len(), n, "each job claimed once");
+    assert!(claimed.iter().all(|c| c.fence == 1 && !c.expired));
+    assert_eq!(
+        store
+            .list(Some(JobState::Running), 0, 100)
+            .expect("list")
+            .len(),
+        n
+    );
+}
+
+fn a_renewal_keeps_the_lease_and_stores_progress_until_canceled(store: &dyn JobStore) {
+    inserted(store, &new_job("a", None));
+    let short = lease_of("replica-a", 300);
+    let fence = store
+        .start("a", &short, "t")
+        .expect("start")
+        .expect("queued");
+    let other = lease_of("replica-b", 60_000);
+    // Renewed every 100 ms for 0.6 s: its lease of 0.3 s never ends.
+    for done in 1..=6 {
+        std::thread::sleep(Duration::from_millis(100));
+        assert!(store.renew("a", fence, &short, done).expect("renew"));
+        assert!(
+            store.claim(&other, "t").expect("claim").is_none(),
+            "a renewed lease is not claimed"
+        );
+    }
+    let a = store.get("a").expect("get").expect("job");
+    assert_eq!(a.progress, (6, 10), "the heartbeat stores the progress");
+    assert!(store.cancel("a", "t").expect("cancel"));
+    assert!(
+        !store.renew("a", fence, &short, 7).expect("renew"),
+        "a canceled job's renewal is refused: its worker stops"
+    );
+    assert_eq!(state(store, "a"), JobState::Canceled);
+    std::thread::sleep(Duration::from_millis(400));
+    assert!(
+        store.claim(&other, "t").expect("claim").is_none(),
+        "a canceled job is never claimed, its lease ended or not"
+    );
 }

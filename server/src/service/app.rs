@@ -22,6 +22,7 @@ use crate::service::error::ApiError;
 use crate::service::metrics::Gauges;
 use crate::service::shed::{RunAccess, ShedLimits, Shedding};
 use crate::service::state::AppState;
+use crate::service::store::JobState;
 
 /// Everything `app()` needs besides the state.
 pub struct AppOptions {
@@ -68,9 +69,15 @@ async fn readyz(State(state): State<AppState>) -> Response {
 }
 
 async fn metrics(State(state): State<AppState>) -> Result<Response, ApiError> {
+    let jobs_by_state = state.jobs.counts().await?;
+    let queued = jobs_by_state
+        .iter()
+        .filter(|(s, _)| *s == JobState::Queued)
+        .map(|(_, n)| usize::try_from(*n).unwrap_or(usize::MAX))
+        .sum();
     let gauges = Gauges {
-        jobs_by_state: state.jobs.counts().await?,
-        queue: state.jobs.load(),
+        queue: (queued, state.jobs.running()),
+        jobs_by_state,
         live_sessions: state.live.active_sessions(),
         live_frames: (state.live.frames_sent(), state.live.frames_merged()),
         live_samples_missed: state.live.samples_missed(),

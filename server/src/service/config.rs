@@ -5,7 +5,7 @@ use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use crate::service::jobs::JobLimits;
+use crate::service::jobs::{JobLimits, QueueConfig, default_replica_id};
 use crate::service::shed::ShedLimits;
 use crate::service::store::Database;
 
@@ -24,6 +24,24 @@ pub struct ServeConfig {
     /// `grasplab.sqlite3` in `--data-dir`.
     #[arg(long, env = "GRASPLAB_DATABASE_URL", hide_env_values = true)]
     pub database: Option<String>,
+    /// This replica's id, the owner of its workers' leases on jobs (default: the host's name
+    /// and 8 random hex digits, new at each start). Give each replica its own; a stable one
+    /// lets a restarted replica on PostgreSQL give back its previous process's jobs at once
+    /// instead of when their leases end.
+    #[arg(long, env = "GRASPLAB_REPLICA_ID")]
+    pub replica_id: Option<String>,
+    /// How long a worker's claim on a job lasts without a heartbeat (ms): a replica that dies
+    /// has its jobs claimed again by another this long after its last heartbeat.
+    #[arg(long, env = "GRASPLAB_LEASE_MS", default_value_t = 15_000, value_parser = clap::value_parser!(u64).range(1..))]
+    pub lease_ms: u64,
+    /// How often a running job's lease is renewed, with its progress (ms; less than
+    /// `--lease-ms`). A job canceled on another replica stops here within one heartbeat.
+    #[arg(long, env = "GRASPLAB_HEARTBEAT_MS", default_value_t = 5_000, value_parser = clap::value_parser!(u64).range(1..))]
+    pub heartbeat_ms: u64,
+    /// How often an idle worker looks for jobs that other replicas queued (ms; a submission
+    /// here wakes one at once).
+    #[arg(long, env = "GRASPLAB_POLL_MS", default_value_t = 250, value_parser = clap::value_parser!(u64).range(1..))]
+    pub poll_ms: u64,
     /// Jobs run at once (default: the number of cores).
     #[arg(long, env = "GRASPLAB_WORKERS")]
     pub workers: Option<usize>,
@@ -130,6 +148,38 @@ impl ServeConfig {
             max_duration_secs: self.max_duration_secs,
             max_samples: self.max_samples,
             max_sweep_runs: usize_of(self.max_sweep_runs),
+        })
+    }
+
+    /// How this replica takes jobs from the queue.
+    ///
+    /// # Errors
+    /// A heartbeat not shorter than the lease, or an empty replica id.
+    pub fn queue(&self) -> Result<QueueConfig, ConfigError> {
+        if self.heartbeat_ms >= self.lease_ms {
+            return Err(ConfigError {
+                flag: "heartbeat-ms",
+                reason: format!(
+                    "must be less than --lease-ms ({}), got {}",
+                    self.lease_ms, self.heartbeat_ms
+                ),
+            });
+        }
+        let replica_id = match &self.replica_id {
+            Some(id) if id.trim().is_empty() => {
+                return Err(ConfigError {
+                    flag: "replica-id",
+                    reason: "must not be empty".into(),
+                });
+            }
+            Some(id) => id.clone(),
+            None => default_replica_id(),
+        };
+        Ok(QueueConfig {
+            replica_id,
+            lease: Duration::from_millis(self.lease_ms),
+            heartbeat: Duration::from_millis(self.heartbeat_ms),
+            poll: Duration::from_millis(self.poll_ms),
         })
     }
 

@@ -60,6 +60,8 @@ impl Histogram {
 #[derive(Default)]
 pub struct Metrics {
     submitted: AtomicU64,
+    claimed: AtomicU64,
+    lease_expiries: AtomicU64,
     run_durations: [Histogram; 3],
     requests: [Histogram; 5],
 }
@@ -71,7 +73,7 @@ const FINISHED: [JobState; 3] = [JobState::Succeeded, JobState::Failed, JobState
 pub struct Gauges {
     /// Jobs in the store by state.
     pub jobs_by_state: Vec<(JobState, u64)>,
-    /// Jobs waiting in the in-memory queue, and running.
+    /// Jobs waiting in the store's queue, and running on this replica.
     pub queue: (usize, usize),
     /// Open live WebSocket sessions.
     pub live_sessions: usize,
@@ -85,6 +87,15 @@ impl Metrics {
     /// Counts a submitted job.
     pub fn job_submitted(&self) {
         self.submitted.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Counts a job this replica's workers claimed; `expired`: it was claimed because its
+    /// lease had ended (a lease expiry).
+    pub fn job_claimed(&self, expired: bool) {
+        self.claimed.fetch_add(1, Ordering::Relaxed);
+        if expired {
+            self.lease_expiries.fetch_add(1, Ordering::Relaxed);
+        }
     }
 
     /// Records how long a job ran before reaching `state`.
@@ -123,6 +134,16 @@ impl Metrics {
             out,
             "# HELP grasplab_jobs_submitted_total Jobs accepted since the start.\n# TYPE grasplab_jobs_submitted_total counter\ngrasplab_jobs_submitted_total {}",
             self.submitted.load(Ordering::Relaxed)
+        );
+        let _ = writeln!(
+            out,
+            "# HELP grasplab_jobs_claimed_total Jobs this replica's workers claimed since the start.\n# TYPE grasplab_jobs_claimed_total counter\ngrasplab_jobs_claimed_total {}",
+            self.claimed.load(Ordering::Relaxed)
+        );
+        let _ = writeln!(
+            out,
+            "# HELP grasplab_lease_expiries_total Jobs this replica claimed because their lease had ended (their replica died or stalled).\n# TYPE grasplab_lease_expiries_total counter\ngrasplab_lease_expiries_total {}",
+            self.lease_expiries.load(Ordering::Relaxed)
         );
         out.push_str("# HELP grasplab_job_run_seconds Wall time of a job's run, by final state.\n# TYPE grasplab_job_run_seconds histogram\n");
         for (state, h) in FINISHED.iter().zip(&self.run_durations) {
@@ -181,6 +202,8 @@ mod tests {
         m.request(200, Duration::from_micros(700));
         m.request(404, Duration::from_millis(30));
         m.job_finished(JobState::Succeeded, Duration::from_millis(20));
+        m.job_claimed(false);
+        m.job_claimed(true);
         let text = m.render(&Gauges {
             jobs_by_state: vec![(JobState::Queued, 2)],
             queue: (2, 1),
@@ -190,6 +213,8 @@ mod tests {
         });
         assert!(text.contains("grasplab_jobs{state=\"queued\"} 2"));
         assert!(text.contains("grasplab_live_sessions 3"));
+        assert!(text.contains("grasplab_jobs_claimed_total 2"));
+        assert!(text.contains("grasplab_lease_expiries_total 1"));
         assert!(text.contains("grasplab_live_frames_total{outcome=\"merged\"} 1"));
         assert!(text.contains("grasplab_live_samples_missed_total 7"));
         assert!(

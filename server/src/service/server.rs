@@ -1,5 +1,6 @@
-//! The running service: [`Service::start`] opens the store, recovers interrupted jobs, starts
-//! the workers and listens; a shutdown stops accepting, closes WebSockets, lets jobs finish or
+//! The running service: [`Service::start`] opens the store, gives back the interrupted jobs it
+//! may know to be dead (the others come back when their lease ends), starts the workers and
+//! listens; a shutdown stops accepting, closes WebSockets, lets jobs finish or
 //! requeues them. [`serve`] is `grasplab serve`: it runs until SIGTERM or Ctrl-C.
 
 use axum::serve::ListenerExt as _;
@@ -68,15 +69,17 @@ impl Service {
     /// Bad configuration, the store cannot be opened, or the address cannot be bound.
     pub async fn start(config: &ServeConfig) -> anyhow::Result<Self> {
         let limits = config.job_limits()?;
+        let queue = config.queue()?;
         let database = config.database()?;
         let opened = database.clone();
         let store: Arc<dyn JobStore> = tokio::task::spawn_blocking(move || opened.open()).await??;
         tracing::info!(database = %database.redacted(), "job store opened");
         let metrics = Arc::new(Metrics::default());
-        let jobs = Jobs::new(store, limits, Arc::clone(&metrics));
+        tracing::info!(replica = %queue.replica_id, "replica id");
+        let jobs = Jobs::with_queue(store, limits, queue, Arc::clone(&metrics));
         let recovered = jobs.recover().await?;
         if recovered > 0 {
-            tracing::info!(jobs = recovered, "resuming queued and interrupted jobs");
+            tracing::info!(jobs = recovered, "interrupted jobs back in the queue");
         }
         let (shutdown_tx, shutdown_rx) = watch::channel(false);
         let live = Live::new(

@@ -219,7 +219,8 @@ mod tests {
                 created_at: "t".into(),
             })
             .unwrap();
-        assert_eq!(store.start("old", "t").unwrap(), Some(1));
+        let lease = crate::service::jobs::QueueConfig::default().lease();
+        assert_eq!(store.start("old", &lease, "t").unwrap(), Some(1));
         let error = r#"{"code":"internal","message":"x","field":null}"#;
         assert!(store.fail("old", 1, "t", error).unwrap());
         let shared: Arc<dyn JobStore> = Arc::clone(&store) as Arc<dyn JobStore>;

@@ -18,13 +18,18 @@ use crate::outputs::summary::Summary;
 use crate::outputs::sweep_rows::SweepColumns;
 use crate::service::store::{JobKind, JobResults, JobStore, ResultRows, StoredJob};
 
-/// A job that a worker may run: its cancel flags, live progress and event channel.
+/// A job that a worker of this replica runs, or that a client here follows while it waits:
+/// its stop flags, live progress and event channel.
 pub(super) struct Active {
+    /// A worker of this replica runs it (set and read under the map of active jobs' lock).
+    pub(super) running: AtomicBool,
     /// A client canceled it.
     pub(super) cancel: AtomicBool,
+    /// Its lease is no longer this run's (canceled on another replica, or claimed again).
+    pub(super) lost: AtomicBool,
     /// The server is shutting down: stop and put it back in the queue.
     pub(super) requeue: AtomicBool,
-    /// Units done (live; the store has it only at start and end).
+    /// Units done (live; the store has it from each heartbeat).
     pub(super) done: AtomicU64,
     /// Its event log, for `/jobs/{id}/events`.
     pub(super) events: EventLog,
@@ -33,7 +38,9 @@ pub(super) struct Active {
 impl Active {
     pub(super) fn new(store: Arc<dyn JobStore>, id: &str) -> Arc<Self> {
         Arc::new(Self {
+            running: AtomicBool::new(false),
             cancel: AtomicBool::new(false),
+            lost: AtomicBool::new(false),
             requeue: AtomicBool::new(false),
             done: AtomicU64::new(0),
             events: EventLog::new(store, id),
@@ -52,6 +59,8 @@ impl Active {
 /// Why a run stopped before its end.
 pub(super) enum Interrupt {
     Canceled,
+    /// The lease is gone: the job is another run's now, or canceled elsewhere.
+    Lost,
     Requeue,
 }
 
@@ -65,6 +74,8 @@ pub(super) enum Outcome {
 pub(super) fn interrupt_of(a: &Active) -> ControlFlow<Interrupt> {
     if a.cancel.load(Ordering::Relaxed) {
         ControlFlow::Break(Interrupt::Canceled)
+    } else if a.lost.load(Ordering::Relaxed) {
+        ControlFlow::Break(Interrupt::Lost)
     } else if a.requeue.load(Ordering::Relaxed) {
         ControlFlow::Break(Interrupt::Requeue)
     } else {

@@ -1,8 +1,10 @@
-//! Batch jobs: admission (validation and limits), a bounded pool of workers whose CPU work runs
-//! on blocking threads, cooperative cancellation, progress and events, and recovery after a
-//! restart. Invariant: a job's state only moves forward (queued → running → final), except that
-//! a running job interrupted by a shutdown or a crash goes back to queued and runs again from
-//! the start (runs are deterministic, so its results are the same).
+//! Batch jobs: admission (validation and limits), a bounded pool of workers that claim jobs
+//! from the store's queue under a lease (`queue.rs`; any replica on one database takes any
+//! job) and run them on blocking threads, cooperative cancellation, progress and events, and
+//! recovery after a restart. Invariant: a job's state only moves forward (queued → running →
+//! final), except that a running job interrupted by a shutdown, a crash or an ended lease goes
+//! back to queued (or is claimed again) and runs again from the start (runs are deterministic,
+//! so its results are the same).
 
 mod admission;
 pub mod artifacts;
@@ -10,6 +12,7 @@ pub mod error;
 mod events;
 mod execute;
 mod ids;
+mod queue;
 #[cfg(test)]
 mod snapshot_tests;
 mod view;
@@ -19,6 +22,7 @@ pub use admission::{JobInput, JobLimits};
 pub use error::JobError;
 pub use events::{EventProgress, JobEvent, JobEventMessage, Subscription};
 pub use ids::{content_hash, now_rfc3339, random_id};
+pub use queue::{QueueConfig, default_replica_id};
 pub use view::{Job, Progress};
 
 use execute::Active;
@@ -28,39 +32,52 @@ use std::collections::HashMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
-use tokio::sync::{Notify, mpsc};
+use tokio::sync::{Notify, broadcast};
 
 use crate::service::metrics::Metrics;
 use crate::service::store::{Inserted, JobState, JobStore, NewJob, StoreError, StoredJob};
 
-/// The job system: the store, the queue, the workers' shared state.
+/// The job system: the store (which is the queue), this replica's workers' shared state.
 pub struct Jobs {
     store: Arc<dyn JobStore>,
     limits: JobLimits,
-    queue: mpsc::UnboundedSender<String>,
-    receiver: tokio::sync::Mutex<mpsc::UnboundedReceiver<String>>,
+    queue: QueueConfig,
+    /// A job was submitted here: one idle worker looks for it at once.
+    wake: Notify,
     active: Mutex<HashMap<String, Arc<Active>>>,
-    queued: AtomicUsize,
     running: AtomicUsize,
     idle: Notify,
     metrics: Arc<Metrics>,
 }
 
 impl Jobs {
-    /// A job system over `store`; call [`Jobs::recover`] and [`Jobs::spawn_workers`] next.
+    /// A job system over `store` with the default queue settings (a random replica id).
     pub fn new(store: Arc<dyn JobStore>, limits: JobLimits, metrics: Arc<Metrics>) -> Arc<Self> {
-        let (queue, receiver) = mpsc::unbounded_channel();
+        Self::with_queue(store, limits, QueueConfig::default(), metrics)
+    }
+
+    /// A job system over `store`; call [`Jobs::recover`] and [`Jobs::spawn_workers`] next.
+    pub fn with_queue(
+        store: Arc<dyn JobStore>,
+        limits: JobLimits,
+        queue: QueueConfig,
+        metrics: Arc<Metrics>,
+    ) -> Arc<Self> {
         Arc::new(Self {
             store,
             limits,
             queue,
-            receiver: tokio::sync::Mutex::new(receiver),
+            wake: Notify::new(),
             active: Mutex::new(HashMap::new()),
-            queued: AtomicUsize::new(0),
             running: AtomicUsize::new(0),
             idle: Notify::new(),
             metrics,
         })
+    }
+
+    /// The queue settings (this replica's id, the lease).
+    pub fn queue(&self) -> &QueueConfig {
+        &self.queue
     }
 
     /// The limits.
@@ -81,12 +98,28 @@ impl Jobs {
         self.active.lock().ok()?.get(id).cloned()
     }
 
-    fn activate(&self, id: &str) -> Arc<Active> {
-        let a = Active::new(Arc::clone(&self.store), id);
-        if let Ok(mut map) = self.active.lock() {
-            map.insert(id.to_owned(), Arc::clone(&a));
-        }
-        a
+    /// The job's active entry, made if there is none (a client here follows a job that waits).
+    fn activate(&self, id: &str) -> Option<Arc<Active>> {
+        let mut map = self.active.lock().ok()?;
+        let a = map
+            .entry(id.to_owned())
+            .or_insert_with(|| Active::new(Arc::clone(&self.store), id));
+        Some(Arc::clone(a))
+    }
+
+    /// The job's active entry, marked run by a worker here (under the map's lock, so that
+    /// [`Jobs::unfollow`] never drops the entry of a run).
+    fn activate_running(&self, id: &str) -> Arc<Active> {
+        let Ok(mut map) = self.active.lock() else {
+            let a = Active::new(Arc::clone(&self.store), id);
+            a.running.store(true, Ordering::Relaxed);
+            return a;
+        };
+        let a = map
+            .entry(id.to_owned())
+            .or_insert_with(|| Active::new(Arc::clone(&self.store), id));
+        a.running.store(true, Ordering::Relaxed);
+        Arc::clone(a)
     }
 
     fn deactivate(&self, id: &str) {
@@ -95,10 +128,36 @@ impl Jobs {
         }
     }
 
+    /// A client here stopped following the job: its entry goes unless a worker here runs it
+    /// or another client follows it (a job that waited here may have run on another replica).
+    pub(crate) fn unfollow(&self, id: &str) {
+        if let Ok(mut map) = self.active.lock()
+            && map
+                .get(id)
+                .is_some_and(|a| !a.running.load(Ordering::Relaxed) && !a.events.followed())
+        {
+            map.remove(id);
+        }
+    }
+
+    /// Whether a worker of this replica runs the job now.
+    pub(crate) fn runs_here(&self, id: &str) -> bool {
+        self.active(id)
+            .is_some_and(|a| a.running.load(Ordering::Relaxed))
+    }
+
+    /// The job's events from now on, when it is active here (run here, or waiting and followed
+    /// here); `None` otherwise (its events are read from the store's log).
+    pub(crate) fn local_events(&self, id: &str) -> Option<broadcast::Receiver<JobEvent>> {
+        self.active(id).map(|a| a.events.subscribe())
+    }
+
     /// The API view of a stored job, with live progress for a running one.
     fn view(&self, job: &StoredJob) -> Job {
         let done = match (job.state, self.active(&job.id)) {
-            (JobState::Running, Some(a)) => a.done.load(Ordering::Relaxed),
+            (JobState::Running, Some(a)) if a.running.load(Ordering::Relaxed) => {
+                a.done.load(Ordering::Relaxed)
+            }
             _ => job.progress.0,
         };
         Job {
@@ -121,20 +180,22 @@ impl Jobs {
         }
     }
 
-    /// Logs the job's state as it is stored now, and sends it to its subscribers.
+    /// Logs the job's state as it is stored now, and sends it to its subscribers here (those
+    /// on other replicas read it from the log).
     async fn publish_state(&self, id: &str) {
-        let (Some(a), Ok(Some(job))) = (self.active(id), self.stored(id).await) else {
+        let Ok(Some(job)) = self.stored(id).await else {
             return;
         };
         let job = self.view(&job);
+        let (active, store, key) = (self.active(id), Arc::clone(&self.store), id.to_owned());
         let logged = tokio::task::spawn_blocking(move || {
-            a.events
-                .emit(
-                    &JobEventMessage::Job { job: &job },
-                    job.state.is_final(),
-                    None,
-                )
-                .map_err(|e| e.to_string())
+            let message = JobEventMessage::Job { job: &job };
+            let is_final = job.state.is_final();
+            match active {
+                Some(a) => a.events.emit(&message, is_final, None),
+                None => store.append_event(&key, is_final, &mut |n| message.to_text(n)),
+            }
+            .map_err(|e| e.to_string())
         })
         .await
         .map_err(|e| e.to_string())
@@ -161,7 +222,13 @@ impl Jobs {
     ) -> Result<(Job, bool), JobError> {
         let limits = self.limits.clone();
         let admitted = tokio::task::spawn_blocking(move || limits.admit(&input)).await??;
-        if self.queued.load(Ordering::Relaxed) >= self.limits.max_queued {
+        // The queue is the store's, shared by every replica on it.
+        let queued = self.db(|s| s.count_by_state()).await?.into_iter();
+        let queued = queued
+            .filter(|(s, _)| *s == JobState::Queued)
+            .map(|(_, n)| n)
+            .sum::<u64>();
+        if queued >= self.limits.max_queued as u64 {
             return Err(JobError::QueueFull {
                 max_queued: self.limits.max_queued,
                 retry_after_secs: 5,
@@ -190,25 +257,21 @@ impl Jobs {
         }
     }
 
-    /// Logs the job's (queued) state, then queues it: a worker's `running` comes after it.
+    /// Logs the job's (queued) state, then wakes a worker here: its `running` comes after it.
     async fn enqueue(&self, id: &str) {
-        self.activate(id);
         self.publish_state(id).await;
-        self.queued.fetch_add(1, Ordering::Relaxed);
-        // The receiver lives as long as `self`; a send cannot fail while we exist.
-        let _ = self.queue.send(id.to_owned());
+        self.wake.notify_one();
     }
 
-    /// After a start: puts interrupted jobs back in the queue, oldest first. Returns how many.
+    /// At the start: puts back in the queue the running jobs that this replica may know to be
+    /// dead ([`JobStore::recover`]); the others are claimed again when their lease ends.
+    /// Returns how many went back.
     ///
     /// # Errors
     /// Storage failure.
-    pub async fn recover(&self) -> Result<usize, JobError> {
-        let ids = self.db(|s| s.recover()).await?;
-        for id in &ids {
-            self.enqueue(id).await;
-        }
-        Ok(ids.len())
+    pub async fn recover(&self) -> Result<u64, JobError> {
+        let lease = self.queue.lease();
+        self.db(move |s| s.recover(&lease)).await
     }
 
     /// A job by id.
@@ -242,7 +305,8 @@ impl Jobs {
         Ok((jobs.iter().map(|j| self.view(j)).collect(), next))
     }
 
-    /// Cancels a queued or running job; it stops within one progress step of its run.
+    /// Cancels a queued or running job; a run here stops within one progress step, a run on
+    /// another replica at its next heartbeat (its lease renewal is refused).
     ///
     /// # Errors
     /// 404 unknown, 409 already finished, 500 store.
@@ -261,6 +325,7 @@ impl Jobs {
                 state: None,
             });
         }
+        // A run here stops now; one on another replica at its next heartbeat.
         if let Some(a) = self.active(id) {
             a.cancel.store(true, Ordering::Relaxed);
         }
@@ -335,8 +400,17 @@ impl Jobs {
     /// 404 unknown, 500 store.
     pub async fn subscribe(&self, id: &str, after: Option<u64>) -> Result<Subscription, JobError> {
         // Subscribe, then read the log's end, then the state: each is at least as new as the
-        // one before, so nothing between them is missed.
-        let events = self.active(id).map(|a| a.events.subscribe());
+        // one before, so nothing between them is missed. A job not final gets an entry here,
+        // so that a run here sends it its samples.
+        let known = self
+            .stored(id)
+            .await?
+            .ok_or_else(|| JobError::NotFound { id: id.to_owned() })?;
+        let events = if known.state.is_final() {
+            None
+        } else {
+            self.activate(id).map(|a| a.events.subscribe())
+        };
         let key = id.to_owned();
         let (mut last, logged_final) = self.db(move |s| s.event_log_end(&key)).await?;
         let job = self.get(id).await?;
@@ -381,12 +455,9 @@ impl Jobs {
         Ok(events.into_iter().map(JobEvent::from).collect())
     }
 
-    /// Number of jobs waiting and running (for metrics and readiness).
-    pub fn load(&self) -> (usize, usize) {
-        (
-            self.queued.load(Ordering::Relaxed),
-            self.running.load(Ordering::Relaxed),
-        )
+    /// Number of jobs this replica's workers run now.
+    pub fn running(&self) -> usize {
+        self.running.load(Ordering::Relaxed)
     }
 
     /// Counts by state from the store.

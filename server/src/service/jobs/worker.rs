@@ -1,17 +1,20 @@
-//! The worker pool: workers take queued jobs and run them on blocking threads; at shutdown
-//! the running jobs get a grace period, then go back to the queue.
+//! The worker pool: workers claim jobs from the store's queue (any replica's submissions) and
+//! run them on blocking threads under a lease they renew; an idle worker waits for a
+//! submission here, the poll interval or the shutdown. At shutdown the running jobs get a
+//! grace period, then go back to the queue, their leases released.
 
 use super::Jobs;
 use super::error::JobError;
 use super::execute::{Interrupt, Outcome, execute};
 use super::ids::now_rfc3339;
+use super::queue::heartbeat;
 
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use crate::service::error::ApiError;
-use crate::service::store::JobState;
+use crate::service::store::{Claim, JobState};
 
 impl Jobs {
     /// Starts `n` workers; each stops taking jobs once `shutdown` is true.
@@ -25,22 +28,42 @@ impl Jobs {
             let jobs = Arc::clone(self);
             let mut shutdown = shutdown.clone();
             set.spawn(async move {
-                loop {
-                    let next = {
-                        let mut rx = jobs.receiver.lock().await;
-                        tokio::select! {
-                            biased;
-                            _ = shutdown.wait_for(|s| *s) => None,
-                            id = rx.recv() => id,
-                        }
-                    };
-                    let Some(id) = next else { break };
-                    jobs.queued.fetch_sub(1, Ordering::Relaxed);
-                    jobs.run_one(&id).await;
+                while !*shutdown.borrow() {
+                    if let Some(claim) = jobs.claim().await {
+                        jobs.run_one(claim).await;
+                        continue;
+                    }
+                    tokio::select! {
+                        biased;
+                        _ = shutdown.wait_for(|s| *s) => break,
+                        () = jobs.wake.notified() => {}
+                        () = tokio::time::sleep(jobs.queue.poll) => {}
+                    }
                 }
             });
         }
         set
+    }
+
+    /// The next job of the queue, claimed for this replica; `None` when there is none or the
+    /// store fails (logged; the worker tries again after the poll interval).
+    async fn claim(&self) -> Option<Claim> {
+        let (lease, at) = (self.queue.lease(), now_rfc3339());
+        match self.db(move |s| s.claim(&lease, &at)).await {
+            Ok(claim) => {
+                if let Some(c) = &claim {
+                    self.metrics.job_claimed(c.expired);
+                    if c.expired {
+                        tracing::info!(job = %c.id, "claimed again: its lease had ended");
+                    }
+                }
+                claim
+            }
+            Err(e) => {
+                tracing::error!(error = %e, "cannot claim a job");
+                None
+            }
+        }
     }
 
     /// After the workers stopped taking jobs: waits up to `grace` for running jobs to finish,
@@ -64,34 +87,36 @@ impl Jobs {
         }
     }
 
-    async fn run_one(&self, id: &str) {
-        let key = id.to_owned();
-        let at = now_rfc3339();
-        let fence = match self.db(move |s| s.start(&key, &at)).await {
-            Ok(fence) => fence,
+    async fn run_one(&self, claim: Claim) {
+        let Claim { id, fence, .. } = claim;
+        let id = id.as_str();
+        let job = match self.stored(id).await {
+            Ok(Some(job)) => job,
+            Ok(None) => return,
             Err(e) => {
-                tracing::error!(job = id, error = %e, "cannot start job");
-                None
+                // The lease ends by itself and another worker claims the job again.
+                tracing::error!(job = id, error = %e, "cannot read a claimed job");
+                return;
             }
         };
-        let Some(fence) = fence else {
-            // Canceled while queued.
-            self.deactivate(id);
-            return;
-        };
-        let Ok(Some(job)) = self.stored(id).await else {
-            self.deactivate(id);
-            return;
-        };
-        let active = self.active(id).unwrap_or_else(|| self.activate(id));
+        let active = self.activate_running(id);
         self.running.fetch_add(1, Ordering::Relaxed);
         self.publish_state(id).await;
+        let beating = tokio::spawn(heartbeat(
+            Arc::clone(&self.store),
+            id.to_owned(),
+            fence,
+            self.queue.lease(),
+            self.queue.heartbeat,
+            Arc::clone(&active),
+        ));
         tracing::info!(job = id, kind = ?job.kind, "job started");
         let clock = Instant::now();
         let exec_active = Arc::clone(&active);
         let outcome = tokio::task::spawn_blocking(move || execute(&job, &exec_active))
             .await
             .unwrap_or_else(|e| Outcome::Failed(JobError::Task(e)));
+        beating.abort();
         let key = id.to_owned();
         let at = now_rfc3339();
         let stored = match outcome {
@@ -115,6 +140,11 @@ impl Jobs {
                 // `cancel` stored and logged the final state.
                 self.metrics
                     .job_finished(JobState::Canceled, clock.elapsed());
+                Ok(None)
+            }
+            Outcome::Interrupted(Interrupt::Lost) => {
+                // Canceled on another replica (which logged it), or claimed again: not this
+                // run's to store.
                 Ok(None)
             }
             Outcome::Interrupted(Interrupt::Requeue) => {

@@ -9,6 +9,8 @@
 //! migrations: a SQLite database of the hand-rolled versions is converted to it by `schema.rs`
 //! and then marked as having version 1 applied (the baseline) without running it. Version 2
 //! adds `jobs.fence`, each job's fencing token (additive: a binary of version 1 ignores it).
+//! Version 3 adds a running job's lease, `jobs.lease_owner` and `jobs.lease_expires_ms`
+//! (additive: binaries of versions 1 and 2 ignore them).
 
 use refinery::{Migration, Runner, Target};
 
@@ -18,7 +20,7 @@ use super::{StoreError, StoreResult};
 pub const HISTORY: &str = "refinery_schema_history";
 
 /// The SQLite store's migrations, oldest first.
-const SQLITE: [(&str, &str); 2] = [
+const SQLITE: [(&str, &str); 3] = [
     (
         "V1__jobs",
         include_str!("../../../migrations/sqlite/V1__jobs.sql"),
@@ -27,10 +29,14 @@ const SQLITE: [(&str, &str); 2] = [
         "V2__fence",
         include_str!("../../../migrations/sqlite/V2__fence.sql"),
     ),
+    (
+        "V3__leases",
+        include_str!("../../../migrations/sqlite/V3__leases.sql"),
+    ),
 ];
 
 /// The PostgreSQL store's migrations, oldest first (the same versions as SQLite's).
-const POSTGRES: [(&str, &str); 2] = [
+const POSTGRES: [(&str, &str); 3] = [
     (
         "V1__jobs",
         include_str!("../../../migrations/postgres/V1__jobs.sql"),
@@ -39,11 +45,15 @@ const POSTGRES: [(&str, &str); 2] = [
         "V2__fence",
         include_str!("../../../migrations/postgres/V2__fence.sql"),
     ),
+    (
+        "V3__leases",
+        include_str!("../../../migrations/postgres/V3__leases.sql"),
+    ),
 ];
 
 /// The newest migration this binary knows (both stores have the same versions, one per entry
 /// of their lists).
-pub const LATEST: i64 = 2;
+pub const LATEST: i64 = 3;
 
 /// The key of the PostgreSQL advisory lock held while migrating (any fixed number; this one
 /// is "grasplab" in ASCII, as a big-endian `i64`).

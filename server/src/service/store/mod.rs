@@ -184,6 +184,35 @@ pub struct StoredEvent {
     pub is_final: bool,
 }
 
+/// A worker's lease on the job it runs: who holds it and for how long each claim or renewal
+/// extends it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Lease {
+    /// The replica's id (`--replica-id`).
+    pub owner: String,
+    /// How long the lease lasts from a claim or a renewal.
+    pub duration: std::time::Duration,
+}
+
+impl Lease {
+    /// The duration in whole milliseconds (as stored).
+    pub(crate) fn millis(&self) -> i64 {
+        i64::try_from(self.duration.as_millis()).unwrap_or(i64::MAX)
+    }
+}
+
+/// A claimed job: its id and its new fencing token.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Claim {
+    /// The job.
+    pub id: String,
+    /// Its fencing token under this claim.
+    pub fence: u64,
+    /// True if it was running under a lease that had ended (a lease expiry), false if it was
+    /// queued.
+    pub expired: bool,
+}
+
 /// Inserting a job: new, or the one already stored under the same idempotency key.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Inserted {
@@ -332,13 +361,32 @@ pub trait JobStore: Send + Sync {
     /// # Errors
     /// Storage failure.
     fn count_by_state(&self) -> StoreResult<Vec<(JobState, u64)>>;
-    /// Marks a queued job running under a new fencing token, one more than its last, and
-    /// returns the token; `None` if it was not queued (e.g. canceled meanwhile). The worker
-    /// passes the token to [`JobStore::succeed`], [`JobStore::fail`] or [`JobStore::requeue`].
+    /// Claims the oldest claimable job for `lease.owner`: a queued one, or a running one whose
+    /// lease ended (its replica died or stalled; [`Claim::expired`]). The claim marks it running
+    /// under a new fencing token, one more than its last, with its progress back at 0 and the
+    /// lease ending `lease.duration` from now by the database's clock, in one transaction;
+    /// two claimers, on one store or on two over one database, never get the same job.
+    /// `None` when nothing is claimable. The worker renews the lease ([`JobStore::renew`])
+    /// and passes the token to [`JobStore::succeed`], [`JobStore::fail`] or
+    /// [`JobStore::requeue`].
     ///
     /// # Errors
     /// Storage failure.
-    fn start(&self, id: &str, at: &str) -> StoreResult<Option<u64>>;
+    fn claim(&self, lease: &Lease, at: &str) -> StoreResult<Option<Claim>>;
+    /// Claims the queued job `id` as [`JobStore::claim`] does and returns its fencing token;
+    /// `None` if it was not queued (e.g. canceled meanwhile, or claimed by another worker).
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn start(&self, id: &str, lease: &Lease, at: &str) -> StoreResult<Option<u64>>;
+    /// The worker's heartbeat: extends the lease of a job running under `fence` to
+    /// `lease.duration` from now and stores its progress `done`; false, with nothing written,
+    /// if it no longer runs under that token (canceled, or claimed again after the lease
+    /// ended): the worker stops.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn renew(&self, id: &str, fence: u64, lease: &Lease, done: u64) -> StoreResult<bool>;
     /// Stores the results and marks the job succeeded, in one transaction, if it still runs
     /// under `fence`; false, with nothing written, if it was canceled or started again under
     /// a newer token meanwhile (a stale worker).
@@ -358,8 +406,9 @@ pub trait JobStore: Send + Sync {
     /// # Errors
     /// Storage failure.
     fn cancel(&self, id: &str, at: &str) -> StoreResult<bool>;
-    /// Puts a job running under `fence` back in the queue (shutdown before it finished);
-    /// false if it no longer runs under that token.
+    /// Puts a job running under `fence` back in the queue, its lease released (shutdown
+    /// before it finished: another replica claims it at once); false if it no longer runs
+    /// under that token.
     ///
     /// # Errors
     /// Storage failure.
@@ -369,12 +418,17 @@ pub trait JobStore: Send + Sync {
     /// # Errors
     /// Storage failure.
     fn delete(&self, id: &str) -> StoreResult<bool>;
-    /// After a crash or a restart: every running job goes back to queued; returns the ids of all
-    /// queued jobs, oldest first.
+    /// At a replica's start: gives back at once the running jobs that this replica may know
+    /// to be dead, and returns how many went back to the queue. The SQLite store is one node's
+    /// (an embedded file is one server's), so every running job goes back. On PostgreSQL,
+    /// those leased by `lease.owner` (a previous process of a replica with a stable
+    /// `--replica-id`) go back; a running job without a lease (started by a binary from before
+    /// leases) gets one of `lease.duration`, so that it is claimed again if nobody renews it;
+    /// every other job is left to its lease.
     ///
     /// # Errors
     /// Storage failure.
-    fn recover(&self) -> StoreResult<Vec<String>>;
+    fn recover(&self, lease: &Lease) -> StoreResult<u64>;
     /// The summary JSON of a succeeded job.
     ///
     /// # Errors

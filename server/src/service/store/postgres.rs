@@ -23,8 +23,8 @@ use super::rows::{
 };
 use super::table::{ResultRows, SweepRecord};
 use super::{
-    Inserted, JobKind, JobResults, JobState, JobStore, NewJob, StoreError, StoreResult,
-    StoredEvent, StoredJob,
+    Claim, Inserted, JobKind, JobResults, JobState, JobStore, Lease, NewJob, StoreError,
+    StoreResult, StoredEvent, StoredJob,
 };
 
 /// Connections kept open at most, per store (a replica). PostgreSQL's default limit is 100
@@ -36,6 +36,10 @@ const CONNECT_TIMEOUT: Duration = Duration::from_secs(5);
 
 /// How long an operation waits for a free connection of the pool.
 const CHECKOUT_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// Now, in milliseconds since 1970, by the database's clock (one clock for every replica:
+/// the lease times' unit).
+const NOW_MS: &str = "(EXTRACT(EPOCH FROM clock_timestamp()) * 1000)::BIGINT";
 
 const COLUMNS: &str = "seq, id, kind, state, spec, content_hash, idempotency_key, progress_done, \
                        progress_total, error, created_at, started_at, finished_at";
@@ -315,15 +319,54 @@ impl JobStore for PostgresStore {
             .collect())
     }
 
-    fn start(&self, id: &str, at: &str) -> StoreResult<Option<u64>> {
+    fn claim(&self, lease: &Lease, at: &str) -> StoreResult<Option<Claim>> {
+        // One statement, one transaction: the oldest claimable row, locked, rows that another
+        // claimer holds skipped; then marked.
         self.conn()?
             .query_opt(
-                "UPDATE jobs SET state = 'running', started_at = $2, progress_done = 0, \
-                 fence = fence + 1 WHERE id = $1 AND state = 'queued' RETURNING fence",
-                &[&id, &at],
+                &format!(
+                    "WITH next AS (SELECT seq, state = 'running' AS expired FROM jobs \
+                     WHERE state = 'queued' OR (state = 'running' AND lease_expires_ms < {NOW_MS}) \
+                     ORDER BY seq LIMIT 1 FOR UPDATE SKIP LOCKED) \
+                     UPDATE jobs j SET state = 'running', started_at = $1, progress_done = 0, \
+                     fence = j.fence + 1, lease_owner = $2, lease_expires_ms = {NOW_MS} + $3 \
+                     FROM next WHERE j.seq = next.seq RETURNING j.id, j.fence, next.expired"
+                ),
+                &[&at, &lease.owner, &lease.millis()],
+            )?
+            .map(|r| {
+                Ok(Claim {
+                    id: r.try_get(0)?,
+                    fence: to_u64(r.try_get(1)?),
+                    expired: r.try_get(2)?,
+                })
+            })
+            .transpose()
+    }
+
+    fn start(&self, id: &str, lease: &Lease, at: &str) -> StoreResult<Option<u64>> {
+        self.conn()?
+            .query_opt(
+                &format!(
+                    "UPDATE jobs SET state = 'running', started_at = $2, progress_done = 0, \
+                     fence = fence + 1, lease_owner = $3, lease_expires_ms = {NOW_MS} + $4 \
+                     WHERE id = $1 AND state = 'queued' RETURNING fence"
+                ),
+                &[&id, &at, &lease.owner, &lease.millis()],
             )?
             .map(|r| Ok(to_u64(r.try_get(0)?)))
             .transpose()
+    }
+
+    fn renew(&self, id: &str, fence: u64, lease: &Lease, done: u64) -> StoreResult<bool> {
+        let n = self.conn()?.execute(
+            &format!(
+                "UPDATE jobs SET lease_expires_ms = {NOW_MS} + $3, progress_done = $4 \
+                 WHERE id = $1 AND state = 'running' AND fence = $2"
+            ),
+            &[&id, &to_i64(fence), &lease.millis(), &to_i64(done)],
+        )?;
+        Ok(n == 1)
     }
 
     fn succeed(&self, id: &str, fence: u64, at: &str, results: &JobResults) -> StoreResult<bool> {
@@ -378,7 +421,8 @@ impl JobStore for PostgresStore {
 
     fn requeue(&self, id: &str, fence: u64) -> StoreResult<bool> {
         let n = self.conn()?.execute(
-            "UPDATE jobs SET state = 'queued', started_at = NULL, progress_done = 0 \
+            "UPDATE jobs SET state = 'queued', started_at = NULL, progress_done = 0, \
+             lease_owner = NULL, lease_expires_ms = NULL \
              WHERE id = $1 AND state = 'running' AND fence = $2",
             &[&id, &to_i64(fence)],
         )?;
@@ -393,24 +437,24 @@ impl JobStore for PostgresStore {
         Ok(n == 1)
     }
 
-    fn recover(&self) -> StoreResult<Vec<String>> {
+    fn recover(&self, lease: &Lease) -> StoreResult<u64> {
         let mut c = self.conn()?;
         let mut tx = c.transaction()?;
-        tx.execute(
-            "UPDATE jobs SET state = 'queued', started_at = NULL, progress_done = 0 \
-             WHERE state = 'running'",
-            &[],
+        let requeued = tx.execute(
+            "UPDATE jobs SET state = 'queued', started_at = NULL, progress_done = 0, \
+             lease_owner = NULL, lease_expires_ms = NULL \
+             WHERE state = 'running' AND lease_owner = $1",
+            &[&lease.owner],
         )?;
-        let ids = tx
-            .query(
-                "SELECT id FROM jobs WHERE state = 'queued' ORDER BY seq",
-                &[],
-            )?
-            .iter()
-            .map(|r| r.try_get(0))
-            .collect::<Result<Vec<String>, _>>()?;
+        tx.execute(
+            &format!(
+                "UPDATE jobs SET lease_expires_ms = {NOW_MS} + $1 \
+                 WHERE state = 'running' AND lease_expires_ms IS NULL"
+            ),
+            &[&lease.millis()],
+        )?;
         tx.commit()?;
-        Ok(ids)
+        Ok(requeued)
     }
 
     fn summary(&self, id: &str) -> StoreResult<Option<String>> {

@@ -7,7 +7,7 @@ use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-use rusqlite::{Connection, OptionalExtension, params};
+use rusqlite::{Connection, OptionalExtension, TransactionBehavior, params};
 
 use super::events;
 use super::migrate;
@@ -18,8 +18,8 @@ use super::rows::{
 use super::schema::upgrade;
 use super::table::{ResultRows, SweepRecord};
 use super::{
-    Inserted, JobKind, JobResults, JobState, JobStore, NewJob, StoreError, StoreResult,
-    StoredEvent, StoredJob,
+    Claim, Inserted, JobKind, JobResults, JobState, JobStore, Lease, NewJob, StoreError,
+    StoreResult, StoredEvent, StoredJob,
 };
 
 /// The embedded SQLite store (one file, WAL journal: a committed job survives `kill -9`).
@@ -29,6 +29,9 @@ pub struct SqliteStore {
 
 /// The database file's name in a data folder.
 pub const FILE_NAME: &str = "grasplab.sqlite3";
+
+/// Now, in milliseconds since 1970, by SQLite's clock (the lease times' unit).
+const NOW_MS: &str = "CAST((julianday('now') - 2440587.5) * 86400000.0 AS INTEGER)";
 
 const COLUMNS: &str = "seq, id, kind, state, spec, content_hash, idempotency_key, progress_done, \
                        progress_total, error, created_at, started_at, finished_at";
@@ -341,17 +344,66 @@ impl JobStore for SqliteStore {
             .collect())
     }
 
-    fn start(&self, id: &str, at: &str) -> StoreResult<Option<u64>> {
+    fn claim(&self, lease: &Lease, at: &str) -> StoreResult<Option<Claim>> {
+        let mut conn = self.conn()?;
+        // Immediate: the write lock from the first statement, so two processes on one file
+        // claim one after the other.
+        let tx = conn.transaction_with_behavior(TransactionBehavior::Immediate)?;
+        let next: Option<(i64, String, bool)> = tx
+            .query_row(
+                &format!(
+                    "SELECT seq, id, state = 'running' FROM jobs WHERE state = 'queued' \
+                     OR (state = 'running' AND lease_expires_ms < {NOW_MS}) ORDER BY seq LIMIT 1"
+                ),
+                [],
+                |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)),
+            )
+            .optional()?;
+        let Some((seq, id, expired)) = next else {
+            return Ok(None);
+        };
+        let fence: i64 = tx.query_row(
+            &format!(
+                "UPDATE jobs SET state = 'running', started_at = ?2, progress_done = 0, \
+                 fence = fence + 1, lease_owner = ?3, lease_expires_ms = {NOW_MS} + ?4 \
+                 WHERE seq = ?1 RETURNING fence"
+            ),
+            params![seq, at, lease.owner, lease.millis()],
+            |r| r.get(0),
+        )?;
+        tx.commit()?;
+        Ok(Some(Claim {
+            id,
+            fence: to_u64(fence),
+            expired,
+        }))
+    }
+
+    fn start(&self, id: &str, lease: &Lease, at: &str) -> StoreResult<Option<u64>> {
         let fence: Option<i64> = self
             .conn()?
             .query_row(
-                "UPDATE jobs SET state = 'running', started_at = ?2, progress_done = 0, \
-                 fence = fence + 1 WHERE id = ?1 AND state = 'queued' RETURNING fence",
-                params![id, at],
+                &format!(
+                    "UPDATE jobs SET state = 'running', started_at = ?2, progress_done = 0, \
+                     fence = fence + 1, lease_owner = ?3, lease_expires_ms = {NOW_MS} + ?4 \
+                     WHERE id = ?1 AND state = 'queued' RETURNING fence"
+                ),
+                params![id, at, lease.owner, lease.millis()],
                 |r| r.get(0),
             )
             .optional()?;
         Ok(fence.map(to_u64))
+    }
+
+    fn renew(&self, id: &str, fence: u64, lease: &Lease, done: u64) -> StoreResult<bool> {
+        let n = self.conn()?.execute(
+            &format!(
+                "UPDATE jobs SET lease_expires_ms = {NOW_MS} + ?3, progress_done = ?4 \
+                 WHERE id = ?1 AND state = 'running' AND fence = ?2"
+            ),
+            params![id, to_i64(fence), lease.millis(), to_i64(done)],
+        )?;
+        Ok(n == 1)
     }
 
     fn succeed(&self, id: &str, fence: u64, at: &str, results: &JobResults) -> StoreResult<bool> {
@@ -398,7 +450,8 @@ impl JobStore for SqliteStore {
 
     fn requeue(&self, id: &str, fence: u64) -> StoreResult<bool> {
         let n = self.conn()?.execute(
-            "UPDATE jobs SET state = 'queued', started_at = NULL, progress_done = 0 \
+            "UPDATE jobs SET state = 'queued', started_at = NULL, progress_done = 0, \
+             lease_owner = NULL, lease_expires_ms = NULL \
              WHERE id = ?1 AND state = 'running' AND fence = ?2",
             params![id, to_i64(fence)],
         )?;
@@ -413,21 +466,14 @@ impl JobStore for SqliteStore {
         Ok(n == 1)
     }
 
-    fn recover(&self) -> StoreResult<Vec<String>> {
-        let mut conn = self.conn()?;
-        let tx = conn.transaction()?;
-        tx.execute(
-            "UPDATE jobs SET state = 'queued', started_at = NULL, progress_done = 0 \
-             WHERE state = 'running'",
+    fn recover(&self, _lease: &Lease) -> StoreResult<u64> {
+        // One node's store: whatever runs, ran in a process of this node that is gone.
+        let n = self.conn()?.execute(
+            "UPDATE jobs SET state = 'queued', started_at = NULL, progress_done = 0, \
+             lease_owner = NULL, lease_expires_ms = NULL WHERE state = 'running'",
             [],
         )?;
-        let ids = {
-            let mut stmt = tx.prepare("SELECT id FROM jobs WHERE state = 'queued' ORDER BY seq")?;
-            stmt.query_map([], |r| r.get(0))?
-                .collect::<Result<Vec<String>, _>>()?
-        };
-        tx.commit()?;
-        Ok(ids)
+        Ok(n as u64)
     }
 
     fn summary(&self, id: &str) -> StoreResult<Option<String>> {
