@@ -4,7 +4,8 @@
 //! counts the database's queue; a cancel on one replica stops the run on the other within a
 //! heartbeat; a client following a job on the replica that does not run it gets its progress to
 //! the end and its final state, and resumes after an id on the other replica; a replica killed
-//! with `kill -9` has its job claimed again by the other once the lease ends.
+//! with `kill -9` has its job claimed again by the other once the lease ends, and one that shuts
+//! down releases its job to the other at once.
 
 #![expect(
     clippy::expect_used,
@@ -69,7 +70,12 @@ fn json(text: &str) -> Value {
 
 /// A replica `name` on the database `url`, its data folder in `dir`.
 fn replica(dir: &TempDir, name: &str, url: &str, extra: &[&str]) -> Server {
-    let mut args = QUEUE.to_vec();
+    replica_with(dir, name, url, &QUEUE, extra)
+}
+
+/// A replica with the queue settings `queue`.
+fn replica_with(dir: &TempDir, name: &str, url: &str, queue: &[&str], extra: &[&str]) -> Server {
+    let mut args = queue.to_vec();
     args.extend(["--database", url, "--replica-id", name]);
     args.extend(extra);
     Server::start(&dir.path().join(name), &args)
@@ -334,5 +340,37 @@ fn a_killed_replicas_job_is_claimed_again_by_another_when_its_lease_ends() {
     let (status, summary) = get(&b.api(&format!("/jobs/{id}/summary")));
     assert_eq!(status, 200, "{summary}");
     assert_eq!(json(&summary)["runs"].as_array().map(Vec::len), Some(12));
+    assert!(b.terminate().success());
+}
+
+#[test]
+fn a_replica_that_shuts_down_releases_its_job_to_another_at_once() {
+    let Some(cluster) = Cluster::start("replicas-release") else {
+        return;
+    };
+    let url = cluster.create_database("release");
+    let dir = TempDir::new("replicas-release");
+    // A lease far longer than the test: only a release lets B take the job in time.
+    let queue = ["--workers", "1", "--lease-ms", "600000", "--poll-ms", "100"];
+    let grace = ["--shutdown-grace-secs", "0"];
+    let a = replica_with(&dir, "a", &url, &queue, &grace);
+    let id = submit(&a, &sweep_body(400));
+    wait_for_state(&a, &id, "running", Duration::from_secs(10));
+    let b = replica_with(&dir, "b", &url, &queue, &grace);
+    assert!(a.terminate().success(), "graceful exit");
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while metric(&b, "grasplab_jobs_claimed_total") < 1.0 {
+        assert!(Instant::now() < deadline, "B did not take the released job");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert_eq!(
+        metric(&b, "grasplab_lease_expiries_total"),
+        0.0,
+        "released, not expired"
+    );
+    let job = json(&get(&b.api(&format!("/jobs/{id}"))).1);
+    assert_eq!(job["state"], "running", "{job}");
+    let (status, text) = post(&b.api(&format!("/jobs/{id}/cancel")), "");
+    assert_eq!(status, 200, "{text}");
     assert!(b.terminate().success());
 }
