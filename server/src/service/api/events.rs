@@ -247,7 +247,15 @@ impl Follow {
         };
         tokio::pin!(stopping);
         loop {
+            // Biased: the shutdown, then the run's events, so that what the run's channel holds
+            // is sent before a poll of the log could send their logged twins (a run's samples
+            // as `progress`).
             let sent = tokio::select! {
+                biased;
+                () = &mut stopping => {
+                    let _ = socket.send(close(1001, "the server is shutting down")).await;
+                    Sent::Gone
+                }
                 event = next_live(&mut live) => match event {
                     // Already sent from the log.
                     Ok(event) if event.id <= cursor => Sent::More,
@@ -272,10 +280,6 @@ impl Follow {
                     }
                 }
                 _ = poll.tick() => self.poll(socket, &mut cursor, &mut live, &mut quiet).await,
-                () = &mut stopping => {
-                    let _ = socket.send(close(1001, "the server is shutting down")).await;
-                    Sent::Gone
-                }
             };
             if !matches!(sent, Sent::More) {
                 return;

@@ -75,11 +75,6 @@ impl Jobs {
         })
     }
 
-    /// The queue settings (this replica's id, the lease).
-    pub fn queue(&self) -> &QueueConfig {
-        &self.queue
-    }
-
     /// The limits.
     pub fn limits(&self) -> &JobLimits {
         &self.limits

@@ -30,6 +30,11 @@ impl Jobs {
             set.spawn(async move {
                 while !*shutdown.borrow() {
                     if let Some(claim) = jobs.claim().await {
+                        if *shutdown.borrow() {
+                            // Claimed as the shutdown began: another replica's to run.
+                            jobs.release(&claim).await;
+                            break;
+                        }
                         jobs.run_one(claim).await;
                         continue;
                     }
@@ -77,13 +82,23 @@ impl Jobs {
             }
             let _ = tokio::time::timeout(left, self.idle.notified()).await;
         }
-        if let Ok(map) = self.active.lock() {
-            for a in map.values() {
-                a.requeue.store(true, Ordering::Relaxed);
-            }
-        }
+        // Again at each turn: a claim that was under way when the workers stopped taking jobs
+        // may start a run after the first turn.
         while self.running.load(Ordering::Relaxed) > 0 {
+            if let Ok(map) = self.active.lock() {
+                for a in map.values() {
+                    a.requeue.store(true, Ordering::Relaxed);
+                }
+            }
             let _ = tokio::time::timeout(Duration::from_millis(50), self.idle.notified()).await;
+        }
+    }
+
+    /// Puts a claimed job back in the queue, its lease released.
+    async fn release(&self, claim: &Claim) {
+        let (id, fence) = (claim.id.clone(), claim.fence);
+        if let Err(e) = self.db(move |s| s.requeue(&id, fence)).await {
+            tracing::error!(job = %claim.id, error = %e, "cannot release a claimed job");
         }
     }
 
