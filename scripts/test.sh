@@ -55,6 +55,12 @@ step "tests (with the wasm/native parity, the browser tests in chromium, the clu
 GRASPLAB_REQUIRE_WASM=1 GRASPLAB_REQUIRE_BROWSER=1 GRASPLAB_REQUIRE_SLURM=1 \
   GRASPLAB_REQUIRE_KUBERNETES_VALIDATE=1 GRASPLAB_REQUIRE_POSTGRES=1 cargo test --workspace --locked --release
 
+step "the step's instruction budget (valgrind's callgrind, every preset; scripts/bench-callgrind.sh)"
+# After the release tests: it counts their target/release/grasplab.
+command -v valgrind >/dev/null ||
+  scripts/apt-install.sh "the step's instruction budget" valgrind
+scripts/bench-callgrind.sh
+
 step "unit tests in debug (overflow checks on), without debug info"
 # Release builds wrap on overflow; the debug profile panics, so an overflow in the crates' own
 # code fails here (e.g. sim-core's `SampleHistory` at the largest capacities). Unit tests only:

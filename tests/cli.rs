@@ -410,6 +410,8 @@ fn bench_json_reports_evaluations_and_every_preset() {
             "{p}"
         );
         assert_eq!(p["rows_identical"], true, "the two rows are the same: {p}");
+        // Counted only with --callgrind (scripts/bench-callgrind.sh runs that).
+        assert!(p["callgrind"].is_null(), "{p}");
     }
     assert!(num(&b, "/row_speedup_all_presets") > 0.0, "{b}");
     let fig7 = presets

@@ -62,6 +62,10 @@ enum Command {
         /// Runs per preset (the best is reported).
         #[arg(long, default_value_t = 3)]
         repeat: usize,
+        /// Also count each preset's `grasplab run PRESET --json` instructions with
+        /// `valgrind --tool=callgrind` (load-independent; valgrind must be installed).
+        #[arg(long)]
+        callgrind: bool,
     },
     /// Import a shape: `grasplab shape import FILE --out shape.json` (an SVG's first closed
     /// path or a CSV of points, as a smooth convex `object.shape`).
@@ -194,8 +198,12 @@ fn run(cli: Cli) -> Result<()> {
             );
         }
         Command::Sweep(args) => sweep::main(args, tty)?,
-        Command::Bench { json, repeat } => {
-            let report = bench::bench(repeat)?;
+        Command::Bench {
+            json,
+            repeat,
+            callgrind,
+        } => {
+            let report = bench::bench(repeat, callgrind)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&report)?);
             } else {
@@ -249,6 +257,23 @@ fn run(cli: Cli) -> Result<()> {
                     "sweep rows, all presets: {:.3}× faster than the old way",
                     report.row_speedup_all_presets
                 );
+                if callgrind {
+                    println!(
+                        "\n`grasplab run PRESET --json` under callgrind: instructions, per evaluation, beside the wall time of `run --json` in process"
+                    );
+                    println!(
+                        "{:<26} {:>14} {:>10} {:>9}",
+                        "preset", "instructions", "per eval", "run json"
+                    );
+                    for p in &report.presets {
+                        if let Some(c) = p.callgrind {
+                            println!(
+                                "{:<26} {:>14} {:>10.0} {:>9.2}",
+                                p.preset, c.instructions, c.per_evaluation, p.run_json_ms
+                            );
+                        }
+                    }
+                }
             }
         }
         Command::Shape(args) => println!("{}", shape::main(args)?),

@@ -1,6 +1,7 @@
-//! `grasplab bench`: the figures of the sim-core benchmarks in one process — constrained-dynamics evaluations per second, and per preset, side by side, the integrator's work, a full run and a sweep row made the old and the new way — for people without criterion.
+//! `grasplab bench`: the figures of the sim-core benchmarks in one process — constrained-dynamics evaluations per second, and per preset, side by side, the integrator's work, a full run and a sweep row made the old and the new way, and with `--callgrind` the instructions of `grasplab run PRESET --json` (load-independent) — for people without criterion.
 
 use std::hint::black_box;
+use std::process::{Command, Stdio};
 use std::time::Instant;
 
 use anyhow::Result;
@@ -56,6 +57,19 @@ pub struct PresetTiming {
     pub row_speedup: f64,
     /// Whether the two rows are the same, bit for bit (status, warnings, last sample, checks).
     pub rows_identical: bool,
+    /// With `--callgrind`: the instructions `grasplab run PRESET --json` executes, counted by
+    /// callgrind (the same on a loaded machine); `None` (JSON `null`) without.
+    pub callgrind: Option<InstructionCount>,
+}
+
+/// Callgrind's count of one preset's `grasplab run PRESET --json`, the whole process.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct InstructionCount {
+    /// Instructions executed (callgrind's `Ir`).
+    pub instructions: u64,
+    /// `instructions / evaluations`: the run's instructions per right-hand-side evaluation,
+    /// everything included (the samples, the summary, start-up).
+    pub per_evaluation: f64,
 }
 
 /// What `bench` measures.
@@ -72,11 +86,12 @@ pub struct BenchReport {
 }
 
 /// Runs the measurements (about 1 s of evaluations, then every preset `repeat` times in each
-/// of five ways).
+/// of five ways; with `callgrind`, each preset's `grasplab run PRESET --json` once more under
+/// `valgrind --tool=callgrind`).
 ///
 /// # Errors
-/// A preset that does not build.
-pub fn bench(repeat: usize) -> Result<BenchReport> {
+/// A preset that does not build; with `callgrind`, valgrind missing or failing.
+pub fn bench(repeat: usize, callgrind: bool) -> Result<BenchReport> {
     let scenario = presets::get("fig7_shaping_90")
         .ok_or_else(|| anyhow::anyhow!("preset fig7_shaping_90 missing"))?;
     let built = scenario.build()?;
@@ -111,12 +126,15 @@ pub fn bench(repeat: usize) -> Result<BenchReport> {
     for name in presets::names() {
         let scenario =
             presets::get(name).ok_or_else(|| anyhow::anyhow!("preset {name} missing"))?;
-        timings.push(time_preset(
-            name,
-            &scenario,
-            repeat.max(1),
-            ns_per_evaluation,
-        )?);
+        let mut timing = time_preset(name, &scenario, repeat.max(1), ns_per_evaluation)?;
+        if callgrind {
+            let instructions = count_instructions(name)?;
+            timing.callgrind = Some(InstructionCount {
+                instructions,
+                per_evaluation: instructions as f64 / timing.evaluations.max(1) as f64,
+            });
+        }
+        timings.push(timing);
     }
     let (full, fast) = timings
         .iter()
@@ -127,6 +145,40 @@ pub fn bench(repeat: usize) -> Result<BenchReport> {
         row_speedup_all_presets: full / fast,
         presets: timings,
     })
+}
+
+/// The instructions of `grasplab run PRESET --json` (this very binary) under callgrind, read
+/// from valgrind's `Collected : N` line.
+fn count_instructions(preset: &str) -> Result<u64> {
+    let exe = std::env::current_exe()?;
+    let out = Command::new("valgrind")
+        .args(["--tool=callgrind", "--callgrind-out-file=/dev/null"])
+        .arg(&exe)
+        .args(["run", preset, "--json"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .output()
+        .map_err(|e| {
+            anyhow::anyhow!(
+                "--callgrind: cannot run valgrind ({e}); install it (Debian: apt-get install valgrind)"
+            )
+        })?;
+    let log = String::from_utf8_lossy(&out.stderr);
+    if !out.status.success() {
+        anyhow::bail!(
+            "--callgrind: valgrind on `run {preset} --json` failed ({}): {log}",
+            out.status
+        );
+    }
+    log.lines()
+        .find_map(|line| {
+            let (_, n) = line.split_once("Collected :")?;
+            n.trim().parse::<u64>().ok()
+        })
+        .ok_or_else(|| {
+            anyhow::anyhow!("--callgrind: no `Collected :` line in valgrind's log: {log}")
+        })
 }
 
 /// Starts `scenario` (not timed).
@@ -216,5 +268,6 @@ fn time_preset(
         row_ms: new_row,
         row_speedup: old_row / new_row,
         rows_identical,
+        callgrind: None,
     })
 }

@@ -1,0 +1,92 @@
+//! The integrators' error against their work on every preset: each preset run with DOPRI5 at
+//! several tolerances (and RK4 at several steps), its error against a DOPRI5 run at
+//! `rtol = 1e-13` (the final pose, and the largest deviation of the sampled trajectory), against
+//! the right-hand-side evaluations it took. Prints one CSV row per run (docs/performance.md).
+
+use sim_core::scenario::{Dopri5Config, IntegratorConfig, Rk4Config, Scenario, presets};
+
+/// A run's samples (`x` at each sample) and its evaluations.
+struct Trajectory {
+    samples: Vec<Vec<f64>>,
+    evaluations: u64,
+    status: &'static str,
+}
+
+fn run(scenario: &Scenario) -> Result<Trajectory, Box<dyn std::error::Error>> {
+    let mut sim = scenario.build()?.start()?;
+    let n = sim.model().n_dof();
+    let mut samples = Vec::new();
+    let status = sim.advance(f64::INFINITY, &mut |view| {
+        samples.push(view.state.x[..n].to_vec());
+    });
+    Ok(Trajectory {
+        samples,
+        evaluations: sim.integrator_stats().rhs_evals,
+        status: status.key(),
+    })
+}
+
+/// The largest absolute difference of `a` and `b` over the first `len` samples, and at the last
+/// common sample (rad or m; joint angles, object position and angle alike).
+fn errors(a: &Trajectory, b: &Trajectory) -> (f64, f64) {
+    let len = a.samples.len().min(b.samples.len());
+    let diff = |k: usize| {
+        a.samples[k]
+            .iter()
+            .zip(&b.samples[k])
+            .map(|(u, v)| (u - v).abs())
+            .fold(0.0, f64::max)
+    };
+    let worst = (0..len).map(diff).fold(0.0, f64::max);
+    let last = if len == 0 { f64::NAN } else { diff(len - 1) };
+    (last, worst)
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    println!("preset,method,setting,evaluations,status,final_error,max_sample_error");
+    for name in presets::names() {
+        let base = presets::get(name).ok_or("preset missing")?;
+        let mut reference = base.clone();
+        reference.integrator = IntegratorConfig::Dopri5(Dopri5Config {
+            rtol: 1e-13,
+            atol: 1e-15,
+            h_init_secs: None,
+            h_max_secs: None,
+            max_steps: Some(10_000_000),
+        });
+        let truth = run(&reference)?;
+        let mut cases: Vec<(String, String, IntegratorConfig)> = Vec::new();
+        cases.push(("default".into(), "preset".into(), base.integrator.clone()));
+        for rtol in [1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11] {
+            cases.push((
+                "dopri5".into(),
+                format!("rtol={rtol:e}"),
+                IntegratorConfig::Dopri5(Dopri5Config {
+                    rtol,
+                    atol: rtol * 1e-2,
+                    h_init_secs: None,
+                    h_max_secs: None,
+                    max_steps: Some(10_000_000),
+                }),
+            ));
+        }
+        for dt_secs in [1e-4, 5e-5, 2.5e-5] {
+            cases.push((
+                "rk4".into(),
+                format!("dt={dt_secs:e}"),
+                IntegratorConfig::Rk4(Rk4Config { dt_secs }),
+            ));
+        }
+        for (method, setting, integrator) in cases {
+            let mut s = base.clone();
+            s.integrator = integrator;
+            let t = run(&s)?;
+            let (last, worst) = errors(&t, &truth);
+            println!(
+                "{name},{method},{setting},{},{},{last:.3e},{worst:.3e}",
+                t.evaluations, t.status
+            );
+        }
+    }
+    Ok(())
+}
