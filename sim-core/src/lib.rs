@@ -34,5 +34,6 @@ pub mod placement;
 pub mod rng;
 pub mod scenario;
 pub mod simulation;
+mod sincos;
 #[cfg(test)]
 mod testing;

@@ -184,10 +184,11 @@ impl Div<f64> for Vec2 {
     }
 }
 
-/// `(sin θ, cos θ)` through `libm`, bit-identical on every target.
+/// `(sin θ, cos θ)`, bit for bit `libm::sincos` (so bit-identical on every target), inlined
+/// for the step's angles (`crate::sincos`).
 #[inline]
 pub fn sin_cos(angle_rad: f64) -> (f64, f64) {
-    libm::sincos(angle_rad)
+    crate::sincos::sincos(angle_rad)
 }
 
 /// Wraps an angle to (-π, π].
