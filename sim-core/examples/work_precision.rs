@@ -1,7 +1,10 @@
 //! The integrators' error against their work on every preset: each preset run with DOPRI5 at
 //! several tolerances (and RK4 at several steps), its error against a DOPRI5 run at
 //! `rtol = 1e-13` (the final pose, and the largest deviation of the sampled trajectory), against
-//! the right-hand-side evaluations it took. Prints one CSV row per run (docs/performance.md).
+//! the right-hand-side evaluations it took. Prints one CSV row per run (docs/performance.md),
+//! then each preset's evaluations in its first and its last simulated second with its own
+//! integrator (a step set by accuracy grows once the grasp has settled; one set by stability
+//! does not).
 
 use sim_core::scenario::{Dopri5Config, IntegratorConfig, Rk4Config, Scenario, presets};
 
@@ -87,6 +90,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 t.evaluations, t.status
             );
         }
+    }
+    println!("\npreset,end_secs,evaluations_first_second,evaluations_last_second");
+    for name in presets::names() {
+        let base = presets::get(name).ok_or("preset missing")?;
+        let whole = run(&base)?;
+        let end = (whole.samples.len().saturating_sub(1)) as f64 * base.sample_interval_secs;
+        let evaluations_until = |secs: f64| -> Result<u64, Box<dyn std::error::Error>> {
+            let mut s = base.clone();
+            s.duration_secs = secs;
+            Ok(run(&s)?.evaluations)
+        };
+        let first = evaluations_until(1.0)?;
+        let last = whole.evaluations - evaluations_until(end - 1.0)?;
+        println!("{name},{end:.3},{first},{last}");
     }
     Ok(())
 }
