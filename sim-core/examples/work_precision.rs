@@ -4,9 +4,14 @@
 //! the right-hand-side evaluations it took. Prints one CSV row per run (docs/performance.md),
 //! then each preset's evaluations in its first and its last simulated second with its own
 //! integrator (a step set by accuracy grows once the grasp has settled; one set by stability
-//! does not).
+//! does not), and the eigenvalues of largest modulus of the right-hand side's Jacobian at the
+//! end of the run (central differences of stages 1–4 over `(x, ẋ)`): what bounds that step.
 
+mod common;
+
+use sim_core::pipeline::{Data, forward};
 use sim_core::scenario::{Dopri5Config, IntegratorConfig, Rk4Config, Scenario, presets};
+use sim_core::simulation::Simulation;
 
 /// A run's samples (`x` at each sample) and its evaluations.
 struct Trajectory {
@@ -46,7 +51,9 @@ fn errors(a: &Trajectory, b: &Trajectory) -> (f64, f64) {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    println!("preset,method,setting,evaluations,status,final_error,max_sample_error");
+    common::report(format_args!(
+        "preset,method,setting,evaluations,status,final_error,max_sample_error"
+    ));
     for name in presets::names() {
         let base = presets::get(name).ok_or("preset missing")?;
         let mut reference = base.clone();
@@ -85,13 +92,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             s.integrator = integrator;
             let t = run(&s)?;
             let (last, worst) = errors(&t, &truth);
-            println!(
+            common::report(format_args!(
                 "{name},{method},{setting},{},{},{last:.3e},{worst:.3e}",
                 t.evaluations, t.status
-            );
+            ));
         }
     }
-    println!("\npreset,end_secs,evaluations_first_second,evaluations_last_second");
+    common::report(format_args!(
+        "\npreset,end_secs,evaluations_first_second,evaluations_last_second"
+    ));
     for name in presets::names() {
         let base = presets::get(name).ok_or("preset missing")?;
         let whole = run(&base)?;
@@ -103,7 +112,70 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         let first = evaluations_until(1.0)?;
         let last = whole.evaluations - evaluations_until(end - 1.0)?;
-        println!("{name},{end:.3},{first},{last}");
+        common::report(format_args!("{name},{end:.3},{first},{last}"));
+    }
+    common::report(format_args!("\npreset,largest_eigenvalues_per_s"));
+    for name in presets::names() {
+        let mut sim = presets::get(name)
+            .ok_or("preset missing")?
+            .build()?
+            .start()?;
+        sim.advance(f64::INFINITY, &mut |_| ());
+        let eig = jacobian_eigenvalues(&sim)?;
+        let text: Vec<String> = eig
+            .iter()
+            .take(4)
+            .map(|(re, im)| format!("{re:.0}{im:+.0}i"))
+            .collect();
+        common::report(format_args!("{name},{}", text.join(" ")));
     }
     Ok(())
+}
+
+/// The eigenvalues of `∂(ẋ, ẍ)/∂(x, ẋ)` at the simulation's state, largest modulus first.
+fn jacobian_eigenvalues(sim: &Simulation) -> Result<Vec<(f64, f64)>, Box<dyn std::error::Error>> {
+    let model = sim.model();
+    let state = *sim.state();
+    let n = model.n_dof();
+    let f = |y: &[f64]| -> Result<Vec<f64>, Box<dyn std::error::Error>> {
+        let mut data = Data::default();
+        forward(
+            model,
+            sim.controller(),
+            state.t_secs,
+            &y[..n],
+            &y[n..],
+            &state.anchors,
+            &state.memory,
+            &mut data,
+        )?;
+        Ok(y[n..]
+            .iter()
+            .chain(&data.dynamics.xddot[..n])
+            .copied()
+            .collect())
+    };
+    let y0: Vec<f64> = state.x[..n]
+        .iter()
+        .chain(&state.xdot[..n])
+        .copied()
+        .collect();
+    let mut jac = nalgebra::DMatrix::zeros(2 * n, 2 * n);
+    for j in 0..2 * n {
+        let h = 1e-7 * y0[j].abs().max(1e-3);
+        let (mut yp, mut ym) = (y0.clone(), y0.clone());
+        yp[j] += h;
+        ym[j] -= h;
+        let (fp, fm) = (f(&yp)?, f(&ym)?);
+        for i in 0..2 * n {
+            jac[(i, j)] = (fp[i] - fm[i]) / (2.0 * h);
+        }
+    }
+    let mut eig: Vec<(f64, f64)> = jac
+        .complex_eigenvalues()
+        .iter()
+        .map(|c| (c.re, c.im))
+        .collect();
+    eig.sort_by(|a, b| libm::hypot(b.0, b.1).total_cmp(&libm::hypot(a.0, a.1)));
+    Ok(eig)
 }
