@@ -20,6 +20,7 @@ pub mod geometry;
 pub mod hash;
 pub mod health;
 pub mod initial;
+mod inline_libm;
 pub mod integrate;
 pub mod json;
 pub mod kinematics;
@@ -34,6 +35,5 @@ pub mod placement;
 pub mod rng;
 pub mod scenario;
 pub mod simulation;
-mod sincos;
 #[cfg(test)]
 mod testing;

@@ -76,7 +76,7 @@ impl Vec2 {
     /// The angle of the vector from the x axis in (-π, π].
     #[inline]
     pub fn angle(self) -> f64 {
-        libm::atan2(self.y, self.x)
+        crate::inline_libm::atan2(self.y, self.x)
     }
 
     /// The vector rotated counter-clockwise by the angle whose sine and cosine are given.
@@ -185,10 +185,10 @@ impl Div<f64> for Vec2 {
 }
 
 /// `(sin θ, cos θ)`, bit for bit `libm::sincos` (so bit-identical on every target), inlined
-/// for the step's angles (`crate::sincos`).
+/// for the step's angles (`crate::inline_libm`).
 #[inline]
 pub fn sin_cos(angle_rad: f64) -> (f64, f64) {
-    crate::sincos::sincos(angle_rad)
+    crate::inline_libm::sincos(angle_rad)
 }
 
 /// Wraps an angle to (-π, π].

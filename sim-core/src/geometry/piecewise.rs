@@ -355,8 +355,10 @@ impl Piecewise {
                 Hit::Interior(centre_dist_m),
             ) => {
                 let radial = (q - centre) / centre_dist_m;
-                let mut angle =
-                    libm::atan2(p.start_radial.cross(radial), p.start_radial.dot(radial));
+                let mut angle = crate::inline_libm::atan2(
+                    p.start_radial.cross(radial),
+                    p.start_radial.dot(radial),
+                );
                 // Negative angles just before the start (rounding of the range test) clamp to
                 // the start; only the far side of the gap wraps round.
                 if angle < -(crate::math::PI - 0.5 * p.sweep_from_len_rad) {

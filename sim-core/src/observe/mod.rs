@@ -143,8 +143,8 @@ impl Observables {
             .dot(e)
                 * f_d,
             force_angle_rad: [
-                libm::atan2(lambda[2], lambda[0]),
-                libm::atan2(lambda[3], lambda[1]),
+                crate::inline_libm::atan2(lambda[2], lambda[0]),
+                crate::inline_libm::atan2(lambda[3], lambda[1]),
             ],
             force_angle_geometric_rad: [alpha + phi0, alpha - phi0],
             alpha_rad: alpha,
