@@ -165,6 +165,10 @@ pub trait Stepper {
     ///
     /// [`IntegrateError::Rhs`] when the right-hand side fails, and the other
     /// [`IntegrateError`] variants as documented there. On error the state is unchanged.
+    ///
+    /// The last right-hand-side evaluation of a successful step is `f(t_secs(), y())`, at the
+    /// new point ("first same as last": DOPRI5's stage 7, RK4's evaluation for its dense
+    /// output), so a caller that keeps what that evaluation derived has it for the new state.
     fn step<S: OdeSystem>(&mut self, sys: &mut S, t_end_secs: f64) -> StepResult<S::Error>;
 
     /// Calls [`Stepper::step`] until `t_secs() == t_end_secs` (no-op if already there).

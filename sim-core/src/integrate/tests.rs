@@ -1046,3 +1046,38 @@ fn runs_are_bit_identical() {
     assert_eq!(sa, sb);
     assert_eq!(a, b);
 }
+
+/// [`Harmonic`] that remembers where it was last evaluated.
+struct LastEvaluation {
+    inner: Harmonic,
+    last: (f64, Vec<f64>),
+}
+
+impl OdeSystem for LastEvaluation {
+    type Error = Infallible;
+    fn dim(&self) -> usize {
+        2
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), Infallible> {
+        self.last = (t, y.to_vec());
+        self.inner.rhs(t, y, dydt)
+    }
+}
+
+#[test]
+fn a_steps_last_evaluation_is_at_its_new_point() {
+    let mut sys = LastEvaluation {
+        inner: Harmonic { omega: 3.0 },
+        last: (f64::NAN, Vec::new()),
+    };
+    let mut dopri = Dopri5::new(Dopri5Options::default(), 0.0, &[1.0, 0.0]).unwrap();
+    let mut rk4 = Rk4::new(1e-2, 0.0, &[1.0, 0.0]).unwrap();
+    for _ in 0..20 {
+        dopri.step(&mut sys, 1.0).unwrap();
+        assert_eq!(sys.last, (dopri.t_secs(), dopri.y().to_vec()));
+    }
+    for _ in 0..20 {
+        rk4.step(&mut sys, 1.0).unwrap();
+        assert_eq!(sys.last, (rk4.t_secs(), rk4.y().to_vec()));
+    }
+}

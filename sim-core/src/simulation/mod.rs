@@ -74,8 +74,9 @@ pub struct Simulation {
     data: Box<Data>,
     /// Scratch for the right-hand side (and for samples between steps).
     rhs_data: Box<Data>,
-    /// `(t, y)` at which `rhs_data` was last evaluated.
-    rhs_last: (f64, Vec<f64>),
+    /// The time at which `rhs_data` was last evaluated by the integrator (NaN once a sample
+    /// used it).
+    rhs_last_secs: f64,
     /// Health at `state` (positive = healthy).
     health: [f64; N_HEALTH],
     /// Whether each health function may fire a recorded event (it has cleared its margin
@@ -141,7 +142,7 @@ impl Simulation {
             state: initial,
             data: Box::default(),
             rhs_data: Box::default(),
-            rhs_last: (f64::NAN, y.clone()),
+            rhs_last_secs: f64::NAN,
             health: [1.0; N_HEALTH],
             armed: [false; N_HEALTH],
             events: EventLog::with_capacity(),
@@ -287,7 +288,7 @@ impl Simulation {
                 controller: self.controller.as_ref(),
                 state: &self.state,
                 data: &mut self.rhs_data,
-                last: &mut self.rhs_last,
+                last_secs: &mut self.rhs_last_secs,
             };
             if let Err(e) = self.integrator.step(&mut rhs, self.options.duration_secs) {
                 let reason = match e {
@@ -303,10 +304,10 @@ impl Simulation {
             let mut new_state = self.state;
             unpack(&self.model, t_new, self.integrator.y(), &mut new_state);
             self.state = new_state;
-            if self.rhs_last.0 == t_new && self.rhs_last.1 == self.integrator.y() {
-                // DOPRI5's last stage (FSAL) was evaluated at the new state: reuse it.
+            if self.rhs_last_secs == t_new {
+                // The step's last evaluation (FSAL, `Stepper::step`) was at the new state: reuse it.
                 core::mem::swap(&mut self.data, &mut self.rhs_data);
-                self.rhs_last.0 = f64::NAN;
+                self.rhs_last_secs = f64::NAN;
                 self.health = self.health_at(&self.state, &self.data);
             } else {
                 self.refresh_current();

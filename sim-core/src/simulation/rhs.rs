@@ -13,8 +13,9 @@ pub(super) struct Rhs<'a> {
     pub(super) controller: &'a dyn Controller,
     pub(super) state: &'a State,
     pub(super) data: &'a mut Data,
-    /// The time and state of the last evaluation, whose stage data `data` holds.
-    pub(super) last: &'a mut (f64, Vec<f64>),
+    /// The time of the last evaluation, whose stage data `data` holds (after a step, at the
+    /// integrator's new state: [`Stepper::step`]).
+    pub(super) last_secs: &'a mut f64,
 }
 
 impl OdeSystem for Rhs<'_> {
@@ -42,8 +43,7 @@ impl OdeSystem for Rhs<'_> {
         dydt[n..2 * n].copy_from_slice(&self.data.dynamics.xddot[..n]);
         dydt[2 * n] = self.data.actuator_power_w(self.model, xdot);
         dydt[2 * n + 1] = self.data.control.dissipation_w;
-        self.last.0 = t_secs;
-        self.last.1.copy_from_slice(y);
+        *self.last_secs = t_secs;
         Ok(())
     }
 }

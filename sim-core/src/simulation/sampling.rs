@@ -78,7 +78,7 @@ impl Simulation {
             let mut s = self.state;
             // The right-hand side's scratch serves as the sample's: it no longer holds the
             // FSAL stage once the step is accepted. Warm starts come from the current state.
-            self.rhs_last.0 = f64::NAN;
+            self.rhs_last_secs = f64::NAN;
             let data = &mut *self.rhs_data;
             let hints_before = self.data.hints;
             data.hints = hints_before;
