@@ -20,6 +20,7 @@ pub mod geometry;
 pub mod hash;
 pub mod health;
 pub mod initial;
+mod inline_libm;
 pub mod integrate;
 pub mod json;
 pub mod kinematics;
