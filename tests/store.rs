@@ -19,6 +19,7 @@
 #[expect(dead_code, reason = "these tests use only part of the shared helpers")]
 mod common;
 #[path = "common/postgres.rs"]
+#[expect(dead_code, reason = "these tests use only part of the cluster helper")]
 mod postgres_cluster;
 #[path = "common/server.rs"]
 #[expect(dead_code, reason = "these tests use only part of the server helper")]

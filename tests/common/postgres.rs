@@ -3,6 +3,9 @@
 //! a free 127.0.0.1 port with its own socket folder, stopped on drop (`pg_ctl stop -m
 //! immediate`). Without PostgreSQL's binaries a test is skipped with a message, unless `GRASPLAB_REQUIRE_POSTGRES=1` (the README's
 //! test command sets it and installs Debian's `postgresql` when missing): then it fails.
+//! [`Cluster::start_tls`] starts one with `ssl=on` and a certificate of a CA made for it by
+//! `openssl` (`certs.rs`); [`Cluster::stop`] and [`Cluster::restart`] take it down and bring it
+//! back on the same port.
 
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
@@ -10,12 +13,20 @@ use std::process::Command;
 
 use crate::common::TempDir;
 
+#[path = "certs.rs"]
+pub mod certs;
+use certs::Certificates;
+
 /// A running cluster; stopped (and its folder removed) on drop.
 pub struct Cluster {
     bin: PathBuf,
     dir: TempDir,
+    /// `pg_ctl start`'s `-o` (port, socket folder, TLS files).
+    options: String,
     /// Its port on 127.0.0.1.
     pub port: u16,
+    /// The CA and server certificate of a cluster started with TLS.
+    pub tls: Option<Certificates>,
 }
 
 /// The newest `/usr/lib/postgresql/<version>/bin` with an `initdb`.
@@ -81,6 +92,16 @@ impl Cluster {
     /// A new cluster, started; `None` (with a message) when PostgreSQL is not installed and
     /// not required.
     pub fn start(label: &str) -> Option<Self> {
+        Self::start_with(label, false)
+    }
+
+    /// A new cluster with `ssl=on`, its server certificate (for `127.0.0.1`) signed by a CA
+    /// made for it (`tls`); plain connections are still accepted.
+    pub fn start_tls(label: &str) -> Option<Self> {
+        Self::start_with(label, true)
+    }
+
+    fn start_with(label: &str, tls: bool) -> Option<Self> {
         let Some(bin) = binaries() else {
             assert!(
                 std::env::var("GRASPLAB_REQUIRE_POSTGRES").as_deref() != Ok("1"),
@@ -91,9 +112,10 @@ impl Cluster {
             return None;
         };
         let dir = TempDir::new(&format!("pg-{label}"));
+        let tls = tls.then(|| Certificates::make(&dir.path().join("tls"), "127.0.0.1"));
         if is_root() {
             let ok = Command::new("chown")
-                .args(["postgres:postgres"])
+                .args(["-R", "postgres:postgres"])
                 .arg(dir.path())
                 .status()
                 .is_ok_and(|s| s.success());
@@ -105,16 +127,57 @@ impl Cluster {
             &["-D", &data, "-A", "trust", "-U", "postgres", "--no-sync"],
         );
         let port = free_port();
+        let tls_options = tls.as_ref().map_or_else(String::new, |tls| {
+            format!(
+                " -c ssl=on -c ssl_cert_file={} -c ssl_key_file={}",
+                tls.server_cert.display(),
+                tls.server_key.display()
+            )
+        });
         let options = format!(
-            "-p {port} -k {} -c listen_addresses=127.0.0.1 -c fsync=off",
+            "-p {port} -k {} -c listen_addresses=127.0.0.1 -c fsync=off{tls_options}",
             dir.path().display()
         );
-        let log = dir.path().join("log").display().to_string();
+        let cluster = Self {
+            bin,
+            dir,
+            options,
+            port,
+            tls,
+        };
+        cluster.restart();
+        Some(cluster)
+    }
+
+    fn data(&self) -> String {
+        self.dir.path().join("data").display().to_string()
+    }
+
+    /// Stops the server at once (`pg_ctl stop -m immediate`: connections are cut).
+    pub fn stop(&self) {
         run(
-            &bin.join("pg_ctl"),
-            &["-D", &data, "-l", &log, "-o", &options, "-w", "start"],
+            &self.bin.join("pg_ctl"),
+            &["-D", &self.data(), "-m", "immediate", "-w", "stop"],
         );
-        Some(Self { bin, dir, port })
+    }
+
+    /// Starts the (stopped) server again, on the same port; returns when it accepts
+    /// connections.
+    pub fn restart(&self) {
+        let log = self.dir.path().join("log").display().to_string();
+        run(
+            &self.bin.join("pg_ctl"),
+            &[
+                "-D",
+                &self.data(),
+                "-l",
+                &log,
+                "-o",
+                &self.options,
+                "-w",
+                "start",
+            ],
+        );
     }
 
     /// The URL of database `name` (user `postgres`, no password: the cluster trusts local
@@ -142,10 +205,9 @@ impl Cluster {
 
 impl Drop for Cluster {
     fn drop(&mut self) {
-        let data = self.dir.path().join("data").display().to_string();
         let _ = command(
             &self.bin.join("pg_ctl"),
-            &["-D", &data, "-m", "immediate", "stop"],
+            &["-D", &self.data(), "-m", "immediate", "stop"],
         )
         .output();
     }

@@ -15,6 +15,7 @@ mod rows;
 mod schema;
 mod sqlite;
 pub mod table;
+mod tls;
 
 pub use database::Database;
 pub use migrate::{HISTORY as MIGRATION_HISTORY, LATEST as MIGRATION_VERSION};
@@ -22,6 +23,7 @@ pub use postgres::PostgresStore;
 pub use schema::{VERSION as SCHEMA_VERSION, current_key};
 pub use sqlite::{FILE_NAME as SQLITE_FILE_NAME, SqliteStore};
 pub use table::{ResultRows, Row, SweepRecord};
+pub use tls::TlsMode;
 
 use serde::{Deserialize, Serialize};
 

@@ -8,15 +8,14 @@
 //! a job's next event id is taken holding its row's lock (`FOR UPDATE`), so two replicas
 //! appending to one log at once get two ids.
 
-use std::str::FromStr;
 use std::time::Duration;
 
-use ::postgres::{Config, GenericClient, NoTls, Row};
+use ::postgres::{GenericClient, Row};
 use r2d2::{Pool, PooledConnection};
 use r2d2_postgres::PostgresConnectionManager;
+use tokio_postgres_rustls::MakeRustlsConnect;
 
 use super::database::redact;
-use super::migrate;
 use super::rows::{
     SampleChunk, StoredSweepRow, check_fits, chunks_of_range, sample_chunks, samples_in_range,
     to_i64, to_u64,
@@ -26,6 +25,7 @@ use super::{
     Inserted, JobKind, JobResults, JobState, JobStore, NewJob, StoreError, StoreResult,
     StoredEvent, StoredJob,
 };
+use super::{migrate, tls};
 
 /// Connections kept open at most, per store (a replica). PostgreSQL's default limit is 100
 /// connections, so a handful of replicas fit.
@@ -40,12 +40,13 @@ const CHECKOUT_TIMEOUT: Duration = Duration::from_secs(30);
 const COLUMNS: &str = "seq, id, kind, state, spec, content_hash, idempotency_key, progress_done, \
                        progress_total, error, created_at, started_at, finished_at";
 
-type Connection = PooledConnection<PostgresConnectionManager<NoTls>>;
+type Manager = PostgresConnectionManager<MakeRustlsConnect>;
+type Connection = PooledConnection<Manager>;
 
 /// The PostgreSQL store.
 pub struct PostgresStore {
     /// Always `Some` but in `drop`, which takes it.
-    pool: Option<Pool<PostgresConnectionManager<NoTls>>>,
+    pool: Option<Pool<Manager>>,
 }
 
 impl Drop for PostgresStore {
@@ -198,30 +199,33 @@ fn read_sweep(
 }
 
 impl PostgresStore {
-    /// Connects to the database of `url` (a `postgres://` URL or a `key=value` string),
-    /// migrates it under the advisory lock, and keeps a pool of connections to it.
+    /// Connects to the database of a `postgres://` URL (TLS as its `sslmode` and
+    /// `sslrootcert` say: `tls.rs`), migrates it under the advisory lock, and keeps a pool of
+    /// connections to it.
     ///
     /// # Errors
+    /// [`StoreError::Url`] for a parameter of the URL that is refused, named;
     /// [`StoreError::Connect`] (at once for a refused connection, after 5 s for a host that
-    /// does not answer) naming the URL without its password; a failed or refused migration.
+    /// does not answer, or a certificate that is not trusted) naming the URL without its
+    /// password; a failed or refused migration.
     pub fn connect(url: &str) -> StoreResult<Self> {
         let shown = redact(url);
         let failed = |reason: String| StoreError::Connect {
             url: shown.clone(),
             reason,
         };
-        let mut config = Config::from_str(url).map_err(|e| failed(chain(&e)))?;
+        let (mut config, tls) = tls::configure(url)?;
         if config.get_connect_timeout().is_none() {
             config.connect_timeout(CONNECT_TIMEOUT);
         }
-        let mut client = config.connect(NoTls).map_err(|e| failed(chain(&e)))?;
+        let mut client = config.connect(tls.clone()).map_err(|e| failed(chain(&e)))?;
         migrate::postgres(&mut client, &shown)?;
         drop(client);
         let pool = Pool::builder()
             .max_size(POOL_SIZE)
             .min_idle(Some(1))
             .connection_timeout(CHECKOUT_TIMEOUT)
-            .build(PostgresConnectionManager::new(config, NoTls))?;
+            .build(PostgresConnectionManager::new(config, tls))?;
         Ok(Self { pool: Some(pool) })
     }
 
@@ -235,7 +239,7 @@ impl PostgresStore {
 
 /// An error and its causes, `: `-separated (the client's top error alone says little, e.g.
 /// "error connecting to server").
-fn chain(e: &dyn std::error::Error) -> String {
+pub(super) fn chain(e: &dyn std::error::Error) -> String {
     let mut text = e.to_string();
     let mut cause = e.source();
     while let Some(c) = cause {
