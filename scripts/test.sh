@@ -36,9 +36,15 @@ step "system packages for the Slurm example's test (slurm-wlm, munge; tests/clus
 { command -v slurmctld && command -v slurmd && command -v munged; } >/dev/null ||
   scripts/apt-install.sh "the Slurm example's test" slurm-wlm munge
 
-step "system packages for the PostgreSQL store's tests (postgresql; tests/store.rs starts its own cluster)"
+step "system packages for the PostgreSQL store's tests (postgresql, openssl; tests/store.rs and tests/postgres_tls.rs start their own cluster)"
 compgen -G '/usr/lib/postgresql/*/bin/initdb' >/dev/null ||
   scripts/apt-install.sh "the PostgreSQL store's tests" postgresql
+command -v openssl >/dev/null ||
+  scripts/apt-install.sh "the PostgreSQL TLS test's certificates" openssl
+
+step "system packages for the replicas' test (nginx; tests/replicas.rs starts its own, deploy/nginx.conf)"
+command -v nginx >/dev/null || [ -x /usr/sbin/nginx ] ||
+  scripts/apt-install.sh "the replicas' test" nginx
 
 step "the Kubernetes manifests' validator (pip install kubernetes-validate into target/cluster-venv)"
 scripts/test-cluster.sh venv
@@ -53,7 +59,8 @@ shopt -u nullglob
 
 step "tests (with the wasm/native parity, the browser tests in chromium, the cluster examples and PostgreSQL)"
 GRASPLAB_REQUIRE_WASM=1 GRASPLAB_REQUIRE_BROWSER=1 GRASPLAB_REQUIRE_SLURM=1 \
-  GRASPLAB_REQUIRE_KUBERNETES_VALIDATE=1 GRASPLAB_REQUIRE_POSTGRES=1 cargo test --workspace --locked --release
+  GRASPLAB_REQUIRE_KUBERNETES_VALIDATE=1 GRASPLAB_REQUIRE_POSTGRES=1 GRASPLAB_REQUIRE_NGINX=1 \
+  cargo test --workspace --locked --release
 
 step "unit tests in debug (overflow checks on), without debug info"
 # Release builds wrap on overflow; the debug profile panics, so an overflow in the crates' own

@@ -18,8 +18,13 @@ pub struct Server {
 impl Server {
     /// Starts `grasplab serve` with `--data-dir data_dir` and `extra` arguments.
     pub fn start(data_dir: &Path, extra: &[&str]) -> Self {
+        Self::start_at("127.0.0.1:0", data_dir, extra)
+    }
+
+    /// Starts `grasplab serve` on `addr` (`127.0.0.1:PORT`; port 0: any free one).
+    pub fn start_at(addr: &str, data_dir: &Path, extra: &[&str]) -> Self {
         let mut child = Command::new(BIN)
-            .args(["serve", "--addr", "127.0.0.1:0", "--data-dir"])
+            .args(["serve", "--addr", addr, "--data-dir"])
             .arg(data_dir)
             .args(extra)
             .env("RUST_LOG", "warn")

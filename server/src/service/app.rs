@@ -20,6 +20,7 @@ use tower_http::trace::TraceLayer;
 
 use crate::service::error::ApiError;
 use crate::service::metrics::Gauges;
+use crate::service::ready;
 use crate::service::shed::{RunAccess, ShedLimits, Shedding};
 use crate::service::state::AppState;
 
@@ -55,16 +56,6 @@ impl MakeRequestId for Ids {
 
 async fn healthz() -> &'static str {
     "ok\n"
-}
-
-async fn readyz(State(state): State<AppState>) -> Response {
-    if *state.shutdown.borrow() {
-        return (StatusCode::SERVICE_UNAVAILABLE, "shutting down\n").into_response();
-    }
-    match state.jobs.counts().await {
-        Ok(_) => "ready\n".into_response(),
-        Err(e) => ApiError::from(e).into_response(),
-    }
 }
 
 async fn metrics(State(state): State<AppState>) -> Result<Response, ApiError> {
@@ -138,7 +129,7 @@ pub fn app(state: &AppState, options: &AppOptions) -> Router {
         .method_not_allowed_fallback(crate::service::api::method_not_allowed);
     let operations = Router::new()
         .route("/healthz", get(healthz))
-        .route("/readyz", get(readyz))
+        .route("/readyz", get(ready::readyz))
         .route("/metrics", get(metrics))
         .with_state(state.clone());
     let mut router = Router::new()
@@ -220,6 +211,7 @@ mod tests {
             max_body_bytes,
             max_ws_message_bytes: 1 << 16,
             shutdown: rx,
+            database: Arc::from("sqlite://:memory:"),
         };
         app(
             &state,

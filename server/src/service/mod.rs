@@ -11,6 +11,7 @@ pub mod error;
 pub mod jobs;
 pub mod live;
 pub mod metrics;
+pub mod ready;
 pub mod server;
 pub mod shed;
 pub mod state;

@@ -96,6 +96,7 @@ impl Service {
             max_body_bytes: config.max_body_bytes(),
             max_ws_message_bytes: config.max_ws_message_bytes(),
             shutdown: shutdown_rx.clone(),
+            database: Arc::from(database.redacted()),
         };
         let router = app(
             &state,

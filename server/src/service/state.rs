@@ -26,4 +26,6 @@ pub struct AppState {
     pub max_ws_message_bytes: usize,
     /// Becomes true when the server shuts down.
     pub shutdown: watch::Receiver<bool>,
+    /// The job store's database as shown (its URL without the password): `/readyz` names it.
+    pub database: Arc<str>,
 }

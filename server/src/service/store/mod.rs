@@ -424,4 +424,10 @@ pub trait JobStore: Send + Sync {
     /// # Errors
     /// Storage failure.
     fn event_log_end(&self, id: &str) -> StoreResult<(u64, bool)>;
+    /// Answers a trivial query (`SELECT 1`), waiting at most `timeout` for a connection (the
+    /// readiness check, `/readyz`).
+    ///
+    /// # Errors
+    /// The database does not answer: unreachable, down, or no connection free in time.
+    fn ping(&self, timeout: std::time::Duration) -> StoreResult<()>;
 }

@@ -532,4 +532,12 @@ impl JobStore for PostgresStore {
         )?;
         Ok((to_u64(row.try_get(0)?), row.try_get(1)?))
     }
+
+    /// A connection checked out within `timeout` (r2d2 tests it, and replaces a broken one by
+    /// a new connection: a database back after an outage is used again), then `SELECT 1`.
+    fn ping(&self, timeout: Duration) -> StoreResult<()> {
+        let pool = self.pool.as_ref().ok_or(StoreError::Closed)?;
+        pool.get_timeout(timeout)?.simple_query("SELECT 1")?;
+        Ok(())
+    }
 }

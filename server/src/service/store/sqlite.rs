@@ -506,4 +506,11 @@ impl JobStore for SqliteStore {
     fn event_log_end(&self, id: &str) -> StoreResult<(u64, bool)> {
         events::end(&*self.conn()?, id)
     }
+
+    /// The file is local: no connection to wait for (`timeout` unused; the caller bounds a
+    /// wait behind a long transaction).
+    fn ping(&self, _timeout: std::time::Duration) -> StoreResult<()> {
+        self.conn()?.query_row("SELECT 1", [], |_| Ok(()))?;
+        Ok(())
+    }
 }
