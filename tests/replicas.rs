@@ -32,13 +32,34 @@ const SWEEP: &str = r#"{"sweep": {"preset": "fig7_shaping_90", "mode": "grid", "
     {"path": "controller.gamma_s_deg", "values": [0, 30, 60, 90, 120, 140]},
     {"path": "duration_secs", "values": [0.3]}]}}"#;
 
-/// The jobs a replica has run to `succeeded`, from its own `/metrics`.
+/// The jobs a replica has run to `succeeded`, from its own `/metrics`, whose every sample
+/// carries its `replica` label.
 fn succeeded_on(deployment: &Deployment, k: usize) -> u64 {
     let (status, text) = get(&format!("{}/metrics", deployment.replica_url(k)));
     assert_eq!(status, 200, "{text}");
+    let label = format!("{{replica=\"{}\"", deployment.replica_id(k));
+    for line in text.lines().filter(|l| !l.starts_with('#')) {
+        assert!(line.contains(&label), "replica {k}: {line}");
+    }
+    let count = format!("grasplab_job_run_seconds_count{label},state=\"succeeded\"}} ");
     text.lines()
-        .find_map(|l| l.strip_prefix("grasplab_job_run_seconds_count{state=\"succeeded\"} "))
+        .find_map(|l| l.strip_prefix(count.as_str()))
         .map_or(0, |n| n.trim().parse().expect("a count"))
+}
+
+/// A gauge of the database's job counts as a replica's `/metrics` shows it.
+fn jobs_in_state(deployment: &Deployment, k: usize, state: &str) -> u64 {
+    let (_, text) = get(&format!("{}/metrics", deployment.replica_url(k)));
+    let line = format!(
+        "grasplab_jobs{{replica=\"{}\",state=\"{state}\"}} ",
+        deployment.replica_id(k)
+    );
+    text.lines()
+        .find_map(|l| l.strip_prefix(line.as_str()))
+        .map_or_else(
+            || panic!("no {line:?} in {text}"),
+            |n| n.trim().parse().expect("a count"),
+        )
 }
 
 #[test]
@@ -79,6 +100,15 @@ fn jobs_through_nginx_all_succeed_with_their_rows_once() {
         .collect();
     assert_eq!(per_replica.iter().sum::<u64>(), 13, "{per_replica:?}");
     assert!(per_replica.iter().all(|&n| n > 0), "{per_replica:?}");
+    // The queue depth comes from the database: every replica shows all 13 jobs.
+    for k in 0..deployment.len() {
+        assert_eq!(
+            jobs_in_state(&deployment, k, "succeeded"),
+            13,
+            "replica {k}"
+        );
+        assert_eq!(jobs_in_state(&deployment, k, "queued"), 0, "replica {k}");
+    }
 }
 
 /// A job's events over WebSocket through nginx, to the end. One replica: on main a job's live

@@ -18,8 +18,9 @@ use crate::nginx::Nginx;
 use crate::postgres_cluster::Cluster;
 use crate::server::Server;
 
-/// One replica: its port, data folder and flags, and its process while it runs.
+/// One replica: its id, port and data folder, and its process while it runs.
 struct Replica {
+    id: String,
     port: u16,
     dir: TempDir,
     server: Option<Server>,
@@ -98,6 +99,7 @@ impl Deployment {
         let flags: Vec<String> = flags.iter().map(|f| (*f).to_owned()).collect();
         let mut started: Vec<Replica> = (0..replicas)
             .map(|k| Replica {
+                id: format!("replica-{k}"),
                 port: free_port(),
                 dir: TempDir::new(&format!("replica-{label}-{k}")),
                 server: None,
@@ -123,7 +125,7 @@ impl Deployment {
     }
 
     fn spawn(replica: &Replica, database: &str, flags: &[String]) -> Server {
-        let mut args: Vec<&str> = vec!["--database", database];
+        let mut args: Vec<&str> = vec!["--database", database, "--replica-id", &replica.id];
         args.extend(flags.iter().map(String::as_str));
         Server::start_at(
             &format!("127.0.0.1:{}", replica.port),
@@ -150,6 +152,11 @@ impl Deployment {
     /// Replica `k`'s own base URL (not through nginx).
     pub fn replica_url(&self, k: usize) -> String {
         format!("http://127.0.0.1:{}", self.replicas[k].port)
+    }
+
+    /// Replica `k`'s id (`--replica-id replica-K`).
+    pub fn replica_id(&self, k: usize) -> &str {
+        &self.replicas[k].id
     }
 
     /// Waits (10 s at most) until replica `k` answers `/readyz` with 200.

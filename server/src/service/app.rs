@@ -19,7 +19,7 @@ use tower_http::timeout::TimeoutLayer;
 use tower_http::trace::TraceLayer;
 
 use crate::service::error::ApiError;
-use crate::service::metrics::Gauges;
+use crate::service::metrics::{self, Gauges};
 use crate::service::ready;
 use crate::service::shed::{RunAccess, ShedLimits, Shedding};
 use crate::service::state::AppState;
@@ -71,7 +71,7 @@ async fn metrics(State(state): State<AppState>) -> Result<Response, ApiError> {
             axum::http::header::CONTENT_TYPE,
             HeaderValue::from_static("text/plain; version=0.0.4"),
         )],
-        state.metrics.render(&gauges),
+        metrics::label_replica(&state.metrics.render(&gauges), &state.replica_id),
     )
         .into_response())
 }
@@ -212,6 +212,7 @@ mod tests {
             max_ws_message_bytes: 1 << 16,
             shutdown: rx,
             database: Arc::from("sqlite://:memory:"),
+            replica_id: Arc::from("test-1"),
         };
         app(
             &state,
@@ -550,9 +551,14 @@ mod tests {
                 .to_vec(),
         )
         .unwrap();
-        assert!(text.contains("grasplab_jobs{state=\"queued\"} 0"), "{text}");
         assert!(
-            text.contains("grasplab_http_request_seconds_count{status=\"2xx\"} 2"),
+            text.contains("grasplab_jobs{replica=\"test-1\",state=\"queued\"} 0"),
+            "{text}"
+        );
+        assert!(
+            text.contains(
+                "grasplab_http_request_seconds_count{replica=\"test-1\",status=\"2xx\"} 2"
+            ),
             "{text}"
         );
     }

@@ -81,6 +81,10 @@ pub struct ServeConfig {
     /// in the queue (s).
     #[arg(long, env = "GRASPLAB_SHUTDOWN_GRACE_SECS", default_value_t = 10)]
     pub shutdown_grace_secs: u64,
+    /// This replica's name: the `replica` label of its `/metrics` (default: the host name
+    /// and a short random suffix, new at each start). 1–64 letters, digits, `.`, `_`, `-`.
+    #[arg(long, env = "GRASPLAB_REPLICA_ID")]
+    pub replica_id: Option<String>,
     /// Log as JSON lines instead of text.
     #[arg(long, env = "GRASPLAB_LOG_JSON")]
     pub log_json: bool,
@@ -94,6 +98,11 @@ pub struct ConfigError {
     pub flag: &'static str,
     /// What it must be.
     pub reason: String,
+}
+
+/// A character a replica id may have.
+fn replica_char(c: char) -> bool {
+    c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-')
 }
 
 fn usize_of(v: u64) -> usize {
@@ -147,6 +156,35 @@ impl ServeConfig {
         }
     }
 
+    /// The replica id: `--replica-id`, or `<host name>-<4 random hex digits>`.
+    ///
+    /// # Errors
+    /// An id that is empty, longer than 64 characters or has other characters than letters,
+    /// digits, `.`, `_` and `-`.
+    pub fn replica_id(&self) -> Result<String, ConfigError> {
+        let Some(id) = &self.replica_id else {
+            let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+                .ok()
+                .or_else(|| std::env::var("HOSTNAME").ok())
+                .map(|h| h.trim().to_owned())
+                .filter(|h| !h.is_empty() && h.len() <= 59 && h.chars().all(replica_char))
+                .unwrap_or_else(|| "grasplab".to_owned());
+            let mut suffix = [0u8; 2];
+            getrandom::fill(&mut suffix).map_err(|e| ConfigError {
+                flag: "replica-id",
+                reason: format!("no random suffix for the default: {e}"),
+            })?;
+            return Ok(format!("{host}-{:02x}{:02x}", suffix[0], suffix[1]));
+        };
+        if id.is_empty() || id.len() > 64 || !id.chars().all(replica_char) {
+            return Err(ConfigError {
+                flag: "replica-id",
+                reason: format!("must be 1 to 64 letters, digits, '.', '_' or '-', got {id:?}"),
+            });
+        }
+        Ok(id.clone())
+    }
+
     /// The request timeout.
     pub fn request_timeout(&self) -> Duration {
         Duration::from_secs(self.request_timeout_secs)
@@ -174,5 +212,55 @@ impl ServeConfig {
     /// Largest WebSocket message.
     pub fn max_ws_message_bytes(&self) -> usize {
         usize_of(self.max_ws_message_bytes)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Serve {
+        #[command(flatten)]
+        config: ServeConfig,
+    }
+
+    fn config(args: &[&str]) -> ServeConfig {
+        Serve::try_parse_from(std::iter::once("serve").chain(args.iter().copied()))
+            .unwrap()
+            .config
+    }
+
+    #[test]
+    fn the_replica_id_is_given_or_the_host_name_with_a_random_suffix() {
+        assert_eq!(
+            config(&["--replica-id", "web-2.eu_1"])
+                .replica_id()
+                .unwrap(),
+            "web-2.eu_1"
+        );
+        let (a, b) = (
+            config(&[]).replica_id().unwrap(),
+            config(&[]).replica_id().unwrap(),
+        );
+        for id in [&a, &b] {
+            let (host, suffix) = id.rsplit_once('-').unwrap();
+            assert!(!host.is_empty(), "{id}");
+            assert!(
+                suffix.len() == 4 && suffix.chars().all(|c| c.is_ascii_hexdigit()),
+                "{id}"
+            );
+        }
+        for bad in ["", "a b", "x\"y", &"r".repeat(65)] {
+            let e = config(&["--replica-id", bad])
+                .replica_id()
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.starts_with("--replica-id: must be 1 to 64 letters"),
+                "{bad:?}: {e}"
+            );
+        }
     }
 }

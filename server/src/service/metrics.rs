@@ -104,7 +104,7 @@ impl Metrics {
     pub fn render(&self, g: &Gauges) -> String {
         let mut out = String::new();
         out.push_str(
-            "# HELP grasplab_jobs Jobs in the store by state.\n# TYPE grasplab_jobs gauge\n",
+            "# HELP grasplab_jobs Jobs in the database by state (shared by the replicas on it: aggregate with max).\n# TYPE grasplab_jobs gauge\n",
         );
         for (state, n) in &g.jobs_by_state {
             let _ = writeln!(out, "grasplab_jobs{{state=\"{}\"}} {n}", state.key());
@@ -159,6 +159,31 @@ impl Metrics {
     }
 }
 
+/// The exposition text with every sample labelled `replica="<id>"` (first among its labels),
+/// so that Prometheus tells the replicas apart and aggregates them: `sum without (replica)`
+/// for this replica's own counters, `max without (replica)` for what each reads from the
+/// shared database (`grasplab_jobs`). The id is escaped as the format requires.
+pub fn label_replica(text: &str, replica: &str) -> String {
+    let escaped = replica
+        .replace('\\', "\\\\")
+        .replace('"', "\\\"")
+        .replace('\n', "\\n");
+    let mut out = String::with_capacity(text.len() + text.len() / 4);
+    for line in text.lines() {
+        if line.starts_with('#') || line.is_empty() {
+            out.push_str(line);
+        } else if let Some((name, rest)) = line.split_once('{') {
+            let _ = write!(out, "{name}{{replica=\"{escaped}\",{rest}");
+        } else if let Some((name, value)) = line.split_once(' ') {
+            let _ = write!(out, "{name}{{replica=\"{escaped}\"}} {value}");
+        } else {
+            out.push_str(line);
+        }
+        out.push('\n');
+    }
+    out
+}
+
 /// A memory field of `/proc/self/status` (`VmRSS`, the resident set now, or `VmHWM`, its peak)
 /// in KiB; `None` where there is no such file (not Linux) or field. For the load tools and
 /// the memory checks of the tests.
@@ -202,6 +227,30 @@ mod tests {
         assert!(
             text.contains("grasplab_job_run_seconds_bucket{state=\"succeeded\",le=\"0.025\"} 1")
         );
+    }
+
+    #[test]
+    fn every_sample_is_labelled_with_the_replica() {
+        let m = Metrics::default();
+        m.request(200, Duration::from_micros(700));
+        let text = m.render(&Gauges {
+            jobs_by_state: vec![(JobState::Queued, 2), (JobState::Running, 1)],
+            queue: (2, 1),
+            live_sessions: 3,
+            live_frames: (10, 1),
+            live_samples_missed: 7,
+        });
+        let labelled = label_replica(&text, "node-1\"x");
+        assert_eq!(labelled.lines().count(), text.lines().count());
+        for line in labelled.lines().filter(|l| !l.starts_with('#')) {
+            assert!(
+                line.contains("{replica=\"node-1\\\"x\""),
+                "unlabelled sample: {line}"
+            );
+        }
+        assert!(labelled.contains("grasplab_jobs{replica=\"node-1\\\"x\",state=\"running\"} 1"));
+        assert!(labelled.contains("grasplab_live_sessions{replica=\"node-1\\\"x\"} 3"));
+        assert!(labelled.contains("# TYPE grasplab_jobs gauge"));
     }
 
     #[test]

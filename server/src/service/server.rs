@@ -68,10 +68,11 @@ impl Service {
     /// Bad configuration, the store cannot be opened, or the address cannot be bound.
     pub async fn start(config: &ServeConfig) -> anyhow::Result<Self> {
         let limits = config.job_limits()?;
+        let replica_id = config.replica_id()?;
         let database = config.database()?;
         let opened = database.clone();
         let store: Arc<dyn JobStore> = tokio::task::spawn_blocking(move || opened.open()).await??;
-        tracing::info!(database = %database.redacted(), "job store opened");
+        tracing::info!(database = %database.redacted(), replica = %replica_id, "job store opened");
         let metrics = Arc::new(Metrics::default());
         let jobs = Jobs::new(store, limits, Arc::clone(&metrics));
         let recovered = jobs.recover().await?;
@@ -97,6 +98,7 @@ impl Service {
             max_ws_message_bytes: config.max_ws_message_bytes(),
             shutdown: shutdown_rx.clone(),
             database: Arc::from(database.redacted()),
+            replica_id: Arc::from(replica_id.as_str()),
         };
         let router = app(
             &state,

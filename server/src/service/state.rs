@@ -28,4 +28,6 @@ pub struct AppState {
     pub shutdown: watch::Receiver<bool>,
     /// The job store's database as shown (its URL without the password): `/readyz` names it.
     pub database: Arc<str>,
+    /// This replica's id (`--replica-id`): the `replica` label of `/metrics`.
+    pub replica_id: Arc<str>,
 }
