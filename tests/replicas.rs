@@ -213,3 +213,51 @@ fn readyz_fails_while_the_database_is_down_and_the_service_comes_back() {
     let id = deployment.submit(&run_body(0.5));
     deployment.wait_succeeded(&[id], Duration::from_secs(30));
 }
+
+#[test]
+fn retention_deletes_old_finished_jobs_on_any_replica_once() {
+    let Some(mut deployment) =
+        Deployment::start("retention", 2, &["--workers", "1", "--retention-days", "3"])
+    else {
+        return;
+    };
+    let ids = deployment.submit_many(3, &run_body(0.2));
+    deployment.wait_succeeded(&ids, Duration::from_mins(1));
+    // Two of them finished long ago, as the database sees it.
+    let aged = deployment
+        .cluster
+        .client(deployment.database_name())
+        .execute(
+            "UPDATE jobs SET finished_at = '2026-01-01T00:00:00.000Z' WHERE id = $1 OR id = $2",
+            &[&ids[0], &ids[1]],
+        )
+        .expect("age two jobs");
+    assert_eq!(aged, 2);
+    // Both replicas start again and run a pass at start, at about the same time.
+    deployment.kill(0);
+    deployment.kill(1);
+    deployment.restart(0);
+    deployment.restart(1);
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while deployment.result_rows().len() > 1 {
+        assert!(Instant::now() < deadline, "{:?}", deployment.result_rows());
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let rows = deployment.result_rows();
+    assert!(
+        rows.contains_key(&ids[2]) && rows[&ids[2]].samples > 0,
+        "{rows:?}"
+    );
+    for id in &ids[..2] {
+        let (status, body) = get(&deployment.api(&format!("/jobs/{id}")));
+        assert_eq!(status, 404, "{id}: {body}");
+    }
+    assert_eq!(deployment.job(&ids[2])["state"], "succeeded");
+    let events: i64 = deployment
+        .cluster
+        .client(deployment.database_name())
+        .query_one("SELECT COUNT(DISTINCT job_seq) FROM job_events", &[])
+        .expect("events")
+        .get(0);
+    assert_eq!(events, 1, "only the kept job has events left");
+}

@@ -134,6 +134,11 @@ impl Deployment {
         )
     }
 
+    /// The replicas' database's name in the cluster.
+    pub fn database_name(&self) -> &str {
+        &self.name
+    }
+
     /// The number of replicas.
     pub fn len(&self) -> usize {
         self.replicas.len()

@@ -13,7 +13,7 @@ use serde_json::json;
 pub type Check = fn(&dyn JobStore);
 
 /// Every check, by name (the name is also the check's database on PostgreSQL).
-pub const CHECKS: [(&str, Check); 16] = [
+pub const CHECKS: [(&str, Check); 17] = [
     (
         "life",
         a_job_goes_through_its_life_and_its_results_land_with_succeeded,
@@ -50,6 +50,10 @@ pub const CHECKS: [(&str, Check); 16] = [
     (
         "fence",
         a_stale_worker_cannot_store_over_a_restarted_or_canceled_job,
+    ),
+    (
+        "retention",
+        retention_deletes_jobs_finished_before_the_cutoff_only,
     ),
 ];
 
@@ -694,4 +698,69 @@ fn a_stale_worker_cannot_store_over_a_restarted_or_canceled_job(store: &dyn JobS
     assert!(!store.fail("b", fence, "t", "{}").expect("fail"));
     assert_eq!(state(store, "b"), JobState::Canceled);
     assert!(store.rows("b", 0, 10).expect("rows").is_empty());
+}
+
+fn retention_deletes_jobs_finished_before_the_cutoff_only(store: &dyn JobStore) {
+    const OLD: &str = "2026-01-01T00:00:00.000Z";
+    const CUTOFF: &str = "2026-02-01T00:00:00.000Z";
+    const NEW: &str = "2026-03-01T00:00:00.000Z";
+    for id in [
+        "old_ok",
+        "old_failed",
+        "old_canceled",
+        "new_ok",
+        "queued",
+        "running",
+    ] {
+        inserted(store, &new_job(id, None));
+        store
+            .append_event(id, false, &mut |e| e.to_string())
+            .expect("append");
+    }
+    let fence = store.start("old_ok", OLD).expect("start").expect("queued");
+    let results = samples(vec![vec![1.0, 2.0]; 3], 2);
+    assert!(
+        store
+            .succeed("old_ok", fence, OLD, &results)
+            .expect("succeed")
+    );
+    store
+        .put_artifact("old_ok", "f.svg", b"<svg/>")
+        .expect("artifact");
+    let fence = store
+        .start("old_failed", OLD)
+        .expect("start")
+        .expect("queued");
+    assert!(store.fail("old_failed", fence, OLD, "{}").expect("fail"));
+    assert!(store.cancel("old_canceled", OLD).expect("cancel"));
+    let fence = store.start("new_ok", NEW).expect("start").expect("queued");
+    assert!(
+        store
+            .succeed("new_ok", fence, NEW, &results)
+            .expect("succeed")
+    );
+    // Unfinished jobs stay, however old: a running job started long ago included.
+    store.start("running", OLD).expect("start").expect("queued");
+
+    assert_eq!(store.delete_finished_before(CUTOFF).expect("retention"), 3);
+    for id in ["old_ok", "old_failed", "old_canceled"] {
+        assert_eq!(store.get(id).expect("get"), None, "{id} is deleted");
+        assert!(
+            events(store, id, 0, 10).is_empty(),
+            "{id}'s events are deleted"
+        );
+    }
+    assert_eq!(store.summary("old_ok").expect("summary"), None);
+    assert_eq!(store.artifact("old_ok", "f.svg").expect("artifact"), None);
+    for (id, want) in [
+        ("new_ok", JobState::Succeeded),
+        ("queued", JobState::Queued),
+        ("running", JobState::Running),
+    ] {
+        assert_eq!(state(store, id), want, "{id} stays");
+        assert_eq!(events(store, id, 0, 10).len(), 1, "{id}'s events stay");
+    }
+    assert!(store.summary("new_ok").expect("summary").is_some());
+    // Again: nothing more to delete (a second replica running it at the same time finds none).
+    assert_eq!(store.delete_finished_before(CUTOFF).expect("retention"), 0);
 }

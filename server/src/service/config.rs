@@ -81,6 +81,10 @@ pub struct ServeConfig {
     /// in the queue (s).
     #[arg(long, env = "GRASPLAB_SHUTDOWN_GRACE_SECS", default_value_t = 10)]
     pub shutdown_grace_secs: u64,
+    /// Delete jobs finished more than this many days ago, with their results, artifacts and
+    /// events (checked at start-up and every hour; default: keep every job until deleted).
+    #[arg(long, env = "GRASPLAB_RETENTION_DAYS", value_parser = clap::value_parser!(u64).range(1..=36_500))]
+    pub retention_days: Option<u64>,
     /// This replica's name: the `replica` label of its `/metrics` (default: the host name
     /// and a short random suffix, new at each start). 1–64 letters, digits, `.`, `_`, `-`.
     #[arg(long, env = "GRASPLAB_REPLICA_ID")]

@@ -12,6 +12,7 @@ pub mod jobs;
 pub mod live;
 pub mod metrics;
 pub mod ready;
+pub mod retention;
 pub mod server;
 pub mod shed;
 pub mod state;

@@ -14,6 +14,7 @@ use crate::service::config::ServeConfig;
 use crate::service::jobs::Jobs;
 use crate::service::live::{Live, LiveLimits};
 use crate::service::metrics::Metrics;
+use crate::service::retention;
 use crate::service::state::AppState;
 use crate::service::store::JobStore;
 
@@ -119,6 +120,9 @@ impl Service {
                 tracing::debug!(error = %e, "TCP_NODELAY not set on a connection");
             }
         });
+        if let Some(days) = config.retention_days {
+            drop(retention::spawn(jobs.store(), days, shutdown_rx.clone()));
+        }
         let mut workers = jobs.spawn_workers(config.workers(), &shutdown_rx);
         let grace = Duration::from_secs(config.shutdown_grace_secs);
         let mut server_shutdown = shutdown_rx.clone();

@@ -430,4 +430,12 @@ pub trait JobStore: Send + Sync {
     /// # Errors
     /// The database does not answer: unreachable, down, or no connection free in time.
     fn ping(&self, timeout: std::time::Duration) -> StoreResult<()>;
+    /// Deletes every finished job (succeeded, failed, canceled) whose `finished_at` is before
+    /// `cutoff` (the same RFC 3339 form, so text order is time order), with its results,
+    /// artifacts and events (`--retention-days`); the number deleted. One `DELETE`: safe when
+    /// several replicas run it at once (each row goes once).
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn delete_finished_before(&self, cutoff: &str) -> StoreResult<u64>;
 }

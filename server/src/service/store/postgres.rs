@@ -540,4 +540,12 @@ impl JobStore for PostgresStore {
         pool.get_timeout(timeout)?.simple_query("SELECT 1")?;
         Ok(())
     }
+
+    fn delete_finished_before(&self, cutoff: &str) -> StoreResult<u64> {
+        Ok(self.conn()?.execute(
+            "DELETE FROM jobs WHERE state IN ('succeeded', 'failed', 'canceled') \
+             AND finished_at < $1",
+            &[&cutoff],
+        )?)
+    }
 }

@@ -513,4 +513,13 @@ impl JobStore for SqliteStore {
         self.conn()?.query_row("SELECT 1", [], |_| Ok(()))?;
         Ok(())
     }
+
+    fn delete_finished_before(&self, cutoff: &str) -> StoreResult<u64> {
+        let n = self.conn()?.execute(
+            "DELETE FROM jobs WHERE state IN ('succeeded', 'failed', 'canceled') \
+             AND finished_at < ?1",
+            [cutoff],
+        )?;
+        Ok(n as u64)
+    }
 }
