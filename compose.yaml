@@ -1,5 +1,5 @@
 # grasplab on PostgreSQL: two replicas behind nginx (docs/deploy.md). The same shape as
-# tests/replicas.rs runs on loopback: PostgreSQL, `grasplab serve --database postgres://…` per
+# tests/deployment.rs runs on loopback: PostgreSQL, `grasplab serve --database postgres://…` per
 # replica, nginx with deploy/nginx.conf. Not run in CI (no Docker engine there).
 #
 #   docker compose up --build        # then http://localhost:8080/

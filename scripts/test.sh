@@ -42,7 +42,7 @@ compgen -G '/usr/lib/postgresql/*/bin/initdb' >/dev/null ||
 command -v openssl >/dev/null ||
   scripts/apt-install.sh "the PostgreSQL TLS test's certificates" openssl
 
-step "system packages for the replicas' test (nginx; tests/replicas.rs starts its own, deploy/nginx.conf)"
+step "system packages for the replicas' test (nginx; tests/deployment.rs starts its own, deploy/nginx.conf)"
 command -v nginx >/dev/null || [ -x /usr/sbin/nginx ] ||
   scripts/apt-install.sh "the replicas' test" nginx
 

@@ -1,5 +1,5 @@
 //! Replicas behind nginx on one PostgreSQL database, as docs/deploy.md deploys them, all real
-//! processes on loopback (`replicas/deployment.rs`: the cluster, N `grasplab serve`, nginx
+//! processes on loopback (`deployment/harness.rs`: the cluster, N `grasplab serve`, nginx
 //! with `deploy/nginx.conf`): jobs submitted through nginx to two replicas all succeed, each
 //! once with its full result rows in the database; a job's events WebSocket works through
 //! nginx to the end;
@@ -12,9 +12,9 @@
 )]
 
 mod common;
-#[path = "replicas/deployment.rs"]
-mod deployment;
-#[path = "replicas/nginx.rs"]
+#[path = "deployment/harness.rs"]
+mod harness;
+#[path = "deployment/nginx.rs"]
 mod nginx;
 #[path = "common/postgres.rs"]
 #[expect(dead_code, reason = "these tests use only part of the cluster helper")]
@@ -25,7 +25,7 @@ mod server;
 
 use std::time::{Duration, Instant};
 
-use deployment::{Deployment, Follower, ResultRows, get, run_body};
+use harness::{Deployment, Follower, ResultRows, get, run_body};
 
 /// A sweep of 6 short runs.
 const SWEEP: &str = r#"{"sweep": {"preset": "fig7_shaping_90", "mode": "grid", "parameters": [
