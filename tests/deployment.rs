@@ -111,12 +111,11 @@ fn jobs_through_nginx_all_succeed_with_their_rows_once() {
     }
 }
 
-/// A job's events over WebSocket through nginx, to the end. One replica: on main a job's live
-/// events come from the replica that runs it (events on any replica come with issue 12's
-/// queue), and nginx may route the socket to another.
+/// A job's events over WebSocket through nginx, to the end, whichever of the two replicas
+/// runs the job and whichever the socket reaches.
 #[test]
 fn a_jobs_events_websocket_works_through_nginx() {
-    let Some(deployment) = Deployment::start("events", 1, &["--workers", "1"]) else {
+    let Some(deployment) = Deployment::start("events", 2, &["--workers", "1"]) else {
         return;
     };
     let sweep = deployment.submit(SWEEP);

@@ -5,7 +5,7 @@ use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use crate::service::jobs::JobLimits;
+use crate::service::jobs::{JobLimits, QueueConfig, default_replica_id};
 use crate::service::shed::ShedLimits;
 use crate::service::store::Database;
 
@@ -24,6 +24,24 @@ pub struct ServeConfig {
     /// `grasplab.sqlite3` in `--data-dir`.
     #[arg(long, env = "GRASPLAB_DATABASE_URL", hide_env_values = true)]
     pub database: Option<String>,
+    /// This replica's id, the owner of its workers' leases on jobs (default: the host's name
+    /// and 8 random hex digits, new at each start). Give each replica its own; a stable one
+    /// lets a restarted replica on PostgreSQL give back its previous process's jobs at once
+    /// instead of when their leases end.
+    #[arg(long, env = "GRASPLAB_REPLICA_ID")]
+    pub replica_id: Option<String>,
+    /// How long a worker's claim on a job lasts without a heartbeat (ms): a replica that dies
+    /// has its jobs claimed again by another this long after its last heartbeat.
+    #[arg(long, env = "GRASPLAB_LEASE_MS", default_value_t = 15_000, value_parser = clap::value_parser!(u64).range(1..))]
+    pub lease_ms: u64,
+    /// How often a running job's lease is renewed, with its progress (ms; less than
+    /// `--lease-ms`). A job canceled on another replica stops here within one heartbeat.
+    #[arg(long, env = "GRASPLAB_HEARTBEAT_MS", default_value_t = 5_000, value_parser = clap::value_parser!(u64).range(1..))]
+    pub heartbeat_ms: u64,
+    /// How often an idle worker looks for jobs that other replicas queued (ms; a submission
+    /// here wakes one at once).
+    #[arg(long, env = "GRASPLAB_POLL_MS", default_value_t = 250, value_parser = clap::value_parser!(u64).range(1..))]
+    pub poll_ms: u64,
     /// Jobs run at once (default: the number of cores).
     #[arg(long, env = "GRASPLAB_WORKERS")]
     pub workers: Option<usize>,
@@ -85,10 +103,6 @@ pub struct ServeConfig {
     /// events (checked at start-up and every hour; default: keep every job until deleted).
     #[arg(long, env = "GRASPLAB_RETENTION_DAYS", value_parser = clap::value_parser!(u64).range(1..=36_500))]
     pub retention_days: Option<u64>,
-    /// This replica's name: the `replica` label of its `/metrics` (default: the host name
-    /// and a short random suffix, new at each start). 1–64 letters, digits, `.`, `_`, `-`.
-    #[arg(long, env = "GRASPLAB_REPLICA_ID")]
-    pub replica_id: Option<String>,
     /// Log as JSON lines instead of text.
     #[arg(long, env = "GRASPLAB_LOG_JSON")]
     pub log_json: bool,
@@ -102,11 +116,6 @@ pub struct ConfigError {
     pub flag: &'static str,
     /// What it must be.
     pub reason: String,
-}
-
-/// A character a replica id may have.
-fn replica_char(c: char) -> bool {
-    c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-')
 }
 
 fn usize_of(v: u64) -> usize {
@@ -146,6 +155,38 @@ impl ServeConfig {
         })
     }
 
+    /// How this replica takes jobs from the queue.
+    ///
+    /// # Errors
+    /// A heartbeat not shorter than the lease, or an empty replica id.
+    pub fn queue(&self) -> Result<QueueConfig, ConfigError> {
+        if self.heartbeat_ms >= self.lease_ms {
+            return Err(ConfigError {
+                flag: "heartbeat-ms",
+                reason: format!(
+                    "must be less than --lease-ms ({}), got {}",
+                    self.lease_ms, self.heartbeat_ms
+                ),
+            });
+        }
+        let replica_id = match &self.replica_id {
+            Some(id) if id.trim().is_empty() => {
+                return Err(ConfigError {
+                    flag: "replica-id",
+                    reason: "must not be empty".into(),
+                });
+            }
+            Some(id) => id.clone(),
+            None => default_replica_id(),
+        };
+        Ok(QueueConfig {
+            replica_id,
+            lease: Duration::from_millis(self.lease_ms),
+            heartbeat: Duration::from_millis(self.heartbeat_ms),
+            poll: Duration::from_millis(self.poll_ms),
+        })
+    }
+
     /// The database of the jobs: `--database`, or the SQLite file in `--data-dir`.
     ///
     /// # Errors
@@ -158,35 +199,6 @@ impl ServeConfig {
                 reason: e.to_string(),
             }),
         }
-    }
-
-    /// The replica id: `--replica-id`, or `<host name>-<4 random hex digits>`.
-    ///
-    /// # Errors
-    /// An id that is empty, longer than 64 characters or has other characters than letters,
-    /// digits, `.`, `_` and `-`.
-    pub fn replica_id(&self) -> Result<String, ConfigError> {
-        let Some(id) = &self.replica_id else {
-            let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
-                .ok()
-                .or_else(|| std::env::var("HOSTNAME").ok())
-                .map(|h| h.trim().to_owned())
-                .filter(|h| !h.is_empty() && h.len() <= 59 && h.chars().all(replica_char))
-                .unwrap_or_else(|| "grasplab".to_owned());
-            let mut suffix = [0u8; 2];
-            getrandom::fill(&mut suffix).map_err(|e| ConfigError {
-                flag: "replica-id",
-                reason: format!("no random suffix for the default: {e}"),
-            })?;
-            return Ok(format!("{host}-{:02x}{:02x}", suffix[0], suffix[1]));
-        };
-        if id.is_empty() || id.len() > 64 || !id.chars().all(replica_char) {
-            return Err(ConfigError {
-                flag: "replica-id",
-                reason: format!("must be 1 to 64 letters, digits, '.', '_' or '-', got {id:?}"),
-            });
-        }
-        Ok(id.clone())
     }
 
     /// The request timeout.
@@ -216,55 +228,5 @@ impl ServeConfig {
     /// Largest WebSocket message.
     pub fn max_ws_message_bytes(&self) -> usize {
         usize_of(self.max_ws_message_bytes)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use clap::Parser;
-
-    #[derive(Parser)]
-    struct Serve {
-        #[command(flatten)]
-        config: ServeConfig,
-    }
-
-    fn config(args: &[&str]) -> ServeConfig {
-        Serve::try_parse_from(std::iter::once("serve").chain(args.iter().copied()))
-            .unwrap()
-            .config
-    }
-
-    #[test]
-    fn the_replica_id_is_given_or_the_host_name_with_a_random_suffix() {
-        assert_eq!(
-            config(&["--replica-id", "web-2.eu_1"])
-                .replica_id()
-                .unwrap(),
-            "web-2.eu_1"
-        );
-        let (a, b) = (
-            config(&[]).replica_id().unwrap(),
-            config(&[]).replica_id().unwrap(),
-        );
-        for id in [&a, &b] {
-            let (host, suffix) = id.rsplit_once('-').unwrap();
-            assert!(!host.is_empty(), "{id}");
-            assert!(
-                suffix.len() == 4 && suffix.chars().all(|c| c.is_ascii_hexdigit()),
-                "{id}"
-            );
-        }
-        for bad in ["", "a b", "x\"y", &"r".repeat(65)] {
-            let e = config(&["--replica-id", bad])
-                .replica_id()
-                .unwrap_err()
-                .to_string();
-            assert!(
-                e.starts_with("--replica-id: must be 1 to 64 letters"),
-                "{bad:?}: {e}"
-            );
-        }
     }
 }
