@@ -584,9 +584,24 @@ async fn the_served_binary_has_live_sessions_and_the_playground() {
     }
     assert_eq!(kinds, ["started", "frame", "frame"]);
     let (_, metrics) = get(&format!("{}/metrics", server.url));
-    assert!(metrics.contains("grasplab_live_sessions 1"), "{metrics}");
-    assert!(
-        metrics.contains("grasplab_live_samples_missed_total 0"),
+    // Each sample is labelled with the replica (its default id here).
+    let sample = |name: &str| {
+        metrics.lines().find_map(|l| {
+            let (_, value) = l
+                .strip_prefix(name)?
+                .strip_prefix("{replica=\"")?
+                .split_once("\"} ")?;
+            Some(value.to_owned())
+        })
+    };
+    assert_eq!(
+        sample("grasplab_live_sessions").as_deref(),
+        Some("1"),
+        "{metrics}"
+    );
+    assert_eq!(
+        sample("grasplab_live_samples_missed_total").as_deref(),
+        Some("0"),
         "{metrics}"
     );
     ws.send(Message::Text(r#"{"type": "stop"}"#.into()))

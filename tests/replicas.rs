@@ -15,6 +15,7 @@
 #[expect(dead_code, reason = "these tests use only part of the shared helpers")]
 mod common;
 #[path = "common/postgres.rs"]
+#[expect(dead_code, reason = "these tests use only part of the cluster helper")]
 mod postgres_cluster;
 #[path = "common/server.rs"]
 mod server;
@@ -127,12 +128,18 @@ fn wait_for_state(server: &Server, id: &str, state: &str, within: Duration) -> V
     }
 }
 
-/// A sample of the replica's `/metrics` (a metric without labels).
+/// A sample of the replica's `/metrics` (a metric without labels but its `replica`).
 fn metric(server: &Server, name: &str) -> f64 {
     let (status, text) = get(&format!("{}/metrics", server.url));
     assert_eq!(status, 200, "{text}");
     text.lines()
-        .find_map(|l| l.strip_prefix(name)?.strip_prefix(' ')?.parse().ok())
+        .find_map(|l| {
+            let (_, value) = l
+                .strip_prefix(name)?
+                .strip_prefix("{replica=\"")?
+                .split_once("\"} ")?;
+            value.parse().ok()
+        })
         .unwrap_or_else(|| panic!("no {name} in {text}"))
 }
 

@@ -19,7 +19,8 @@ use tower_http::timeout::TimeoutLayer;
 use tower_http::trace::TraceLayer;
 
 use crate::service::error::ApiError;
-use crate::service::metrics::Gauges;
+use crate::service::metrics::{self, Gauges};
+use crate::service::ready;
 use crate::service::shed::{RunAccess, ShedLimits, Shedding};
 use crate::service::state::AppState;
 use crate::service::store::JobState;
@@ -58,16 +59,6 @@ async fn healthz() -> &'static str {
     "ok\n"
 }
 
-async fn readyz(State(state): State<AppState>) -> Response {
-    if *state.shutdown.borrow() {
-        return (StatusCode::SERVICE_UNAVAILABLE, "shutting down\n").into_response();
-    }
-    match state.jobs.counts().await {
-        Ok(_) => "ready\n".into_response(),
-        Err(e) => ApiError::from(e).into_response(),
-    }
-}
-
 async fn metrics(State(state): State<AppState>) -> Result<Response, ApiError> {
     let jobs_by_state = state.jobs.counts().await?;
     let queued = jobs_by_state
@@ -87,7 +78,7 @@ async fn metrics(State(state): State<AppState>) -> Result<Response, ApiError> {
             axum::http::header::CONTENT_TYPE,
             HeaderValue::from_static("text/plain; version=0.0.4"),
         )],
-        state.metrics.render(&gauges),
+        metrics::label_replica(&state.metrics.render(&gauges), &state.replica_id),
     )
         .into_response())
 }
@@ -145,7 +136,7 @@ pub fn app(state: &AppState, options: &AppOptions) -> Router {
         .method_not_allowed_fallback(crate::service::api::method_not_allowed);
     let operations = Router::new()
         .route("/healthz", get(healthz))
-        .route("/readyz", get(readyz))
+        .route("/readyz", get(ready::readyz))
         .route("/metrics", get(metrics))
         .with_state(state.clone());
     let mut router = Router::new()
@@ -227,6 +218,8 @@ mod tests {
             max_body_bytes,
             max_ws_message_bytes: 1 << 16,
             shutdown: rx,
+            database: Arc::from("sqlite://:memory:"),
+            replica_id: Arc::from("test-1"),
         };
         app(
             &state,
@@ -565,9 +558,14 @@ mod tests {
                 .to_vec(),
         )
         .unwrap();
-        assert!(text.contains("grasplab_jobs{state=\"queued\"} 0"), "{text}");
         assert!(
-            text.contains("grasplab_http_request_seconds_count{status=\"2xx\"} 2"),
+            text.contains("grasplab_jobs{replica=\"test-1\",state=\"queued\"} 0"),
+            "{text}"
+        );
+        assert!(
+            text.contains(
+                "grasplab_http_request_seconds_count{replica=\"test-1\",status=\"2xx\"} 2"
+            ),
             "{text}"
         );
     }

@@ -15,6 +15,7 @@ use crate::service::config::ServeConfig;
 use crate::service::jobs::Jobs;
 use crate::service::live::{Live, LiveLimits};
 use crate::service::metrics::Metrics;
+use crate::service::retention;
 use crate::service::state::AppState;
 use crate::service::store::JobStore;
 
@@ -76,6 +77,7 @@ impl Service {
         tracing::info!(database = %database.redacted(), "job store opened");
         let metrics = Arc::new(Metrics::default());
         tracing::info!(replica = %queue.replica_id, "replica id");
+        let queue_replica = queue.replica_id.clone();
         let jobs = Jobs::with_queue(store, limits, queue, Arc::clone(&metrics));
         let recovered = jobs.recover().await?;
         if recovered > 0 {
@@ -99,6 +101,8 @@ impl Service {
             max_body_bytes: config.max_body_bytes(),
             max_ws_message_bytes: config.max_ws_message_bytes(),
             shutdown: shutdown_rx.clone(),
+            database: Arc::from(database.redacted()),
+            replica_id: Arc::from(queue_replica.as_str()),
         };
         let router = app(
             &state,
@@ -119,6 +123,9 @@ impl Service {
                 tracing::debug!(error = %e, "TCP_NODELAY not set on a connection");
             }
         });
+        if let Some(days) = config.retention_days {
+            drop(retention::spawn(jobs.store(), days, shutdown_rx.clone()));
+        }
         let mut workers = jobs.spawn_workers(config.workers(), &shutdown_rx);
         let grace = Duration::from_secs(config.shutdown_grace_secs);
         let mut server_shutdown = shutdown_rx.clone();

@@ -26,4 +26,8 @@ pub struct AppState {
     pub max_ws_message_bytes: usize,
     /// Becomes true when the server shuts down.
     pub shutdown: watch::Receiver<bool>,
+    /// The job store's database as shown (its URL without the password): `/readyz` names it.
+    pub database: Arc<str>,
+    /// This replica's id (`--replica-id`): the `replica` label of `/metrics`.
+    pub replica_id: Arc<str>,
 }

@@ -15,6 +15,7 @@ mod rows;
 mod schema;
 mod sqlite;
 pub mod table;
+mod tls;
 
 pub use database::Database;
 pub use migrate::{HISTORY as MIGRATION_HISTORY, LATEST as MIGRATION_VERSION};
@@ -22,6 +23,7 @@ pub use postgres::PostgresStore;
 pub use schema::{VERSION as SCHEMA_VERSION, current_key};
 pub use sqlite::{FILE_NAME as SQLITE_FILE_NAME, SqliteStore};
 pub use table::{ResultRows, Row, SweepRecord};
+pub use tls::TlsMode;
 
 use serde::{Deserialize, Serialize};
 
@@ -476,4 +478,18 @@ pub trait JobStore: Send + Sync {
     /// # Errors
     /// Storage failure.
     fn event_log_end(&self, id: &str) -> StoreResult<(u64, bool)>;
+    /// Answers a trivial query (`SELECT 1`), waiting at most `timeout` for a connection (the
+    /// readiness check, `/readyz`).
+    ///
+    /// # Errors
+    /// The database does not answer: unreachable, down, or no connection free in time.
+    fn ping(&self, timeout: std::time::Duration) -> StoreResult<()>;
+    /// Deletes every finished job (succeeded, failed, canceled) whose `finished_at` is before
+    /// `cutoff` (the same RFC 3339 form, so text order is time order), with its results,
+    /// artifacts and events (`--retention-days`); the number deleted. One `DELETE`: safe when
+    /// several replicas run it at once (each row goes once).
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn delete_finished_before(&self, cutoff: &str) -> StoreResult<u64>;
 }
