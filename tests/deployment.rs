@@ -125,8 +125,8 @@ fn a_jobs_events_websocket_works_through_nginx() {
     );
     deployment.wait_succeeded(std::slice::from_ref(&sweep), Duration::from_mins(1));
     // Progress up to every point, then the final state, then 1000.
-    let (events, code) = follower.join();
-    assert_eq!(code, Some(1000), "{events:?}");
+    let (events, code, connections) = follower.join();
+    assert_eq!((code, connections), (Some(1000), 1), "{events:?}");
     let last = events.last().expect("events");
     assert_eq!(
         (last["type"].as_str(), last["job"]["state"].as_str()),

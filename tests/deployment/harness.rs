@@ -69,6 +69,21 @@ pub fn json(text: &str) -> Value {
     serde_json::from_str(text).unwrap_or_else(|e| panic!("not JSON ({e}): {text}"))
 }
 
+/// Submits a job body to `jobs_url` (an `…/api/v1/jobs`); its id.
+pub fn submit_to(jobs_url: &str, body: &str) -> String {
+    let mut r = agent()
+        .post(jobs_url)
+        .header("content-type", "application/json")
+        .send(body)
+        .unwrap_or_else(|e| panic!("POST {jobs_url}: {e}"));
+    let text = r.body_mut().read_to_string().unwrap_or_default();
+    assert_eq!(r.status().as_u16(), 202, "{text}");
+    json(&text)["id"]
+        .as_str()
+        .unwrap_or_else(|| panic!("no id in {text}"))
+        .to_owned()
+}
+
 /// The body of a run job: the Fig. 7 preset (`scenarios/fig7_shaping_90.json`) cut to
 /// `duration_secs` of simulated time.
 pub fn run_body(duration_secs: f64) -> String {
@@ -199,17 +214,7 @@ impl Deployment {
 
     /// Submits a job body through nginx; its id.
     pub fn submit(&self, body: &str) -> String {
-        let mut r = agent()
-            .post(self.api("/jobs"))
-            .header("content-type", "application/json")
-            .send(body)
-            .unwrap_or_else(|e| panic!("POST /jobs: {e}"));
-        let text = r.body_mut().read_to_string().unwrap_or_default();
-        assert_eq!(r.status().as_u16(), 202, "{text}");
-        json(&text)["id"]
-            .as_str()
-            .unwrap_or_else(|| panic!("no id in {text}"))
-            .to_owned()
+        submit_to(&self.api("/jobs"), body)
     }
 
     /// Submits `n` copies of a job body through nginx; their ids.
@@ -283,17 +288,41 @@ impl Deployment {
     }
 }
 
-/// A job's events followed over WebSocket on a thread of its own, until the stream closes.
+/// A job's events followed over WebSocket on a thread of its own until the final state, as
+/// the page follows them: a connection that drops without a normal close (its replica was
+/// killed) is opened again after the last event's id (`?after=ID`), through the same URL.
 pub struct Follower {
-    thread: std::thread::JoinHandle<(Vec<Value>, Option<u16>)>,
+    thread: std::thread::JoinHandle<Followed>,
 }
 
-/// What a [`Follower`] saw: its text messages and the close code.
-pub type Followed = (Vec<Value>, Option<u16>);
+/// What a [`Follower`] saw: its text messages, the last close code and how many connections
+/// it took.
+pub type Followed = (Vec<Value>, Option<u16>, usize);
+
+/// One connection: reads until the server closes it (`Some(code)`) or it drops (`None`),
+/// appending the messages.
+async fn follow_once(url: &str, messages: &mut Vec<Value>) -> Option<u16> {
+    let connect = tokio::time::timeout(
+        Duration::from_secs(10),
+        tokio_tungstenite::connect_async(url),
+    );
+    let Ok(Ok((mut ws, _))) = connect.await else {
+        return None;
+    };
+    while let Some(message) = ws.next().await {
+        match message {
+            Ok(Message::Text(text)) => messages.push(json(&text)),
+            Ok(Message::Close(frame)) => return frame.map(|f| u16::from(f.code)),
+            Ok(_) => {}
+            Err(_) => return None,
+        }
+    }
+    None
+}
 
 impl Follower {
-    /// Connects to `url` (a job's events, e.g. through nginx) and reads until the server
-    /// closes the stream, for `within` at most.
+    /// Follows the events WebSocket `url` (without a query; e.g. through nginx) until the
+    /// server closes it after the job's final state, for `within` at most.
     pub fn start(url: String, within: Duration) -> Self {
         let thread = std::thread::spawn(move || {
             let runtime = tokio::runtime::Builder::new_current_thread()
@@ -301,37 +330,37 @@ impl Follower {
                 .build()
                 .unwrap_or_else(|e| panic!("runtime: {e}"));
             runtime.block_on(async move {
-                let (mut ws, _) = tokio::time::timeout(
-                    Duration::from_secs(10),
-                    tokio_tungstenite::connect_async(url.as_str()),
-                )
-                .await
-                .unwrap_or_else(|_| panic!("{url}: no connection within 10 s"))
-                .unwrap_or_else(|e| panic!("{url}: {e}"));
-                let mut messages = Vec::new();
+                let mut messages: Vec<Value> = Vec::new();
+                let mut connections = 0;
                 let read = async {
-                    while let Some(message) = ws.next().await {
-                        match message {
-                            Ok(Message::Text(text)) => messages.push(json(&text)),
-                            Ok(Message::Close(frame)) => {
-                                return frame.map(|f| u16::from(f.code));
-                            }
-                            Ok(_) => {}
-                            Err(e) => panic!("{url}: {e}"),
+                    loop {
+                        connections += 1;
+                        let last = messages.iter().rev().find_map(|m| m["id"].as_u64());
+                        let at = last.map_or_else(|| url.clone(), |id| format!("{url}?after={id}"));
+                        let code = follow_once(&at, &mut messages).await;
+                        let finished = messages.last().is_some_and(|m| {
+                            m["type"] == "job"
+                                && matches!(
+                                    m["job"]["state"].as_str(),
+                                    Some("succeeded" | "failed" | "canceled")
+                                )
+                        });
+                        if finished || code == Some(1000) {
+                            return code;
                         }
+                        tokio::time::sleep(Duration::from_millis(100)).await;
                     }
-                    None
                 };
                 let code = tokio::time::timeout(within, read)
                     .await
-                    .unwrap_or_else(|_| panic!("{url}: not closed within {within:?}"));
-                (messages, code)
+                    .unwrap_or_else(|_| panic!("{url}: no final state within {within:?}"));
+                (messages, code, connections)
             })
         });
         Self { thread }
     }
 
-    /// Waits for the stream's end: the messages and the close code.
+    /// Waits for the final state: the messages, the close code and the connections.
     pub fn join(self) -> Followed {
         self.thread
             .join()
