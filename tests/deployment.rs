@@ -3,8 +3,8 @@
 //! with `deploy/nginx.conf`): jobs submitted through nginx to two replicas all succeed, each
 //! once with its full result rows in the database; a job's events WebSocket works through
 //! nginx to the end;
-//! `/readyz` answers through nginx, turns 503 naming the database while PostgreSQL is down,
-//! and the service works again once it is back. Bounded: short runs, every wait with a limit.
+//! `/readyz` answers through nginx, turns 503 naming the database while PostgreSQL is down
+//! under a running job, and the job and the service resume once it is back. Bounded: short runs, every wait with a limit.
 
 #![expect(
     clippy::expect_used,
@@ -169,15 +169,31 @@ fn wait_for_status(url: &str, status: u16, within: Duration) -> String {
 
 #[test]
 fn readyz_fails_while_the_database_is_down_and_the_service_comes_back() {
-    let Some(mut deployment) = Deployment::start("ready", 1, &["--workers", "1"]) else {
+    let flags = [
+        "--workers",
+        "1",
+        "--lease-ms",
+        "2000",
+        "--heartbeat-ms",
+        "400",
+    ];
+    let Some(mut deployment) = Deployment::start("ready", 1, &flags) else {
         return;
     };
     let direct = format!("{}/readyz", deployment.replica_url(0));
     let through = format!("{}/readyz", deployment.nginx.url());
-    deployment.wait_succeeded(
-        &[deployment.submit(&run_body(0.5))],
-        Duration::from_secs(30),
+    // A long job, running when the database stops: 10 runs of 600 simulated seconds (about
+    // 0.6 s each here), stopped after its first.
+    let interrupted = deployment.submit(
+        r#"{"sweep": {"preset": "fig7_shaping_90", "mode": "grid", "parameters": [
+            {"path": "controller.gamma_s_deg", "from": 0, "to": 140, "steps": 10},
+            {"path": "duration_secs", "values": [600]}]}}"#,
     );
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while deployment.job(&interrupted)["progress"]["done"] == 0 {
+        assert!(Instant::now() < deadline, "the long run did not start");
+        std::thread::sleep(Duration::from_millis(50));
+    }
 
     deployment.cluster.stop();
     let started = Instant::now();
@@ -204,6 +220,9 @@ fn readyz_fails_while_the_database_is_down_and_the_service_comes_back() {
     deployment.cluster.restart();
     wait_for_status(&direct, 200, Duration::from_secs(15));
     assert_eq!(get(&through).0, 200, "through nginx");
+    // The job that the outage interrupted (its heartbeat and its outcome could not be stored)
+    // resumes once the database is back.
+    deployment.wait_succeeded(&[interrupted], Duration::from_mins(1));
     let id = deployment.submit(&run_body(0.5));
     deployment.wait_succeeded(&[id], Duration::from_secs(30));
     // A replica killed and started again on its port serves again through nginx.
