@@ -89,7 +89,8 @@ fn two_postgres_stores_over_one_database_claim_every_job_once_and_share_idempote
                     let lease = suite::lease_of(&format!("replica-{t}"), 60_000);
                     barrier.wait();
                     let mut mine = Vec::new();
-                    while let Some(c) = store.claim(&lease, "t").expect("claim") {
+                    while let Some(c) = store.claim(&lease, "t", suite::CHUNK_RUNS).expect("claim")
+                    {
                         mine.push(c);
                     }
                     mine
@@ -166,7 +167,10 @@ fn a_postgres_start_gives_back_its_own_replicas_jobs_and_leases_those_from_befor
         )
         .expect("an old binary's start");
     assert!(
-        store.claim(&theirs, "t").expect("claim").is_none(),
+        store
+            .claim(&theirs, "t", suite::CHUNK_RUNS)
+            .expect("claim")
+            .is_none(),
         "a job without a lease is not claimed"
     );
     let restarted = suite::lease_of("replica-a", 50);
@@ -177,11 +181,14 @@ fn a_postgres_start_gives_back_its_own_replicas_jobs_and_leases_those_from_befor
         (JobState::Queued, JobState::Running, JobState::Running),
         "only this replica's own job goes back; another's keeps its lease"
     );
-    let claimed = store.claim(&theirs, "t").expect("claim").expect("mine");
+    let claimed = store
+        .claim(&theirs, "t", suite::CHUNK_RUNS)
+        .expect("claim")
+        .expect("mine");
     assert_eq!(claimed.id, "mine");
     std::thread::sleep(Duration::from_millis(100));
     let claimed = store
-        .claim(&theirs, "t")
+        .claim(&theirs, "t", suite::CHUNK_RUNS)
         .expect("claim")
         .expect("the old binary's job, its lease ended");
     assert_eq!(

@@ -72,6 +72,9 @@ pub fn lease_of(owner: &str, millis: u64) -> Lease {
     }
 }
 
+/// Runs per chunk of a sweep in the claims of these checks.
+pub const CHUNK_RUNS: u64 = 25;
+
 /// This replica's lease: long enough never to end in a check.
 pub fn lease() -> Lease {
     lease_of("replica-a", 60_000)
@@ -553,7 +556,12 @@ fn an_unknown_job_has_nothing(store: &dyn JobStore) {
         .expect("an artifact of no job is dropped");
     assert_eq!(store.artifact("x", "a").expect("artifact"), None);
     assert_eq!(store.recover(&lease()).expect("recover"), 0);
-    assert!(store.claim(&lease(), "t").expect("claim").is_none());
+    assert!(
+        store
+            .claim(&lease(), "t", CHUNK_RUNS)
+            .expect("claim")
+            .is_none()
+    );
     assert!(!store.renew("x", 1, &lease(), 1).expect("renew"));
     assert_eq!(
         store
@@ -707,7 +715,7 @@ fn a_stale_worker_cannot_store_over_a_restarted_or_canceled_job(store: &dyn JobS
     // The stalled replica's lease ends: another claims the job again, a newer fencing token.
     std::thread::sleep(Duration::from_millis(20));
     let again = store
-        .claim(&lease(), "t2")
+        .claim(&lease(), "t2", CHUNK_RUNS)
         .expect("claim")
         .expect("the job whose lease ended");
     assert_eq!(
@@ -715,7 +723,9 @@ fn a_stale_worker_cannot_store_over_a_restarted_or_canceled_job(store: &dyn JobS
         Claim {
             id: "a".into(),
             fence: first + 1,
-            expired: true
+            expired: true,
+            started: false,
+            chunk: None,
         },
         "the oldest claimable job, its token one more, counted as a lease expiry"
     );
@@ -763,7 +773,10 @@ fn claims_take_the_oldest_job_and_never_one_twice(store: &dyn JobStore) {
         inserted(store, &new_job(id, None));
     }
     assert!(store.cancel("a", "t").expect("cancel"));
-    let b = store.claim(&lease(), "t1").expect("claim").expect("b");
+    let b = store
+        .claim(&lease(), "t1", CHUNK_RUNS)
+        .expect("claim")
+        .expect("b");
     assert_eq!((b.id.as_str(), b.fence, b.expired), ("b", 1, false));
     let running = store.get("b").expect("get").expect("job");
     assert_eq!(
@@ -775,15 +788,24 @@ fn claims_take_the_oldest_job_and_never_one_twice(store: &dyn JobStore) {
         (JobState::Running, Some("t1"), 0)
     );
     let other = lease_of("replica-b", 60_000);
-    let c = store.claim(&other, "t2").expect("claim").expect("c");
+    let c = store
+        .claim(&other, "t2", CHUNK_RUNS)
+        .expect("claim")
+        .expect("c");
     assert_eq!(c.id, "c", "a running job under a live lease is not claimed");
     assert!(
-        store.claim(&other, "t3").expect("claim").is_none(),
+        store
+            .claim(&other, "t3", CHUNK_RUNS)
+            .expect("claim")
+            .is_none(),
         "none left"
     );
     // Requeued at a shutdown: its lease released, another replica claims it at once.
     assert!(store.requeue("c", c.fence).expect("requeue"));
-    let again = store.claim(&other, "t4").expect("claim").expect("c again");
+    let again = store
+        .claim(&other, "t4", CHUNK_RUNS)
+        .expect("claim")
+        .expect("c again");
     assert_eq!(
         (again.id.as_str(), again.fence, again.expired),
         ("c", 2, false)
@@ -793,7 +815,12 @@ fn claims_take_the_oldest_job_and_never_one_twice(store: &dyn JobStore) {
             .succeed("c", again.fence, "t5", &samples(Vec::new(), 1))
             .expect("succeed")
     );
-    assert!(store.claim(&other, "t6").expect("claim").is_none());
+    assert!(
+        store
+            .claim(&other, "t6", CHUNK_RUNS)
+            .expect("claim")
+            .is_none()
+    );
 }
 
 fn claimers_at_once_get_every_job_exactly_once(store: &dyn JobStore) {
@@ -810,7 +837,7 @@ fn claimers_at_once_get_every_job_exactly_once(store: &dyn JobStore) {
                     let lease = lease_of(&format!("replica-{t}"), 60_000);
                     barrier.wait();
                     let mut mine = Vec::new();
-                    while let Some(c) = store.claim(&lease, "t").expect("claim") {
+                    while let Some(c) = store.claim(&lease, "t", CHUNK_RUNS).expect("claim") {
                         mine.push(c);
                     }
                     mine
@@ -848,7 +875,10 @@ fn a_renewal_keeps_the_lease_and_stores_progress_until_canceled(store: &dyn JobS
         std::thread::sleep(Duration::from_millis(100));
         assert!(store.renew("a", fence, &short, done).expect("renew"));
         assert!(
-            store.claim(&other, "t").expect("claim").is_none(),
+            store
+                .claim(&other, "t", CHUNK_RUNS)
+                .expect("claim")
+                .is_none(),
             "a renewed lease is not claimed"
         );
     }
@@ -862,7 +892,10 @@ fn a_renewal_keeps_the_lease_and_stores_progress_until_canceled(store: &dyn JobS
     assert_eq!(state(store, "a"), JobState::Canceled);
     std::thread::sleep(Duration::from_millis(400));
     assert!(
-        store.claim(&other, "t").expect("claim").is_none(),
+        store
+            .claim(&other, "t", CHUNK_RUNS)
+            .expect("claim")
+            .is_none(),
         "a canceled job is never claimed, its lease ended or not"
     );
 }

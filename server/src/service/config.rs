@@ -42,6 +42,10 @@ pub struct ServeConfig {
     /// here wakes one at once).
     #[arg(long, env = "GRASPLAB_POLL_MS", default_value_t = 250, value_parser = clap::value_parser!(u64).range(1..))]
     pub poll_ms: u64,
+    /// Runs per chunk of a sweep: the first claim of a sweep splits it into chunks of this
+    /// many runs, which any worker of any replica claims (a sweep uses several workers).
+    #[arg(long, env = "GRASPLAB_SWEEP_CHUNK_RUNS", default_value_t = 25, value_parser = clap::value_parser!(u64).range(1..))]
+    pub sweep_chunk_runs: u64,
     /// Jobs run at once (default: the number of cores).
     #[arg(long, env = "GRASPLAB_WORKERS")]
     pub workers: Option<usize>,
@@ -180,6 +184,7 @@ impl ServeConfig {
             lease: Duration::from_millis(self.lease_ms),
             heartbeat: Duration::from_millis(self.heartbeat_ms),
             poll: Duration::from_millis(self.poll_ms),
+            sweep_chunk_runs: self.sweep_chunk_runs,
         })
     }
 

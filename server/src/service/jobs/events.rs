@@ -182,6 +182,30 @@ impl EventLog {
         }
         Ok(Some(id))
     }
+
+    /// Runs `append`, a store operation that logs events of the job (a sweep chunk's commit),
+    /// then sends the events it logged, in order, to the subscribers; holding the order lock
+    /// throughout, so two workers here committing chunks of one job send their ids in order.
+    /// Blocking (the store).
+    ///
+    /// # Errors
+    /// Storage failure (nothing is sent).
+    pub(super) fn logged<T>(
+        &self,
+        append: impl FnOnce() -> Result<(T, Vec<StoredEvent>), StoreError>,
+    ) -> Result<T, StoreError> {
+        let _order = self
+            .order
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let (value, events) = append()?;
+        if self.followed() {
+            for e in events {
+                let _ = self.sender.send(JobEvent::from(e));
+            }
+        }
+        Ok(value)
+    }
 }
 
 /// A job's event stream: where it starts, then what happens.

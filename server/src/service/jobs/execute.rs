@@ -1,13 +1,13 @@
 //! Executing a job on a blocking thread: a run (samples streamed to subscribers, its progress
-//! logged) or a sweep (one row per point, logged), checking its cancel and requeue flags as it
-//! goes.
+//! logged) or a chunk of a sweep (one row per point, logged with the chunk's commit), checking
+//! its cancel, lease and requeue flags as it goes.
 
 use super::error::JobError;
 use super::events::{EventLog, EventProgress, JobEventMessage};
 
 use std::ops::ControlFlow;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 
 use sim_core::columns::ColumnTable;
 use sim_core::scenario::{Scenario, Sweep};
@@ -16,17 +16,21 @@ use crate::outputs::csv::json_number;
 use crate::outputs::record::{RecordProgress, record_until};
 use crate::outputs::summary::Summary;
 use crate::outputs::sweep_rows::SweepColumns;
-use crate::service::store::{JobKind, JobResults, JobStore, ResultRows, StoredJob};
+use crate::service::store::{
+    ChunkCommit, ChunkResults, ChunkSpan, JobResults, JobStore, ResultRows, StoreError,
+};
 
 /// A job that a worker of this replica runs, or that a client here follows while it waits:
 /// its stop flags, live progress and event channel.
 pub(super) struct Active {
     /// A worker of this replica runs it (set and read under the map of active jobs' lock).
     pub(super) running: AtomicBool,
+    /// How many workers here run it (a sweep's chunks may run on several at once).
+    pub(super) workers: AtomicUsize,
     /// A client canceled it.
     pub(super) cancel: AtomicBool,
     /// Its lease is no longer this run's (canceled on another replica, or claimed again).
-    pub(super) lost: AtomicBool,
+    pub(super) lost: Arc<AtomicBool>,
     /// The server is shutting down: stop and put it back in the queue.
     pub(super) requeue: AtomicBool,
     /// Units done (live; the store has it from each heartbeat).
@@ -39,8 +43,9 @@ impl Active {
     pub(super) fn new(store: Arc<dyn JobStore>, id: &str) -> Arc<Self> {
         Arc::new(Self {
             running: AtomicBool::new(false),
+            workers: AtomicUsize::new(0),
             cancel: AtomicBool::new(false),
-            lost: AtomicBool::new(false),
+            lost: Arc::new(AtomicBool::new(false)),
             requeue: AtomicBool::new(false),
             done: AtomicU64::new(0),
             events: EventLog::new(store, id),
@@ -64,9 +69,9 @@ pub(super) enum Interrupt {
     Requeue,
 }
 
-/// How a job's execution ended.
-pub(super) enum Outcome {
-    Done(JobResults),
+/// How a job's (or a sweep chunk's) execution ended.
+pub(super) enum Outcome<T = JobResults> {
+    Done(T),
     Failed(JobError),
     Interrupted(Interrupt),
 }
@@ -83,16 +88,8 @@ pub(super) fn interrupt_of(a: &Active) -> ControlFlow<Interrupt> {
     }
 }
 
-pub(super) fn failed(e: impl Into<JobError>) -> Outcome {
+pub(super) fn failed<T>(e: impl Into<JobError>) -> Outcome<T> {
     Outcome::Failed(e.into())
-}
-
-/// Runs a job to its end on the calling (blocking) thread.
-pub(super) fn execute(job: &StoredJob, active: &Active) -> Outcome {
-    match job.kind {
-        JobKind::Run => execute_run(&job.spec, active),
-        JobKind::Sweep => execute_sweep(&job.spec, active),
-    }
 }
 
 pub(super) fn execute_run(spec: &str, active: &Active) -> Outcome {
@@ -164,7 +161,16 @@ pub(super) fn execute_run(spec: &str, active: &Active) -> Outcome {
     }
 }
 
-pub(super) fn execute_sweep(spec: &str, active: &Active) -> Outcome {
+/// Runs a chunk of a sweep, runs `span.first .. span.first + span.runs`, on the calling
+/// (blocking) thread; `lost` is this chunk's own lease loss, `done` its runs done (for its
+/// heartbeat). Its progress events are logged with its commit.
+pub(super) fn execute_chunk(
+    spec: &str,
+    span: ChunkSpan,
+    active: &Active,
+    lost: &AtomicBool,
+    done: &AtomicU64,
+) -> Outcome<ChunkResults> {
     // The columns of `grasplab sweep`'s CSV.
     let (plan, layout) = match Sweep::from_json(spec)
         .and_then(|s| s.plan())
@@ -173,33 +179,66 @@ pub(super) fn execute_sweep(spec: &str, active: &Active) -> Outcome {
         Ok(p) => p,
         Err(e) => return failed(e),
     };
-    let mut rows = Vec::with_capacity(plan.len());
-    let mut table = Vec::with_capacity(plan.len());
-    for k in 0..plan.len() {
+    let first = usize::try_from(span.first).unwrap_or(usize::MAX);
+    let end = first
+        .saturating_add(usize::try_from(span.runs).unwrap_or(usize::MAX))
+        .min(plan.len());
+    let mut rows = Vec::with_capacity(end.saturating_sub(first));
+    let mut runs = Vec::with_capacity(end.saturating_sub(first));
+    for k in first..end {
         if let ControlFlow::Break(why) = interrupt_of(active) {
             return Outcome::Interrupted(why);
         }
+        if lost.load(Ordering::Relaxed) {
+            return Outcome::Interrupted(Interrupt::Lost);
+        }
         let row = layout.run_index(&plan, k);
         rows.push(layout.record(&row));
-        let row = layout.to_json(&row);
-        active.done.store(k as u64 + 1, Ordering::Relaxed);
-        active.progress(
-            &JobEventMessage::Progress {
-                progress: EventProgress {
-                    done: k + 1,
-                    total: Some(plan.len()),
-                    unit: "runs",
-                },
-                row: Some(&row),
-            },
-            None,
-        );
-        table.push(row);
+        runs.push(layout.to_json(&row));
+        done.store((k + 1 - first) as u64, Ordering::Relaxed);
     }
-    let summary = serde_json::json!({ "runs": table, "parameters": layout.params() });
-    Outcome::Done(JobResults {
-        summary: summary.to_string(),
+    Outcome::Done(ChunkResults {
         columns: layout.keys(),
-        rows: ResultRows::Sweep(rows),
+        parameters: layout.params().to_vec(),
+        runs,
+        rows,
+    })
+}
+
+/// Commits a chunk's results (blocking: the store), logging one progress event per run, as
+/// the run's row with the sweep's runs done over all its chunks, and sends them to the
+/// subscribers here. `None` for a stale or canceled chunk (nothing written).
+///
+/// # Errors
+/// Storage failure.
+pub(super) fn commit_chunk(
+    active: &Active,
+    store: &dyn JobStore,
+    id: &str,
+    claim: (u64, u64),
+    total: u64,
+    at: &str,
+    results: &ChunkResults,
+) -> Result<Option<ChunkCommit>, StoreError> {
+    let (chunk, fence) = claim;
+    let total = usize::try_from(total).unwrap_or(usize::MAX);
+    let mut message = |event: u64, done: u64, k: usize| {
+        JobEventMessage::Progress {
+            progress: EventProgress {
+                done: usize::try_from(done).unwrap_or(usize::MAX),
+                total: Some(total),
+                unit: "runs",
+            },
+            row: results.runs.get(k),
+        }
+        .to_text(event)
+    };
+    active.events.logged(|| {
+        let committed = store.commit_chunk(id, chunk, fence, at, results, &mut message)?;
+        let events = committed
+            .as_ref()
+            .map(|c| c.events.clone())
+            .unwrap_or_default();
+        Ok((committed, events))
     })
 }

@@ -35,7 +35,7 @@ use std::sync::{Arc, Mutex};
 use tokio::sync::{Notify, broadcast};
 
 use crate::service::metrics::Metrics;
-use crate::service::store::{Inserted, JobState, JobStore, NewJob, StoreError, StoredJob};
+use crate::service::store::{Inserted, JobKind, JobState, JobStore, NewJob, StoreError, StoredJob};
 
 /// The job system: the store (which is the queue), this replica's workers' shared state.
 pub struct Jobs {
@@ -114,11 +114,18 @@ impl Jobs {
             .entry(id.to_owned())
             .or_insert_with(|| Active::new(Arc::clone(&self.store), id));
         a.running.store(true, Ordering::Relaxed);
+        a.workers.fetch_add(1, Ordering::Relaxed);
         Arc::clone(a)
     }
 
+    /// A worker here ended its run of the job (a run job, or one chunk of a sweep): the entry
+    /// goes with the last worker here that runs it.
     fn deactivate(&self, id: &str) {
-        if let Ok(mut map) = self.active.lock() {
+        if let Ok(mut map) = self.active.lock()
+            && map
+                .get(id)
+                .is_none_or(|a| a.workers.fetch_sub(1, Ordering::Relaxed) <= 1)
+        {
             map.remove(id);
         }
     }
@@ -150,7 +157,11 @@ impl Jobs {
     /// The API view of a stored job, with live progress for a running one.
     fn view(&self, job: &StoredJob) -> Job {
         let done = match (job.state, self.active(&job.id)) {
-            (JobState::Running, Some(a)) if a.running.load(Ordering::Relaxed) => {
+            // A sweep's chunks may run on several workers and replicas: its stored progress
+            // is the sum of theirs.
+            (JobState::Running, Some(a))
+                if job.kind == JobKind::Run && a.running.load(Ordering::Relaxed) =>
+            {
                 a.done.load(Ordering::Relaxed)
             }
             _ => job.progress.0,

@@ -6,11 +6,10 @@
 //! stops the run at once, and its outcome is not stored (the fencing token refuses it anyway).
 
 use std::sync::Arc;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use super::execute::Active;
-use crate::service::store::{JobStore, Lease};
+use crate::service::store::{JobStore, Lease, StoreResult};
 
 /// How this replica takes work from the shared queue.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -24,6 +23,8 @@ pub struct QueueConfig {
     /// How often an idle worker looks for work that another replica queued (a submission to
     /// this replica wakes one at once).
     pub poll: Duration,
+    /// Runs per chunk of a sweep (the unit of work that any worker claims).
+    pub sweep_chunk_runs: u64,
 }
 
 impl Default for QueueConfig {
@@ -33,6 +34,7 @@ impl Default for QueueConfig {
             lease: Duration::from_secs(15),
             heartbeat: Duration::from_secs(5),
             poll: Duration::from_millis(250),
+            sweep_chunk_runs: 25,
         }
     }
 }
@@ -64,32 +66,30 @@ pub fn default_replica_id() -> String {
     format!("{host}-{suffix}")
 }
 
-/// Renews the lease of job `id` under `fence` every `heartbeat` with its progress, until the
-/// task is aborted (the run ended) or a renewal is refused: then the run is told to stop
-/// (`lost`). A renewal that fails for the database's sake is logged and tried again at the
-/// next beat (the lease may end meanwhile; the fencing token keeps the job's outcome right).
+/// Renews a lease every `every` with `renew` (a job's or a sweep chunk's renewal, which reads
+/// its progress), until the task is aborted (the run ended) or a renewal is refused: then the
+/// run is told to stop (`lost`). A renewal that fails for the database's sake is logged and
+/// tried again at the next beat (the lease may end meanwhile; the fencing token keeps the
+/// job's outcome right).
 pub(super) async fn heartbeat(
     store: Arc<dyn JobStore>,
     id: String,
-    fence: u64,
-    lease: Lease,
     every: Duration,
-    active: Arc<Active>,
+    renew: Arc<dyn Fn(&dyn JobStore) -> StoreResult<bool> + Send + Sync>,
+    lost: Arc<AtomicBool>,
 ) {
     let mut beat = tokio::time::interval(every);
     beat.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     beat.tick().await;
     loop {
         beat.tick().await;
-        let done = active.done.load(Ordering::Relaxed);
-        let (store, key, lease) = (Arc::clone(&store), id.clone(), lease.clone());
-        let renewed =
-            tokio::task::spawn_blocking(move || store.renew(&key, fence, &lease, done)).await;
+        let (store, renew) = (Arc::clone(&store), Arc::clone(&renew));
+        let renewed = tokio::task::spawn_blocking(move || renew(store.as_ref())).await;
         match renewed {
             Ok(Ok(true)) => {}
             Ok(Ok(false)) => {
                 tracing::info!(job = %id, "lease lost (canceled or claimed again): stopping");
-                active.lost.store(true, Ordering::Relaxed);
+                lost.store(true, Ordering::Relaxed);
                 return;
             }
             Ok(Err(e)) => tracing::warn!(job = %id, error = %e, "cannot renew the job's lease"),

@@ -2,12 +2,13 @@
 //! `samples` as sent and its `progress` as logged, a sweep's `progress` with its row.
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU64};
 
 use serde_json::{Value, json};
 use sim_core::scenario::presets;
 
 use super::events::JobEvent;
-use super::execute::{Active, execute_run, execute_sweep};
+use super::execute::{Active, Outcome, commit_chunk, execute_chunk, execute_run};
 use super::view::Job;
 use crate::service::store::{JobKind, JobStore, NewJob, SqliteStore};
 
@@ -16,22 +17,27 @@ fn value(text: &str) -> Value {
 }
 
 /// The events a job sends to a subscriber while it executes, and those it logs.
-fn events_of(run: impl FnOnce(&Active)) -> (Vec<Value>, Vec<Value>) {
+fn events_of(
+    kind: JobKind,
+    spec: &str,
+    total: u64,
+    run: impl FnOnce(&Active, &dyn JobStore),
+) -> (Vec<Value>, Vec<Value>) {
     let store = Arc::new(SqliteStore::in_memory().expect("a store"));
     store
         .insert(&NewJob {
             id: "j".into(),
-            kind: JobKind::Run,
-            spec: "{}".into(),
+            kind,
+            spec: spec.into(),
             content_hash: "h".into(),
             idempotency_key: None,
-            total: 1,
+            total,
             created_at: "t".into(),
         })
         .expect("a job");
     let active = Active::new(Arc::clone(&store) as Arc<dyn JobStore>, "j");
     let mut rx = active.events.subscribe();
-    run(&active);
+    run(&active, store.as_ref());
     let mut sent = Vec::new();
     while let Ok(event) = rx.try_recv() {
         sent.push(value(&event.text));
@@ -83,7 +89,7 @@ fn run_samples() {
     sc.duration_secs = 0.004;
     sc.sample_interval_secs = 0.002;
     let spec = sc.to_json_pretty();
-    let (sent, logged) = events_of(|active| {
+    let (sent, logged) = events_of(JobKind::Run, &spec, 1, |active, _| {
         let _ = execute_run(&spec, active);
     });
     let samples = sent
@@ -103,8 +109,21 @@ fn sweep_progress() {
     let spec = r#"{"preset": "fig7_shaping_90", "parameters": [
         {"path": "duration_secs", "values": [0.01]},
         {"path": "controller.gamma_s_deg", "values": [0, 90]}], "mode": "grid"}"#;
-    let (sent, logged) = events_of(|active| {
-        let _ = execute_sweep(spec, active);
+    let (sent, logged) = events_of(JobKind::Sweep, spec, 2, |active, store| {
+        let lease = super::QueueConfig::default().lease();
+        let claim = store
+            .claim(&lease, "t", 25)
+            .expect("claim")
+            .expect("a chunk");
+        let span = claim.chunk.expect("a chunk");
+        let (lost, done) = (AtomicBool::new(false), AtomicU64::new(0));
+        let Outcome::Done(results) = execute_chunk(spec, span, active, &lost, &done) else {
+            panic!("the chunk did not run");
+        };
+        let committed = commit_chunk(active, store, "j", (0, claim.fence), 2, "t", &results)
+            .expect("commit")
+            .expect("committed");
+        assert!(committed.finished, "one chunk: the job succeeded with it");
     });
     assert_eq!(sent.len(), 2, "{sent:?}");
     assert_eq!(sent, logged, "a sweep's events are logged as sent");

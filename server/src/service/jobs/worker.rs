@@ -5,16 +5,16 @@
 
 use super::Jobs;
 use super::error::JobError;
-use super::execute::{Interrupt, Outcome, execute};
+use super::execute::{Interrupt, Outcome, commit_chunk, execute_chunk, execute_run};
 use super::ids::now_rfc3339;
 use super::queue::heartbeat;
 
 use std::sync::Arc;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use crate::service::error::ApiError;
-use crate::service::store::{Claim, JobState};
+use crate::service::store::{ChunkSpan, Claim, JobState, JobStore};
 
 impl Jobs {
     /// Starts `n` workers; each stops taking jobs once `shutdown` is true.
@@ -54,7 +54,8 @@ impl Jobs {
     /// store fails (logged; the worker tries again after the poll interval).
     async fn claim(&self) -> Option<Claim> {
         let (lease, at) = (self.queue.lease(), now_rfc3339());
-        match self.db(move |s| s.claim(&lease, &at)).await {
+        let chunk_runs = self.queue.sweep_chunk_runs;
+        match self.db(move |s| s.claim(&lease, &at, chunk_runs)).await {
             Ok(claim) => {
                 if let Some(c) = &claim {
                     self.metrics.job_claimed(c.expired);
@@ -94,15 +95,24 @@ impl Jobs {
         }
     }
 
-    /// Puts a claimed job back in the queue, its lease released.
+    /// Puts a claimed job or chunk back in the queue, its lease released.
     async fn release(&self, claim: &Claim) {
-        let (id, fence) = (claim.id.clone(), claim.fence);
-        if let Err(e) = self.db(move |s| s.requeue(&id, fence)).await {
+        let (id, fence, chunk) = (claim.id.clone(), claim.fence, claim.chunk);
+        let released = self
+            .db(move |s| match chunk {
+                Some(c) => s.requeue_chunk(&id, c.index, fence),
+                None => s.requeue(&id, fence),
+            })
+            .await;
+        if let Err(e) = released {
             tracing::error!(job = %claim.id, error = %e, "cannot release a claimed job");
         }
     }
 
     async fn run_one(&self, claim: Claim) {
+        if let Some(span) = claim.chunk {
+            return self.run_chunk(claim, span).await;
+        }
         let Claim { id, fence, .. } = claim;
         let id = id.as_str();
         let job = match self.stored(id).await {
@@ -117,18 +127,20 @@ impl Jobs {
         let active = self.activate_running(id);
         self.running.fetch_add(1, Ordering::Relaxed);
         self.publish_state(id).await;
+        let (key, lease, progress) = (id.to_owned(), self.queue.lease(), Arc::clone(&active));
         let beating = tokio::spawn(heartbeat(
             Arc::clone(&self.store),
             id.to_owned(),
-            fence,
-            self.queue.lease(),
             self.queue.heartbeat,
-            Arc::clone(&active),
+            Arc::new(move |s: &dyn JobStore| {
+                s.renew(&key, fence, &lease, progress.done.load(Ordering::Relaxed))
+            }),
+            Arc::clone(&active.lost),
         ));
         tracing::info!(job = id, kind = ?job.kind, "job started");
         let clock = Instant::now();
         let exec_active = Arc::clone(&active);
-        let outcome = tokio::task::spawn_blocking(move || execute(&job, &exec_active))
+        let outcome = tokio::task::spawn_blocking(move || execute_run(&job.spec, &exec_active))
             .await
             .unwrap_or_else(|e| Outcome::Failed(JobError::Task(e)));
         beating.abort();
@@ -177,6 +189,106 @@ impl Jobs {
             Err(e) => tracing::error!(job = id, error = %e, "cannot store the job's outcome"),
         }
         tracing::info!(job = id, secs = clock.elapsed().as_secs_f64(), "job ended");
+        self.deactivate(id);
+        self.running.fetch_sub(1, Ordering::Relaxed);
+        self.idle.notify_waiters();
+    }
+
+    /// Runs one chunk of a sweep under its own lease and stores it (the job succeeds with its
+    /// last chunk, in the store's commit).
+    async fn run_chunk(&self, claim: Claim, span: ChunkSpan) {
+        let Claim {
+            id, fence, started, ..
+        } = claim;
+        let id = id.as_str();
+        let job = match self.stored(id).await {
+            Ok(Some(job)) => job,
+            Ok(None) => return,
+            Err(e) => {
+                tracing::error!(job = id, error = %e, "cannot read a claimed chunk's job");
+                return;
+            }
+        };
+        let active = self.activate_running(id);
+        self.running.fetch_add(1, Ordering::Relaxed);
+        if started {
+            self.publish_state(id).await;
+        }
+        let (lost, done) = (
+            Arc::new(AtomicBool::new(false)),
+            Arc::new(AtomicU64::new(0)),
+        );
+        let (key, lease, progress) = (id.to_owned(), self.queue.lease(), Arc::clone(&done));
+        let beating = tokio::spawn(heartbeat(
+            Arc::clone(&self.store),
+            id.to_owned(),
+            self.queue.heartbeat,
+            Arc::new(move |s: &dyn JobStore| {
+                s.renew_chunk(
+                    &key,
+                    span.index,
+                    fence,
+                    &lease,
+                    progress.load(Ordering::Relaxed),
+                )
+            }),
+            Arc::clone(&lost),
+        ));
+        tracing::info!(
+            job = id,
+            chunk = span.index,
+            runs = span.runs,
+            "chunk started"
+        );
+        let clock = Instant::now();
+        let (spec, exec_active) = (job.spec.clone(), Arc::clone(&active));
+        let outcome = tokio::task::spawn_blocking(move || {
+            execute_chunk(&spec, span, &exec_active, &lost, &done)
+        })
+        .await
+        .unwrap_or_else(|e| Outcome::Failed(JobError::Task(e)));
+        beating.abort();
+        let (key, at, total) = (id.to_owned(), now_rfc3339(), job.progress.1);
+        let stored = match outcome {
+            Outcome::Done(results) => {
+                let (store, a) = (Arc::clone(&self.store), Arc::clone(&active));
+                let claim = (span.index, fence);
+                self.db(move |_| {
+                    commit_chunk(&a, store.as_ref(), &key, claim, total, &at, &results)
+                })
+                .await
+                .map(|c| c.map(|c| c.finished))
+            }
+            Outcome::Failed(e) => {
+                let detail = ApiError::from(e).body().error;
+                let text = serde_json::to_string(&detail).unwrap_or_default();
+                self.db(move |s| s.fail_chunk(&key, span.index, fence, &at, &text))
+                    .await
+                    .map(|failed| failed.then_some(true))
+            }
+            Outcome::Interrupted(Interrupt::Canceled | Interrupt::Lost) => Ok(None),
+            Outcome::Interrupted(Interrupt::Requeue) => self
+                .db(move |s| s.requeue_chunk(&key, span.index, fence))
+                .await
+                .map(|_| None),
+        };
+        match stored {
+            // More chunks to go (or nothing of this run's to store).
+            Ok(None | Some(false)) => {}
+            Ok(Some(true)) => {
+                if let Ok(Some(job)) = self.stored(id).await {
+                    self.metrics.job_finished(job.state, clock.elapsed());
+                }
+                self.publish_state(id).await;
+            }
+            Err(e) => tracing::error!(job = id, error = %e, "cannot store the chunk's outcome"),
+        }
+        tracing::info!(
+            job = id,
+            chunk = span.index,
+            secs = clock.elapsed().as_secs_f64(),
+            "chunk ended"
+        );
         self.deactivate(id);
         self.running.fetch_sub(1, Ordering::Relaxed);
         self.idle.notify_waiters();

@@ -10,7 +10,9 @@
 //! and then marked as having version 1 applied (the baseline) without running it. Version 2
 //! adds `jobs.fence`, each job's fencing token (additive: a binary of version 1 ignores it).
 //! Version 3 adds a running job's lease, `jobs.lease_owner` and `jobs.lease_expires_ms`
-//! (additive: binaries of versions 1 and 2 ignore them).
+//! (additive: binaries of versions 1 and 2 ignore them). Version 4 adds `sweep_chunks`, the
+//! chunks of runs of a sweep that workers claim one by one (additive: a binary of version 3
+//! ignores the table).
 
 use refinery::{Migration, Runner, Target};
 
@@ -20,7 +22,7 @@ use super::{StoreError, StoreResult};
 pub const HISTORY: &str = "refinery_schema_history";
 
 /// The SQLite store's migrations, oldest first.
-const SQLITE: [(&str, &str); 3] = [
+const SQLITE: [(&str, &str); 4] = [
     (
         "V1__jobs",
         include_str!("../../../migrations/sqlite/V1__jobs.sql"),
@@ -33,10 +35,14 @@ const SQLITE: [(&str, &str); 3] = [
         "V3__leases",
         include_str!("../../../migrations/sqlite/V3__leases.sql"),
     ),
+    (
+        "V4__sweep_chunks",
+        include_str!("../../../migrations/sqlite/V4__sweep_chunks.sql"),
+    ),
 ];
 
 /// The PostgreSQL store's migrations, oldest first (the same versions as SQLite's).
-const POSTGRES: [(&str, &str); 3] = [
+const POSTGRES: [(&str, &str); 4] = [
     (
         "V1__jobs",
         include_str!("../../../migrations/postgres/V1__jobs.sql"),
@@ -49,11 +55,15 @@ const POSTGRES: [(&str, &str); 3] = [
         "V3__leases",
         include_str!("../../../migrations/postgres/V3__leases.sql"),
     ),
+    (
+        "V4__sweep_chunks",
+        include_str!("../../../migrations/postgres/V4__sweep_chunks.sql"),
+    ),
 ];
 
 /// The newest migration this binary knows (both stores have the same versions, one per entry
 /// of their lists).
-pub const LATEST: i64 = 3;
+pub const LATEST: i64 = 4;
 
 /// The key of the PostgreSQL advisory lock held while migrating (any fixed number; this one
 /// is "grasplab" in ASCII, as a big-endian `i64`).

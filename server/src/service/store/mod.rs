@@ -7,15 +7,19 @@
 //! (`migrate.rs`); a SQLite database of the older hand-rolled schema is converted first
 //! (`schema.rs`).
 
+mod chunks;
 mod database;
 mod events;
 mod migrate;
 mod postgres;
+mod postgres_chunks;
 mod rows;
 mod schema;
 mod sqlite;
+mod sqlite_chunks;
 pub mod table;
 
+pub use chunks::{ChunkCommit, ChunkEventMessage, ChunkResults, ChunkSpan};
 pub use database::Database;
 pub use migrate::{HISTORY as MIGRATION_HISTORY, LATEST as MIGRATION_VERSION};
 pub use postgres::PostgresStore;
@@ -211,6 +215,10 @@ pub struct Claim {
     /// True if it was running under a lease that had ended (a lease expiry), false if it was
     /// queued.
     pub expired: bool,
+    /// True if this claim started the job (it was queued and is now running).
+    pub started: bool,
+    /// The chunk of a sweep claimed (`fence` is the chunk's token); `None` for a run job.
+    pub chunk: Option<ChunkSpan>,
 }
 
 /// Inserting a job: new, or the one already stored under the same idempotency key.
@@ -361,18 +369,76 @@ pub trait JobStore: Send + Sync {
     /// # Errors
     /// Storage failure.
     fn count_by_state(&self) -> StoreResult<Vec<(JobState, u64)>>;
-    /// Claims the oldest claimable job for `lease.owner`: a queued one, or a running one whose
-    /// lease ended (its replica died or stalled; [`Claim::expired`]). The claim marks it running
-    /// under a new fencing token, one more than its last, with its progress back at 0 and the
-    /// lease ending `lease.duration` from now by the database's clock, in one transaction;
-    /// two claimers, on one store or on two over one database, never get the same job.
-    /// `None` when nothing is claimable. The worker renews the lease ([`JobStore::renew`])
-    /// and passes the token to [`JobStore::succeed`], [`JobStore::fail`] or
-    /// [`JobStore::requeue`].
+    /// Claims the oldest claimable unit of work for `lease.owner`: a run job that is queued or
+    /// running under a lease that ended (its replica died or stalled; [`Claim::expired`]), or
+    /// a chunk of a sweep. The oldest job comes first; a sweep's chunks are claimed in index
+    /// order. A sweep's first claim splits it into chunks of `sweep_chunk_runs` runs (the job
+    /// becomes running, without a lease of its own) and claims its first chunk; its other
+    /// chunks are claimable while the job runs, queued or with an ended lease. The claim marks
+    /// the job or chunk running under a new fencing token, one more than its last, with its
+    /// progress back at 0 and the lease ending `lease.duration` from now by the database's
+    /// clock, in one transaction; two claimers, on one store or on two over one database,
+    /// never get the same unit. `None` when nothing is claimable. A run job's worker renews
+    /// the lease ([`JobStore::renew`]) and passes the token to [`JobStore::succeed`],
+    /// [`JobStore::fail`] or [`JobStore::requeue`]; a chunk's, to the `_chunk` methods.
     ///
     /// # Errors
     /// Storage failure.
-    fn claim(&self, lease: &Lease, at: &str) -> StoreResult<Option<Claim>>;
+    fn claim(&self, lease: &Lease, at: &str, sweep_chunk_runs: u64) -> StoreResult<Option<Claim>>;
+    /// The heartbeat of a chunk's worker: extends the lease of chunk `chunk` of the sweep `id`
+    /// running under `fence` and stores its runs done `done` (the job's progress becomes the
+    /// runs of its done chunks and those done in its running ones); false, with nothing
+    /// written, if the job no longer runs (canceled) or the chunk no longer runs under that
+    /// token (claimed again after its lease ended).
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn renew_chunk(
+        &self,
+        id: &str,
+        chunk: u64,
+        fence: u64,
+        lease: &Lease,
+        done: u64,
+    ) -> StoreResult<bool>;
+    /// Stores a chunk's rows and marks it done, in one transaction, if the job runs and the
+    /// chunk runs under `fence`; logs one progress event per run (`message` makes its text
+    /// from its id, the sweep's runs done with it and its place in the chunk); and, if it was
+    /// the sweep's last chunk, marks the job succeeded with its summary (every chunk's rows in
+    /// run order) and column keys, in the same transaction. `None`, with nothing written, for
+    /// a stale or canceled worker.
+    ///
+    /// # Errors
+    /// [`StoreError::Mismatch`] for results that are not one row of each kind per run,
+    /// storage failure.
+    fn commit_chunk(
+        &self,
+        id: &str,
+        chunk: u64,
+        fence: u64,
+        at: &str,
+        results: &ChunkResults,
+        message: &mut ChunkEventMessage<'_>,
+    ) -> StoreResult<Option<ChunkCommit>>;
+    /// Marks the sweep failed with the error JSON if its chunk `chunk` still runs under
+    /// `fence`; false, with nothing written, otherwise.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn fail_chunk(
+        &self,
+        id: &str,
+        chunk: u64,
+        fence: u64,
+        at: &str,
+        error_json: &str,
+    ) -> StoreResult<bool>;
+    /// Puts a chunk running under `fence` back in the queue, its lease released (shutdown);
+    /// false if it no longer runs under that token.
+    ///
+    /// # Errors
+    /// Storage failure.
+    fn requeue_chunk(&self, id: &str, chunk: u64, fence: u64) -> StoreResult<bool>;
     /// Claims the queued job `id` as [`JobStore::claim`] does and returns its fencing token;
     /// `None` if it was not queued (e.g. canceled meanwhile, or claimed by another worker).
     ///
@@ -418,13 +484,14 @@ pub trait JobStore: Send + Sync {
     /// # Errors
     /// Storage failure.
     fn delete(&self, id: &str) -> StoreResult<bool>;
-    /// At a replica's start: gives back at once the running jobs that this replica may know
-    /// to be dead, and returns how many went back to the queue. The SQLite store is one node's
-    /// (an embedded file is one server's), so every running job goes back. On PostgreSQL,
-    /// those leased by `lease.owner` (a previous process of a replica with a stable
-    /// `--replica-id`) go back; a running job without a lease (started by a binary from before
-    /// leases) gets one of `lease.duration`, so that it is claimed again if nobody renews it;
-    /// every other job is left to its lease.
+    /// At a replica's start: gives back at once the running jobs and chunks that this replica
+    /// may know to be dead, and returns how many went back to the queue. The SQLite store is
+    /// one node's (an embedded file is one server's), so every running run job and chunk goes
+    /// back (a chunked sweep stays running, its done chunks kept). On PostgreSQL, those leased
+    /// by `lease.owner` (a previous process of a replica with a stable `--replica-id`) go back;
+    /// a running job without a lease nor chunks (started by a binary from before leases) gets
+    /// one of `lease.duration`, so that it is claimed again if nobody renews it; every other
+    /// job and chunk is left to its lease.
     ///
     /// # Errors
     /// Storage failure.

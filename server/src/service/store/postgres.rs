@@ -17,14 +17,15 @@ use r2d2_postgres::PostgresConnectionManager;
 
 use super::database::redact;
 use super::migrate;
+use super::postgres_chunks::{self, NOW_MS};
 use super::rows::{
     SampleChunk, StoredSweepRow, check_fits, chunks_of_range, sample_chunks, samples_in_range,
     to_i64, to_u64,
 };
 use super::table::{ResultRows, SweepRecord};
 use super::{
-    Claim, Inserted, JobKind, JobResults, JobState, JobStore, Lease, NewJob, StoreError,
-    StoreResult, StoredEvent, StoredJob,
+    ChunkCommit, ChunkEventMessage, ChunkResults, Claim, Inserted, JobKind, JobResults, JobState,
+    JobStore, Lease, NewJob, StoreError, StoreResult, StoredEvent, StoredJob,
 };
 
 /// Connections kept open at most, per store (a replica). PostgreSQL's default limit is 100
@@ -36,10 +37,6 @@ const CONNECT_TIMEOUT: Duration = Duration::from_secs(5);
 
 /// How long an operation waits for a free connection of the pool.
 const CHECKOUT_TIMEOUT: Duration = Duration::from_secs(30);
-
-/// Now, in milliseconds since 1970, by the database's clock (one clock for every replica:
-/// the lease times' unit).
-const NOW_MS: &str = "(EXTRACT(EPOCH FROM clock_timestamp()) * 1000)::BIGINT";
 
 const COLUMNS: &str = "seq, id, kind, state, spec, content_hash, idempotency_key, progress_done, \
                        progress_total, error, created_at, started_at, finished_at";
@@ -103,14 +100,19 @@ fn seq_kind_of(c: &mut impl GenericClient, id: &str) -> StoreResult<Option<(i64,
     Ok(Some((row.try_get(0)?, kind)))
 }
 
-/// Writes a job's whole result table (rows from 0).
-fn insert_rows(c: &mut impl GenericClient, seq: i64, rows: &ResultRows) -> StoreResult<()> {
+/// Writes rows `first ..` of a job's result table (a run's samples from 0 only).
+pub(super) fn insert_rows(
+    c: &mut impl GenericClient,
+    seq: i64,
+    first: u64,
+    rows: &ResultRows,
+) -> StoreResult<()> {
     match rows {
         ResultRows::Samples(rows) => {
             let insert = c.prepare(
                 "INSERT INTO samples (job_seq, chunk, n_rows, vals) VALUES ($1, $2, $3, $4)",
             )?;
-            for k in sample_chunks(0, rows) {
+            for k in sample_chunks(first, rows) {
                 c.execute(&insert, &[&seq, &k.index, &k.n_rows, &k.vals])?;
             }
         }
@@ -121,7 +123,7 @@ fn insert_rows(c: &mut impl GenericClient, seq: i64, rows: &ResultRows) -> Store
                  VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10)",
             )?;
             for (k, r) in rows.iter().enumerate() {
-                let r = StoredSweepRow::of(k as u64, r);
+                let r = StoredSweepRow::of(first + k as u64, r);
                 c.execute(
                     &insert,
                     &[
@@ -319,29 +321,62 @@ impl JobStore for PostgresStore {
             .collect())
     }
 
-    fn claim(&self, lease: &Lease, at: &str) -> StoreResult<Option<Claim>> {
-        // One statement, one transaction: the oldest claimable row, locked, rows that another
-        // claimer holds skipped; then marked.
-        self.conn()?
-            .query_opt(
-                &format!(
-                    "WITH next AS (SELECT seq, state = 'running' AS expired FROM jobs \
-                     WHERE state = 'queued' OR (state = 'running' AND lease_expires_ms < {NOW_MS}) \
-                     ORDER BY seq LIMIT 1 FOR UPDATE SKIP LOCKED) \
-                     UPDATE jobs j SET state = 'running', started_at = $1, progress_done = 0, \
-                     fence = j.fence + 1, lease_owner = $2, lease_expires_ms = {NOW_MS} + $3 \
-                     FROM next WHERE j.seq = next.seq RETURNING j.id, j.fence, next.expired"
-                ),
-                &[&at, &lease.owner, &lease.millis()],
-            )?
-            .map(|r| {
-                Ok(Claim {
-                    id: r.try_get(0)?,
-                    fence: to_u64(r.try_get(1)?),
-                    expired: r.try_get(2)?,
-                })
-            })
-            .transpose()
+    fn claim(&self, lease: &Lease, at: &str, sweep_chunk_runs: u64) -> StoreResult<Option<Claim>> {
+        let mut c = self.conn()?;
+        let mut tx = c.transaction()?;
+        let claim = postgres_chunks::claim(&mut tx, lease, at, sweep_chunk_runs)?;
+        tx.commit()?;
+        Ok(claim)
+    }
+
+    fn renew_chunk(
+        &self,
+        id: &str,
+        chunk: u64,
+        fence: u64,
+        lease: &Lease,
+        done: u64,
+    ) -> StoreResult<bool> {
+        postgres_chunks::renew(&mut *self.conn()?, id, chunk, fence, lease, done)
+    }
+
+    fn commit_chunk(
+        &self,
+        id: &str,
+        chunk: u64,
+        fence: u64,
+        at: &str,
+        results: &ChunkResults,
+        message: &mut ChunkEventMessage<'_>,
+    ) -> StoreResult<Option<ChunkCommit>> {
+        let mut c = self.conn()?;
+        let mut tx = c.transaction()?;
+        let committed = postgres_chunks::commit(&mut tx, id, chunk, fence, at, results, message)?;
+        tx.commit()?;
+        Ok(committed)
+    }
+
+    fn fail_chunk(
+        &self,
+        id: &str,
+        chunk: u64,
+        fence: u64,
+        at: &str,
+        error_json: &str,
+    ) -> StoreResult<bool> {
+        let mut c = self.conn()?;
+        let mut tx = c.transaction()?;
+        let failed = postgres_chunks::fail(&mut tx, id, chunk, fence, at, error_json)?;
+        tx.commit()?;
+        Ok(failed)
+    }
+
+    fn requeue_chunk(&self, id: &str, chunk: u64, fence: u64) -> StoreResult<bool> {
+        let mut c = self.conn()?;
+        let mut tx = c.transaction()?;
+        let requeued = postgres_chunks::requeue(&mut tx, id, chunk, fence)?;
+        tx.commit()?;
+        Ok(requeued)
     }
 
     fn start(&self, id: &str, lease: &Lease, at: &str) -> StoreResult<Option<u64>> {
@@ -386,7 +421,7 @@ impl JobStore for PostgresStore {
             return Ok(false);
         }
         check_fits(id, kind, results)?;
-        insert_rows(&mut tx, seq, &results.rows)?;
+        insert_rows(&mut tx, seq, 0, &results.rows)?;
         tx.execute(
             "UPDATE jobs SET state = 'succeeded', finished_at = $2, summary = $3, columns = $4, \
              progress_done = progress_total WHERE seq = $1",
@@ -449,12 +484,14 @@ impl JobStore for PostgresStore {
         tx.execute(
             &format!(
                 "UPDATE jobs SET lease_expires_ms = {NOW_MS} + $1 \
-                 WHERE state = 'running' AND lease_expires_ms IS NULL"
+                 WHERE state = 'running' AND lease_expires_ms IS NULL \
+                 AND NOT EXISTS (SELECT 1 FROM sweep_chunks c WHERE c.job_seq = jobs.seq)"
             ),
             &[&lease.millis()],
         )?;
+        let chunks = postgres_chunks::recover(&mut tx, lease)?;
         tx.commit()?;
-        Ok(requeued)
+        Ok(requeued + chunks)
     }
 
     fn summary(&self, id: &str) -> StoreResult<Option<String>> {

@@ -499,8 +499,8 @@ mod tests {
         assert_eq!(version_of(&conn).unwrap(), VERSION);
         assert_eq!(
             migrations(&conn),
-            [1, 2, 3],
-            "the baseline: migration 1 marked applied, then 2 and 3 run"
+            [1, 2, 3, 4],
+            "the baseline: migration 1 marked applied, then 2 to 4 run"
         );
         assert!(!has_table(&conn, "rows"), "the CSV text is gone");
         assert!(
@@ -535,7 +535,7 @@ mod tests {
             // What the last binary before migrations left: version 4, no history, no fence.
             let conn = folder.connection();
             conn.execute_batch(&format!(
-                "ALTER TABLE jobs DROP COLUMN fence; ALTER TABLE jobs DROP COLUMN lease_owner; \
+                "DROP TABLE sweep_chunks; ALTER TABLE jobs DROP COLUMN fence; ALTER TABLE jobs DROP COLUMN lease_owner; \
                  ALTER TABLE jobs DROP COLUMN lease_expires_ms; DROP TABLE {};",
                 super::super::migrate::HISTORY
             ))
@@ -547,7 +547,7 @@ mod tests {
         assert_eq!(store.list(None, 0, 100).unwrap().len(), 3);
         drop(store);
         let conn = folder.connection();
-        assert_eq!(migrations(&conn), [1, 2, 3]);
+        assert_eq!(migrations(&conn), [1, 2, 3, 4]);
         assert_eq!(
             version_of(&conn).unwrap(),
             VERSION,
@@ -563,7 +563,7 @@ mod tests {
             // What a version-3 binary left: no `job_events`, and no migrations' history.
             let conn = folder.connection();
             conn.execute_batch(&format!(
-                "DROP TABLE job_events; PRAGMA user_version = 3; ALTER TABLE jobs DROP COLUMN fence; ALTER TABLE jobs DROP COLUMN lease_owner; \
+                "DROP TABLE job_events; PRAGMA user_version = 3; DROP TABLE sweep_chunks; ALTER TABLE jobs DROP COLUMN fence; ALTER TABLE jobs DROP COLUMN lease_owner; \
                  ALTER TABLE jobs DROP COLUMN lease_expires_ms; \
                  DROP TABLE {};",
                 super::super::migrate::HISTORY
@@ -592,7 +592,7 @@ mod tests {
             let conn = folder.connection();
             conn.execute_batch(&format!(
                 "ALTER TABLE sweep_rows DROP COLUMN parameters_json; DROP TABLE job_events; \
-                 PRAGMA user_version = 2; ALTER TABLE jobs DROP COLUMN fence; ALTER TABLE jobs DROP COLUMN lease_owner; \
+                 PRAGMA user_version = 2; DROP TABLE sweep_chunks; ALTER TABLE jobs DROP COLUMN fence; ALTER TABLE jobs DROP COLUMN lease_owner; \
                  ALTER TABLE jobs DROP COLUMN lease_expires_ms; DROP TABLE {};",
                 super::super::migrate::HISTORY
             ))
@@ -609,7 +609,7 @@ mod tests {
             conn.prepare("SELECT parameters_json FROM sweep_rows")
                 .is_ok()
         );
-        assert_eq!(migrations(&conn), [1, 2, 3], "then the baseline");
+        assert_eq!(migrations(&conn), [1, 2, 3, 4], "then the baseline");
     }
 
     #[test]
@@ -686,7 +686,7 @@ mod tests {
         assert!(has_table(&conn, "samples") && has_table(&conn, "sweep_rows"));
         assert_eq!(
             migrations(&conn),
-            [1, 2, 3],
+            [1, 2, 3, 4],
             "made by the migrations, not by the hand-rolled code"
         );
         assert!(has_table(&conn, "job_events"));

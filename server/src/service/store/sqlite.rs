@@ -16,10 +16,11 @@ use super::rows::{
     to_i64, to_u64,
 };
 use super::schema::upgrade;
+use super::sqlite_chunks::{self, NOW_MS};
 use super::table::{ResultRows, SweepRecord};
 use super::{
-    Claim, Inserted, JobKind, JobResults, JobState, JobStore, Lease, NewJob, StoreError,
-    StoreResult, StoredEvent, StoredJob,
+    ChunkCommit, ChunkEventMessage, ChunkResults, Claim, Inserted, JobKind, JobResults, JobState,
+    JobStore, Lease, NewJob, StoreError, StoreResult, StoredEvent, StoredJob,
 };
 
 /// The embedded SQLite store (one file, WAL journal: a committed job survives `kill -9`).
@@ -29,9 +30,6 @@ pub struct SqliteStore {
 
 /// The database file's name in a data folder.
 pub const FILE_NAME: &str = "grasplab.sqlite3";
-
-/// Now, in milliseconds since 1970, by SQLite's clock (the lease times' unit).
-const NOW_MS: &str = "CAST((julianday('now') - 2440587.5) * 86400000.0 AS INTEGER)";
 
 const COLUMNS: &str = "seq, id, kind, state, spec, content_hash, idempotency_key, progress_done, \
                        progress_total, error, created_at, started_at, finished_at";
@@ -344,39 +342,68 @@ impl JobStore for SqliteStore {
             .collect())
     }
 
-    fn claim(&self, lease: &Lease, at: &str) -> StoreResult<Option<Claim>> {
+    fn claim(&self, lease: &Lease, at: &str, sweep_chunk_runs: u64) -> StoreResult<Option<Claim>> {
         let mut conn = self.conn()?;
         // Immediate: the write lock from the first statement, so two processes on one file
         // claim one after the other.
         let tx = conn.transaction_with_behavior(TransactionBehavior::Immediate)?;
-        let next: Option<(i64, String, bool)> = tx
-            .query_row(
-                &format!(
-                    "SELECT seq, id, state = 'running' FROM jobs WHERE state = 'queued' \
-                     OR (state = 'running' AND lease_expires_ms < {NOW_MS}) ORDER BY seq LIMIT 1"
-                ),
-                [],
-                |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)),
-            )
-            .optional()?;
-        let Some((seq, id, expired)) = next else {
-            return Ok(None);
-        };
-        let fence: i64 = tx.query_row(
-            &format!(
-                "UPDATE jobs SET state = 'running', started_at = ?2, progress_done = 0, \
-                 fence = fence + 1, lease_owner = ?3, lease_expires_ms = {NOW_MS} + ?4 \
-                 WHERE seq = ?1 RETURNING fence"
-            ),
-            params![seq, at, lease.owner, lease.millis()],
-            |r| r.get(0),
-        )?;
+        let claim = sqlite_chunks::claim(&tx, lease, at, sweep_chunk_runs)?;
         tx.commit()?;
-        Ok(Some(Claim {
-            id,
-            fence: to_u64(fence),
-            expired,
-        }))
+        Ok(claim)
+    }
+
+    fn renew_chunk(
+        &self,
+        id: &str,
+        chunk: u64,
+        fence: u64,
+        lease: &Lease,
+        done: u64,
+    ) -> StoreResult<bool> {
+        let mut conn = self.conn()?;
+        let tx = conn.transaction_with_behavior(TransactionBehavior::Immediate)?;
+        let renewed = sqlite_chunks::renew(&tx, id, chunk, fence, lease, done)?;
+        tx.commit()?;
+        Ok(renewed)
+    }
+
+    fn commit_chunk(
+        &self,
+        id: &str,
+        chunk: u64,
+        fence: u64,
+        at: &str,
+        results: &ChunkResults,
+        message: &mut ChunkEventMessage<'_>,
+    ) -> StoreResult<Option<ChunkCommit>> {
+        let mut conn = self.conn()?;
+        let tx = conn.transaction_with_behavior(TransactionBehavior::Immediate)?;
+        let committed = sqlite_chunks::commit(&tx, id, chunk, fence, at, results, message)?;
+        tx.commit()?;
+        Ok(committed)
+    }
+
+    fn fail_chunk(
+        &self,
+        id: &str,
+        chunk: u64,
+        fence: u64,
+        at: &str,
+        error_json: &str,
+    ) -> StoreResult<bool> {
+        let mut conn = self.conn()?;
+        let tx = conn.transaction_with_behavior(TransactionBehavior::Immediate)?;
+        let failed = sqlite_chunks::fail(&tx, id, chunk, fence, at, error_json)?;
+        tx.commit()?;
+        Ok(failed)
+    }
+
+    fn requeue_chunk(&self, id: &str, chunk: u64, fence: u64) -> StoreResult<bool> {
+        let mut conn = self.conn()?;
+        let tx = conn.transaction_with_behavior(TransactionBehavior::Immediate)?;
+        let requeued = sqlite_chunks::requeue(&tx, id, chunk, fence)?;
+        tx.commit()?;
+        Ok(requeued)
     }
 
     fn start(&self, id: &str, lease: &Lease, at: &str) -> StoreResult<Option<u64>> {
@@ -468,12 +495,11 @@ impl JobStore for SqliteStore {
 
     fn recover(&self, _lease: &Lease) -> StoreResult<u64> {
         // One node's store: whatever runs, ran in a process of this node that is gone.
-        let n = self.conn()?.execute(
-            "UPDATE jobs SET state = 'queued', started_at = NULL, progress_done = 0, \
-             lease_owner = NULL, lease_expires_ms = NULL WHERE state = 'running'",
-            [],
-        )?;
-        Ok(n as u64)
+        let mut conn = self.conn()?;
+        let tx = conn.transaction_with_behavior(TransactionBehavior::Immediate)?;
+        let n = sqlite_chunks::recover(&tx)?;
+        tx.commit()?;
+        Ok(n)
     }
 
     fn summary(&self, id: &str) -> StoreResult<Option<String>> {
