@@ -19,6 +19,8 @@
     reason = "test helpers: a failed expectation is a failed test, with its message"
 )]
 
+#[path = "store/chunks.rs"]
+mod chunks;
 #[expect(dead_code, reason = "these tests use only part of the shared helpers")]
 mod common;
 #[path = "common/postgres.rs"]
@@ -44,7 +46,7 @@ use server::{BIN, Server};
 
 #[test]
 fn the_sqlite_store_passes_the_store_suite() {
-    for (name, check) in suite::CHECKS {
+    for (name, check) in suite::CHECKS.iter().chain(&chunks::CHECKS) {
         let dir = TempDir::new(&format!("suite-{name}"));
         let store = SqliteStore::open(dir.path()).expect("open");
         eprintln!("sqlite: {name}");
@@ -57,7 +59,7 @@ fn the_postgres_store_passes_the_store_suite() {
     let Some(cluster) = Cluster::start("suite") else {
         return;
     };
-    for (name, check) in suite::CHECKS {
+    for (name, check) in suite::CHECKS.iter().chain(&chunks::CHECKS) {
         let url = cluster.create_database(name);
         let store = PostgresStore::connect(&url).expect("connect");
         eprintln!("postgres: {name}");
