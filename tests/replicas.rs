@@ -5,13 +5,17 @@
 //! heartbeat; a client following a job on the replica that does not run it gets its progress to
 //! the end and its final state, and resumes after an id on the other replica; a replica killed
 //! with `kill -9` has its job claimed again by the other once the lease ends, and one that shuts
-//! down releases its job to the other at once.
+//! down releases its job to the other at once. A sweep's chunks run on both replicas, and its
+//! table is byte for byte that of the same sweep on one SQLite node, also when one replica is
+//! killed mid-sweep (tests/replicas/chunks.rs).
 
 #![expect(
     clippy::expect_used,
     reason = "test helpers: a failed expectation is a failed test, with its message"
 )]
 
+#[path = "replicas/chunks.rs"]
+mod chunks;
 #[expect(dead_code, reason = "these tests use only part of the shared helpers")]
 mod common;
 #[path = "common/postgres.rs"]
@@ -224,7 +228,8 @@ fn cancel_limits_and_events_hold_across_replicas() {
     };
     let url = cluster.create_database("cancel");
     let dir = TempDir::new("replicas-cancel");
-    let limit = ["--max-queued-jobs", "2"];
+    // One chunk per sweep: each replica's single worker stays on its own sweep.
+    let limit = ["--max-queued-jobs", "2", "--sweep-chunk-runs", "1000"];
     let a = replica(&dir, "a", &url, &limit);
     let long = sweep_body(400);
     // A long job on each replica: each one's single worker is busy.
@@ -325,17 +330,20 @@ fn a_killed_replicas_job_is_claimed_again_by_another_when_its_lease_ends() {
         "claimed again only once the lease had ended"
     );
     assert_eq!(metric(&b, "grasplab_lease_expiries_total"), 1.0);
+    // The sweep is one chunk (12 runs, 25 a chunk): claimed twice, done by B.
     let row = cluster
         .client("kill")
         .query_one(
-            "SELECT fence, lease_owner, state FROM jobs WHERE id = $1",
+            "SELECT c.fence, c.lease_owner, c.state, j.state FROM sweep_chunks c \
+             JOIN jobs j ON j.seq = c.job_seq WHERE j.id = $1",
             &[&id],
         )
-        .expect("the job");
-    let (fence, owner, state): (i64, String, String) = (row.get(0), row.get(1), row.get(2));
+        .expect("the job's chunk");
+    let (fence, owner, state, job): (i64, String, String, String) =
+        (row.get(0), row.get(1), row.get(2), row.get(3));
     assert_eq!(
-        (fence, owner.as_str(), state.as_str()),
-        (2, "b", "succeeded")
+        (fence, owner.as_str(), state.as_str(), job.as_str()),
+        (2, "b", "done", "succeeded")
     );
     let (status, summary) = get(&b.api(&format!("/jobs/{id}/summary")));
     assert_eq!(status, 200, "{summary}");
