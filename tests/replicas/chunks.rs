@@ -16,6 +16,11 @@ use super::{sweep_body, wait_for_state};
 /// Runs and runs per chunk of the sweep here.
 const RUNS: usize = 40;
 const CHUNK: &str = "5";
+/// [`RUNS`] as the database counts rows.
+const ROWS: i64 = 40;
+
+/// A sweep's chunks as stored: `(owner, state, fence)` each, in chunk order.
+type Chunks = Vec<(String, String, i64)>;
 
 /// The sweep's `samples.csv` (the result table) and summary on one SQLite node (one worker, one chunk).
 fn single_node(dir: &TempDir, body: &str) -> (String, String) {
@@ -39,7 +44,7 @@ fn chunked(dir: &TempDir, name: &str, url: &str) -> Server {
 
 /// The sweep's chunks as the database has them: `(owner, state, fence)` in chunk order, and
 /// its rows' count and distinct run indexes.
-fn stored(cluster: &Cluster, db: &str, id: &str) -> (Vec<(String, String, i64)>, (i64, i64)) {
+fn stored(cluster: &Cluster, db: &str, id: &str) -> (Chunks, (i64, i64)) {
     let mut client = cluster.client(db);
     let chunks = client
         .query(
@@ -118,7 +123,7 @@ fn a_sweeps_chunks_run_on_both_replicas_and_its_table_is_one_nodes() {
             "replica {name} ran chunks: {chunks:?}"
         );
     }
-    assert_eq!(rows, (RUNS as i64, RUNS as i64), "every run once");
+    assert_eq!(rows, (ROWS, ROWS), "every run once");
     assert_eq!(
         logged_progress(&b, &id),
         (1..=RUNS as u64).collect::<Vec<_>>(),
@@ -189,7 +194,7 @@ fn a_replica_killed_mid_sweep_has_its_chunk_claimed_again_and_the_table_is_the_s
             .any(|(owner, _, fence)| owner == "b" && *fence == 2),
         "a chunk claimed twice, done by B: {chunks:?}"
     );
-    assert_eq!(rows, (RUNS as i64, RUNS as i64), "no run twice, none lost");
+    assert_eq!(rows, (ROWS, ROWS), "no run twice, none lost");
     assert_eq!(
         logged_progress(&b, &id),
         (1..=RUNS as u64).collect::<Vec<_>>(),

@@ -66,6 +66,9 @@ pub fn default_replica_id() -> String {
     format!("{host}-{suffix}")
 }
 
+/// A lease's renewal: a job's or a sweep chunk's, with its progress read at each beat.
+pub(super) type Renewal = dyn Fn(&dyn JobStore) -> StoreResult<bool> + Send + Sync;
+
 /// Renews a lease every `every` with `renew` (a job's or a sweep chunk's renewal, which reads
 /// its progress), until the task is aborted (the run ended) or a renewal is refused: then the
 /// run is told to stop (`lost`). A renewal that fails for the database's sake is logged and
@@ -75,7 +78,7 @@ pub(super) async fn heartbeat(
     store: Arc<dyn JobStore>,
     id: String,
     every: Duration,
-    renew: Arc<dyn Fn(&dyn JobStore) -> StoreResult<bool> + Send + Sync>,
+    renew: Arc<Renewal>,
     lost: Arc<AtomicBool>,
 ) {
     let mut beat = tokio::time::interval(every);

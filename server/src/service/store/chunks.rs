@@ -62,8 +62,8 @@ pub(super) fn split(total: u64, size: u64) -> Vec<(u64, u64)> {
 
 /// Checks that a chunk's results have one row of each kind per run of the chunk.
 pub(super) fn check_chunk(id: &str, runs: u64, results: &ChunkResults) -> StoreResult<()> {
-    let n = runs as usize;
-    if results.rows.len() != n || results.runs.len() != n {
+    let fits = |n: usize| u64::try_from(n).is_ok_and(|n| n == runs);
+    if !fits(results.rows.len()) || !fits(results.runs.len()) {
         return Err(StoreError::Mismatch {
             id: id.to_owned(),
             reason: format!(

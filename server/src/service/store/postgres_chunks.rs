@@ -148,7 +148,7 @@ fn split(
     {
         tx.execute(
             &insert,
-            &[&job.seq, &(k as i64), &to_i64(first), &to_i64(runs)],
+            &[&job.seq, &to_i64(k as u64), &to_i64(first), &to_i64(runs)],
         )?;
     }
     Ok(())

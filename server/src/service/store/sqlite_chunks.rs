@@ -127,7 +127,12 @@ fn split(tx: &Connection, job: &Candidate, at: &str, chunk_runs: u64) -> StoreRe
         .into_iter()
         .enumerate()
     {
-        insert.execute(params![job.seq, k as i64, to_i64(first), to_i64(runs)])?;
+        insert.execute(params![
+            job.seq,
+            to_i64(k as u64),
+            to_i64(first),
+            to_i64(runs)
+        ])?;
     }
     Ok(())
 }
