@@ -4,10 +4,11 @@
 //! a job's life and its results round trip bit for bit, idempotency keys (also inserted at once
 //! from several threads), list paging, counts, cancel, requeue, recovery, delete, failures, and
 //! each job's event log (numbered from 1, read after an id, appended from several threads at
-//! once without a gap, deleted with the job).
+//! once without a gap, deleted with the job), and sweep chunks (`store/chunks.rs`).
 //! Then what replicas sharing one PostgreSQL database rely on: two stores over it claim every
 //! job exactly once and agree on idempotency keys; a start-up gives back only its own
-//! replica's jobs there (and every running job on SQLite, one node's store). Then the
+//! replica's jobs and sweep chunks there (and every running job and chunk on SQLite, one
+//! node's store, which keeps a sweep's done chunks). Then the
 //! migrations of both stores: two stores opening one database at once migrate it
 //! once, and a database newer than the binary is refused. Last, `grasplab serve --database`:
 //! a bad or unreachable database stops it at once with a clear message, and a server on
@@ -37,8 +38,8 @@ use std::time::{Duration, Instant};
 
 use common::TempDir;
 use grasplab::service::store::{
-    Claim, Inserted, JobState, JobStore, MIGRATION_HISTORY, MIGRATION_VERSION, PostgresStore,
-    SqliteStore, StoreError,
+    Claim, Inserted, JobState, JobStore, Lease, MIGRATION_HISTORY, MIGRATION_VERSION,
+    PostgresStore, SqliteStore, StoreError,
 };
 use postgres_cluster::Cluster;
 use serde_json::Value;
@@ -219,6 +220,85 @@ fn a_sqlite_start_gives_back_every_running_job() {
         store.count_by_state().expect("counts")[0],
         (JobState::Queued, 2)
     );
+}
+
+/// A sweep `s` of 6 runs in chunks of 2: chunk 0 done, chunk 1 running under `lease`,
+/// chunk 2 queued.
+fn half_done_sweep(store: &dyn JobStore, lease: &Lease) {
+    chunks::sweep(store, "s", 6);
+    let first = store
+        .claim(&suite::lease(), "t", 2)
+        .expect("claim")
+        .expect("chunk 0");
+    let span = first.chunk.expect("a chunk");
+    assert!(chunks::commit(store, "s", span, first.fence).is_some());
+    let running = store.claim(lease, "t", 2).expect("claim").expect("chunk 1");
+    assert_eq!(running.chunk.map(|c| c.index), Some(1));
+}
+
+/// Claims the next chunk and commits it; its index.
+fn claim_and_commit(store: &dyn JobStore) -> u64 {
+    let claim = store
+        .claim(&suite::lease(), "t", 2)
+        .expect("claim")
+        .expect("a chunk");
+    let span = claim.chunk.expect("a chunk");
+    assert!(chunks::commit(store, "s", span, claim.fence).is_some());
+    span.index
+}
+
+#[test]
+fn a_sqlite_start_gives_back_running_chunks_and_keeps_the_done_ones() {
+    let dir = TempDir::new("recover-sqlite-chunks");
+    let store = SqliteStore::open(dir.path()).expect("open");
+    half_done_sweep(&store, &suite::lease_of("replica-b", 60_000));
+    assert_eq!(
+        store.recover(&suite::lease()).expect("recover"),
+        1,
+        "chunk 1"
+    );
+    let job = store.get("s").expect("get").expect("job");
+    assert_eq!(
+        (job.state, job.progress),
+        (JobState::Running, (2, 6)),
+        "chunk 0 kept"
+    );
+    assert_eq!([claim_and_commit(&store), claim_and_commit(&store)], [1, 2]);
+    assert_eq!(
+        store.get("s").expect("get").expect("job").state,
+        JobState::Succeeded
+    );
+}
+
+#[test]
+fn a_postgres_start_gives_back_its_own_replicas_chunks_only() {
+    let Some(cluster) = Cluster::start("recover-chunks") else {
+        return;
+    };
+    let url = cluster.create_database("recoverchunks");
+    let store = PostgresStore::connect(&url).expect("connect");
+    let theirs = suite::lease_of("replica-b", 60_000);
+    half_done_sweep(&store, &theirs);
+    assert_eq!(store.recover(&suite::lease()).expect("recover"), 0);
+    assert_eq!(
+        claim_and_commit(&store),
+        2,
+        "another replica's chunk keeps its lease"
+    );
+    assert!(
+        store
+            .claim(&suite::lease(), "t", 2)
+            .expect("claim")
+            .is_none()
+    );
+    assert_eq!(
+        store.recover(&theirs).expect("recover"),
+        1,
+        "its own, at its restart"
+    );
+    assert_eq!(claim_and_commit(&store), 1);
+    let job = store.get("s").expect("get").expect("job");
+    assert_eq!((job.state, job.progress), (JobState::Succeeded, (6, 6)));
 }
 
 /// Opens two stores at once (from two threads released together); both must succeed.

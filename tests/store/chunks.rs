@@ -28,7 +28,7 @@ pub const CHECKS: [(&str, Check); 4] = [
 ];
 
 /// A sweep job `id` of `total` runs, inserted.
-fn sweep(store: &dyn JobStore, id: &str, total: u64) {
+pub fn sweep(store: &dyn JobStore, id: &str, total: u64) {
     let mut job = new_job(id, None);
     job.kind = JobKind::Sweep;
     job.total = total;
@@ -61,7 +61,7 @@ fn results(span: ChunkSpan) -> ChunkResults {
 }
 
 /// Commits a chunk, its events' texts `"<event id>:<done>:<k>"`; `None` if refused.
-fn commit(
+pub fn commit(
     store: &dyn JobStore,
     id: &str,
     span: ChunkSpan,
