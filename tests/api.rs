@@ -91,7 +91,11 @@ fn cli(args: &[&str], cwd: &Path) -> String {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_run_and_a_sweep_give_what_the_command_line_gives() {
     let dir = TempDir::new("run");
-    let server = Server::start(&dir.path().join("data"), &["--workers", "1"]);
+    // Sweeps in chunks of 2 runs: a sweep of 3 is assembled from two chunks.
+    let server = Server::start(
+        &dir.path().join("data"),
+        &["--workers", "1", "--sweep-chunk-runs", "2"],
+    );
 
     // Occupy the single worker, so the run below waits in the queue and its events are seen
     // from the start.
@@ -260,7 +264,11 @@ fn ids(events: &[Value]) -> Vec<u64> {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_client_that_reconnects_after_its_last_id_gets_exactly_the_events_it_missed() {
     let dir = TempDir::new("resume");
-    let server = Server::start(&dir.path().join("data"), &["--workers", "1"]);
+    // Two workers on chunks of 5 runs: the log counts the runs of chunks committed in any order.
+    let server = Server::start(
+        &dir.path().join("data"),
+        &["--workers", "2", "--sweep-chunk-runs", "5"],
+    );
     // 40 runs of 60 simulated seconds (about 0.12 s of work each): one progress event per run,
     // and usually still running when the client comes back (the log serves it either way).
     let points: Vec<u32> = (0..40).map(|k| 50 + 2 * k).collect();
