@@ -1,11 +1,12 @@
 //! The fault test of a deployment (issue 12): three replicas behind nginx on one PostgreSQL
 //! database (`deployment/harness.rs`, as docs/deploy.md deploys them), 200 short run jobs and a
 //! sweep of 1,000 runs submitted through nginx, and the replica running the sweep killed with
-//! `kill -9` when it is about half done, then started again. Every job ends `succeeded` once,
-//! with its result rows once (read in the database); the sweep's table is byte-identical to
-//! the same sweep on one SQLite node; a client that followed the sweep's events through nginx
-//! saw its progress reach 100% and its final state across the kill. Bounded: short runs and
-//! leases, every wait with a limit.
+//! `kill -9` when it is about half done, then started again. The sweep runs in chunks of 25
+//! runs that every replica claims; the killed replica's chunk is claimed again when its lease
+//! ends. Every job ends `succeeded` once, with its result rows once (read in the database); the
+//! sweep's table is byte-identical to the same sweep on one SQLite node; a client that followed
+//! the sweep's events through nginx saw its progress reach 100% and its final state across the
+//! kill. Bounded: short runs and leases, every wait with a limit.
 
 #![expect(
     clippy::expect_used,
@@ -14,10 +15,8 @@
 
 mod common;
 #[path = "deployment/harness.rs"]
-#[expect(dead_code, reason = "this test uses only part of the harness")]
 mod harness;
 #[path = "deployment/nginx.rs"]
-#[expect(dead_code, reason = "this test uses only part of the nginx helper")]
 mod nginx;
 #[path = "common/postgres.rs"]
 #[expect(dead_code, reason = "this test uses only part of the cluster helper")]
@@ -45,8 +44,8 @@ fn sweep_body() -> String {
 }
 
 /// Every replica: one worker, short leases, so a killed replica's work is claimed again
-/// within seconds.
-const FLAGS: [&str; 10] = [
+/// within seconds; the sweep in chunks of 25 runs, which any replica claims.
+const FLAGS: [&str; 12] = [
     "--workers",
     "1",
     "--lease-ms",
@@ -57,6 +56,8 @@ const FLAGS: [&str; 10] = [
     "100",
     "--max-duration-secs",
     "5",
+    "--sweep-chunk-runs",
+    "25",
 ];
 
 /// The body of `GET url`, which must answer 200.
@@ -89,15 +90,21 @@ fn on_one_sqlite_node(sweep: &str) -> (String, String) {
     )
 }
 
-/// The replica that holds a lease on the sweep's work now (`replica-K` → K), if any.
+/// A replica that holds a lease on one of the sweep's chunks now (`replica-K` → K), if any.
 fn sweep_runner(deployment: &Deployment, id: &str) -> Option<usize> {
-    let owner: Option<String> = deployment
+    let owners: Vec<String> = deployment
         .cluster
         .client(deployment.database_name())
-        .query_one("SELECT lease_owner FROM jobs WHERE id = $1", &[&id])
-        .expect("the sweep's lease")
-        .get(0);
-    (0..deployment.len()).find(|&k| owner.as_deref() == Some(deployment.replica_id(k)))
+        .query(
+            "SELECT c.lease_owner FROM sweep_chunks c JOIN jobs j ON j.seq = c.job_seq \
+             WHERE j.id = $1 AND c.state = 'running' AND c.lease_owner IS NOT NULL",
+            &[&id],
+        )
+        .expect("the sweep's chunk leases")
+        .iter()
+        .map(|r| r.get(0))
+        .collect();
+    (0..deployment.len()).find(|&k| owners.iter().any(|o| o == deployment.replica_id(k)))
 }
 
 #[test]
@@ -135,6 +142,28 @@ fn a_replica_killed_mid_sweep_loses_nothing_and_runs_nothing_twice() {
     let mut ids = runs.clone();
     ids.push(sweep.clone());
     deployment.wait_succeeded(&ids, Duration::from_mins(4));
+
+    // The sweep ran on more than one replica, and the killed replica's chunk was claimed again.
+    let (replicas, max_fence): (i64, i64) = {
+        let row = deployment
+            .cluster
+            .client(deployment.database_name())
+            .query_one(
+                "SELECT COUNT(DISTINCT c.lease_owner), MAX(c.fence) FROM sweep_chunks c \
+                 JOIN jobs j ON j.seq = c.job_seq WHERE j.id = $1",
+                &[&sweep],
+            )
+            .expect("the sweep's chunks");
+        (row.get(0), row.get(1))
+    };
+    assert!(
+        replicas >= 2,
+        "the sweep's chunks ran on {replicas} replica(s)"
+    );
+    assert!(
+        max_fence >= 2,
+        "no chunk was claimed again (fence {max_fence})"
+    );
 
     // Exactly once, as the database has it: each job's final state logged once, its rows once.
     let finals = deployment
