@@ -125,10 +125,10 @@ fn a_replica_killed_mid_sweep_loses_nothing_and_runs_nothing_twice() {
     let killed = loop {
         let job = deployment.job(&sweep);
         let done = job["progress"]["done"].as_u64().expect("progress");
-        if done >= SWEEP_RUNS / 2 {
-            if let Some(k) = sweep_runner(&deployment, &sweep) {
-                break k;
-            }
+        if done >= SWEEP_RUNS / 2
+            && let Some(k) = sweep_runner(&deployment, &sweep)
+        {
+            break k;
         }
         assert!(
             job["state"] != "succeeded" && Instant::now() < deadline,
