@@ -347,7 +347,14 @@ async fn a_client_that_reconnects_after_its_last_id_gets_exactly_the_events_it_m
     let (log, closed) = read_events(&mut ws, |_| false).await;
     assert!(closed);
     let progress: Vec<&Value> = log.iter().filter(|e| e["type"] == "progress").collect();
-    assert!(progress.len() > 10, "{log:?}");
+    let done: Vec<u64> = progress
+        .iter()
+        .filter_map(|e| e["progress"]["done"].as_u64())
+        .collect();
+    assert!(
+        !done.is_empty() && done.windows(2).all(|w| w[0] < w[1]),
+        "{log:?}"
+    );
     assert!(
         progress
             .iter()

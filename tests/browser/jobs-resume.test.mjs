@@ -49,7 +49,7 @@ try {
     const sockets = []; // per connection: {url, ids: ids forwarded to the page}
     let allow = false; // whether a reconnection may reach the server
     await page.routeWebSocket(/\/api\/v1\/jobs\/[^/]+\/events/, (ws) => {
-      const seen = { url: ws.url(), ids: [], refused: false };
+      const seen = { url: ws.url(), ids: [], refused: false, cut: false };
       sockets.push(seen);
       if (sockets.length > 1 && !allow) {
         seen.refused = true;
@@ -58,10 +58,14 @@ try {
       }
       const server = ws.connectToServer();
       server.onMessage((message) => {
+        // Nothing after the cut reaches the page (a sweep's chunk logs its runs' events in one
+        // burst, some of which arrive while the socket closes).
+        if (seen.cut) return;
         seen.ids.push(JSON.parse(message).id);
         ws.send(message);
         // The first connection is cut after three events.
         if (sockets.length === 1 && seen.ids.length === 3) {
+          seen.cut = true;
           ws.close({ code: 4000, reason: "dropped by the test" });
           server.close();
         }

@@ -8,6 +8,7 @@ use super::events::{EventLog, EventProgress, JobEventMessage};
 use std::ops::ControlFlow;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
 
 use sim_core::columns::ColumnTable;
 use sim_core::scenario::{Scenario, Sweep};
@@ -92,6 +93,38 @@ pub(super) fn failed<T>(e: impl Into<JobError>) -> Outcome<T> {
     Outcome::Failed(e.into())
 }
 
+/// The least time between two events of a run (its progress in the log, its new samples to
+/// live followers): a run's record reports each hundredth of it, and each logged event is a
+/// database transaction on the worker's thread, so a short run logs its first and its last
+/// hundredth, and a long one about twenty events a second.
+const PROGRESS_EVERY: Duration = Duration::from_millis(50);
+
+/// Logs a run's progress (`rows.len()` samples done) and sends its rows from `from` on to the
+/// followers of the moment, with the same id.
+fn emit_samples(active: &Active, columns: &[&str], rows: &[Vec<f64>], from: usize) {
+    let progress = EventProgress {
+        done: rows.len(),
+        total: None,
+        unit: "samples",
+    };
+    let live = active.events.followed().then(|| JobEventMessage::Samples {
+        from,
+        columns,
+        rows: rows[from..]
+            .iter()
+            .map(|r| serde_json::Value::Array(r.iter().map(|v| json_number(*v)).collect()))
+            .collect(),
+        progress,
+    });
+    active.progress(
+        &JobEventMessage::Progress {
+            progress,
+            row: None,
+        },
+        live.as_ref(),
+    );
+}
+
 pub(super) fn execute_run(spec: &str, active: &Active) -> Outcome {
     let scenario = match Scenario::from_json(spec) {
         Ok(s) => s,
@@ -111,45 +144,28 @@ pub(super) fn execute_run(spec: &str, active: &Active) -> Outcome {
     let columns: Vec<String> = table.samples().iter().map(|c| c.key.clone()).collect();
     let column_refs: Vec<&str> = columns.iter().map(String::as_str).collect();
     let mut rows: Vec<Vec<f64>> = Vec::new();
+    // Rows up to `sent` are in an event; the last event left at `sent_at`.
+    let (mut sent, mut sent_at) = (0, None::<Instant>);
     let flow = record_until(&scenario.name, sim, &mut |p: RecordProgress<'_>| {
-        let from = rows.len();
-        let streaming = active.events.followed();
-        let mut batch = Vec::new();
         for o in p.new_samples {
             let mut values = Vec::with_capacity(columns.len());
             table.sample_values(o, &mut values);
-            if streaming {
-                batch.push(serde_json::Value::Array(
-                    values.iter().map(|v| json_number(*v)).collect(),
-                ));
-            }
             rows.push(values);
         }
         active.done.store(p.done as u64, Ordering::Relaxed);
-        let progress = EventProgress {
-            done: p.done,
-            total: None,
-            unit: "samples",
-        };
-        let live = streaming.then(|| JobEventMessage::Samples {
-            from,
-            columns: &column_refs,
-            rows: batch,
-            progress,
-        });
-        active.progress(
-            &JobEventMessage::Progress {
-                progress,
-                row: None,
-            },
-            live.as_ref(),
-        );
+        if sent_at.is_none_or(|t| t.elapsed() >= PROGRESS_EVERY) {
+            emit_samples(active, &column_refs, &rows, sent);
+            (sent, sent_at) = (rows.len(), Some(Instant::now()));
+        }
         interrupt_of(active)
     });
     let run = match flow {
         ControlFlow::Continue(run) => run,
         ControlFlow::Break(why) => return Outcome::Interrupted(why),
     };
+    if sent < rows.len() {
+        emit_samples(active, &column_refs, &rows, sent);
+    }
     let summary = Summary::of(&run);
     match serde_json::to_string(&summary) {
         Ok(summary) => Outcome::Done(JobResults {

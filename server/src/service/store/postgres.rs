@@ -567,6 +567,13 @@ impl JobStore for PostgresStore {
     ) -> StoreResult<Option<u64>> {
         let mut c = self.conn()?;
         let mut tx = c.transaction()?;
+        // An event's commit does not wait for its WAL to reach the disk: a run logs a hundred
+        // progress events, each would otherwise wait for one flush (3.5 ms here against 0.4 ms),
+        // on the worker's thread. The job's state and results stay durable (their own
+        // transactions), and flushing them flushes every earlier event; a database crash can
+        // lose only the last events, and a finished job whose log lacks its final state gets it
+        // logged when followed (`Jobs::subscribe`).
+        tx.batch_execute("SET LOCAL synchronous_commit TO OFF")?;
         let Some(row) = tx.query_opt("SELECT seq FROM jobs WHERE id = $1 FOR UPDATE", &[&id])?
         else {
             return Ok(None);
