@@ -4,12 +4,13 @@ import { mkdtempSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { createInterface } from "node:readline";
-import { assert, env, launch, openPlayground, shot, suite } from "./lib.mjs";
+import { assert, env, launch, shot, suite } from "./lib.mjs";
 
-/** Points of the sweep, each SECS of simulated time (about 0.6 s of work on the 2-core
- * development machine): long enough that it is still running when the page reconnects. */
+/** Points of the sweep, each SECS of simulated time (about 0.3 s of work on the 2-core
+ * development machine, one after the other on the test's one worker): long enough that it is
+ * still running when the page reconnects. */
 const POINTS = 30;
-const SECS = 300;
+const SECS = 600;
 
 const browser = await launch({ viewport: { width: 1280, height: 800 } });
 const { test, fail, finish } = suite();
@@ -71,40 +72,48 @@ try {
         }
       });
     });
-    await openPlayground(page, "?preset=fig7_shaping_90");
-    await page.fill('[data-testid="sweep-path"]', "controller.gamma_s_deg");
-    await page.fill('[data-testid="sweep-values"]', `40:140:${POINTS}`);
-    await page.click("text=+ parameter");
-    await page.locator('[data-testid="sweep-path"]').nth(1).fill("duration_secs");
-    await page.locator('[data-testid="sweep-values"]').nth(1).fill(String(SECS));
-    await page.click('[data-testid="submit-sweep"]');
-    const job = page.locator('li.job[data-kind="sweep"]').first();
-    const sel = `li.job[data-job-id="${await job.getAttribute("data-job-id")}"]`;
-    await page.waitForSelector(`${sel}[data-events="down"]`, { timeout: 30_000 });
-    const dropped = await job.getAttribute("data-last-event");
-    assert(dropped === String(sockets[0].ids.at(-1)), `the page's last id (${dropped}) is the last event it got (${sockets[0].ids})`);
-    // While the socket is down, the job's progress keeps moving (read from the job).
-    const before = Number(await job.locator("progress").getAttribute("value"));
-    await page.waitForFunction(([s, b]) => Number(document.querySelector(`${s} progress`).value) > b, [sel, before], { timeout: 60_000 });
-    assert((await job.getAttribute("data-events")) === "down", "it moved while the socket was down");
-    await until(() => sockets.length >= 2, "the page tries the socket again");
-    assert(sockets.slice(1).every((s) => s.refused), `every attempt so far refused (${sockets.length - 1})`);
-    allow = true;
-    await page.waitForSelector(`${sel}[data-events="open"], ${sel}[data-events="closed"]`, { timeout: 30_000 });
-    await job.locator('[data-testid="sweep-table"]').waitFor({ timeout: 180_000 });
-    assert((await job.getAttribute("data-state")) === "succeeded", "the sweep succeeded");
-    const rows = await job.locator('[data-testid="sweep-table"] tbody tr').count();
-    assert(rows === POINTS, `the table has ${POINTS} rows (${rows})`);
-    const resumed = sockets.filter((s) => !s.refused).slice(1);
-    assert(resumed.length >= 1, "the page reconnected");
-    const first = resumed[0];
-    assert(new URL(first.url).searchParams.get("after") === dropped, `it asked for the events after ${dropped}: ${first.url}`);
-    assert(first.ids[0] === Number(dropped) + 1, `the first event it got is the next one (${first.ids[0]})`);
-    const all = [...sockets[0].ids.slice(1), ...resumed.flatMap((s) => s.ids)];
-    assert(all.every((id, k) => k === 0 || id === all[k - 1] + 1), `no event twice, none skipped: ${all.join(",")}`);
-    await shot(page, "jobs-resume-1280x800");
-    console.log(`     dropped after event ${dropped}; ${sockets.length - 1 - resumed.length} refused attempts; resumed at ${first.ids[0]}; last ${all.at(-1)}`);
-    await page.unrouteAll();
+    // A server of its own: one worker running the sweep's chunks of 5 runs in turn, and a
+    // heartbeat every 0.5 s (the job's progress, read while the socket is down, moves at once).
+    const server = await ownServer(["--workers", "1", "--sweep-chunk-runs", "5", "--heartbeat-ms", "500", "--lease-ms", "3000"]);
+    try {
+      await page.goto(`${server.url}/?preset=fig7_shaping_90`);
+      await page.waitForSelector("body[data-ready=true]", { timeout: 20_000 });
+      await page.fill('[data-testid="sweep-path"]', "controller.gamma_s_deg");
+      await page.fill('[data-testid="sweep-values"]', `40:140:${POINTS}`);
+      await page.click("text=+ parameter");
+      await page.locator('[data-testid="sweep-path"]').nth(1).fill("duration_secs");
+      await page.locator('[data-testid="sweep-values"]').nth(1).fill(String(SECS));
+      await page.click('[data-testid="submit-sweep"]');
+      const job = page.locator('li.job[data-kind="sweep"]').first();
+      const sel = `li.job[data-job-id="${await job.getAttribute("data-job-id")}"]`;
+      await page.waitForSelector(`${sel}[data-events="down"]`, { timeout: 30_000 });
+      const dropped = await job.getAttribute("data-last-event");
+      assert(dropped === String(sockets[0].ids.at(-1)), `the page's last id (${dropped}) is the last event it got (${sockets[0].ids})`);
+      // While the socket is down, the job's progress keeps moving (read from the job).
+      const before = Number(await job.locator("progress").getAttribute("value"));
+      await page.waitForFunction(([s, b]) => Number(document.querySelector(`${s} progress`).value) > b, [sel, before], { timeout: 60_000 });
+      assert((await job.getAttribute("data-events")) === "down", "it moved while the socket was down");
+      await until(() => sockets.length >= 2, "the page tries the socket again");
+      assert(sockets.slice(1).every((s) => s.refused), `every attempt so far refused (${sockets.length - 1})`);
+      allow = true;
+      await page.waitForSelector(`${sel}[data-events="open"], ${sel}[data-events="closed"]`, { timeout: 30_000 });
+      await job.locator('[data-testid="sweep-table"]').waitFor({ timeout: 180_000 });
+      assert((await job.getAttribute("data-state")) === "succeeded", "the sweep succeeded");
+      const rows = await job.locator('[data-testid="sweep-table"] tbody tr').count();
+      assert(rows === POINTS, `the table has ${POINTS} rows (${rows})`);
+      const resumed = sockets.filter((s) => !s.refused).slice(1);
+      assert(resumed.length >= 1, "the page reconnected");
+      const first = resumed[0];
+      assert(new URL(first.url).searchParams.get("after") === dropped, `it asked for the events after ${dropped}: ${first.url}`);
+      assert(first.ids[0] === Number(dropped) + 1, `the first event it got is the next one (${first.ids[0]})`);
+      const all = [...sockets[0].ids.slice(1), ...resumed.flatMap((s) => s.ids)];
+      assert(all.every((id, k) => k === 0 || id === all[k - 1] + 1), `no event twice, none skipped: ${all.join(",")}`);
+      await shot(page, "jobs-resume-1280x800");
+      console.log(`     dropped after event ${dropped}; ${sockets.length - 1 - resumed.length} refused attempts; resumed at ${first.ids[0]}; last ${all.at(-1)}`);
+    } finally {
+      await page.unrouteAll();
+      await server.stop();
+    }
   });
 
   await test("a server with a token: without it the page's job is refused; with it (the server token field) the job runs and a live session opens", async () => {
