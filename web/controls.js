@@ -212,7 +212,7 @@ export class ScenarioForm {
         ...fingersQ),
       el("fieldset", { class: "group" }, el("legend", {}, "Integration"),
         el("div", { class: "grid2" },
-          this.select("integrator.method", "method", { dopri5: "Dormand–Prince 5(4)", rk4: "Runge–Kutta 4" }, integ.method),
+          this.select("integrator.method", "method", { dopri5: "Dormand–Prince 5(4)", dopri5_rodas4: "DOPRI5, RODAS4 when stiff", rk4: "Runge–Kutta 4" }, integ.method),
           ...integFields,
           this.input("duration_secs", "duration (s)"),
           this.input("sample_interval_secs", "sample interval (s)"))),
@@ -241,7 +241,9 @@ export class ScenarioForm {
       s.object.shape = defaultShape(t.value, +(place?.size ?? sizeOf(s.object.shape)).toPrecision(4));
       rerender = true;
     } else if (path === "integrator.method") {
-      s.integrator = t.value === "rk4" ? { method: "rk4", dt_secs: 1e-4 } : { method: "dopri5", rtol: 1e-8, atol: 1e-10 };
+      // The two adaptive methods share their tolerances; switching between them keeps them.
+      const tol = s.integrator.rtol === undefined ? { rtol: 1e-8, atol: 1e-10 } : { rtol: s.integrator.rtol, atol: s.integrator.atol };
+      s.integrator = t.value === "rk4" ? { method: "rk4", dt_secs: 1e-4 } : { method: t.value, ...tol };
       rerender = true;
     } else {
       const kind = t.dataset.kind;

@@ -1,7 +1,8 @@
 //! The integrators' error against their work on every preset: each preset run with DOPRI5 at
 //! several tolerances (and RK4 at several steps), its error against a DOPRI5 run at
 //! `rtol = 1e-13` (the final pose, and the largest deviation of the sampled trajectory), against
-//! the right-hand-side evaluations it took. Prints one CSV row per run (docs/performance.md),
+//! the right-hand-side evaluations it took; and the same for DOPRI5 switching to RODAS4 where a
+//! stiff mode holds its step (`dopri5_rodas4`). Prints one CSV row per run (docs/performance.md),
 //! then each preset's evaluations in its first and its last simulated second with its own
 //! integrator (a step set by accuracy grows once the grasp has settled; one set by stability
 //! does not), and the eigenvalues of largest modulus of the right-hand side's Jacobian at the
@@ -72,6 +73,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "dopri5".into(),
                 format!("rtol={rtol:e}"),
                 IntegratorConfig::Dopri5(Dopri5Config {
+                    rtol,
+                    atol: rtol * 1e-2,
+                    h_init_secs: None,
+                    h_max_secs: None,
+                    max_steps: Some(10_000_000),
+                }),
+            ));
+        }
+        for rtol in [1e-7, 1e-8, 1e-9, 1e-10, 1e-11] {
+            cases.push((
+                "dopri5_rodas4".into(),
+                format!("rtol={rtol:e}"),
+                IntegratorConfig::Dopri5Rodas4(Dopri5Config {
                     rtol,
                     atol: rtol * 1e-2,
                     h_init_secs: None,

@@ -649,6 +649,10 @@ pub enum IntegratorConfig {
     Dopri5(Dopri5Config),
     /// Fixed-step Runge–Kutta 4: `{"method": "rk4", "dt_secs"}`.
     Rk4(Rk4Config),
+    /// DOPRI5 that switches to the Rosenbrock method RODAS4 while a fast damped mode, not
+    /// accuracy, would hold DOPRI5's step, and back: `{"method": "dopri5_rodas4", "rtol",
+    /// "atol", …}`, the options of `dopri5`, applied to both methods.
+    Dopri5Rodas4(Dopri5Config),
 }
 
 /// Options of DOPRI5.
@@ -705,6 +709,7 @@ json::deserialize_tagged!(GammaConfig, "type", "γs schedule", {
 
 json::deserialize_tagged!(IntegratorConfig, "method", "integrator", {
     "dopri5" => Dopri5,
+    "dopri5_rodas4" => Dopri5Rodas4,
     "rk4" => Rk4,
 });
 

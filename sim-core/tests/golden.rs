@@ -8,11 +8,11 @@ use sim_core::scenario::presets;
 
 /// `(preset, status, trajectory hash)`, as `grasplab run PRESET --json` gives them.
 const GOLDEN: [(&str, &str, &str); 7] = [
-    ("fig3_shaping_140", "finished", "2e2a4cd03cb6790c"),
-    ("fig4_tactile", "finished", "cca820514834edc5"),
-    ("fig5_estimator", "finished", "ba1c29cd730fafd6"),
+    ("fig3_shaping_140", "finished", "62e53f91d90193a1"),
+    ("fig4_tactile", "finished", "9e8945f1aad9be34"),
+    ("fig5_estimator", "finished", "39b798d3cd0e374b"),
     ("fig6_shaping_0", "finished", "23ed28abd036c6a4"),
-    ("fig7_shaping_90", "finished", "82292fc6d9a16f3e"),
+    ("fig7_shaping_90", "finished", "1cc67be77200208c"),
     (
         "fig14_tactile_error_5deg",
         "contact_off_fingertip",

@@ -227,6 +227,45 @@ impl Dopri5 {
         (self.h_next_secs > 0.0).then_some(self.h_next_secs)
     }
 
+    /// Hairer's estimate of `h·|λ|` for the last accepted step, `λ` the eigenvalue of largest
+    /// modulus of `∂f/∂y` along the solution: `h·‖k₇ − k₆‖ / ‖y_new − Y₆‖` (both stages at
+    /// `t + h`). Near 3.3, the end of DOPRI5's stability interval on the negative real axis, the
+    /// step is held by stability rather than accuracy. `None` before a first step.
+    pub fn stiffness_estimate(&self) -> Option<f64> {
+        if !self.core.has_step {
+            return None;
+        }
+        let h = self.core.t_secs - self.core.t_prev_secs;
+        let (mut num, mut den) = (0.0, 0.0);
+        // After the step `k[0]` holds k₇ (FSAL), `y_stage` the input of stage 6.
+        for (((k7, k6), y), ys) in self.k[0]
+            .iter()
+            .zip(&self.k[5])
+            .zip(&self.core.y)
+            .zip(&self.y_stage)
+        {
+            num += (k7 - k6) * (k7 - k6);
+            den += (y - ys) * (y - ys);
+        }
+        (den > 0.0).then(|| h * libm::sqrt(num / den))
+    }
+
+    /// `f(t, y)` (valid after a step).
+    pub(super) fn f(&self) -> &[f64] {
+        &self.k[0]
+    }
+
+    /// Continues from `(t_secs, y)` where `f = f(t_secs, y)` is known, trying a step of `h_secs`
+    /// first (a hand-over from another integrator); the counters are kept.
+    pub(super) fn take_over(&mut self, t_secs: f64, y: &[f64], f: &[f64], h_secs: f64) {
+        self.core.reset(t_secs, y);
+        self.k[0].copy_from_slice(f);
+        self.core.f_valid = true;
+        self.h_next_secs = h_secs.min(self.opts.h_max_secs);
+        self.ln_facold = LN_FACOLD_MIN;
+        self.reject = false;
+    }
+
     /// Hairer's `hinit`: initial step size from `‖f0‖`, `‖y0‖` and a finite-difference estimate
     /// of the second derivative (one right-hand-side evaluation). Needs `k[0] = f(t, y)`.
     fn hinit<S: OdeSystem>(&mut self, sys: &mut S) -> Result<f64, IntegrateError<S::Error>> {

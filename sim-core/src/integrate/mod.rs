@@ -28,7 +28,10 @@
 
 mod dopri5;
 mod event;
+mod lu;
 mod rk4;
+mod rodas4;
+mod switching;
 
 #[cfg(test)]
 mod tests;
@@ -36,6 +39,8 @@ mod tests;
 pub use dopri5::{Dopri5, Dopri5Options};
 pub use event::{MAX_ROOT_ITERATIONS, locate_root};
 pub use rk4::Rk4;
+pub use rodas4::Rodas4;
+pub use switching::Dopri5Rodas4;
 
 /// The right-hand side of a first-order ODE system `y' = f(t, y)`, `y ∈ ℝⁿ`.
 ///
@@ -54,6 +59,13 @@ pub trait OdeSystem {
     ///
     /// Any model failure; the integrator aborts the current step and propagates it.
     fn rhs(&mut self, t_secs: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), Self::Error>;
+
+    /// The right-hand side depends on the first `coupled_dim()` components of `y` only; the
+    /// rest are quadratures (running integrals that nothing reads back). Default: all of them.
+    /// [`Rodas4`] differentiates over these components only.
+    fn coupled_dim(&self) -> usize {
+        self.dim()
+    }
 }
 
 /// Why a step could not be taken. `E` is the [`OdeSystem::Error`] of the system being integrated.
@@ -240,6 +252,14 @@ pub enum Integrator {
     Rk4(Box<Rk4>),
     /// Adaptive Dormand–Prince 5(4).
     Dopri5(Box<Dopri5>),
+    /// DOPRI5 switching to RODAS4 where a stiff mode holds the step.
+    Dopri5Rodas4(Box<Dopri5Rodas4>),
+}
+
+impl From<Dopri5Rodas4> for Integrator {
+    fn from(value: Dopri5Rodas4) -> Self {
+        Self::Dopri5Rodas4(Box::new(value))
+    }
 }
 
 impl From<Rk4> for Integrator {
@@ -259,6 +279,7 @@ impl Stepper for Integrator {
         match self {
             Self::Rk4(i) => i.step(sys, t_end_secs),
             Self::Dopri5(i) => i.step(sys, t_end_secs),
+            Self::Dopri5Rodas4(i) => i.step(sys, t_end_secs),
         }
     }
 
@@ -266,6 +287,7 @@ impl Stepper for Integrator {
         match self {
             Self::Rk4(i) => i.t_secs(),
             Self::Dopri5(i) => i.t_secs(),
+            Self::Dopri5Rodas4(i) => i.t_secs(),
         }
     }
 
@@ -273,6 +295,7 @@ impl Stepper for Integrator {
         match self {
             Self::Rk4(i) => i.t_prev_secs(),
             Self::Dopri5(i) => i.t_prev_secs(),
+            Self::Dopri5Rodas4(i) => i.t_prev_secs(),
         }
     }
 
@@ -280,6 +303,7 @@ impl Stepper for Integrator {
         match self {
             Self::Rk4(i) => i.y(),
             Self::Dopri5(i) => i.y(),
+            Self::Dopri5Rodas4(i) => i.y(),
         }
     }
 
@@ -287,6 +311,7 @@ impl Stepper for Integrator {
         match self {
             Self::Rk4(i) => i.interpolate(t_secs, out),
             Self::Dopri5(i) => i.interpolate(t_secs, out),
+            Self::Dopri5Rodas4(i) => i.interpolate(t_secs, out),
         }
     }
 
@@ -294,6 +319,7 @@ impl Stepper for Integrator {
         match self {
             Self::Rk4(i) => i.reset(t_secs, y),
             Self::Dopri5(i) => i.reset(t_secs, y),
+            Self::Dopri5Rodas4(i) => i.reset(t_secs, y),
         }
     }
 
@@ -301,6 +327,7 @@ impl Stepper for Integrator {
         match self {
             Self::Rk4(i) => i.stats(),
             Self::Dopri5(i) => i.stats(),
+            Self::Dopri5Rodas4(i) => i.stats(),
         }
     }
 }

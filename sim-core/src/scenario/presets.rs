@@ -1,9 +1,16 @@
-//! The paper's simulated figures as built-in scenarios (Tables I–II, the half-disk of `paper.rs`, `kv` = 0.006, `f_d` = 4, `γ_i` = 0.001, DOPRI5 rtol 1e-8 atol 1e-10, samples every 1 ms); each is also the file `scenarios/NAME.json`.
+//! The paper's simulated figures as built-in scenarios (Tables I–II, the half-disk of `paper.rs`, `kv` = 0.006, `f_d` = 4, `γ_i` = 0.001, samples every 1 ms); each is also the file `scenarios/NAME.json`.
 //!
 //! Durations: 5 s for the shaping cases (they settle within about 2 s), for \[24\] without error
 //! and for \[23\] (both settle within about 1 s), and for \[24\] with ±5° (it leaves the fingertip
 //! at about 1.6 s); 10 s for \[24\] with ±1°, which drifts slowly and leaves the fingertip at
 //! about 8 s.
+//!
+//! Integrators (docs/performance.md, the error-versus-work study): DOPRI5 switching to RODAS4 once
+//! the grasp settles (`dopri5_rodas4`) for Figs. 3, 4, 5 and 7, at the tolerance at which both the
+//! final pose and the sampled trajectory are as close to an rtol-1e-13 run as DOPRI5 at rtol 1e-8
+//! was (rtol 1e-8 for Fig. 3, 1e-9 for the others; atol = rtol/100); DOPRI5 at rtol 1e-8, atol
+//! 1e-10 for Fig. 6 (its grasp keeps moving, so switching saved nothing) and for the two runs that
+//! leave the fingertip before DOPRI5's step is held by stability.
 
 use crate::paper;
 
@@ -49,16 +56,18 @@ pub fn get(name: &str) -> Option<Scenario> {
             },
         })
     };
-    let (description, controller, duration_secs) = match name {
+    let (description, controller, duration_secs, integrator) = match name {
         "fig3_shaping_140" => (
             "Fig. 3: the proposed controller with γs = 140°, close to the initial finger shaping.",
             shaping(140.0),
             5.0,
+            switching(1e-8, 1e-10),
         ),
         "fig4_tactile" => (
             "Fig. 4: the tactile controller [24] with exact contact directions.",
             tactile(0.0, 0.0),
             5.0,
+            switching(1e-9, 1e-11),
         ),
         "fig5_estimator" => (
             "Fig. 5 and Fig. 16: the controller [23] with its tangential-force estimator \
@@ -69,33 +78,60 @@ pub fn get(name: &str) -> Option<Scenario> {
                 gain: PerFinger::Both(paper::ESTIMATOR_GAIN),
             }),
             5.0,
+            switching(1e-9, 1e-11),
         ),
         "fig6_shaping_0" => (
             "Fig. 6: the proposed controller with γs = 0°, fingers almost parallel (φ0 = −14.19°).",
             shaping(0.0),
             5.0,
+            dopri5(1e-8, 1e-10),
         ),
         "fig7_shaping_90" => (
             "Fig. 7 (time responses in Figs. 8–13): the proposed controller with γs = 90°, \
              fingers almost perpendicular (φ0 = −1.25°).",
             shaping(90.0),
             5.0,
+            switching(1e-9, 1e-11),
         ),
         "fig14_tactile_error_5deg" => (
             "Figs. 14–15: the tactile controller [24] with contact-direction errors of +5° \
              (finger 1) and −5° (finger 2); unstable.",
             tactile(5.0, -5.0),
             5.0,
+            dopri5(1e-8, 1e-10),
         ),
         "tactile_error_1deg" => (
             "Section IV: the tactile controller [24] with errors of +1° and −1°; even these \
              lead to instability (a slow drift until the contact leaves the fingertip).",
             tactile(1.0, -1.0),
             10.0,
+            dopri5(1e-8, 1e-10),
         ),
         _ => return None,
     };
-    Some(paper_scenario(name, description, controller, duration_secs))
+    let mut scenario = paper_scenario(name, description, controller, duration_secs);
+    scenario.integrator = integrator;
+    Some(scenario)
+}
+
+/// DOPRI5 at these tolerances.
+fn dopri5(rtol: f64, atol: f64) -> IntegratorConfig {
+    IntegratorConfig::Dopri5(tolerances(rtol, atol))
+}
+
+/// DOPRI5 switching to RODAS4 ([`crate::integrate::Dopri5Rodas4`]) at these tolerances.
+fn switching(rtol: f64, atol: f64) -> IntegratorConfig {
+    IntegratorConfig::Dopri5Rodas4(tolerances(rtol, atol))
+}
+
+fn tolerances(rtol: f64, atol: f64) -> Dopri5Config {
+    Dopri5Config {
+        rtol,
+        atol,
+        h_init_secs: None,
+        h_max_secs: None,
+        max_steps: None,
+    }
 }
 
 /// A Table I finger at `base_m`.
@@ -158,13 +194,7 @@ fn paper_scenario(
         },
         controller,
         duration_secs,
-        integrator: IntegratorConfig::Dopri5(Dopri5Config {
-            rtol: 1e-8,
-            atol: 1e-10,
-            h_init_secs: None,
-            h_max_secs: None,
-            max_steps: None,
-        }),
+        integrator: dopri5(1e-8, 1e-10),
         sample_interval_secs: 1e-3,
         friction_coefficient: None,
         max_initial_gap_m: None,

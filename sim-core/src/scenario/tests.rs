@@ -153,7 +153,20 @@ fn presets_are_the_papers_setup() {
         format!("{:?}", paper::model().unwrap())
     );
     assert_eq!(built.initial, paper::table_ii_state());
-    assert_eq!(built.options, crate::simulation::RunOptions::default());
+    // The defaults but the integrator, which the study of docs/performance.md chose.
+    assert_eq!(
+        built.options,
+        crate::simulation::RunOptions {
+            integrator: crate::simulation::IntegratorSpec::Dopri5Rodas4(
+                crate::integrate::Dopri5Options {
+                    rtol: 1e-9,
+                    atol: 1e-11,
+                    ..crate::integrate::Dopri5Options::default()
+                }
+            ),
+            ..crate::simulation::RunOptions::default()
+        }
+    );
     let ControlLaw::Shaping(c) = built.law else {
         panic!("shaping")
     };

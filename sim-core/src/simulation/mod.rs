@@ -5,7 +5,7 @@ use std::sync::Arc;
 use crate::control::Controller;
 use crate::health::{Event, EventLog, N_HEALTH};
 use crate::initial::{InitialAdjustment, make_consistent};
-use crate::integrate::{Dopri5, IntegrateError, Integrator, Rk4, Stepper};
+use crate::integrate::{Dopri5, Dopri5Rodas4, IntegrateError, Integrator, Rk4, Stepper};
 use crate::model::Model;
 use crate::pipeline::{Data, State, control_inputs, forward, kinematics_and_contact};
 
@@ -133,6 +133,9 @@ impl Simulation {
                 Integrator::from(Rk4::new(dt_secs, initial.t_secs, &y)?)
             }
             IntegratorSpec::Dopri5(o) => Integrator::from(Dopri5::new(o, initial.t_secs, &y)?),
+            IntegratorSpec::Dopri5Rodas4(o) => {
+                Integrator::from(Dopri5Rodas4::new(o, initial.t_secs, &y)?)
+            }
         };
         let mut sim = Self {
             model,

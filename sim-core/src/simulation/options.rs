@@ -14,6 +14,9 @@ pub enum IntegratorSpec {
     },
     /// Adaptive Dormand–Prince 5(4) with dense output.
     Dopri5(Dopri5Options),
+    /// DOPRI5 switching to the Rosenbrock method RODAS4 where a stiff mode holds the step
+    /// ([`crate::integrate::Dopri5Rodas4`]); the options apply to both.
+    Dopri5Rodas4(Dopri5Options),
 }
 
 /// How a run is carried out.
@@ -136,7 +139,9 @@ impl RunOptions {
             IntegratorSpec::Rk4 { dt_secs } => {
                 check_option("integrator.dt_secs", dt_secs, dt_secs > 0.0, "must be > 0")
             }
-            IntegratorSpec::Dopri5(o) => o.validate().map_err(SimError::from),
+            IntegratorSpec::Dopri5(o) | IntegratorSpec::Dopri5Rodas4(o) => {
+                o.validate().map_err(SimError::from)
+            }
         }
     }
 }

@@ -25,6 +25,11 @@ impl OdeSystem for Rhs<'_> {
         2 * self.model.n_dof() + 2
     }
 
+    /// `(x, ẋ)`: the two energy integrals are read by nothing.
+    fn coupled_dim(&self) -> usize {
+        2 * self.model.n_dof()
+    }
+
     fn rhs(&mut self, t_secs: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), DynamicsError> {
         let n = self.model.n_dof();
         let (x, rest) = y.split_at(n);

@@ -33,7 +33,7 @@ pub(super) fn build_options(sc: &Scenario) -> Result<RunOptions, ScenarioError> 
         ));
     }
     let integrator = match &sc.integrator {
-        IntegratorConfig::Dopri5(d) => {
+        IntegratorConfig::Dopri5(d) | IntegratorConfig::Dopri5Rodas4(d) => {
             let rtol = check("integrator.rtol", d.rtol, Low::AtLeast(MIN_RTOL), 1.0)?;
             if rtol >= 1.0 {
                 return Err(ScenarioError::invalid(
@@ -42,7 +42,7 @@ pub(super) fn build_options(sc: &Scenario) -> Result<RunOptions, ScenarioError> 
                 ));
             }
             let defaults = Dopri5Options::default();
-            IntegratorSpec::Dopri5(Dopri5Options {
+            let o = Dopri5Options {
                 rtol,
                 atol: positive("integrator.atol", d.atol, 1.0)?,
                 h_init_secs: d
@@ -64,7 +64,12 @@ pub(super) fn build_options(sc: &Scenario) -> Result<RunOptions, ScenarioError> 
                     }
                     Some(n) => n,
                 },
-            })
+            };
+            if let IntegratorConfig::Dopri5(_) = &sc.integrator {
+                IntegratorSpec::Dopri5(o)
+            } else {
+                IntegratorSpec::Dopri5Rodas4(o)
+            }
         }
         IntegratorConfig::Rk4(r) => {
             let dt = positive("integrator.dt_secs", r.dt_secs, MAX_DURATION_SECS)?;
