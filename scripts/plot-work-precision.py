@@ -7,7 +7,8 @@
 
 One panel: each preset's largest sampled-trajectory error against a DOPRI5 run at rtol 1e-13,
 against its right-hand-side evaluations; a line through its DOPRI5 runs (rtol 1e-6 … 1e-11,
-atol = rtol / 100), crosses for RK4 (dt 1e-4, 5e-5, 2.5e-5), a ring on the preset's default.
+atol = rtol / 100), a dashed one through its runs of DOPRI5 switching to RODAS4 (rtol 1e-7 …
+1e-11), crosses for RK4 (dt 1e-4, 5e-5, 2.5e-5), a ring on the preset's default.
 """
 import csv
 import math
@@ -71,6 +72,11 @@ def main():
         out.append(f'<polyline points="{path}" fill="none" stroke="{c}" stroke-width="1.5"/>')
         for e, v in pts:
             out.append(f'<circle cx="{px(e):.1f}" cy="{py(v):.1f}" r="2.5" fill="{c}"/>')
+        sw = [(int(r["evaluations"]), float(r["max_sample_error"])) for r in mine if r["method"] == "dopri5_rodas4"]
+        path = " ".join(f"{px(e):.1f},{py(v):.1f}" for e, v in sw)
+        out.append(f'<polyline points="{path}" fill="none" stroke="{c}" stroke-width="1.5" stroke-dasharray="5,3"/>')
+        for e, v in sw:
+            out.append(f'<rect x="{px(e) - 2.5:.1f}" y="{py(v) - 2.5:.1f}" width="5" height="5" fill="{c}"/>')
         for r in mine:
             e, v = int(r["evaluations"]), float(r["max_sample_error"])
             if r["method"] == "rk4":
@@ -83,7 +89,8 @@ def main():
         out.append(f'<line x1="{x1 + 15}" y1="{ly - 4}" x2="{x1 + 35}" y2="{ly - 4}" stroke="{c}" stroke-width="2"/>')
         out.append(f'<text x="{x1 + 40}" y="{ly}">{name}</text>')
     ly = y0 + 16 + 18 * (len(presets) + 1)
-    for k, text in enumerate(["line: DOPRI5, rtol 1e-6 … 1e-11", "ring: the preset's default (1e-8)",
+    for k, text in enumerate(["line: DOPRI5, rtol 1e-6 … 1e-11", "dashed: DOPRI5 → RODAS4,",
+                              "    rtol 1e-7 … 1e-11", "ring: the preset's default",
                               "cross: RK4, dt 1e-4 … 2.5e-5"]):
         out.append(f'<text x="{x1 + 15}" y="{ly + 16 * k}">{text}</text>')
     out.append("</svg>")

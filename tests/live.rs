@@ -158,6 +158,16 @@ fn preset_with_duration(name: &str, duration_secs: f64) -> Value {
     serde_json::from_str(&sc.to_json_pretty()).expect("scenario JSON")
 }
 
+/// Fig. 7 with DOPRI5 (rtol 1e-8), whose steps stay about 1 ms long once the grasp settles: a
+/// steady stream of 100 frames a second. The preset's `dopri5_rodas4` takes steps of up to a
+/// second there, and a frame carries the samples up to the step's end, so its frames come in
+/// bursts that a test of the outbox's bound cannot count on.
+fn steady_fig7(duration_secs: f64) -> Value {
+    let mut sc = preset_with_duration("fig7_shaping_90", duration_secs);
+    sc["integrator"] = json!({"method": "dopri5", "rtol": 1e-8, "atol": 1e-10});
+    sc
+}
+
 fn deg(v: &Value) -> f64 {
     v.as_f64().expect("a number")
 }
@@ -552,7 +562,7 @@ async fn a_slow_client_gets_a_bounded_buffer_and_the_count_of_the_samples_it_mis
             max_buffered_samples: BOUND,
             ..LiveLimits::default()
         },
-        &json!({"type": "start", "scenario": preset_with_duration("fig7_shaping_90", 8.0),
+        &json!({"type": "start", "scenario": steady_fig7(8.0),
                 "speed": 1, "rate_hz": 100, "format": "binary"}),
     )
     .await;

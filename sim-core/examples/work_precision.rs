@@ -68,31 +68,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let truth = run(&reference)?;
         let mut cases: Vec<(String, String, IntegratorConfig)> = Vec::new();
         cases.push(("default".into(), "preset".into(), base.integrator.clone()));
-        for rtol in [1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11] {
-            cases.push((
-                "dopri5".into(),
-                format!("rtol={rtol:e}"),
-                IntegratorConfig::Dopri5(Dopri5Config {
+        // atol = rtol/100, written out (rtol·1e-2 is not always the decimal literal).
+        let tolerances = [
+            (1e-6, 1e-8),
+            (1e-7, 1e-9),
+            (1e-8, 1e-10),
+            (1e-9, 1e-11),
+            (1e-10, 1e-12),
+            (1e-11, 1e-13),
+        ];
+        for (method, skip) in [("dopri5", 0), ("dopri5_rodas4", 1)] {
+            for &(rtol, atol) in &tolerances[skip..] {
+                let config = Dopri5Config {
                     rtol,
-                    atol: rtol * 1e-2,
+                    atol,
                     h_init_secs: None,
                     h_max_secs: None,
                     max_steps: Some(10_000_000),
-                }),
-            ));
-        }
-        for rtol in [1e-7, 1e-8, 1e-9, 1e-10, 1e-11] {
-            cases.push((
-                "dopri5_rodas4".into(),
-                format!("rtol={rtol:e}"),
-                IntegratorConfig::Dopri5Rodas4(Dopri5Config {
-                    rtol,
-                    atol: rtol * 1e-2,
-                    h_init_secs: None,
-                    h_max_secs: None,
-                    max_steps: Some(10_000_000),
-                }),
-            ));
+                };
+                let integrator = if skip == 0 {
+                    IntegratorConfig::Dopri5(config)
+                } else {
+                    IntegratorConfig::Dopri5Rodas4(config)
+                };
+                cases.push((method.into(), format!("rtol={rtol:e}"), integrator));
+            }
         }
         for dt_secs in [1e-4, 5e-5, 2.5e-5] {
             cases.push((

@@ -8,11 +8,11 @@ use sim_core::scenario::presets;
 
 /// `(preset, status, trajectory hash)`, as `grasplab run PRESET --json` gives them.
 const GOLDEN: [(&str, &str, &str); 7] = [
-    ("fig3_shaping_140", "finished", "62e53f91d90193a1"),
-    ("fig4_tactile", "finished", "9e8945f1aad9be34"),
-    ("fig5_estimator", "finished", "39b798d3cd0e374b"),
+    ("fig3_shaping_140", "finished", "ca599c8a47439a95"),
+    ("fig4_tactile", "finished", "2bc63e8569bfe61c"),
+    ("fig5_estimator", "finished", "ba1c29cd730fafd6"),
     ("fig6_shaping_0", "finished", "23ed28abd036c6a4"),
-    ("fig7_shaping_90", "finished", "1cc67be77200208c"),
+    ("fig7_shaping_90", "finished", "e360ade3c9bc8f14"),
     (
         "fig14_tactile_error_5deg",
         "contact_off_fingertip",

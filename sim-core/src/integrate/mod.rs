@@ -34,13 +34,15 @@ mod rodas4;
 mod switching;
 
 #[cfg(test)]
+mod stiff_tests;
+#[cfg(test)]
 mod tests;
 
 pub use dopri5::{Dopri5, Dopri5Options};
 pub use event::{MAX_ROOT_ITERATIONS, locate_root};
 pub use rk4::Rk4;
 pub use rodas4::Rodas4;
-pub use switching::Dopri5Rodas4;
+pub use switching::{ActiveMethod, Dopri5Rodas4};
 
 /// The right-hand side of a first-order ODE system `y' = f(t, y)`, `y ∈ ℝⁿ`.
 ///

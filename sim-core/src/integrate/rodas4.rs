@@ -79,7 +79,11 @@ const MAX_NONFINITE_TRIALS: u32 = 8;
 ///   components only: `OdeSystem::coupled_dim() + 1` evaluations, once per accepted step.
 /// * A step attempt costs 5 evaluations; an accepted one 1 more, `f(t + h, y_new)`, which is
 ///   the next step's first stage and, with `f(t, y)`, gives the cubic Hermite dense output
-///   (order 3, as `RODAS`'s own).
+///   (order 3, as `RODAS`'s own). Inside a step it errs by up to `h⁴/384·max|y⁗|` plus the
+///   ends' error `e` amplified through the slopes, about `(1 + 0.3·h·|λ|)·e` for a mode `λ`.
+/// * With a finite-difference Jacobian (relative error about 10⁻⁸) the method is not exactly
+///   RODAS4: each step adds about `h²·δJ·‖f‖`, which dominates at very small steps of a
+///   moving solution and vanishes as the solution settles (`f → 0`).
 /// * Error `err = sqrt(1/n · Σ (K₆ᵢ / skᵢ)²)`, `skᵢ = atol + rtol·max(|yᵢ|, |y_newᵢ|)`;
 ///   `h_new = h · clamp(0.9·err^(−1/4), 0.2, 6)`, no growth right after a rejection.
 #[derive(Debug, Clone)]
@@ -162,6 +166,41 @@ impl Rodas4 {
     /// The step size the next step will try first, seconds.
     pub(super) fn next_step_secs(&self) -> f64 {
         self.h_next_secs
+    }
+
+    /// The spectral radius of the last Jacobian (1/s) by power iteration from the vector of ones:
+    /// the geometric mean of the growth over iterations 5–8 (the first four turn the vector
+    /// towards the fastest mode; a mean, as a complex pair's growth alternates). `|λ|` of the
+    /// fastest mode, from which an explicit method's stable step follows; 0 before a first
+    /// Jacobian.
+    pub(super) fn spectral_radius_estimate(&mut self) -> f64 {
+        const ITERATIONS: u32 = 8;
+        const COUNTED: u32 = 4;
+        let n = self.core.y.len();
+        let (v, w) = (&mut self.y_stage, &mut self.f_stage);
+        v.fill(1.0);
+        let mut norm = libm::sqrt(n as f64);
+        let mut ln_growth = 0.0;
+        for iteration in 0..ITERATIONS {
+            for (i, wi) in w.iter_mut().enumerate() {
+                let row = &self.jac[i * n..(i + 1) * n];
+                let mut s = 0.0;
+                for (a, x) in row.iter().zip(v.iter()) {
+                    s += a * x;
+                }
+                *wi = s / norm;
+            }
+            let next = libm::sqrt(w.iter().map(|x| x * x).sum::<f64>());
+            if !(next > 0.0 && next.is_finite()) {
+                return 0.0;
+            }
+            if iteration >= ITERATIONS - COUNTED {
+                ln_growth += libm::log(next);
+            }
+            core::mem::swap(v, w);
+            norm = next;
+        }
+        libm::exp(ln_growth / f64::from(COUNTED))
     }
 
     /// `J` and `∂f/∂t` at `(t, y)` by forward differences (`f` is valid).
@@ -395,5 +434,51 @@ impl Stepper for Rodas4 {
         self.h_next_secs = 0.0;
         self.reject = false;
         self.attempts = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Dopri5Options, Rodas4, Stepper};
+    use crate::integrate::OdeSystem;
+    use core::convert::Infallible;
+
+    /// `y' = A y + b t`, `A` non-symmetric with eigenvalues −1, −20 and −300.
+    struct Linear;
+
+    const A: [[f64; 3]; 3] = [[-1.0, 2.0, 0.0], [0.0, -20.0, 5.0], [0.0, 0.0, -300.0]];
+
+    impl OdeSystem for Linear {
+        type Error = Infallible;
+        fn dim(&self) -> usize {
+            3
+        }
+        fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) -> Result<(), Infallible> {
+            for (i, row) in A.iter().enumerate() {
+                dydt[i] = row.iter().zip(y).map(|(a, x)| a * x).sum::<f64>() + t;
+            }
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn the_finite_difference_jacobian_and_time_derivative_match_the_matrix() {
+        let mut r = Rodas4::new(Dopri5Options::default(), 0.5, &[1.0, -2.0, 0.3]).unwrap();
+        r.step(&mut Linear, 1.0).unwrap();
+        // The Jacobian of the step just taken (at its start), relative error of the forward
+        // differences about √ε.
+        for (i, row) in A.iter().enumerate() {
+            for (j, a) in row.iter().enumerate() {
+                let got = r.jac[i * 3 + j];
+                assert!(
+                    (got - a).abs() <= 1e-6 * (1.0 + a.abs()),
+                    "J[{i}][{j}] = {got}"
+                );
+            }
+            assert!((r.f_t[i] - 1.0).abs() < 1e-6, "df/dt[{i}] = {}", r.f_t[i]);
+        }
+        let rho = r.spectral_radius_estimate();
+        // Power iteration from the ones vector: within a few per cent of 300 after 8 iterations.
+        assert!((rho - 300.0).abs() < 0.05 * 300.0, "spectral radius {rho}");
     }
 }

@@ -18,7 +18,7 @@ const DOPRI5_EVALS: f64 = 6.0;
 
 /// Which method takes the steps.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Method {
+pub enum ActiveMethod {
     /// Explicit Dormand–Prince 5(4).
     Dopri5,
     /// Rosenbrock RODAS4.
@@ -27,12 +27,12 @@ pub enum Method {
 
 /// DOPRI5 and RODAS4 with the same tolerances, switching where one is cheaper:
 ///
-/// * It starts with [`Dopri5`]. After [`STIFF_STEPS`] consecutive accepted steps whose
+/// * It starts with [`Dopri5`]. After 15 (`STIFF_STEPS`) consecutive accepted steps whose
 ///   [`Dopri5::stiffness_estimate`] `h·|λ|` is at least 3.0 (the step held at the edge of the
 ///   stability interval), the next step is [`Rodas4`]'s, from DOPRI5's state and derivative.
-/// * It goes back to DOPRI5 when [`NONSTIFF_STEPS`] consecutive RODAS4 steps each cost more
-///   evaluations per simulated second than DOPRI5 at its stable step `3.0/|λ|` would (`|λ|` as
-///   last estimated).
+/// * It goes back to DOPRI5 when 15 (`NONSTIFF_STEPS`) consecutive RODAS4 steps each cost more
+///   evaluations per simulated second than DOPRI5 at its stable step `3.0/|λ|` would, `|λ|` the
+///   spectral radius of RODAS4's Jacobian ([`Rodas4`] estimates it by power iteration).
 /// * [`Stepper::reset`] starts again with DOPRI5.
 ///
 /// Every choice depends on the computed values only, so runs are deterministic, and bit-identical
@@ -42,12 +42,12 @@ pub struct Dopri5Rodas4 {
     dopri5: Dopri5,
     rodas4: Rodas4,
     /// The method of the last step (whose dense output and state are current).
-    last: Method,
+    last: ActiveMethod,
     /// The method of the next step.
-    next: Method,
+    next: ActiveMethod,
     /// Consecutive steps that favour the other method.
     streak: u32,
-    /// `|λ|` (1/s) last estimated by DOPRI5.
+    /// `|λ|` (1/s) last estimated, by DOPRI5 or from RODAS4's Jacobian.
     lambda_per_s: f64,
     /// Switches so far.
     switches: u64,
@@ -62,8 +62,8 @@ impl Dopri5Rodas4 {
         Ok(Self {
             dopri5: Dopri5::new(opts, t0_secs, y0)?,
             rodas4: Rodas4::new(opts, t0_secs, y0)?,
-            last: Method::Dopri5,
-            next: Method::Dopri5,
+            last: ActiveMethod::Dopri5,
+            next: ActiveMethod::Dopri5,
             streak: 0,
             lambda_per_s: 0.0,
             switches: 0,
@@ -71,7 +71,7 @@ impl Dopri5Rodas4 {
     }
 
     /// The method that took the last step.
-    pub fn method(&self) -> Method {
+    pub fn method(&self) -> ActiveMethod {
         self.last
     }
 
@@ -82,8 +82,8 @@ impl Dopri5Rodas4 {
 
     fn active(&self) -> &dyn StepperView {
         match self.last {
-            Method::Dopri5 => &self.dopri5,
-            Method::Rodas4 => &self.rodas4,
+            ActiveMethod::Dopri5 => &self.dopri5,
+            ActiveMethod::Rodas4 => &self.rodas4,
         }
     }
 
@@ -101,7 +101,7 @@ impl Dopri5Rodas4 {
             let h_next = self.dopri5.next_step_secs().unwrap_or(h);
             let (t, y, f) = (self.dopri5.t_secs(), self.dopri5.y(), self.dopri5.f());
             self.rodas4.take_over(t, y, f, h_next);
-            self.next = Method::Rodas4;
+            self.next = ActiveMethod::Rodas4;
             self.streak = 0;
             self.switches += 1;
         }
@@ -111,6 +111,7 @@ impl Dopri5Rodas4 {
     /// been cheaper for long enough.
     fn after_rodas4(&mut self, evals: u64) {
         let h = self.rodas4.t_secs() - self.rodas4.t_prev_secs();
+        self.lambda_per_s = self.rodas4.spectral_radius_estimate();
         #[expect(clippy::cast_precision_loss, reason = "evaluations per step are few")]
         let rodas_per_s = evals as f64 / h;
         let dopri_per_s = DOPRI5_EVALS * self.lambda_per_s / STIFF_H_LAMBDA;
@@ -124,7 +125,7 @@ impl Dopri5Rodas4 {
             let (t, y, f) = (self.rodas4.t_secs(), self.rodas4.y(), self.rodas4.f());
             self.dopri5
                 .take_over(t, y, f, h_next.min(self.rodas4.next_step_secs()));
-            self.next = Method::Dopri5;
+            self.next = ActiveMethod::Dopri5;
             self.streak = 0;
             self.switches += 1;
         }
@@ -157,15 +158,15 @@ impl<T: Stepper> StepperView for T {
 impl Stepper for Dopri5Rodas4 {
     fn step<S: OdeSystem>(&mut self, sys: &mut S, t_end_secs: f64) -> StepResult<S::Error> {
         match self.next {
-            Method::Dopri5 => {
+            ActiveMethod::Dopri5 => {
                 self.dopri5.step(sys, t_end_secs)?;
-                self.last = Method::Dopri5;
+                self.last = ActiveMethod::Dopri5;
                 self.after_dopri5();
             }
-            Method::Rodas4 => {
+            ActiveMethod::Rodas4 => {
                 let before = self.rodas4.stats().rhs_evals;
                 self.rodas4.step(sys, t_end_secs)?;
-                self.last = Method::Rodas4;
+                self.last = ActiveMethod::Rodas4;
                 self.after_rodas4(self.rodas4.stats().rhs_evals - before);
             }
         }
@@ -191,8 +192,8 @@ impl Stepper for Dopri5Rodas4 {
     fn reset(&mut self, t_secs: f64, y: &[f64]) {
         self.dopri5.reset(t_secs, y);
         self.rodas4.reset(t_secs, y);
-        self.last = Method::Dopri5;
-        self.next = Method::Dopri5;
+        self.last = ActiveMethod::Dopri5;
+        self.next = ActiveMethod::Dopri5;
         self.streak = 0;
     }
 
