@@ -158,16 +158,6 @@ fn preset_with_duration(name: &str, duration_secs: f64) -> Value {
     serde_json::from_str(&sc.to_json_pretty()).expect("scenario JSON")
 }
 
-/// Fig. 7 with DOPRI5 (rtol 1e-8), whose steps stay about 1 ms long once the grasp settles: a
-/// steady stream of 100 frames a second. The preset's `dopri5_rodas4` takes steps of up to a
-/// second there, and a frame carries the samples up to the step's end, so its frames come in
-/// bursts that a test of the outbox's bound cannot count on.
-fn steady_fig7(duration_secs: f64) -> Value {
-    let mut sc = preset_with_duration("fig7_shaping_90", duration_secs);
-    sc["integrator"] = json!({"method": "dopri5", "rtol": 1e-8, "atol": 1e-10});
-    sc
-}
-
 fn deg(v: &Value) -> f64 {
     v.as_f64().expect("a number")
 }
@@ -562,7 +552,7 @@ async fn a_slow_client_gets_a_bounded_buffer_and_the_count_of_the_samples_it_mis
             max_buffered_samples: BOUND,
             ..LiveLimits::default()
         },
-        &json!({"type": "start", "scenario": steady_fig7(8.0),
+        &json!({"type": "start", "scenario": preset_with_duration("fig7_shaping_90", 8.0),
                 "speed": 1, "rate_hz": 100, "format": "binary"}),
     )
     .await;
@@ -698,6 +688,53 @@ async fn frames_until_ended(ws: &mut Ws) -> (Vec<Value>, Value) {
             _ => {}
         }
     }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn frames_keep_their_pace_while_the_integrator_takes_steps_longer_than_a_frame() {
+    // Fig. 3 runs dopri5_rodas4: once its grasp settles, RODAS4 steps 0.1 s, five frames' worth
+    // at 50 frames per simulated second. Each frame still takes only the samples up to its time.
+    let server = server(LiveLimits::default()).await;
+    let sc = presets::get("fig3_shaping_140").expect("preset");
+    let mut local = LiveSimulation::start(sc.build().expect("build")).expect("start");
+    local.advance(f64::INFINITY);
+    let mut ws = server.connect().await;
+    send(
+        &mut ws,
+        &json!({"type": "start", "preset": "fig3_shaping_140", "speed": "max", "rate_hz": 50,
+                "format": "json"}),
+    )
+    .await;
+    let started = recv(&mut ws).await;
+    assert_eq!(started["type"], "started");
+    let (frames, ended) = frames_until_ended(&mut ws).await;
+    let mut next = 0;
+    for (i, f) in frames.iter().enumerate() {
+        let count = f["count"].as_u64().expect("count");
+        assert_eq!(f["first"].as_u64(), Some(next), "frame {i}: contiguous");
+        next += count;
+        if i + 1 < frames.len() {
+            // Frame k is at k/50 s and holds the samples after frame k − 1's, up to its time:
+            // 20 at 1 ms each (21 for frame 0's initial sample, 0 before it).
+            let t = f["t"].as_f64().expect("t");
+            let k = f["seq"].as_f64().expect("seq");
+            assert!((t - k / 50.0).abs() < 1e-12, "frame {i} at {t} s");
+            assert!(count <= 21, "frame {i} at {t} s carries {count} samples");
+        }
+    }
+    assert_eq!(next, 5001, "every sample once");
+    assert_eq!(
+        ended["summary"]["trajectory_hash"],
+        format!("{:016x}", local.trajectory_hash()),
+        "the batch run's bits"
+    );
+    // 251 frames at 0, 0.02, …, 5 s, less those of the last step: the frame that sees the run
+    // finished takes the samples left (at most one RODAS4 step, 0.1 s: 5 frames).
+    assert!(
+        (246..=251).contains(&frames.len()),
+        "{} frames",
+        frames.len()
+    );
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

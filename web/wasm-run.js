@@ -27,6 +27,12 @@ export class WasmRun {
     this.jointCounts = Array.from(this.sim.jointCounts());
     this.pulled = 0;
     this.missed = 0;
+    // The time the page has reached (s). sim-core takes whole integrator steps, so the run may
+    // be ahead of it by up to a step (0.1 s once dopri5_rodas4 has switched); the page takes the
+    // samples up to its own time, and advances from it, so playback keeps its speed.
+    this.shownSecs = 0;
+    this.interval = this.sim.sampleInterval();
+    this.width = this.sim.columnCount();
     this.sim.setHistoryLimit(TRANSFER_ROWS);
     this.pieceSecs = (TRANSFER_ROWS / 2) * this.sim.sampleInterval();
     this.canSet = typeof this.sim.set === "function";
@@ -90,12 +96,17 @@ export class WasmRun {
     return this.sim.status() === "running";
   }
 
-  /** The samples produced since the last call, flat, and the number of the first. */
+  /** The samples produced since the last call up to the page's time, flat, and the number of the first. */
   pull() {
     const first = Math.max(this.pulled, this.sim.firstKeptSample());
     this.missed += first - this.pulled;
-    const rows = this.sim.samplesSince(this.pulled);
-    this.pulled = this.sim.sampleCount();
+    let rows = this.sim.samplesSince(this.pulled);
+    if (this.running) {
+      const until = Math.floor(this.shownSecs / this.interval + 1e-9) + 1;
+      const keep = Math.max(0, until - first) * this.width;
+      if (rows.length > keep) rows = rows.subarray(0, keep);
+    }
+    this.pulled = first + rows.length / this.width;
     return { rows, first };
   }
 
@@ -108,7 +119,8 @@ export class WasmRun {
     const out = [];
     if (!this.running) return out;
     const piece = (s) => {
-      this.sim.advance(s);
+      this.shownSecs = Math.min(this.shownSecs + s, this.sim.duration());
+      this.sim.advanceTo(this.shownSecs);
       out.push(this.pull());
     };
     if (span === Infinity) {
@@ -122,6 +134,7 @@ export class WasmRun {
 
   reset() {
     this.sim.reset();
+    this.shownSecs = 0;
     this.pulled = 0;
     this.missed = 0;
     this.forgetEvents();

@@ -8,11 +8,11 @@ use sim_core::scenario::presets;
 
 /// `(preset, status, trajectory hash)`, as `grasplab run PRESET --json` gives them.
 const GOLDEN: [(&str, &str, &str); 7] = [
-    ("fig3_shaping_140", "finished", "ca599c8a47439a95"),
-    ("fig4_tactile", "finished", "2bc63e8569bfe61c"),
-    ("fig5_estimator", "finished", "ba1c29cd730fafd6"),
+    ("fig3_shaping_140", "finished", "e63b6e4670d4b35e"),
+    ("fig4_tactile", "finished", "64112f9f85ed5808"),
+    ("fig5_estimator", "finished", "e5c473548439795e"),
     ("fig6_shaping_0", "finished", "23ed28abd036c6a4"),
-    ("fig7_shaping_90", "finished", "e360ade3c9bc8f14"),
+    ("fig7_shaping_90", "finished", "4163fe7d63546a76"),
     (
         "fig14_tactile_error_5deg",
         "contact_off_fingertip",

@@ -48,17 +48,18 @@ impl Lu {
                 return false;
             }
             if p != k {
-                for j in 0..n {
-                    a.swap(k * n + j, p * n + j);
-                }
+                let (upper, lower) = a.split_at_mut(p * n);
+                upper[k * n..(k + 1) * n].swap_with_slice(&mut lower[..n]);
             }
-            let inv = 1.0 / a[k * n + k];
-            for i in k + 1..n {
-                let l = a[i * n + k] * inv;
-                a[i * n + k] = l;
+            let (upper, lower) = a.split_at_mut((k + 1) * n);
+            let pivot_row = &upper[k * n..];
+            let inv = 1.0 / pivot_row[k];
+            for row in lower.chunks_exact_mut(n) {
+                let l = row[k] * inv;
+                row[k] = l;
                 if l != 0.0 {
-                    for j in k + 1..n {
-                        a[i * n + j] -= l * a[k * n + j];
+                    for (x, u) in row[k + 1..].iter_mut().zip(&pivot_row[k + 1..]) {
+                        *x -= l * u;
                     }
                 }
             }
@@ -74,19 +75,21 @@ impl Lu {
         for k in 0..n {
             b.swap(k, self.pivot[k]);
         }
-        for i in 1..n {
-            let mut s = b[i];
-            for j in 0..i {
-                s -= a[i * n + j] * b[j];
+        for (i, row) in a.chunks_exact(n).enumerate().skip(1) {
+            let (solved, rest) = b.split_at_mut(i);
+            let mut s = rest[0];
+            for (l, x) in row[..i].iter().zip(solved.iter()) {
+                s -= l * x;
             }
-            b[i] = s;
+            rest[0] = s;
         }
-        for i in (0..n).rev() {
-            let mut s = b[i];
-            for j in i + 1..n {
-                s -= a[i * n + j] * b[j];
+        for (i, row) in a.chunks_exact(n).enumerate().rev() {
+            let (head, solved) = b.split_at_mut(i + 1);
+            let mut s = head[i];
+            for (u, x) in row[i + 1..].iter().zip(solved.iter()) {
+                s -= u * x;
             }
-            b[i] = s / a[i * n + i];
+            head[i] = s / row[i];
         }
     }
 }

@@ -42,7 +42,7 @@ pub use dopri5::{Dopri5, Dopri5Options};
 pub use event::{MAX_ROOT_ITERATIONS, locate_root};
 pub use rk4::Rk4;
 pub use rodas4::Rodas4;
-pub use switching::{ActiveMethod, Dopri5Rodas4};
+pub use switching::{ActiveMethod, Dopri5Rodas4, RODAS4_H_MAX_SECS};
 
 /// The right-hand side of a first-order ODE system `y' = f(t, y)`, `y ∈ ℝⁿ`.
 ///

@@ -182,8 +182,7 @@ impl Rodas4 {
         let mut norm = libm::sqrt(n as f64);
         let mut ln_growth = 0.0;
         for iteration in 0..ITERATIONS {
-            for (i, wi) in w.iter_mut().enumerate() {
-                let row = &self.jac[i * n..(i + 1) * n];
+            for (wi, row) in w.iter_mut().zip(self.jac.chunks_exact(n)) {
                 let mut s = 0.0;
                 for (a, x) in row.iter().zip(v.iter()) {
                     s += a * x;
@@ -271,12 +270,13 @@ impl Rodas4 {
             if i == 0 {
                 ki.copy_from_slice(&self.f[..n]);
             } else {
-                for (m, ys) in self.y_stage[..n].iter_mut().enumerate() {
-                    let mut s = self.core.y[m];
-                    for (j, kj) in done.iter().enumerate() {
-                        s += A[i][j] * kj[m];
+                // Yᵢ = y + Σⱼ aᵢⱼ Kⱼ, the terms added in the order of j for each component.
+                let ys = &mut self.y_stage[..n];
+                ys.copy_from_slice(&self.core.y[..n]);
+                for (a, kj) in A[i].iter().zip(done.iter()) {
+                    for (y, k) in ys.iter_mut().zip(&kj[..n]) {
+                        *y += a * k;
                     }
-                    *ys = s;
                 }
                 let t_i = if ALPHA[i] == 1.0 {
                     t_new
@@ -285,12 +285,15 @@ impl Rodas4 {
                 };
                 eval_rhs(sys, &mut self.core.stats, t_i, &self.y_stage, ki)?;
             }
-            for m in 0..n {
-                let mut s = ki[m] + h * GAMMA_SUM[i] * self.f_t[m];
-                for (j, kj) in done.iter().enumerate() {
-                    s += C[i][j] / h * kj[m];
+            let g = h * GAMMA_SUM[i];
+            for (k, ft) in ki.iter_mut().zip(&self.f_t[..n]) {
+                *k += g * ft;
+            }
+            for (c, kj) in C[i].iter().zip(done.iter()) {
+                let c_over_h = c / h;
+                for (k, kj) in ki.iter_mut().zip(&kj[..n]) {
+                    *k += c_over_h * kj;
                 }
-                ki[m] = s;
             }
             self.lu.solve(ki);
         }

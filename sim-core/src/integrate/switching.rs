@@ -13,6 +13,10 @@ const STIFF_STEPS: u32 = 15;
 /// Consecutive RODAS4 steps that cost more per simulated second than stable DOPRI5 steps would
 /// before switching back (the first of them after a switch grow the step from DOPRI5's).
 const NONSTIFF_STEPS: u32 = 15;
+/// The longest RODAS4 step, seconds (or `h_max_secs` if shorter). Its dense output is cubic, and
+/// live streams and the playground receive a step's samples at once: a settled grasp would
+/// otherwise take steps of seconds.
+pub const RODAS4_H_MAX_SECS: f64 = 0.1;
 /// Evaluations of a DOPRI5 step (FSAL).
 const DOPRI5_EVALS: f64 = 6.0;
 
@@ -33,6 +37,7 @@ pub enum ActiveMethod {
 /// * It goes back to DOPRI5 when 15 (`NONSTIFF_STEPS`) consecutive RODAS4 steps each cost more
 ///   evaluations per simulated second than DOPRI5 at its stable step `3.0/|λ|` would, `|λ|` the
 ///   spectral radius of RODAS4's Jacobian ([`Rodas4`] estimates it by power iteration).
+/// * RODAS4's steps are at most [`RODAS4_H_MAX_SECS`].
 /// * [`Stepper::reset`] starts again with DOPRI5.
 ///
 /// Every choice depends on the computed values only, so runs are deterministic, and bit-identical
@@ -61,7 +66,14 @@ impl Dopri5Rodas4 {
     pub fn new(opts: Dopri5Options, t0_secs: f64, y0: &[f64]) -> Result<Self, OptionsError> {
         Ok(Self {
             dopri5: Dopri5::new(opts, t0_secs, y0)?,
-            rodas4: Rodas4::new(opts, t0_secs, y0)?,
+            rodas4: Rodas4::new(
+                Dopri5Options {
+                    h_max_secs: opts.h_max_secs.min(RODAS4_H_MAX_SECS),
+                    ..opts
+                },
+                t0_secs,
+                y0,
+            )?,
             last: ActiveMethod::Dopri5,
             next: ActiveMethod::Dopri5,
             streak: 0,

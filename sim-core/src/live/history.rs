@@ -144,10 +144,23 @@ impl SampleHistory {
         columns: Option<&[usize]>,
         out: &mut impl Extend<f64>,
     ) -> (u64, usize) {
-        let (from, count) = self.since(k);
+        self.copy_range(k, u64::MAX, columns, out)
+    }
+
+    /// [`SampleHistory::copy_since`] of the kept rows from sample `k` up to, not including,
+    /// sample `until`.
+    pub fn copy_range(
+        &self,
+        k: u64,
+        until: u64,
+        columns: Option<&[usize]>,
+        out: &mut impl Extend<f64>,
+    ) -> (u64, usize) {
+        let (from, kept) = self.since(k);
+        let count = kept.min(usize::try_from(until.saturating_sub(from)).unwrap_or(usize::MAX));
         let skip = usize::try_from(from - self.first).unwrap_or(0) * self.width;
         match columns {
-            None => out.extend(self.values.range(skip..).copied()),
+            None => out.extend(self.values.range(skip..skip + count * self.width).copied()),
             Some(columns) => {
                 let (a, b) = self.values.as_slices();
                 let at = |i: usize| {
@@ -181,6 +194,27 @@ mod tests {
         let mut out = Vec::new();
         let (from, count) = h.copy_since(k, columns, &mut out);
         (from, count, out)
+    }
+
+    #[test]
+    fn a_range_stops_before_its_end_and_within_what_is_kept() {
+        let mut h = SampleHistory::new(2, 4);
+        for k in 0..10 {
+            h.push(&[f64::from(k), -f64::from(k)]);
+        }
+        let mut out = Vec::new();
+        // Kept: 6..10. From 7 up to (not including) 9, all columns and one column.
+        assert_eq!(h.copy_range(7, 9, None, &mut out), (7, 2));
+        assert_eq!(out, [7.0, -7.0, 8.0, -8.0]);
+        out.clear();
+        assert_eq!(h.copy_range(0, 8, Some(&[1]), &mut out), (6, 2));
+        assert_eq!(out, [-6.0, -7.0]);
+        out.clear();
+        assert_eq!(h.copy_range(8, 5, None, &mut out), (8, 0));
+        assert_eq!(
+            h.copy_range(3, u64::MAX, None, &mut out),
+            h.copy_since(3, None, &mut Vec::new())
+        );
     }
 
     #[test]

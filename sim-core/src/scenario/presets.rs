@@ -6,12 +6,12 @@
 //! about 8 s.
 //!
 //! Integrators (docs/performance.md, the error-versus-work study): DOPRI5 switching to RODAS4 once
-//! the grasp settles (`dopri5_rodas4`) for Figs. 3, 4 and 7, at the tolerance at which the final
-//! pose and the sampled trajectory stay as close to an rtol-1e-13 run as with DOPRI5 at rtol 1e-8
-//! (rtol 1e-8 for Fig. 4, 1e-9 for Figs. 3 and 7; atol = rtol/100). DOPRI5 at rtol 1e-8, atol
-//! 1e-10 for the rest: Fig. 5 (switching took 15 % fewer evaluations but 7 % more instructions),
-//! Fig. 6 (it did not keep the final pose as close), and the two runs that leave the fingertip
-//! before DOPRI5's step is held by stability.
+//! the grasp settles (`dopri5_rodas4`) for Figs. 3, 4, 5 and 7, at the tolerance at which the
+//! final pose and the sampled trajectory stay as close to an rtol-1e-13 run as with DOPRI5 at
+//! rtol 1e-8 (rtol 1e-8 for Figs. 4 and 5, 1e-9 for Figs. 3 and 7; atol = rtol/100). DOPRI5 at
+//! rtol 1e-8, atol 1e-10 for the rest: Fig. 6 (switching took 9 % fewer evaluations but 12 %
+//! more instructions) and the two runs that leave the fingertip before DOPRI5's step is held by
+//! stability.
 
 use crate::paper;
 
@@ -79,7 +79,7 @@ pub fn get(name: &str) -> Option<Scenario> {
                 gain: PerFinger::Both(paper::ESTIMATOR_GAIN),
             }),
             5.0,
-            dopri5(1e-8, 1e-10),
+            switching(1e-8, 1e-10),
         ),
         "fig6_shaping_0" => (
             "Fig. 6: the proposed controller with γs = 0°, fingers almost parallel (φ0 = −14.19°).",

@@ -63,6 +63,8 @@ pub(super) struct Run {
     pub(super) held: Option<(Frame, Instant)>,
     /// The held frame is the last one.
     pub(super) ending: bool,
+    /// The time of the last frame made (s): the stream's time.
+    pub(super) stream_secs: f64,
     /// Wall-clock instant and simulated time that pace the stream.
     pub(super) anchor: (Instant, f64),
     pub(super) interrupt: Arc<AtomicBool>,
@@ -79,8 +81,11 @@ pub(super) struct Run {
 }
 
 impl Run {
+    /// The stream's time: that of the last frame made. The simulation may be ahead of it by up
+    /// to one integrator step (`LiveSimulation::advance` takes whole steps); a parameter change
+    /// applies at the simulation's time.
     pub(super) fn t(&self) -> f64 {
-        self.sim.as_ref().map_or(f64::NAN, |s| s.state().t_secs)
+        self.stream_secs
     }
 
     pub(super) fn due(&self, t: f64) -> Instant {
@@ -111,6 +116,7 @@ impl Run {
         self.ending = false;
         self.next_seq = 0;
         self.next_sample = 0;
+        self.stream_secs = 0.0;
         self.anchor = (Instant::now(), 0.0);
         self.events_seen = 0;
         self.pending_events.clear();
@@ -121,7 +127,29 @@ impl Run {
     /// go out before it.
     pub(super) fn frame(&mut self) -> Option<Frame> {
         let sim = self.sim.as_mut()?;
-        let t = sim.state().t_secs;
+        // A step may end past the frame's time (`dopri5_rodas4` on a settled grasp takes steps
+        // of up to 0.1 s): the frame takes the samples up to its time and leaves the rest to the
+        // next ones, so the stream keeps its pace whatever the steps. The last takes them all.
+        let target = self.next_seq as f64 * self.frame_sim_secs;
+        let running = sim.status() == Status::Running;
+        let t = if running {
+            sim.state().t_secs.min(target)
+        } else {
+            sim.state().t_secs
+        };
+        let until = if running {
+            let interval = sim.simulation().options().sample_interval_secs;
+            #[expect(
+                clippy::cast_possible_truncation,
+                clippy::cast_sign_loss,
+                reason = "a sample number: t and the interval are finite and positive"
+            )]
+            let last = libm::floor(t / interval + 1e-9) as u64;
+            last + 1
+        } else {
+            u64::MAX
+        };
+        self.stream_secs = t;
         let log = sim.simulation().events().events();
         for e in &log[self.events_seen.min(log.len())..] {
             self.pending_events.push(
@@ -140,14 +168,15 @@ impl Run {
             self.subscription.format,
         );
         let history = sim.history();
-        let (first, _) = history.copy_since(
+        let (first, count) = history.copy_range(
             self.next_sample,
+            until,
             self.subscription.indices.as_deref(),
             &mut frame,
         );
         frame.first = first;
         frame.missed = first - self.next_sample;
-        self.next_sample = history.end();
+        self.next_sample = first + count as u64;
         // The session's history holds only the rows no frame took yet.
         sim.forget_samples_before(self.next_sample);
         self.next_seq += 1;

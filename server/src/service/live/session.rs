@@ -373,6 +373,7 @@ impl Session {
             ended: false,
             held: None,
             ending: false,
+            stream_secs: 0.0,
             anchor: (Instant::now(), 0.0),
             interrupt: Arc::new(AtomicBool::new(false)),
             subscription,
