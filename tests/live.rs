@@ -713,14 +713,12 @@ async fn frames_keep_their_pace_while_the_integrator_takes_steps_longer_than_a_f
         let count = f["count"].as_u64().expect("count");
         assert_eq!(f["first"].as_u64(), Some(next), "frame {i}: contiguous");
         next += count;
-        if i + 1 < frames.len() {
-            // Frame k is at k/50 s and holds the samples after frame k − 1's, up to its time:
-            // 20 at 1 ms each (21 for frame 0's initial sample, 0 before it).
-            let t = f["t"].as_f64().expect("t");
-            let k = f["seq"].as_f64().expect("seq");
-            assert!((t - k / 50.0).abs() < 1e-12, "frame {i} at {t} s");
-            assert!(count <= 21, "frame {i} at {t} s carries {count} samples");
-        }
+        // Frame k is at k/50 s and holds the samples after frame k − 1's, up to its time: 20
+        // at 1 ms each (frame 0 the initial sample), also after the run's last step has ended.
+        let t = f["t"].as_f64().expect("t");
+        let k = f["seq"].as_f64().expect("seq");
+        assert!((t - k / 50.0).abs() < 1e-12, "frame {i} at {t} s");
+        assert!(count <= 21, "frame {i} at {t} s carries {count} samples");
     }
     assert_eq!(next, 5001, "every sample once");
     assert_eq!(
@@ -728,13 +726,8 @@ async fn frames_keep_their_pace_while_the_integrator_takes_steps_longer_than_a_f
         format!("{:016x}", local.trajectory_hash()),
         "the batch run's bits"
     );
-    // 251 frames at 0, 0.02, …, 5 s, less those of the last step: the frame that sees the run
-    // finished takes the samples left (at most one RODAS4 step, 0.1 s: 5 frames).
-    assert!(
-        (246..=251).contains(&frames.len()),
-        "{} frames",
-        frames.len()
-    );
+    // At 0, 0.02, …, 5 s.
+    assert_eq!(frames.len(), 251);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -81,6 +81,13 @@ pub(super) struct Run {
 }
 
 impl Run {
+    /// Frames are still to come: the simulation runs, or has samples no frame took yet.
+    pub(super) fn streaming(&self) -> bool {
+        self.sim
+            .as_ref()
+            .is_some_and(|s| s.status() == Status::Running || self.next_sample < s.history().end())
+    }
+
     /// The stream's time: that of the last frame made. The simulation may be ahead of it by up
     /// to one integrator step (`LiveSimulation::advance` takes whole steps); a parameter change
     /// applies at the simulation's time.
@@ -129,15 +136,12 @@ impl Run {
         let sim = self.sim.as_mut()?;
         // A step may end past the frame's time (`dopri5_rodas4` on a settled grasp takes steps
         // of up to 0.1 s): the frame takes the samples up to its time and leaves the rest to the
-        // next ones, so the stream keeps its pace whatever the steps. The last takes them all.
+        // next ones, so the stream keeps its pace whatever the steps, also after the run's end.
+        // The frame that reaches the end (or stop) time takes every sample left.
         let target = self.next_seq as f64 * self.frame_sim_secs;
-        let running = sim.status() == Status::Running;
-        let t = if running {
-            sim.state().t_secs.min(target)
-        } else {
-            sim.state().t_secs
-        };
-        let until = if running {
+        let t_sim = sim.state().t_secs;
+        let t = t_sim.min(target);
+        let until = if sim.status() == Status::Running || target < t_sim {
             let interval = sim.simulation().options().sample_interval_secs;
             #[expect(
                 clippy::cast_possible_truncation,

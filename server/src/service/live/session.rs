@@ -8,7 +8,6 @@ use std::time::Duration;
 use axum::extract::ws::{Message, WebSocket};
 use futures_util::StreamExt;
 use sim_core::live::LiveSimulation;
-use sim_core::simulation::Status;
 use tokio::task::JoinHandle;
 use tokio::time::Instant;
 
@@ -64,9 +63,7 @@ impl Session {
                 !r.paused
                     && !r.ended
                     && r.held.is_none()
-                    && r.sim
-                        .as_ref()
-                        .is_some_and(|s| s.status() == Status::Running)
+                    && r.streaming()
                     && (r.speed != Speed::Max || !self.outbox.has_frame())
             })
     }
@@ -74,14 +71,10 @@ impl Session {
     /// Waiting for the writer to take a frame before computing the next (speed `max`).
     pub(super) fn waits_for_drain(&self, in_flight: bool) -> bool {
         !in_flight
-            && self.run.as_ref().is_some_and(|r| {
-                r.speed == Speed::Max
-                    && !r.paused
-                    && !r.ended
-                    && r.sim
-                        .as_ref()
-                        .is_some_and(|s| s.status() == Status::Running)
-            })
+            && self
+                .run
+                .as_ref()
+                .is_some_and(|r| r.speed == Speed::Max && !r.paused && !r.ended && r.streaming())
             && self.outbox.has_frame()
     }
 
@@ -115,10 +108,7 @@ impl Session {
             return;
         }
         let Some(frame) = run.frame() else { return };
-        let last = run
-            .sim
-            .as_ref()
-            .is_some_and(|s| s.status() != Status::Running);
+        let last = !run.streaming();
         if immediate || run.speed == Speed::Max {
             self.deliver(frame);
             if last {
