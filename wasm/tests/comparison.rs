@@ -28,19 +28,18 @@ fn the_three_scenarios_are_sim_cores_and_run_as_the_presets_with_their_controlle
     for (text, scenario) in texts.iter().zip(&core) {
         assert_eq!(&Scenario::from_json(text).expect("parse"), scenario);
     }
-    // Only the controller differs from the base, so each run is the preset of its law:
-    // fig7 (γs = 90°), fig14 itself (±5°, stops) and fig5 (γ_i = 0.001).
+    // Only the controller differs from the base, so each run is the preset of its law — fig7
+    // (γs = 90°), fig14 itself (±5°, stops) and fig5 (γ_i = 0.001) — with the base's integrator
+    // (the presets choose theirs: docs/performance.md).
     for (text, preset) in texts.iter().zip([
         "fig7_shaping_90",
         "fig14_tactile_error_5deg",
         "fig5_estimator",
     ]) {
         let (status, hash) = run_hash(text);
-        assert_eq!(
-            (status, hash),
-            run_hash(&preset_json(preset).expect("preset")),
-            "{preset}"
-        );
+        let mut same = Scenario::from_json(&preset_json(preset).expect("preset")).expect("parse");
+        same.integrator = base.integrator.clone();
+        assert_eq!((status, hash), run_hash(&same.to_json_pretty()), "{preset}");
     }
 }
 

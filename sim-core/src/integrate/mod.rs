@@ -1,4 +1,4 @@
-//! Deterministic, allocation-free-per-step ODE integrators (RK4, DOPRI5) with dense output and event location; every step lands on or before the requested end time.
+//! Deterministic, allocation-free-per-step ODE integrators (RK4, DOPRI5, RODAS4 and DOPRI5 switching to RODAS4) with dense output and event location; every step lands on or before the requested end time.
 //!
 //! # Overview
 //!
@@ -8,7 +8,12 @@
 //!   5(4) after Hairer's `DOPRI5`) both implement [`Stepper`], the step-by-step interface a
 //!   simulation loop drives: [`Stepper::step`] advances by one accepted step, never past the
 //!   given end time, and [`Stepper::interpolate`] evaluates the dense output on the last step.
-//! * [`Integrator`] is an enum over both, so a simulation can hold either without generics.
+//! * [`Rodas4`] (the Rosenbrock method of Hairer & Wanner, order 4(3), L-stable, with a
+//!   finite-difference Jacobian) takes steps that no stability limit holds, and
+//!   [`Dopri5Rodas4`] switches between DOPRI5 and RODAS4 where one is cheaper (a fast damped
+//!   mode holds DOPRI5's step on a settled grasp).
+//! * [`Integrator`] is an enum over RK4, DOPRI5 and the switching pair, so a simulation can hold
+//!   any without generics.
 //! * [`locate_root`] brackets the time of a sign change of a scalar event function evaluated on
 //!   the dense output.
 //!

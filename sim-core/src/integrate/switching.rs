@@ -39,6 +39,7 @@ pub enum ActiveMethod {
 ///   spectral radius of RODAS4's Jacobian ([`Rodas4`] estimates it by power iteration).
 /// * RODAS4's steps are at most [`RODAS4_H_MAX_SECS`].
 /// * [`Stepper::reset`] starts again with DOPRI5.
+/// * `max_steps` bounds each method's attempts; [`Stepper::stats`] adds the two methods' counts.
 ///
 /// Every choice depends on the computed values only, so runs are deterministic, and bit-identical
 /// wherever the two methods are.
