@@ -274,7 +274,10 @@ async fn a_client_that_reconnects_after_its_last_id_gets_exactly_the_events_it_m
     let points: Vec<u32> = (0..40).map(|k| 50 + 2 * k).collect();
     let sweep = serde_json::json!({"sweep": {"preset": "fig7_shaping_90", "parameters": [
         {"path": "controller.gamma_s_deg", "values": points},
-        {"path": "duration_secs", "values": [60.0]}], "mode": "grid"}});
+        {"path": "duration_secs", "values": [60.0]},
+        // DOPRI5's 1-ms steps keep each run long (the preset's dopri5_rodas4 steps 0.1 s once
+        // the grasp settles).
+        {"path": "integrator", "values": [{"method": "dopri5", "rtol": 1e-8, "atol": 1e-10}]}], "mode": "grid"}});
     let job = submit(&server, &sweep.to_string(), None);
     let id = job["id"].as_str().expect("id").to_owned();
 
@@ -399,6 +402,7 @@ fn cancel_delete_idempotency_and_the_token() {
     let mut long = json(&get(&server.api("/presets/fig7_shaping_90")).1);
     long["duration_secs"] = Value::from(300);
     long["sample_interval_secs"] = Value::from(0.01);
+    long["integrator"] = long_integrator();
     let body = serde_json::json!({ "scenario": long }).to_string();
     let keyed = |key: &str| {
         let req = agent()
@@ -488,6 +492,7 @@ fn jobs_survive_a_crash_and_finish_with_the_same_results() {
     let mut scenario = json(&std::fs::read_to_string(preset).expect("preset file"));
     scenario["duration_secs"] = Value::from(60);
     scenario["sample_interval_secs"] = Value::from(0.01);
+    scenario["integrator"] = long_integrator();
 
     let server = Server::start(&data, &["--workers", "1"]);
     let ids: Vec<String> = (0..3)
@@ -529,6 +534,7 @@ async fn shutdown_puts_running_jobs_back_and_closes_websockets() {
     let mut long = json(&get(&server.api("/presets/fig7_shaping_90")).1);
     long["duration_secs"] = Value::from(300);
     long["sample_interval_secs"] = Value::from(0.01);
+    long["integrator"] = long_integrator();
     let job = submit(
         &server,
         &serde_json::json!({ "scenario": long }).to_string(),
@@ -624,4 +630,11 @@ async fn the_served_binary_has_live_sessions_and_the_playground() {
         .expect("stop");
     drop(ws);
     assert!(server.terminate().success());
+}
+
+/// DOPRI5 at rtol 1e-8 for a job that must last: its steps stay about 1 ms long, while the
+/// preset's `dopri5_rodas4` steps 0.1 s once the grasp settles (a 300 s run then takes well
+/// under a second).
+fn long_integrator() -> Value {
+    serde_json::json!({"method": "dopri5", "rtol": 1e-8, "atol": 1e-10})
 }

@@ -187,7 +187,8 @@ fn readyz_fails_while_the_database_is_down_and_the_service_comes_back() {
     let interrupted = deployment.submit(
         r#"{"sweep": {"preset": "fig7_shaping_90", "mode": "grid", "parameters": [
             {"path": "controller.gamma_s_deg", "from": 0, "to": 140, "steps": 10},
-            {"path": "duration_secs", "values": [600]}]}}"#,
+            {"path": "duration_secs", "values": [600]},
+            {"path": "integrator", "values": [{"method": "dopri5", "rtol": 1e-8, "atol": 1e-10}]}]}}"#,
     );
     let deadline = Instant::now() + Duration::from_secs(30);
     while deployment.job(&interrupted)["progress"]["done"] == 0 {

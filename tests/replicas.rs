@@ -95,7 +95,10 @@ fn sweep_body(points: usize) -> String {
     serde_json::json!({"sweep": {"preset": "fig7_shaping_90", "mode": "grid", "parameters": [
         {"path": "controller.gamma_s_deg", "values": gammas},
         {"path": "duration_secs", "values": [100]},
-        {"path": "sample_interval_secs", "values": [0.05]}]}})
+        {"path": "sample_interval_secs", "values": [0.05]},
+        // DOPRI5's 1-ms steps keep each run long enough to be killed in (the preset's
+        // dopri5_rodas4 steps 0.1 s once the grasp settles).
+        {"path": "integrator", "values": [{"method": "dopri5", "rtol": 1e-8, "atol": 1e-10}]}]}})
     .to_string()
 }
 
@@ -104,6 +107,7 @@ fn run_body(server: &Server) -> String {
     let mut scenario = json(&get(&server.api("/presets/fig7_shaping_90")).1);
     scenario["duration_secs"] = Value::from(20);
     scenario["sample_interval_secs"] = Value::from(0.05);
+    scenario["integrator"] = serde_json::json!({"method": "dopri5", "rtol": 1e-8, "atol": 1e-10});
     serde_json::json!({ "scenario": scenario }).to_string()
 }
 

@@ -563,6 +563,8 @@ fn the_service_serves_a_runs_recording() {
 
     // A run that has not finished, and a sweep.
     scenario["duration_secs"] = Value::from(300);
+    // DOPRI5's 1-ms steps keep it running (dopri5_rodas4 steps 0.1 s once the grasp settles).
+    scenario["integrator"] = serde_json::json!({"method": "dopri5", "rtol": 1e-8, "atol": 1e-10});
     let long = submit(
         &server,
         &serde_json::json!({ "scenario": scenario }).to_string(),

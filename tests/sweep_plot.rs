@@ -341,6 +341,8 @@ fn a_sweep_job_plots_what_the_command_line_plots() {
     let mut long: Value =
         serde_json::from_str(&read(&repo().join("scenarios/fig7_shaping_90.json"))).expect("json");
     long["duration_secs"] = Value::from(300);
+    // DOPRI5's 1-ms steps keep it running (dopri5_rodas4 steps 0.1 s once the grasp settles).
+    long["integrator"] = serde_json::json!({"method": "dopri5", "rtol": 1e-8, "atol": 1e-10});
     let blocker = submit(
         &server,
         &serde_json::json!({ "scenario": long }).to_string(),
