@@ -2,7 +2,7 @@
 
 use super::{
     Core, IntegrateError, OdeSystem, OptionsError, StepResult, StepStats, Stepper, all_finite,
-    axpy, eval_rhs, stepper_accessors,
+    axpy, check_attempt, eval_rhs, landing, stepper_accessors,
 };
 
 // Butcher tableau of Dormand & Prince (1980), as in Hairer's dopri5.f.
@@ -61,8 +61,6 @@ const EXPO1: f64 = 0.2 - BETA * 0.75;
 const FACOLD_MIN: f64 = 1e-4;
 /// `ln FACOLD_MIN` (the controller keeps the logarithm of the previous error norm).
 const LN_FACOLD_MIN: f64 = -9.210_340_371_976_182;
-/// The last step is stretched onto `t_end` if `t + 1.01·h` reaches it (as in dopri5.f).
-const LAST_STEP_STRETCH: f64 = 1.01;
 /// Consecutive non-finite trial steps (each shrinking `h` by 5) before giving up.
 const MAX_NONFINITE_TRIALS: u32 = 8;
 
@@ -431,31 +429,9 @@ impl Stepper for Dopri5 {
         let mut h = self.h_next_secs;
         let mut nonfinite_trials = 0_u32;
         loop {
-            if self.attempts >= self.opts.max_steps {
-                return Err(IntegrateError::TooManySteps {
-                    t_secs: t,
-                    max_steps: self.opts.max_steps,
-                });
-            }
-            if h.is_nan() || h <= 0.0 || 0.1 * h <= t.abs() * f64::EPSILON {
-                // Shrinking because the trials overflow or hit NaN: report the real cause.
-                return Err(if nonfinite_trials > 0 {
-                    IntegrateError::NonFinite { t_secs: t }
-                } else {
-                    IntegrateError::StepSizeTooSmall {
-                        t_secs: t,
-                        h_secs: h,
-                    }
-                });
-            }
+            check_attempt(t, h, self.attempts, self.opts.max_steps, nonfinite_trials)?;
             let h_planned = h;
-            let last = t + LAST_STEP_STRETCH * h >= t_end_secs;
-            let t_new = if last {
-                h = t_end_secs - t;
-                t_end_secs
-            } else {
-                t + h
-            };
+            let (t_new, last) = landing(t, &mut h, t_end_secs);
             self.attempts += 1;
             let err = self.trial(sys, h, t_new)?;
 

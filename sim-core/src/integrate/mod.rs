@@ -477,6 +477,46 @@ impl Core {
     }
 }
 
+/// The last step is stretched onto `t_end` if `t + 1.01·h` reaches it (as in dopri5.f).
+const LAST_STEP_STRETCH: f64 = 1.01;
+
+/// The guards an adaptive step attempt passes first: the attempt budget, then a step `h` that `t`
+/// can still resolve (after trials that overflowed or hit NaN, reported as such).
+///
+/// # Errors
+/// [`IntegrateError::TooManySteps`], [`IntegrateError::NonFinite`] or
+/// [`IntegrateError::StepSizeTooSmall`].
+fn check_attempt<E>(
+    t_secs: f64,
+    h_secs: f64,
+    attempts: u64,
+    max_steps: u64,
+    nonfinite_trials: u32,
+) -> StepResult<E> {
+    if attempts >= max_steps {
+        return Err(IntegrateError::TooManySteps { t_secs, max_steps });
+    }
+    if h_secs.is_nan() || h_secs <= 0.0 || 0.1 * h_secs <= t_secs.abs() * f64::EPSILON {
+        return Err(if nonfinite_trials > 0 {
+            IntegrateError::NonFinite { t_secs }
+        } else {
+            IntegrateError::StepSizeTooSmall { t_secs, h_secs }
+        });
+    }
+    Ok(())
+}
+
+/// The end of an adaptive step of `h` from `t`: `t + h`, or exactly `t_end` (with `h` set to
+/// reach it) when `t + 1.01·h` reaches it; and whether it is that last step.
+fn landing(t_secs: f64, h_secs: &mut f64, t_end_secs: f64) -> (f64, bool) {
+    if t_secs + LAST_STEP_STRETCH * *h_secs >= t_end_secs {
+        *h_secs = t_end_secs - t_secs;
+        (t_end_secs, true)
+    } else {
+        (t_secs + *h_secs, false)
+    }
+}
+
 /// `ys = y + c·k`, componentwise (a Runge–Kutta stage input with one earlier stage).
 fn axpy(ys: &mut [f64], y: &[f64], c: f64, k: &[f64]) {
     for ((ys, y), k) in ys.iter_mut().zip(y).zip(k) {

@@ -5,7 +5,7 @@
 use super::lu::Lu;
 use super::{
     Core, Dopri5Options, IntegrateError, OdeSystem, OptionsError, StepResult, StepStats, Stepper,
-    all_finite, eval_rhs, stepper_accessors,
+    all_finite, check_attempt, eval_rhs, landing, stepper_accessors,
 };
 
 /// Stages.
@@ -333,30 +333,9 @@ impl Stepper for Rodas4 {
         let mut h = self.h_next_secs;
         let mut nonfinite_trials = 0_u32;
         loop {
-            if self.attempts >= self.opts.max_steps {
-                return Err(IntegrateError::TooManySteps {
-                    t_secs: t,
-                    max_steps: self.opts.max_steps,
-                });
-            }
-            if h.is_nan() || h <= 0.0 || 0.1 * h <= t.abs() * f64::EPSILON {
-                return Err(if nonfinite_trials > 0 {
-                    IntegrateError::NonFinite { t_secs: t }
-                } else {
-                    IntegrateError::StepSizeTooSmall {
-                        t_secs: t,
-                        h_secs: h,
-                    }
-                });
-            }
+            check_attempt(t, h, self.attempts, self.opts.max_steps, nonfinite_trials)?;
             let h_planned = h;
-            let last = t + 1.01 * h >= t_end_secs;
-            let t_new = if last {
-                h = t_end_secs - t;
-                t_end_secs
-            } else {
-                t + h
-            };
+            let (t_new, last) = landing(t, &mut h, t_end_secs);
             self.attempts += 1;
             let err = if h == self.h_lu || self.factor(h) {
                 self.trial(sys, h, t_new)?
