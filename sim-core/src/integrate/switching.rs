@@ -93,13 +93,6 @@ impl Dopri5Rodas4 {
         self.switches
     }
 
-    fn active(&self) -> &dyn StepperView {
-        match self.last {
-            ActiveMethod::Dopri5 => &self.dopri5,
-            ActiveMethod::Rodas4 => &self.rodas4,
-        }
-    }
-
     /// After a DOPRI5 step: counts stability-held steps, hands over when enough follow.
     fn after_dopri5(&mut self) {
         let h = self.dopri5.t_secs() - self.dopri5.t_prev_secs();
@@ -145,27 +138,14 @@ impl Dopri5Rodas4 {
     }
 }
 
-/// The read-only part of [`Stepper`], object-safe.
-trait StepperView {
-    fn t(&self) -> f64;
-    fn t_prev(&self) -> f64;
-    fn y_now(&self) -> &[f64];
-    fn dense(&self, t_secs: f64, out: &mut [f64]);
-}
-
-impl<T: Stepper> StepperView for T {
-    fn t(&self) -> f64 {
-        self.t_secs()
-    }
-    fn t_prev(&self) -> f64 {
-        self.t_prev_secs()
-    }
-    fn y_now(&self) -> &[f64] {
-        self.y()
-    }
-    fn dense(&self, t_secs: f64, out: &mut [f64]) {
-        self.interpolate(t_secs, out);
-    }
+/// `$call` on the method that took the last step (its state and dense output are current).
+macro_rules! on_last {
+    ($self:ident.$call:ident($($arg:expr),*)) => {
+        match $self.last {
+            ActiveMethod::Dopri5 => $self.dopri5.$call($($arg),*),
+            ActiveMethod::Rodas4 => $self.rodas4.$call($($arg),*),
+        }
+    };
 }
 
 impl Stepper for Dopri5Rodas4 {
@@ -187,19 +167,19 @@ impl Stepper for Dopri5Rodas4 {
     }
 
     fn t_secs(&self) -> f64 {
-        self.active().t()
+        on_last!(self.t_secs())
     }
 
     fn t_prev_secs(&self) -> f64 {
-        self.active().t_prev()
+        on_last!(self.t_prev_secs())
     }
 
     fn y(&self) -> &[f64] {
-        self.active().y_now()
+        on_last!(self.y())
     }
 
     fn interpolate(&self, t_secs: f64, out: &mut [f64]) {
-        self.active().dense(t_secs, out);
+        on_last!(self.interpolate(t_secs, out));
     }
 
     fn reset(&mut self, t_secs: f64, y: &[f64]) {
