@@ -134,12 +134,22 @@ try {
       const job = page.locator('li.job[data-kind="run"]').first();
       await job.locator('[data-testid="job-final"]').waitFor({ timeout: 60_000 });
       assert((await job.getAttribute("data-state")) === "succeeded", "the job succeeded");
-      const live = page.waitForEvent("websocket", (ws) => ws.url().includes("/api/v1/live"));
+      // Listen from the socket's creation on: `started` may come before a later
+      // ws.waitForEvent would be attached.
+      let timer;
+      const started = new Promise((resolve, reject) => {
+        timer = setTimeout(() => reject(new Error("no `started` within 20 s")), 20_000);
+        page.on("websocket", (ws) => {
+          if (!ws.url().includes("/api/v1/live")) return;
+          ws.on("framereceived", (f) => {
+            if (typeof f.payload === "string" && JSON.parse(f.payload).type === "started") resolve(ws);
+          });
+        });
+      });
       await page.check('[data-testid="mode-server"]');
       await page.click('[data-testid="play"]');
-      const ws = await live;
+      const ws = await started.finally(() => clearTimeout(timer));
       assert(new URL(ws.url()).searchParams.get("access_token") === "browser-t0ken", "the live session carries the token");
-      await ws.waitForEvent("framereceived", { predicate: (f) => typeof f.payload === "string" && JSON.parse(f.payload).type === "started", timeout: 20_000 });
       await page.goto("about:blank");
     } finally {
       await server.stop();
